@@ -1,0 +1,56 @@
+//! `rotordx modal`.
+
+use super::{parse_range, CliError, ModelArgs};
+use clap::Args;
+use rotordx::fe::LinkStiffness;
+use rotordx::modal::{analyse, ModalParams};
+use std::path::PathBuf;
+
+/// Arguments of `rotordx modal`.
+#[derive(Debug, Args)]
+pub struct ModalArgs {
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Campbell range in rev/min, `LO:HI:STEP`.
+    #[arg(long, default_value = "0:8000:100")]
+    speeds: String,
+    /// Linearise the loose link with its soft stiffness k_b1 instead of k_b.
+    #[arg(long)]
+    soft: bool,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Draw the Campbell diagram (SVG or PNG by extension).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+pub fn run(a: ModalArgs) -> Result<(), CliError> {
+    let model = a.model.load()?;
+    let (lo, hi, step) = parse_range(&a.speeds, 100.0)
+        .map_err(|e| CliError::input(anyhow::anyhow!("--speeds: {e}")))?;
+    let params = ModalParams {
+        rpm_lo: lo,
+        rpm_hi: hi,
+        rpm_step: step,
+        link: if a.soft {
+            LinkStiffness::Soft
+        } else {
+            LinkStiffness::Tight
+        },
+    }
+    .validate()?;
+    let report = analyse(&model, &params)?;
+    if let Some(path) = &a.plot {
+        rotordx::plot::campbell(&report, path).map_err(CliError::input)?;
+    }
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(|e| CliError::Internal(e.into()))?
+        );
+    } else {
+        print!("{}", report.to_table());
+    }
+    Ok(())
+}

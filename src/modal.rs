@@ -1,0 +1,533 @@
+//! Modal analysis of the gyroscopic system: damped modes at a speed, whirl direction,
+//! Campbell diagram, 1X critical speeds and calibration to a measured critical speed.
+//!
+//! The state-space form of `M q̈ + (C + ΩG) q̇ + K q = 0` is
+//!
+//! ```text
+//! ẋ = A x,   A = [ 0        I            ]     x = [q; q̇]
+//!                [ −M⁻¹K   −M⁻¹(C + ΩG)  ]
+//! ```
+//! An eigenvalue λ = −ζω_n + iω_d gives the damped natural frequency ω_d and damping ratio
+//! ζ = −Re λ / |λ|. The whirl direction comes from the shaft-node orbits of the mode shape:
+//! with y = Re(Y e^{iω t}), z = Re(Z e^{iω t}), the forward and backward circular components
+//! are r_f = |Y + iZ|/2 and r_b = |Y − iZ|/2; the mode whirls forward when Σ(r_f² − r_b²) > 0.
+//! A 1X critical speed is a speed Ω at which some ω_d(Ω) = Ω.
+
+use crate::fe::{assemble, LinkStiffness, System};
+use crate::linalg::{eig, LinalgError};
+use crate::model::{Model, ModelError, RotorSpec};
+use nalgebra::DMatrix;
+use num_complex::Complex64;
+use serde::Serialize;
+
+/// Convert rev/min to rad/s.
+pub fn rpm_to_rad_s(rpm: f64) -> f64 {
+    rpm * std::f64::consts::PI / 30.0
+}
+
+/// Convert rad/s to rev/min.
+pub fn rad_s_to_rpm(w: f64) -> f64 {
+    w * 30.0 / std::f64::consts::PI
+}
+
+/// Errors of modal analysis.
+#[derive(Debug, thiserror::Error)]
+pub enum ModalError {
+    /// A decomposition failed.
+    #[error(transparent)]
+    Linalg(#[from] LinalgError),
+    /// Bad analysis parameter.
+    #[error("{0}")]
+    Invalid(String),
+    /// Model error during calibration.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}
+
+/// Whirl direction of a mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Whirl {
+    /// Same direction as the spin.
+    Forward,
+    /// Opposite to the spin.
+    Backward,
+}
+
+/// One damped mode at a given speed.
+#[derive(Debug, Clone, Serialize)]
+pub struct Mode {
+    /// Damped natural frequency ω_d (rad/s).
+    pub omega_d: f64,
+    /// Damping ratio ζ.
+    pub damping_ratio: f64,
+    /// Whirl direction.
+    pub whirl: Whirl,
+    /// Forward fraction Σr_f² / Σ(r_f² + r_b²) ∈ [0, 1].
+    pub forward_fraction: f64,
+}
+
+impl Mode {
+    /// Damped natural frequency (Hz).
+    pub fn freq_hz(&self) -> f64 {
+        self.omega_d / (2.0 * std::f64::consts::PI)
+    }
+}
+
+/// A 1X critical speed.
+#[derive(Debug, Clone, Serialize)]
+pub struct CriticalSpeed {
+    /// Speed (rev/min).
+    pub rpm: f64,
+    /// Whirl direction of the crossing mode.
+    pub whirl: Whirl,
+    /// Damping ratio of that mode at the crossing.
+    pub damping_ratio: f64,
+}
+
+/// Modes with ω_d > 0 (one of each conjugate pair), ascending in frequency.
+/// Over-damped (real) eigenvalues are left out.
+pub fn modes(sys: &System, omega: f64) -> Result<Vec<Mode>, ModalError> {
+    let a = state_matrix(sys, omega)?;
+    let e = eig(&a)?;
+    let mut out = Vec::new();
+    for (k, lambda) in e.values.iter().enumerate() {
+        if lambda.im <= 1e-9 * lambda.norm().max(1.0) {
+            continue;
+        }
+        let v = e.vectors.column(k);
+        let (mut sf, mut sb) = (0.0, 0.0);
+        for &(y, z) in &sys.shaft_yz {
+            let (yy, zz) = (v[y], v[z]);
+            let i = Complex64::new(0.0, 1.0);
+            sf += (yy + i * zz).norm_sqr();
+            sb += (yy - i * zz).norm_sqr();
+        }
+        let ff = sf / (sf + sb).max(f64::MIN_POSITIVE);
+        out.push(Mode {
+            omega_d: lambda.im,
+            damping_ratio: -lambda.re / lambda.norm(),
+            whirl: if sf >= sb {
+                Whirl::Forward
+            } else {
+                Whirl::Backward
+            },
+            forward_fraction: ff,
+        });
+    }
+    out.sort_by(|a, b| a.omega_d.total_cmp(&b.omega_d));
+    Ok(out)
+}
+
+/// The state matrix A at spin speed Ω (rad/s).
+pub fn state_matrix(sys: &System, omega: f64) -> Result<DMatrix<f64>, ModalError> {
+    let n = sys.len();
+    let chol = sys
+        .m
+        .clone()
+        .cholesky()
+        .ok_or(ModalError::Linalg(LinalgError::Singular("mass matrix")))?;
+    let minv_k = chol.solve(&sys.k);
+    let d = &sys.c + &sys.g * omega;
+    let minv_d = chol.solve(&d);
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    for i in 0..n {
+        a[(i, n + i)] = 1.0;
+        for j in 0..n {
+            a[(n + i, j)] = -minv_k[(i, j)];
+            a[(n + i, n + j)] = -minv_d[(i, j)];
+        }
+    }
+    Ok(a)
+}
+
+/// Undamped natural frequencies (Hz) at rest, ascending (see [`natural_frequencies`]).
+pub fn undamped_natural_frequencies(sys: &System) -> Result<Vec<f64>, ModalError> {
+    natural_frequencies(&sys.m, &sys.k)
+}
+
+/// Natural frequencies (Hz) of `K φ = ω² M φ`, ascending, using the symmetric part of K:
+/// the symmetric eigenproblem of `L⁻¹ K L⁻ᵀ` with `M = L Lᵀ` (Cholesky). Negative round-off
+/// eigenvalues of rigid-body modes are clamped to 0.
+pub fn natural_frequencies(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<Vec<f64>, ModalError> {
+    let chol = m
+        .clone()
+        .cholesky()
+        .ok_or(ModalError::Linalg(LinalgError::Singular("mass matrix")))?;
+    let l = chol.l();
+    let ks = (k + k.transpose()) * 0.5;
+    let linv = l
+        .try_inverse()
+        .ok_or(ModalError::Linalg(LinalgError::Singular(
+            "Cholesky factor of M",
+        )))?;
+    let a = &linv * ks * linv.transpose();
+    let a = (&a + a.transpose()) * 0.5;
+    let se = nalgebra::SymmetricEigen::new(a);
+    let mut f: Vec<f64> = se
+        .eigenvalues
+        .iter()
+        .map(|&w2| w2.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+        .collect();
+    f.sort_by(f64::total_cmp);
+    Ok(f)
+}
+
+/// A Campbell diagram: modes at each speed.
+#[derive(Debug, Clone, Serialize)]
+pub struct Campbell {
+    /// Speeds (rev/min).
+    pub rpm: Vec<f64>,
+    /// Modes at each speed.
+    pub modes: Vec<Vec<Mode>>,
+}
+
+/// Compute the Campbell diagram over `rpm` (in parallel over speeds).
+pub fn campbell(sys: &System, rpm: &[f64]) -> Result<Campbell, ModalError> {
+    use rayon::prelude::*;
+    let modes: Result<Vec<_>, _> = rpm
+        .par_iter()
+        .map(|&r| modes(sys, rpm_to_rad_s(r)))
+        .collect();
+    Ok(Campbell {
+        rpm: rpm.to_vec(),
+        modes: modes?,
+    })
+}
+
+/// Modes considered for critical speeds: damping ratio below this (a mode with ζ ≥ 0.5 has no
+/// resonance peak to speak of).
+pub const CRITICAL_DAMPING_CUTOFF: f64 = 0.5;
+
+/// 1X critical speeds in `[rpm_lo, rpm_hi]`: sign changes of ω_k(Ω) − Ω of the k-th lightly
+/// damped mode over a grid of `step` rev/min, refined by bisection to 1e-6 relative.
+pub fn critical_speeds(
+    sys: &System,
+    rpm_lo: f64,
+    rpm_hi: f64,
+    step: f64,
+) -> Result<Vec<CriticalSpeed>, ModalError> {
+    if !(rpm_lo >= 0.0 && rpm_hi > rpm_lo && step > 0.0) {
+        return Err(ModalError::Invalid(format!(
+            "speed range must satisfy 0 ≤ lo < hi and step > 0, got {rpm_lo}:{rpm_hi}:{step}"
+        )));
+    }
+    let light = |r: f64| -> Result<Vec<Mode>, ModalError> {
+        Ok(modes(sys, rpm_to_rad_s(r))?
+            .into_iter()
+            .filter(|m| m.damping_ratio < CRITICAL_DAMPING_CUTOFF)
+            .collect())
+    };
+    // Bisection needs frequencies only: the real Schur form is ~10× cheaper than eigenvectors.
+    let light_freqs = |r: f64| -> Result<Vec<f64>, ModalError> {
+        let a = state_matrix(sys, rpm_to_rad_s(r))?;
+        let mut f: Vec<f64> = a
+            .complex_eigenvalues()
+            .iter()
+            .filter(|l| {
+                l.im > 1e-9 * l.norm().max(1.0) && -l.re / l.norm() < CRITICAL_DAMPING_CUTOFF
+            })
+            .map(|l| l.im)
+            .collect();
+        f.sort_by(f64::total_cmp);
+        Ok(f)
+    };
+    let n_steps = ((rpm_hi - rpm_lo) / step).ceil() as usize;
+    let grid: Vec<f64> = (0..=n_steps)
+        .map(|i| (rpm_lo + i as f64 * step).min(rpm_hi))
+        .collect();
+    let cb = {
+        use rayon::prelude::*;
+        let r: Result<Vec<_>, _> = grid.par_iter().map(|&r| light_freqs(r)).collect();
+        r?
+    };
+    let mut out = Vec::new();
+    for w in 0..grid.len() - 1 {
+        let (ra, rb) = (grid[w], grid[w + 1]);
+        let kmax = cb[w].len().min(cb[w + 1].len());
+        for k in 0..kmax {
+            let fa = cb[w][k] - rpm_to_rad_s(ra);
+            let fb = cb[w + 1][k] - rpm_to_rad_s(rb);
+            if fa > 0.0 && fb <= 0.0 {
+                // Illinois-modified regula falsi on g(Ω) = ω_k(Ω) − Ω, bracketed.
+                let (mut lo, mut hi, mut glo, mut ghi) = (ra, rb, fa, fb);
+                let mut side = 0;
+                let mut x = 0.5 * (lo + hi);
+                for _ in 0..60 {
+                    x = (lo * ghi - hi * glo) / (ghi - glo);
+                    if !(x > lo && x < hi) {
+                        x = 0.5 * (lo + hi);
+                    }
+                    let fs = light_freqs(x)?;
+                    let Some(&wk) = fs.get(k) else { break };
+                    let gx = wk - rpm_to_rad_s(x);
+                    if gx > 0.0 {
+                        lo = x;
+                        glo = gx;
+                        if side == -1 {
+                            ghi *= 0.5;
+                        }
+                        side = -1;
+                    } else {
+                        hi = x;
+                        ghi = gx;
+                        if side == 1 {
+                            glo *= 0.5;
+                        }
+                        side = 1;
+                    }
+                    if hi - lo < 1e-7 * hi.max(1.0) || gx.abs() < 1e-9 * wk {
+                        break;
+                    }
+                }
+                let ms = light(x)?;
+                // Pick the mode whose frequency is nearest the crossing (robust to index shifts).
+                let target = rpm_to_rad_s(x);
+                let Some(mode) = ms
+                    .iter()
+                    .min_by(|a, b| {
+                        (a.omega_d - target)
+                            .abs()
+                            .total_cmp(&(b.omega_d - target).abs())
+                    })
+                    .cloned()
+                else {
+                    continue;
+                };
+                out.push(CriticalSpeed {
+                    rpm: x,
+                    whirl: mode.whirl,
+                    damping_ratio: mode.damping_ratio,
+                });
+            }
+        }
+    }
+    out.sort_by(|a, b| a.rpm.total_cmp(&b.rpm));
+    Ok(out)
+}
+
+/// What calibration adjusts.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CalibrationTarget {
+    /// The mass of disc `index` (0-based); inertias scale with it.
+    DiscMass(usize),
+    /// k_yy and k_zz of every bearing, scaled by a common factor.
+    BearingStiffnessScale,
+}
+
+/// Result of a calibration: the adjusted value is an output, never written back to the file.
+#[derive(Debug, Clone, Serialize)]
+pub struct Calibration {
+    /// Calibrated value (kg for a disc mass, −/factor for a stiffness scale).
+    pub value: f64,
+    /// First forward critical speed achieved (rev/min).
+    pub achieved_rpm: f64,
+    /// Bisection iterations.
+    pub iterations: usize,
+}
+
+/// First forward undamped 1X critical speed of a model (tight loose-link), in `[lo, hi]` rev/min.
+pub fn first_forward_critical(model: &Model, lo: f64, hi: f64) -> Result<Option<f64>, ModalError> {
+    let sys = assemble(model, LinkStiffness::Tight).undamped();
+    Ok(critical_speeds(&sys, lo, hi, (hi - lo) / 40.0)?
+        .into_iter()
+        .find(|c| c.whirl == Whirl::Forward)
+        .map(|c| c.rpm))
+}
+
+/// Find the parameter value that puts the first forward critical speed at `target_rpm`
+/// (bisection on a bracket of ×0.2…×5 of the current value; the critical speed decreases
+/// monotonically with disc mass and increases with bearing stiffness).
+pub fn calibrate(
+    spec: &RotorSpec,
+    target: &CalibrationTarget,
+    target_rpm: f64,
+) -> Result<Calibration, ModalError> {
+    let apply = |v: f64| -> Result<Model, ModalError> {
+        let mut s = spec.clone();
+        match target {
+            CalibrationTarget::DiscMass(i) => {
+                let d = s.discs.get_mut(*i).ok_or_else(|| {
+                    ModalError::Invalid(format!("calibration disc index {i} out of range"))
+                })?;
+                let f = v / d.mass_kg;
+                d.mass_kg = v;
+                d.polar_inertia_kg_m2 *= f;
+                d.diametral_inertia_kg_m2 *= f;
+            }
+            CalibrationTarget::BearingStiffnessScale => {
+                for b in &mut s.bearings {
+                    b.kyy_n_m *= v;
+                    b.kzz_n_m *= v;
+                }
+            }
+        }
+        Ok(s.validate()?)
+    };
+    let base = match target {
+        CalibrationTarget::DiscMass(i) => {
+            spec.discs.get(*i).map(|d| d.mass_kg).ok_or_else(|| {
+                ModalError::Invalid(format!("calibration disc index {i} out of range"))
+            })?
+        }
+        CalibrationTarget::BearingStiffnessScale => 1.0,
+    };
+    let (lo_rpm, hi_rpm) = (target_rpm * 0.2, target_rpm * 3.0);
+    let crit = |v: f64| -> Result<f64, ModalError> {
+        first_forward_critical(&apply(v)?, lo_rpm, hi_rpm)?.ok_or_else(|| {
+            ModalError::Invalid(format!(
+                "no forward critical speed in {lo_rpm:.0}–{hi_rpm:.0} rev/min"
+            ))
+        })
+    };
+    let increasing = matches!(target, CalibrationTarget::BearingStiffnessScale);
+    let (mut a, mut b) = (base * 0.2, base * 5.0);
+    let mut it = 0;
+    let mut rpm = crit(base)?;
+    let mut v = base;
+    while (rpm - target_rpm).abs() > 1e-5 * target_rpm && it < 60 {
+        v = 0.5 * (a + b);
+        rpm = crit(v)?;
+        if (rpm > target_rpm) ^ increasing {
+            a = v;
+        } else {
+            b = v;
+        }
+        it += 1;
+    }
+    Ok(Calibration {
+        value: v,
+        achieved_rpm: rpm,
+        iterations: it,
+    })
+}
+
+/// Parameters of a modal analysis (validated by [`ModalParams::validate`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModalParams {
+    /// Campbell / critical-speed range start (rev/min).
+    pub rpm_lo: f64,
+    /// Range end (rev/min).
+    pub rpm_hi: f64,
+    /// Grid step (rev/min).
+    pub rpm_step: f64,
+    /// Which stiffness the loose link takes.
+    pub link: LinkStiffness,
+}
+
+impl Default for ModalParams {
+    fn default() -> Self {
+        Self {
+            rpm_lo: 0.0,
+            rpm_hi: 8000.0,
+            rpm_step: 100.0,
+            link: LinkStiffness::Tight,
+        }
+    }
+}
+
+impl ModalParams {
+    /// Check the speed range.
+    pub fn validate(self) -> Result<Self, ModalError> {
+        if !(self.rpm_lo.is_finite() && self.rpm_hi.is_finite() && self.rpm_step.is_finite()) {
+            return Err(ModalError::Invalid("speed range must be finite".into()));
+        }
+        if self.rpm_lo < 0.0 || self.rpm_hi <= self.rpm_lo || self.rpm_step <= 0.0 {
+            return Err(ModalError::Invalid(format!(
+                "--speeds must be LO:HI:STEP with 0 ≤ LO < HI and STEP > 0, got {}:{}:{}",
+                self.rpm_lo, self.rpm_hi, self.rpm_step
+            )));
+        }
+        if (self.rpm_hi - self.rpm_lo) / self.rpm_step > 10_000.0 {
+            return Err(ModalError::Invalid(format!(
+                "--speeds gives more than 10000 speeds ({}:{}:{}); use a larger STEP",
+                self.rpm_lo, self.rpm_hi, self.rpm_step
+            )));
+        }
+        Ok(self)
+    }
+
+    /// The speed grid (rev/min).
+    pub fn grid(&self) -> Vec<f64> {
+        let n = ((self.rpm_hi - self.rpm_lo) / self.rpm_step).round() as usize;
+        (0..=n)
+            .map(|i| (self.rpm_lo + i as f64 * self.rpm_step).min(self.rpm_hi))
+            .collect()
+    }
+}
+
+/// Everything `rotordx modal` reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModalReport {
+    /// Model name.
+    pub model: String,
+    /// Undamped natural frequencies at 0 rev/min (Hz), ascending.
+    pub natural_frequencies_hz: Vec<f64>,
+    /// Undamped 1X critical speeds (C = 0, gyroscopics kept), ascending: the classical
+    /// critical-speed map, and the definition behind the paper's 4135 rev/min.
+    pub critical_speeds: Vec<CriticalSpeed>,
+    /// Damped 1X critical speeds (ω_d(Ω) = Ω with the full C), ascending. The bearings'
+    /// large damping (c·ω ≈ k) stiffens the supports, so these lie above the undamped ones.
+    pub damped_critical_speeds: Vec<CriticalSpeed>,
+    /// The Campbell diagram.
+    pub campbell: Campbell,
+}
+
+/// Run the modal analysis of a model.
+pub fn analyse(model: &Model, params: &ModalParams) -> Result<ModalReport, ModalError> {
+    let sys = assemble(model, params.link);
+    let grid = params.grid();
+    Ok(ModalReport {
+        model: model.name.clone(),
+        natural_frequencies_hz: undamped_natural_frequencies(&sys)?,
+        critical_speeds: critical_speeds(
+            &sys.undamped(),
+            params.rpm_lo,
+            params.rpm_hi,
+            params.rpm_step,
+        )?,
+        damped_critical_speeds: critical_speeds(
+            &sys,
+            params.rpm_lo,
+            params.rpm_hi,
+            params.rpm_step,
+        )?,
+        campbell: campbell(&sys, &grid)?,
+    })
+}
+
+impl ModalReport {
+    /// Plain-text table (engineering units: Hz, rev/min).
+    pub fn to_table(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(s, "rotor: {}", self.model);
+        let _ = writeln!(s, "\nundamped natural frequencies at 0 rev/min (Hz):");
+        for (i, f) in self.natural_frequencies_hz.iter().take(10).enumerate() {
+            let _ = writeln!(s, "  {:>2}  {:>10.2}", i + 1, f);
+        }
+        for (title, list) in [
+            (
+                "undamped 1X critical speeds (rev/min)",
+                &self.critical_speeds,
+            ),
+            (
+                "damped 1X critical speeds (rev/min)",
+                &self.damped_critical_speeds,
+            ),
+        ] {
+            let _ = writeln!(s, "\n{title}:");
+            if list.is_empty() {
+                let _ = writeln!(s, "  none in range");
+            }
+            for c in list {
+                let w = match c.whirl {
+                    Whirl::Forward => "forward",
+                    Whirl::Backward => "backward",
+                };
+                let _ = writeln!(s, "  {:>10.1}  {:<8}  ζ = {:.4}", c.rpm, w, c.damping_ratio);
+            }
+        }
+        s
+    }
+}
