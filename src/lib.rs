@@ -17,4 +17,5 @@ pub mod fe;
 pub mod linalg;
 pub mod modal;
 pub mod model;
+pub mod dynamics;
 pub mod plot;

@@ -1,0 +1,317 @@
+//! Time integration of `M q̈ + (C + ΩG) q̇ + K q = f_unbalance(t) + f_static − e·r(y)`,
+//! where r(y) = F(y) − k_ref·y is the loose link's nonlinear remainder at its DOF e.
+//!
+//! Two solvers integrate the *same* discrete Newmark-β map:
+//! - [`Solver::Reference`]: the displacement-form Newmark step with a dense LU of the effective
+//!   matrix per stiffness regime (cached), iterating on the regime until it is consistent.
+//!   Handles speed ramps (refactorising per step) and any model.
+//! - [`Solver::Modal`]: at constant speed the linear part of the map
+//!   `x_{n+1} = A x_n + B₀ f_n + B₁ f_{n+1}` (x = [q; q̇]) is diagonalised once, `A = V Λ V⁻¹`;
+//!   the unbalance and static parts are the map's exact discrete steady state, and the loose
+//!   link enters as a scalar force solved exactly each step. Same result to round-off, ~10×
+//!   faster.
+//!
+//! The loose link is always implicit and exact: the step's regime is the self-consistent one.
+
+mod harmonic;
+mod loose;
+mod modal_map;
+mod newmark;
+mod recorder;
+
+pub use harmonic::*;
+pub use loose::*;
+pub use modal_map::ModalMap;
+pub use newmark::*;
+pub use recorder::*;
+
+use crate::fe::{assemble, LinkStiffness, System};
+use crate::modal::rpm_to_rad_s;
+use crate::model::Model;
+use serde::Serialize;
+
+/// Errors of the dynamics stage.
+#[derive(Debug, thiserror::Error)]
+pub enum DynamicsError {
+    /// A parameter violates its constraint.
+    #[error("{name} {constraint}")]
+    Invalid {
+        /// Parameter name (CLI-style, e.g. `steps_per_rev`).
+        name: &'static str,
+        /// Constraint and value.
+        constraint: String,
+    },
+    /// The state became non-finite or absurdly large.
+    #[error("simulation diverged at step {step} (t = {time:.6} s): {what}")]
+    Diverged {
+        /// Step index.
+        step: usize,
+        /// Time (s).
+        time: f64,
+        /// What was detected.
+        what: String,
+    },
+    /// The effective matrix was singular.
+    #[error("effective Newmark matrix is singular ({0})")]
+    Singular(String),
+    /// A probe name is unknown.
+    #[error("unknown probe `{0}` (the model defines: {1})")]
+    UnknownProbe(String, String),
+    /// The modal map could not be built (e.g. a free rotor with a defective A).
+    #[error("modal map unavailable: {0}")]
+    ModalMap(String),
+}
+
+fn invalid(name: &'static str, constraint: String) -> DynamicsError {
+    DynamicsError::Invalid { name, constraint }
+}
+
+/// Speed of the rotor over the run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum SpeedProfile {
+    /// Constant speed (rev/min).
+    Constant(f64),
+    /// Linear ramp from `from` to `to` rev/min over the whole run (settle + duration).
+    Ramp {
+        /// Start speed (rev/min).
+        from: f64,
+        /// End speed (rev/min).
+        to: f64,
+    },
+}
+
+/// How the state starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum InitialState {
+    /// q = 0, q̇ = 0.
+    Rest,
+    /// The discrete steady state of the linear system with the loose link at k_b (tight):
+    /// shortens the transient when the link stays mostly tight; constant speed only.
+    LinearSteadyState,
+}
+
+/// Which integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Solver {
+    /// Modal map at constant speed, reference otherwise (and if the modal map is unavailable).
+    Auto,
+    /// Banded/dense LU Newmark with regime cache.
+    Reference,
+    /// Diagonalised Newmark map (constant speed only).
+    Modal,
+}
+
+/// Simulation parameters; [`SimParams::validate`] checks them before any work.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimParams {
+    /// Speed profile.
+    pub speed: SpeedProfile,
+    /// Newmark parameters.
+    pub newmark: NewmarkParams,
+    /// Time steps per revolution (at the highest speed of the profile).
+    pub steps_per_rev: usize,
+    /// Time discarded before recording (s).
+    pub settle_s: f64,
+    /// Recorded duration (s).
+    pub duration_s: f64,
+    /// Output sampling rate (Hz).
+    pub fs_hz: f64,
+    /// Initial state.
+    pub initial: InitialState,
+    /// Solver choice.
+    pub solver: Solver,
+    /// Probe names to record; empty = all of the model's probes.
+    pub probes: Vec<String>,
+}
+
+impl Default for SimParams {
+    fn default() -> Self {
+        Self {
+            speed: SpeedProfile::Constant(4000.0),
+            newmark: NewmarkParams::AVERAGE_ACCELERATION,
+            steps_per_rev: 512,
+            settle_s: 2.0,
+            duration_s: 2.0,
+            fs_hz: 10240.0,
+            initial: InitialState::Rest,
+            solver: Solver::Auto,
+            probes: Vec::new(),
+        }
+    }
+}
+
+impl SimParams {
+    /// Check every parameter; errors name it and its constraint.
+    pub fn validate(self) -> Result<Self, DynamicsError> {
+        self.newmark.validate()?;
+        let check_rpm = |name: &'static str, r: f64| {
+            if r.is_finite() && r > 0.0 && r <= 200_000.0 {
+                Ok(())
+            } else {
+                Err(invalid(name, format!("must be in (0, 200000] rev/min, got {r}")))
+            }
+        };
+        match self.speed {
+            SpeedProfile::Constant(r) => check_rpm("rpm", r)?,
+            SpeedProfile::Ramp { from, to } => {
+                check_rpm("rpm (ramp start)", from)?;
+                check_rpm("rpm (ramp end)", to)?;
+            }
+        }
+        if !(16..=1_000_000).contains(&self.steps_per_rev) {
+            return Err(invalid("steps_per_rev", format!("must be in 16..=1000000, got {}", self.steps_per_rev)));
+        }
+        if !(self.settle_s.is_finite() && self.settle_s >= 0.0) {
+            return Err(invalid("settle", format!("must be ≥ 0 s, got {}", self.settle_s)));
+        }
+        if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
+            return Err(invalid("duration", format!("must be > 0 s, got {}", self.duration_s)));
+        }
+        if !(self.fs_hz.is_finite() && self.fs_hz > 0.0) {
+            return Err(invalid("fs", format!("must be > 0 Hz, got {}", self.fs_hz)));
+        }
+        let dt = self.dt();
+        if self.fs_hz * dt > 1.0 + 1e-9 {
+            return Err(invalid(
+                "fs",
+                format!(
+                    "must not exceed the integration rate {:.1} Hz (raise steps_per_rev), got {}",
+                    1.0 / dt,
+                    self.fs_hz
+                ),
+            ));
+        }
+        let steps = ((self.settle_s + self.duration_s) / dt).ceil();
+        if steps > 2.0e8 {
+            return Err(invalid("duration", format!("needs {steps:.0} steps (limit 2e8)")));
+        }
+        if (self.duration_s * self.fs_hz) > 1.0e8 {
+            return Err(invalid("duration", "gives more than 1e8 output samples".into()));
+        }
+        if matches!(self.speed, SpeedProfile::Ramp { .. }) {
+            if self.solver == Solver::Modal {
+                return Err(invalid("solver", "modal solver needs a constant speed".into()));
+            }
+            if self.initial == InitialState::LinearSteadyState {
+                return Err(invalid("initial", "linear steady state needs a constant speed".into()));
+            }
+        }
+        Ok(self)
+    }
+
+    /// Highest speed of the profile (rad/s).
+    pub fn max_omega(&self) -> f64 {
+        match self.speed {
+            SpeedProfile::Constant(r) => rpm_to_rad_s(r),
+            SpeedProfile::Ramp { from, to } => rpm_to_rad_s(from.max(to)),
+        }
+    }
+
+    /// Time step: one revolution at the highest speed over `steps_per_rev`.
+    pub fn dt(&self) -> f64 {
+        2.0 * std::f64::consts::PI / (self.max_omega() * self.steps_per_rev as f64)
+    }
+
+    /// Speed Ω (rad/s), angle θ (rad) and acceleration Ω̇ at time t.
+    pub fn kinematics(&self, t: f64) -> (f64, f64, f64) {
+        match self.speed {
+            SpeedProfile::Constant(r) => {
+                let w = rpm_to_rad_s(r);
+                (w, w * t, 0.0)
+            }
+            SpeedProfile::Ramp { from, to } => {
+                let (w0, w1) = (rpm_to_rad_s(from), rpm_to_rad_s(to));
+                let total = self.settle_s + self.duration_s;
+                let alpha = (w1 - w0) / total;
+                (w0 + alpha * t, w0 * t + 0.5 * alpha * t * t, alpha)
+            }
+        }
+    }
+}
+
+/// Counters that tests pin.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct Stats {
+    /// Time steps taken.
+    pub steps: usize,
+    /// Steps whose regime differs from the previous step's.
+    pub regime_switches: usize,
+    /// Total regime iterations (≥ steps when a loose link exists).
+    pub iterations: usize,
+    /// LU factorisations of effective matrices.
+    pub factorizations: usize,
+    /// Steps held on a regime boundary (secant-law jump).
+    pub boundary_steps: usize,
+}
+
+/// A simulated response: probe channels (m) sampled at `fs_hz` after the settle time.
+#[derive(Debug, Clone, Serialize)]
+pub struct Response {
+    /// Time of the first sample (s).
+    pub t0: f64,
+    /// Sampling rate (Hz).
+    pub fs_hz: f64,
+    /// Channel names (probe names).
+    pub names: Vec<String>,
+    /// Samples per channel (m).
+    pub channels: Vec<Vec<f64>>,
+    /// Speed at each... constant runs: the speed (rev/min); ramps: the start speed.
+    pub rpm: f64,
+    /// Largest loose-pedestal displacement over the recorded window (m), if a loose link exists.
+    pub max_loose_y: Option<f64>,
+    /// Whether the pedestal passed δ1 (reached the bolt head) in the recorded window.
+    pub contact: Option<bool>,
+    /// Counters.
+    pub stats: Stats,
+    /// Solver actually used.
+    pub solver: Solver,
+}
+
+/// Simulate a model. The loose link's nonlinear part is the force; K holds k_ref = k_b.
+pub fn simulate(model: &Model, params: &SimParams) -> Result<Response, DynamicsError> {
+    let params = params.clone().validate()?;
+    let sys = assemble(model, LinkStiffness::Tight);
+    let probes = resolve_probes(model, &params.probes)?;
+    simulate_system(&sys, &probes, &params)
+}
+
+/// Probe channels to record: `(name, global DOF)`.
+pub fn resolve_probes(model: &Model, names: &[String]) -> Result<Vec<(String, usize)>, DynamicsError> {
+    let all: Vec<(String, usize)> = model
+        .probes
+        .iter()
+        .map(|p| (p.name.clone(), model.probe_dof(p)))
+        .collect();
+    if names.is_empty() {
+        return Ok(all);
+    }
+    names
+        .iter()
+        .map(|n| {
+            all.iter().find(|(a, _)| a == n).cloned().ok_or_else(|| {
+                DynamicsError::UnknownProbe(
+                    n.clone(),
+                    all.iter().map(|(a, _)| a.as_str()).collect::<Vec<_>>().join(", "),
+                )
+            })
+        })
+        .collect()
+}
+
+/// Simulate an assembled system (K must hold k_b at the loose DOF).
+pub fn simulate_system(sys: &System, probes: &[(String, usize)], params: &SimParams) -> Result<Response, DynamicsError> {
+    let constant = matches!(params.speed, SpeedProfile::Constant(_));
+    let use_modal = match params.solver {
+        Solver::Reference => false,
+        Solver::Modal => true,
+        Solver::Auto => constant,
+    };
+    if use_modal {
+        match ModalMap::new(sys, params) {
+            Ok(map) => return map.run(probes, params),
+            Err(e) if params.solver == Solver::Modal => return Err(e),
+            Err(_) => {}
+        }
+    }
+    run_reference(sys, probes, params)
+}

@@ -1,0 +1,438 @@
+//! The fast path: the constant-speed Newmark map diagonalised once.
+//!
+//! With x = [q; q̇] the Newmark step is linear in (x_n, f_n, f_{n+1}):
+//!
+//! ```text
+//! x_{n+1} = A x_n + B₀ f_n + B₁ f_{n+1},     A = V Λ V⁻¹
+//! x_n = Re(X̂ e^{iΩt_n}) + x_s + x̃_n          (unbalance and static parts: exact discrete
+//!                                              steady states of the map)
+//! X̂ = (e^{iΩdt} I − A)⁻¹ (B₀ + e^{iΩdt} B₁) F̂,   x_s = (I − A)⁻¹ (B₀ + B₁) f_s
+//! z = V⁻¹ x̃:   z_{n+1} = Λ z_n + β₀ g_n + β₁ g_{n+1},   β = V⁻¹ B e,   g = −r(y)
+//! ```
+//! The loose DOF is y_{n+1} = a + b·g_{n+1} with a known before g_{n+1} and b = Re(cᵀβ₁), so
+//! the regime solve is a scalar one ([`solve_scalar`]). Conjugate pairs are folded (one mode
+//! of each pair with weight 2), and the recurrence is carried on w_n = Λ z_n + β₀ g_n, so one
+//! pass over the modes per step updates the state and forms every needed dot product:
+//! `w_{n+1} = Λ w_n + (Λβ₁ + β₀) g_{n+1}`.
+//!
+//! A is built column by column from the same Newmark step as the reference integrator, so
+//! both paths integrate the same discrete system and agree to round-off.
+
+use super::newmark::{check_finite, initial_state, link_info, Coef, LinkInfo};
+use super::{solve_scalar, DynamicsError, Recorder, Regime, Response, SimParams, Solver, SpeedProfile, Stats};
+use crate::dynamics::harmonic::unbalance_phasor;
+use crate::fe::System;
+use crate::linalg::eig;
+use nalgebra::{Cholesky, DMatrix, DVector, Dyn, LU};
+use num_complex::Complex64;
+
+/// Independent accumulators per dot product: lets the compiler vectorise the reductions
+/// (a single accumulator forces strict left-to-right order); padded modes are zero.
+const LANES: usize = 4;
+
+/// Σ Re(a_k w_k) over padded SoA arrays, with LANES partial sums (deterministic order).
+#[inline]
+fn re_dot(ar: &[f64], ai: &[f64], wr: &[f64], wi: &[f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    for (((ar, ai), wr), wi) in ar
+        .chunks_exact(LANES)
+        .zip(ai.chunks_exact(LANES))
+        .zip(wr.chunks_exact(LANES))
+        .zip(wi.chunks_exact(LANES))
+    {
+        for l in 0..LANES {
+            acc[l] += ar[l] * wr[l] - ai[l] * wi[l];
+        }
+    }
+    acc.iter().sum()
+}
+
+/// The diagonalised constant-speed Newmark map of a system.
+#[derive(Debug, Clone)]
+pub struct ModalMap {
+    omega: f64,
+    dt: f64,
+    /// Eigenvalues λ_k of the kept modes (split re/im for vectorisation).
+    lr: Vec<f64>,
+    li: Vec<f64>,
+    /// γ_k = λ_k β₁_k + β₀_k.
+    gr: Vec<f64>,
+    gi: Vec<f64>,
+    /// Weighted loose-DOF row of V.
+    cr: Vec<f64>,
+    ci: Vec<f64>,
+    /// Initial w_0 (before g_0 is added) = Λ z_0.
+    z0r: Vec<f64>,
+    z0i: Vec<f64>,
+    /// β₀, β₁ of kept modes.
+    b0r: Vec<f64>,
+    b0i: Vec<f64>,
+    b1_loose: f64,
+    /// Forcing steady state at the loose DOF and the initial state.
+    ub_loose: Complex64,
+    static_loose: f64,
+    y0: f64,
+    link: Option<LinkInfo>,
+    /// Full V rows for arbitrary output DOFs (weighted, kept modes), computed on demand.
+    v_rows: DMatrix<Complex64>,
+    weights: Vec<f64>,
+    kept: Vec<usize>,
+    ub_full: DVector<Complex64>,
+    static_full: DVector<f64>,
+    beta1_full: Vec<Complex64>,
+    x0: DVector<f64>,
+}
+
+struct Stepper<'a> {
+    sys: &'a System,
+    d: DMatrix<f64>,
+    c: Coef,
+    lu: LU<f64, Dyn, Dyn>,
+    mchol: Cholesky<f64, Dyn>,
+}
+
+impl Stepper<'_> {
+    /// One linear Newmark step (k_ref in K, no regime terms): x_{n+1} from x_n, f_n, f_{n+1}.
+    fn step(&self, q: &DVector<f64>, v: &DVector<f64>, f0: &DVector<f64>, f1: &DVector<f64>) -> (DVector<f64>, DVector<f64>) {
+        let a = &self.c.a;
+        let mut r = f0.clone();
+        r.gemv(-1.0, &self.d, v, 1.0);
+        r.gemv(-1.0, &self.sys.k, q, 1.0);
+        let acc = self.mchol.solve(&r);
+        let mut rhs = f1.clone();
+        let t1 = q * a[0] + v * a[2] + &acc * a[3];
+        rhs.gemv(1.0, &self.sys.m, &t1, 1.0);
+        let t2 = q * a[1] + v * a[4] + &acc * a[5];
+        rhs.gemv(1.0, &self.d, &t2, 1.0);
+        let q1 = self.lu.solve(&rhs).unwrap_or(rhs);
+        let acc1 = (&q1 - q) * a[0] - v * a[2] - &acc * a[3];
+        let v1 = v + &acc * (self.c.dt * (1.0 - self.c.gamma)) + &acc1 * (self.c.dt * self.c.gamma);
+        (q1, v1)
+    }
+
+    /// The step in balanced coordinates x = [q; dt·q̇] (entries of A are then O(1), which
+    /// keeps the eigenvectors accurate; plain [q; q̇] mixes scales of 1/dt ≈ 10⁴–10⁵).
+    fn step_state(&self, x: &DVector<f64>, f0: &DVector<f64>, f1: &DVector<f64>) -> DVector<f64> {
+        let n = self.sys.len();
+        let dt = self.c.dt;
+        let q = x.rows(0, n).into_owned();
+        let v = x.rows(n, n).into_owned() / dt;
+        let (q1, v1) = self.step(&q, &v, f0, f1);
+        stack(&q1, &v1, dt)
+    }
+}
+
+fn stack(q: &DVector<f64>, v: &DVector<f64>, dt: f64) -> DVector<f64> {
+    let n = q.len();
+    let mut x = DVector::zeros(2 * n);
+    x.rows_mut(0, n).copy_from(q);
+    x.rows_mut(n, n).copy_from(&(v * dt));
+    x
+}
+
+impl ModalMap {
+    /// Build the map for a constant-speed run (fails for a defective A, e.g. a free rotor).
+    pub fn new(sys: &System, params: &SimParams) -> Result<Self, DynamicsError> {
+        let SpeedProfile::Constant(_) = params.speed else {
+            return Err(DynamicsError::ModalMap("needs a constant speed".into()));
+        };
+        let n = sys.len();
+        let dt = params.dt();
+        let (omega, _, _) = params.kinematics(0.0);
+        let c = Coef::new(params.newmark, dt);
+        let d = &sys.c + &sys.g * omega;
+        let s = &sys.m * c.a[0] + &d * c.a[1] + &sys.k;
+        let lu = s.lu();
+        let mchol = sys
+            .m
+            .clone()
+            .cholesky()
+            .ok_or_else(|| DynamicsError::Singular("mass matrix".into()))?;
+        let st = Stepper { sys, d, c, lu, mchol };
+        let zero = DVector::zeros(n);
+        // A column by column.
+        let mut a = DMatrix::zeros(2 * n, 2 * n);
+        for j in 0..2 * n {
+            let mut x = DVector::zeros(2 * n);
+            x[j] = 1.0;
+            a.set_column(j, &st.step_state(&x, &zero, &zero));
+        }
+        let e = eig(&a).map_err(|e| DynamicsError::ModalMap(e.to_string()))?;
+        let vinv = e
+            .vectors
+            .clone()
+            .try_inverse()
+            .ok_or_else(|| DynamicsError::ModalMap("eigenvector matrix is singular (defective A)".into()))?;
+        // Conditioning guard: the map must reproduce A.
+        let resid = {
+            let lam = DMatrix::from_diagonal(&DVector::from_vec(e.values.clone()));
+            let ac = a.map(|v| Complex64::new(v, 0.0));
+            let r = &ac - &e.vectors * lam * &vinv;
+            r.iter().map(|z| z.norm()).fold(0.0, f64::max) / a.amax().max(1e-300)
+        };
+        if !(resid < 1e-8) {
+            return Err(DynamicsError::ModalMap(format!(
+                "eigen-decomposition of the Newmark map is ill-conditioned (relative residual {resid:.1e})"
+            )));
+        }
+        // Fold conjugate pairs.
+        let scale = e.values.iter().map(|z| z.norm()).fold(0.0, f64::max).max(1e-300);
+        let tol = 1e-9 * scale;
+        let (mut kept, mut weights) = (Vec::new(), Vec::new());
+        let (mut pos, mut neg) = (0, 0);
+        for (k, l) in e.values.iter().enumerate() {
+            if l.im > tol {
+                kept.push(k);
+                weights.push(2.0);
+                pos += 1;
+            } else if l.im < -tol {
+                neg += 1;
+            } else {
+                kept.push(k);
+                weights.push(1.0);
+            }
+        }
+        if pos != neg {
+            return Err(DynamicsError::ModalMap("eigenvalues do not pair into conjugates".into()));
+        }
+        let link = link_info(sys);
+        let loose_dof = link.map(|l| l.dof);
+        let mut eload = DVector::zeros(n);
+        if let Some(dof) = loose_dof {
+            eload[dof] = 1.0;
+        }
+        let z2 = DVector::zeros(2 * n);
+        let b0 = vinv.clone() * st.step_state(&z2, &eload, &zero).map(|v| Complex64::new(v, 0.0));
+        let b1 = vinv.clone() * st.step_state(&z2, &zero, &eload).map(|v| Complex64::new(v, 0.0));
+        // Unbalance discrete steady state.
+        let fh = unbalance_phasor(sys, omega);
+        let (fr, fi) = (fh.map(|z| z.re), fh.map(|z| z.im));
+        let cplx = |re: DVector<f64>, im: DVector<f64>| {
+            DVector::from_fn(re.len(), |i, _| Complex64::new(re[i], im[i]))
+        };
+        let b0f = cplx(st.step_state(&z2, &fr, &zero), st.step_state(&z2, &fi, &zero));
+        let b1f = cplx(st.step_state(&z2, &zero, &fr), st.step_state(&z2, &zero, &fi));
+        let eith = Complex64::from_polar(1.0, omega * dt);
+        let h = &vinv * (b0f + b1f * eith);
+        let mut xm = DVector::from_element(2 * n, Complex64::new(0.0, 0.0));
+        for k in 0..2 * n {
+            let den = eith - e.values[k];
+            if den.norm() < 1e-14 {
+                return Err(DynamicsError::ModalMap("an undamped mode is exactly at 1X resonance".into()));
+            }
+            xm[k] = h[k] / den;
+        }
+        let ub_full = &e.vectors * xm;
+        // Static part.
+        let fs = sys.f_static.clone();
+        let static_full = if fs.iter().any(|v| *v != 0.0) {
+            let hs = &vinv * (st.step_state(&z2, &fs, &zero) + st.step_state(&z2, &zero, &fs)).map(|v| Complex64::new(v, 0.0));
+            let xs = DVector::from_fn(2 * n, |k, _| hs[k] / (Complex64::new(1.0, 0.0) - e.values[k]));
+            (&e.vectors * xs).map(|z| z.re)
+        } else {
+            DVector::zeros(2 * n)
+        };
+        // Initial modal state.
+        let (q0, v0) = initial_state(sys, params)?;
+        let x0 = stack(&q0, &v0, dt);
+        let xt = &x0 - ub_full.map(|z| z.re) - &static_full;
+        let z0 = &vinv * xt.map(|v| Complex64::new(v, 0.0));
+        let y0 = loose_dof.map(|d| x0[d]).unwrap_or(0.0);
+
+        let pick = |v: &DVector<Complex64>| -> (Vec<f64>, Vec<f64>) {
+            (kept.iter().map(|&k| v[k].re).collect(), kept.iter().map(|&k| v[k].im).collect())
+        };
+        let lam = DVector::from_vec(e.values.clone());
+        let (lr, li) = pick(&lam);
+        let gam = DVector::from_fn(2 * n, |k, _| lam[k] * b1[k] + b0[k]);
+        let (gr, gi) = pick(&gam);
+        let lz0 = DVector::from_fn(2 * n, |k, _| lam[k] * z0[k]);
+        let (z0r, z0i) = pick(&lz0);
+        let (b0r, b0i) = pick(&b0);
+        let v_rows = DMatrix::from_fn(n, kept.len(), |i, j| e.vectors[(i, kept[j])] * weights[j]);
+        let crow = |dof: usize| -> (Vec<f64>, Vec<f64>) {
+            (
+                (0..kept.len()).map(|j| v_rows[(dof, j)].re).collect(),
+                (0..kept.len()).map(|j| v_rows[(dof, j)].im).collect(),
+            )
+        };
+        let (cr, ci) = loose_dof.map(crow).unwrap_or((vec![0.0; kept.len()], vec![0.0; kept.len()]));
+        let beta1_full: Vec<Complex64> = kept.iter().map(|&k| b1[k]).collect();
+        let b1_loose = match loose_dof {
+            Some(dof) => (0..kept.len()).map(|j| (v_rows[(dof, j)] * beta1_full[j]).re).sum(),
+            None => 0.0,
+        };
+        let pad = |mut v: Vec<f64>| {
+            v.resize(kept.len().div_ceil(LANES) * LANES, 0.0);
+            v
+        };
+        let (lr, li, gr, gi, cr, ci) = (pad(lr), pad(li), pad(gr), pad(gi), pad(cr), pad(ci));
+        let (z0r, z0i, b0r, b0i) = (pad(z0r), pad(z0i), pad(b0r), pad(b0i));
+        Ok(Self {
+            omega,
+            dt,
+            lr,
+            li,
+            gr,
+            gi,
+            cr,
+            ci,
+            z0r,
+            z0i,
+            b0r,
+            b0i,
+            b1_loose,
+            ub_loose: loose_dof.map(|d| ub_full[d]).unwrap_or_default(),
+            static_loose: loose_dof.map(|d| static_full[d]).unwrap_or(0.0),
+            y0,
+            link,
+            v_rows,
+            weights,
+            kept,
+            ub_full,
+            static_full,
+            beta1_full,
+            x0,
+        })
+    }
+
+    /// Initial displacement of a DOF (the state the run starts from).
+    fn x0_probe(&self, dof: usize) -> f64 {
+        self.x0[dof]
+    }
+
+    /// Number of modes carried per step (conjugate pairs folded).
+    pub fn n_modes(&self) -> usize {
+        self.kept.len()
+    }
+
+    /// Run the map and record the probes.
+    pub fn run(&self, probes: &[(String, usize)], params: &SimParams) -> Result<Response, DynamicsError> {
+        let m = self.lr.len();
+        let m_kept = self.kept.len();
+        let np = probes.len();
+        let dt = self.dt;
+        let (or, oi): (Vec<Vec<f64>>, Vec<Vec<f64>>) = probes
+            .iter()
+            .map(|(_, dof)| {
+                let mut r: Vec<f64> = (0..m_kept).map(|j| self.v_rows[(*dof, j)].re).collect();
+                let mut i: Vec<f64> = (0..m_kept).map(|j| self.v_rows[(*dof, j)].im).collect();
+                r.resize(m, 0.0);
+                i.resize(m, 0.0);
+                (r, i)
+            })
+            .unzip();
+        let o_b1: Vec<f64> = probes
+            .iter()
+            .map(|(_, dof)| (0..m_kept).map(|j| (self.v_rows[(*dof, j)] * self.beta1_full[j]).re).sum())
+            .collect();
+        let o_ub: Vec<Complex64> = probes.iter().map(|(_, d)| self.ub_full[*d]).collect();
+        let o_st: Vec<f64> = probes.iter().map(|(_, d)| self.static_full[*d]).collect();
+        let _ = &self.weights;
+
+        let n_out = (params.duration_s * params.fs_hz).round().max(1.0) as usize;
+        let mut rec = Recorder::new(np, dt, params.settle_s, params.fs_hz, n_out);
+        let n_steps = rec.steps_needed();
+        let mut stats = Stats {
+            factorizations: 1,
+            ..Stats::default()
+        };
+        // g_0 from the initial state.
+        let mut regime = self.link.map(|l| l.law.regime(self.y0)).unwrap_or(Regime::Below);
+        let mut g = match self.link {
+            Some(l) => {
+                let (k, f0) = l.law.branch(regime);
+                -((k - l.k_ref) * self.y0 + f0)
+            }
+            None => 0.0,
+        };
+        // w_0 = Λ z_0 + β₀ g_0
+        let mut wr: Vec<f64> = (0..m).map(|k| self.z0r[k] + self.b0r[k] * g).collect();
+        let mut wi: Vec<f64> = (0..m).map(|k| self.z0i[k] + self.b0i[k] * g).collect();
+        let mut dot_c = re_dot(&self.cr, &self.ci, &wr, &wi);
+        let mut vals = vec![0.0; np];
+        let mut max_y = f64::NEG_INFINITY;
+        if rec.wants(0) {
+            for p in 0..np {
+                vals[p] = self.x0_probe(probes[p].1);
+            }
+            rec.push(0, &vals);
+        }
+        let w = self.omega;
+        for step in 0..n_steps {
+            let t1 = (step + 1) as f64 * dt;
+            let (s1, c1) = (w * t1).sin_cos();
+            let forcing = |p: Complex64| p.re * c1 - p.im * s1;
+            // Predicted loose displacement without g_{n+1}, then the exact regime solve.
+            let y = match self.link {
+                Some(l) => {
+                    let a = dot_c + forcing(self.ub_loose) + self.static_loose;
+                    let sol = solve_scalar(&l.law, l.k_ref, a, self.b1_loose, regime);
+                    stats.iterations += sol.iterations as usize;
+                    if sol.regime != regime {
+                        stats.regime_switches += 1;
+                    }
+                    if sol.on_boundary {
+                        stats.boundary_steps += 1;
+                    }
+                    regime = sol.regime;
+                    g = sol.g;
+                    sol.y
+                }
+                None => 0.0,
+            };
+            if !y.is_finite() || y.abs() > 10.0 {
+                check_finite(step + 1, t1, y, &DVector::zeros(0))?;
+            }
+            stats.steps += 1;
+            let record = rec.wants(step + 1);
+            if record {
+                // Outputs at n+1 from w_n: Re Σ o_k (w_k + β₁_k g).
+                for p in 0..np {
+                    let s = re_dot(&or[p], &oi[p], &wr, &wi);
+                    vals[p] = s + o_b1[p] * g + forcing(o_ub[p]) + o_st[p];
+                }
+                rec.push(step + 1, &vals);
+                if t1 >= params.settle_s {
+                    max_y = max_y.max(y);
+                }
+                if rec.done() {
+                    break;
+                }
+            }
+            // w_{n+1} = Λ w_n + γ g_{n+1}, and the loose-row dot for the next step.
+            let mut acc = [0.0; LANES];
+            for (((((((wr, wi), lr), li), gr), gi), cr), ci) in wr
+                .chunks_exact_mut(LANES)
+                .zip(wi.chunks_exact_mut(LANES))
+                .zip(self.lr.chunks_exact(LANES))
+                .zip(self.li.chunks_exact(LANES))
+                .zip(self.gr.chunks_exact(LANES))
+                .zip(self.gi.chunks_exact(LANES))
+                .zip(self.cr.chunks_exact(LANES))
+                .zip(self.ci.chunks_exact(LANES))
+            {
+                for l in 0..LANES {
+                    let nr = lr[l] * wr[l] - li[l] * wi[l] + gr[l] * g;
+                    let ni = lr[l] * wi[l] + li[l] * wr[l] + gi[l] * g;
+                    wr[l] = nr;
+                    wi[l] = ni;
+                    acc[l] += cr[l] * nr - ci[l] * ni;
+                }
+            }
+            dot_c = acc.iter().sum();
+        }
+        let rpm = crate::modal::rad_s_to_rpm(self.omega);
+        Ok(Response {
+            t0: params.settle_s,
+            fs_hz: params.fs_hz,
+            names: probes.iter().map(|(n, _)| n.clone()).collect(),
+            channels: rec.finish(),
+            rpm,
+            max_loose_y: self.link.map(|_| max_y),
+            contact: self.link.map(|l| max_y > l.law.delta1),
+            stats,
+            solver: Solver::Modal,
+        })
+    }
+}
