@@ -13,9 +13,11 @@
 //!
 //! Units are SI inside (m, s, N, rad/s); the CLI speaks rev/min and µm.
 
+pub mod dynamics;
 pub mod fe;
+pub mod io;
 pub mod linalg;
 pub mod modal;
 pub mod model;
-pub mod dynamics;
 pub mod plot;
+pub mod report;

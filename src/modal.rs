@@ -244,10 +244,9 @@ pub fn critical_speeds(
     let mut out = Vec::new();
     for w in 0..grid.len() - 1 {
         let (ra, rb) = (grid[w], grid[w + 1]);
-        let kmax = cb[w].len().min(cb[w + 1].len());
-        for k in 0..kmax {
-            let fa = cb[w][k] - rpm_to_rad_s(ra);
-            let fb = cb[w + 1][k] - rpm_to_rad_s(rb);
+        for (k, (&wa, &wb)) in cb[w].iter().zip(&cb[w + 1]).enumerate() {
+            let fa = wa - rpm_to_rad_s(ra);
+            let fb = wb - rpm_to_rad_s(rb);
             if fa > 0.0 && fb <= 0.0 {
                 // Illinois-modified regula falsi on g(Ω) = ω_k(Ω) − Ω, bracketed.
                 let (mut lo, mut hi, mut glo, mut ghi) = (ra, rb, fa, fb);

@@ -218,3 +218,236 @@ impl Figure for CampbellFigure<'_> {
 pub fn campbell(report: &ModalReport, path: &Path) -> Result<(), PlotError> {
     render(&CampbellFigure(report), path, (900, 600))
 }
+
+/// Data of the paper's figure layout (Ma et al. 2011, Figs 5–10): waveform, amplitude
+/// spectrum, orbit, top to bottom.
+#[derive(Debug, Clone)]
+pub struct ResponseFigure {
+    /// Title (case description).
+    pub title: String,
+    /// Time (s).
+    pub t: Vec<f64>,
+    /// Vertical displacement (µm).
+    pub y_um: Vec<f64>,
+    /// Horizontal displacement (µm), if measured.
+    pub z_um: Option<Vec<f64>>,
+    /// Spectrum: frequency (Hz) and amplitude (µm, 0-peak).
+    pub spectrum: Vec<(f64, f64)>,
+    /// Rotor speed (rev/min), for the order axis labels; 0 = unknown.
+    pub rpm: f64,
+    /// Orders to mark on the spectrum (e.g. 1/3, 2/3, 1, 4/3).
+    pub marks: Vec<f64>,
+}
+
+impl Figure for ResponseFigure {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        root.fill(&WHITE).map_err(msg)?;
+        let root = root.titled(&self.title, ("sans-serif", 20)).map_err(msg)?;
+        let panels = root.split_evenly((3, 1));
+        // Waveform.
+        let (t0, t1) = (
+            self.t.first().copied().unwrap_or(0.0),
+            self.t.last().copied().unwrap_or(1.0).max(1e-9),
+        );
+        let (ymin, ymax) = bounds(&self.y_um);
+        let mut ch = ChartBuilder::on(&panels[0])
+            .margin(8)
+            .x_label_area_size(32)
+            .y_label_area_size(56)
+            .build_cartesian_2d(t0..t1, ymin..ymax)
+            .map_err(msg)?;
+        ch.configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("y (µm)")
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(msg)?;
+        ch.draw_series(LineSeries::new(
+            self.t.iter().copied().zip(self.y_um.iter().copied()),
+            BLUE.stroke_width(1),
+        ))
+        .map_err(msg)?;
+        // Spectrum.
+        let fx = if self.rpm > 0.0 { self.rpm / 60.0 } else { 1.0 };
+        let f_hi = self
+            .spectrum
+            .last()
+            .map(|p| p.0)
+            .unwrap_or(1.0)
+            .min(if self.rpm > 0.0 {
+                5.0 * fx
+            } else {
+                f64::INFINITY
+            })
+            .max(1e-9);
+        let a_hi = self
+            .spectrum
+            .iter()
+            .filter(|p| p.0 <= f_hi)
+            .map(|p| p.1)
+            .fold(1e-12, f64::max)
+            * 1.1;
+        let mut ch = ChartBuilder::on(&panels[1])
+            .margin(8)
+            .x_label_area_size(32)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..f_hi, 0.0..a_hi)
+            .map_err(msg)?;
+        let rpm = self.rpm;
+        ch.configure_mesh()
+            .x_desc(if rpm > 0.0 {
+                "frequency (Hz) [order = f / (rpm/60)]"
+            } else {
+                "frequency (Hz)"
+            })
+            .y_desc("amplitude (µm)")
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(msg)?;
+        for &o in &self.marks {
+            let f = o * fx;
+            if f <= f_hi && rpm > 0.0 {
+                ch.draw_series(LineSeries::new(
+                    [(f, 0.0), (f, a_hi)],
+                    RGBColor(200, 200, 200).stroke_width(1),
+                ))
+                .map_err(msg)?;
+            }
+        }
+        ch.draw_series(
+            self.spectrum
+                .iter()
+                .filter(|p| p.0 <= f_hi)
+                .map(|&(f, a)| PathElement::new([(f, 0.0), (f, a)], BLUE.stroke_width(1))),
+        )
+        .map_err(msg)?;
+        // Orbit (or y against itself delayed when z is absent).
+        match &self.z_um {
+            Some(z) => {
+                let (zmin, zmax) = bounds(z);
+                let mut ch = ChartBuilder::on(&panels[2])
+                    .margin(8)
+                    .x_label_area_size(32)
+                    .y_label_area_size(56)
+                    .build_cartesian_2d(zmin..zmax, ymin..ymax)
+                    .map_err(msg)?;
+                ch.configure_mesh()
+                    .x_desc("z (µm)")
+                    .y_desc("y (µm)")
+                    .label_style(("sans-serif", 12))
+                    .draw()
+                    .map_err(msg)?;
+                ch.draw_series(LineSeries::new(
+                    z.iter().copied().zip(self.y_um.iter().copied()),
+                    RED.stroke_width(1),
+                ))
+                .map_err(msg)?;
+            }
+            None => {
+                panels[2]
+                    .draw(&Text::new(
+                        "no horizontal channel: orbit unavailable",
+                        (20, 20),
+                        ("sans-serif", 14),
+                    ))
+                    .map_err(msg)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+fn bounds(v: &[f64]) -> (f64, f64) {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9);
+    (lo - pad, hi + pad)
+}
+
+/// Draw the paper-layout figure to a file (SVG or PNG).
+pub fn response_figure(fig: &ResponseFigure, path: &Path) -> Result<(), PlotError> {
+    render(fig, path, (900, 1000))
+}
+
+/// Bode plot of an unbalance response: p-p amplitude (µm) and phase (deg) against speed.
+pub struct BodeFigure<'a>(pub &'a crate::dynamics::UnbalanceResponse);
+
+impl Figure for BodeFigure<'_> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        let r = self.0;
+        root.fill(&WHITE).map_err(msg)?;
+        let root = root
+            .titled("Unbalance response (tight pedestal)", ("sans-serif", 20))
+            .map_err(msg)?;
+        let panels = root.split_evenly((2, 1));
+        let (x0, x1) = (
+            r.rpm.first().copied().unwrap_or(0.0),
+            r.rpm.last().copied().unwrap_or(1.0).max(1.0),
+        );
+        let a_hi = r
+            .probes
+            .iter()
+            .flat_map(|p| p.pp_m.iter())
+            .fold(1e-12f64, |a, v| a.max(*v))
+            * 1e6
+            * 1.1;
+        let colors = [BLUE, RED, GREEN, BLACK, MAGENTA, CYAN];
+        let mut ch = ChartBuilder::on(&panels[0])
+            .margin(8)
+            .x_label_area_size(32)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x0..x1, 0.0..a_hi)
+            .map_err(msg)?;
+        ch.configure_mesh()
+            .x_desc("speed (rev/min)")
+            .y_desc("p-p (µm)")
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(msg)?;
+        for (i, p) in r.probes.iter().enumerate() {
+            let c = colors[i % colors.len()];
+            ch.draw_series(LineSeries::new(
+                r.rpm.iter().copied().zip(p.pp_m.iter().map(|v| v * 1e6)),
+                c.stroke_width(2),
+            ))
+            .map_err(msg)?
+            .label(p.name.clone())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c));
+        }
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 12))
+            .draw()
+            .map_err(msg)?;
+        let mut ch = ChartBuilder::on(&panels[1])
+            .margin(8)
+            .x_label_area_size(32)
+            .y_label_area_size(56)
+            .build_cartesian_2d(x0..x1, -180.0..180.0)
+            .map_err(msg)?;
+        ch.configure_mesh()
+            .x_desc("speed (rev/min)")
+            .y_desc("phase (deg)")
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(msg)?;
+        for (i, p) in r.probes.iter().enumerate() {
+            let c = colors[i % colors.len()];
+            ch.draw_series(LineSeries::new(
+                r.rpm.iter().copied().zip(p.phase_deg.iter().copied()),
+                c.stroke_width(1),
+            ))
+            .map_err(msg)?;
+        }
+        Ok(())
+    }
+}
+
+/// Draw a Bode plot to a file.
+pub fn bode(r: &crate::dynamics::UnbalanceResponse, path: &Path) -> Result<(), PlotError> {
+    render(&BodeFigure(r), path, (900, 700))
+}

@@ -1,5 +1,10 @@
 //! The single integration-test binary; each module names its kind of reference.
 
+// Matrix checks read best as explicit (row, column) loops.
+#![allow(clippy::needless_range_loop)]
+
+mod cli;
 mod common;
+mod dynamics;
 mod fe;
 mod model;

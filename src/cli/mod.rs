@@ -1,6 +1,7 @@
 //! Argument structs (one per subcommand) and the dispatch to library calls.
 
 mod modal;
+mod simulate;
 
 use clap::{Args, Parser, Subcommand};
 use rotordx::model::{self, Model, RotorSpec};
@@ -19,6 +20,62 @@ pub struct Cli {
 enum Command {
     /// Natural frequencies, Campbell diagram and 1X critical speeds.
     Modal(modal::ModalArgs),
+    /// Nonlinear time response with the loose pedestal (Newmark-β).
+    Simulate(simulate::SimulateArgs),
+    /// Linear unbalance response over speed (frequency domain), with a Bode plot.
+    Response(simulate::ResponseArgs),
+}
+
+/// Loose-pedestal overrides (engineering units on the command line).
+#[derive(Debug, Clone, Args)]
+pub struct LooseArgs {
+    /// k_b1/k_b of the loose pedestal.
+    #[arg(long)]
+    pub kb1_ratio: Option<f64>,
+    /// Foundation stiffness k_b of the loose pedestal (N/m).
+    #[arg(long)]
+    pub kb: Option<f64>,
+    /// Looseness clearance δ1 (µm).
+    #[arg(long)]
+    pub delta1_um: Option<f64>,
+    /// Damping of the loose link c_bl (N·s/m).
+    #[arg(long)]
+    pub cbl: Option<f64>,
+    /// Force law: continuous or secant.
+    #[arg(long)]
+    pub law: Option<String>,
+}
+
+impl LooseArgs {
+    /// The typed overrides (SI).
+    pub fn overrides(&self) -> Result<rotordx::dynamics::LooseOverrides, CliError> {
+        let law = match &self.law {
+            None => None,
+            Some(s) => Some(
+                s.parse::<rotordx::model::LooseLaw>()
+                    .map_err(|e| CliError::input(anyhow::anyhow!("--law {e}")))?,
+            ),
+        };
+        Ok(rotordx::dynamics::LooseOverrides {
+            kb: self.kb,
+            kb1_ratio: self.kb1_ratio,
+            kb1: None,
+            delta1: self.delta1_um.map(|d| d * 1e-6),
+            cbl: self.cbl,
+            law,
+        })
+    }
+}
+
+/// Print to stdout, ignoring a closed pipe (`rotordx … | head` must not panic).
+pub fn print(s: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(s.as_bytes());
+    if !s.ends_with('\n') {
+        let _ = out.write_all(b"\n");
+    }
+    let _ = out.flush();
 }
 
 /// Where the rotor model comes from (shared by every subcommand that simulates).
@@ -123,5 +180,7 @@ pub fn parse_range(s: &str, default_step: f64) -> Result<(f64, f64, f64), String
 pub fn run(cli: Cli) -> Result<(), CliError> {
     match cli.command {
         Command::Modal(a) => modal::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::Response(a) => simulate::run_response(a),
     }
 }

@@ -45,12 +45,11 @@ pub fn run(a: ModalArgs) -> Result<(), CliError> {
         rotordx::plot::campbell(&report, path).map_err(CliError::input)?;
     }
     if a.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| CliError::Internal(e.into()))?
+        super::print(
+            &serde_json::to_string_pretty(&report).map_err(|e| CliError::Internal(e.into()))?,
         );
     } else {
-        print!("{}", report.to_table());
+        super::print(&report.to_table());
     }
     Ok(())
 }

@@ -39,7 +39,11 @@ pub fn harmonic_response(sys: &System, omega: f64) -> Result<DVector<Complex64>,
 }
 
 /// Real state `(q, q̇)` of the harmonic steady state at time t.
-pub fn harmonic_state(sys: &System, omega: f64, t: f64) -> Result<(DVector<f64>, DVector<f64>), DynamicsError> {
+pub fn harmonic_state(
+    sys: &System,
+    omega: f64,
+    t: f64,
+) -> Result<(DVector<f64>, DVector<f64>), DynamicsError> {
     let x = harmonic_response(sys, omega)?;
     let e = Complex64::from_polar(1.0, omega * t);
     let q = x.map(|z| (z * e).re);
@@ -76,8 +80,10 @@ pub fn unbalance_response(model: &Model, rpm: &[f64]) -> Result<UnbalanceRespons
         .iter()
         .map(|p| (p.name.clone(), model.probe_dof(p)))
         .collect();
-    let sols: Result<Vec<DVector<Complex64>>, _> =
-        rpm.par_iter().map(|&r| harmonic_response(&sys, rpm_to_rad_s(r))).collect();
+    let sols: Result<Vec<DVector<Complex64>>, _> = rpm
+        .par_iter()
+        .map(|&r| harmonic_response(&sys, rpm_to_rad_s(r)))
+        .collect();
     let sols = sols?;
     Ok(UnbalanceResponse {
         rpm: rpm.to_vec(),

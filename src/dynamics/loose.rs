@@ -109,7 +109,13 @@ pub struct ScalarSolution {
 /// In regime r, `y = (a − b·f0_r) / (1 + b·(k_r − k_ref))`. The iteration stops at the first
 /// self-consistent regime; if it cycles, the solution sits on the boundary between the two
 /// regimes visited last (y = boundary, g from the linear relation).
-pub fn solve_scalar(law: &LoosePedestal, k_ref: f64, a: f64, b: f64, start: Regime) -> ScalarSolution {
+pub fn solve_scalar(
+    law: &LoosePedestal,
+    k_ref: f64,
+    a: f64,
+    b: f64,
+    start: Regime,
+) -> ScalarSolution {
     let mut r = start;
     let mut visited = [false; 3];
     let mut iterations = 0;

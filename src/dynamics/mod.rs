@@ -21,7 +21,7 @@ mod recorder;
 
 pub use harmonic::*;
 pub use loose::*;
-pub use modal_map::ModalMap;
+pub use modal_map::{LinearNewmark, ModalMap};
 pub use newmark::*;
 pub use recorder::*;
 
@@ -81,10 +81,17 @@ pub enum SpeedProfile {
 }
 
 /// How the state starts.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub enum InitialState {
     /// q = 0, q̇ = 0.
     Rest,
+    /// Given displacements and velocities (SI, one entry per DOF).
+    Given {
+        /// q(0).
+        q: Vec<f64>,
+        /// q̇(0).
+        v: Vec<f64>,
+    },
     /// The discrete steady state of the linear system with the loose link at k_b (tight):
     /// shortens the transient when the link stays mostly tight; constant speed only.
     LinearSteadyState,
@@ -148,7 +155,10 @@ impl SimParams {
             if r.is_finite() && r > 0.0 && r <= 200_000.0 {
                 Ok(())
             } else {
-                Err(invalid(name, format!("must be in (0, 200000] rev/min, got {r}")))
+                Err(invalid(
+                    name,
+                    format!("must be in (0, 200000] rev/min, got {r}"),
+                ))
             }
         };
         match self.speed {
@@ -159,13 +169,22 @@ impl SimParams {
             }
         }
         if !(16..=1_000_000).contains(&self.steps_per_rev) {
-            return Err(invalid("steps_per_rev", format!("must be in 16..=1000000, got {}", self.steps_per_rev)));
+            return Err(invalid(
+                "steps_per_rev",
+                format!("must be in 16..=1000000, got {}", self.steps_per_rev),
+            ));
         }
         if !(self.settle_s.is_finite() && self.settle_s >= 0.0) {
-            return Err(invalid("settle", format!("must be ≥ 0 s, got {}", self.settle_s)));
+            return Err(invalid(
+                "settle",
+                format!("must be ≥ 0 s, got {}", self.settle_s),
+            ));
         }
         if !(self.duration_s.is_finite() && self.duration_s > 0.0) {
-            return Err(invalid("duration", format!("must be > 0 s, got {}", self.duration_s)));
+            return Err(invalid(
+                "duration",
+                format!("must be > 0 s, got {}", self.duration_s),
+            ));
         }
         if !(self.fs_hz.is_finite() && self.fs_hz > 0.0) {
             return Err(invalid("fs", format!("must be > 0 Hz, got {}", self.fs_hz)));
@@ -183,17 +202,29 @@ impl SimParams {
         }
         let steps = ((self.settle_s + self.duration_s) / dt).ceil();
         if steps > 2.0e8 {
-            return Err(invalid("duration", format!("needs {steps:.0} steps (limit 2e8)")));
+            return Err(invalid(
+                "duration",
+                format!("needs {steps:.0} steps (limit 2e8)"),
+            ));
         }
         if (self.duration_s * self.fs_hz) > 1.0e8 {
-            return Err(invalid("duration", "gives more than 1e8 output samples".into()));
+            return Err(invalid(
+                "duration",
+                "gives more than 1e8 output samples".into(),
+            ));
         }
         if matches!(self.speed, SpeedProfile::Ramp { .. }) {
             if self.solver == Solver::Modal {
-                return Err(invalid("solver", "modal solver needs a constant speed".into()));
+                return Err(invalid(
+                    "solver",
+                    "modal solver needs a constant speed".into(),
+                ));
             }
-            if self.initial == InitialState::LinearSteadyState {
-                return Err(invalid("initial", "linear steady state needs a constant speed".into()));
+            if matches!(self.initial, InitialState::LinearSteadyState) {
+                return Err(invalid(
+                    "initial",
+                    "linear steady state needs a constant speed".into(),
+                ));
             }
         }
         Ok(self)
@@ -276,7 +307,10 @@ pub fn simulate(model: &Model, params: &SimParams) -> Result<Response, DynamicsE
 }
 
 /// Probe channels to record: `(name, global DOF)`.
-pub fn resolve_probes(model: &Model, names: &[String]) -> Result<Vec<(String, usize)>, DynamicsError> {
+pub fn resolve_probes(
+    model: &Model,
+    names: &[String],
+) -> Result<Vec<(String, usize)>, DynamicsError> {
     let all: Vec<(String, usize)> = model
         .probes
         .iter()
@@ -291,7 +325,10 @@ pub fn resolve_probes(model: &Model, names: &[String]) -> Result<Vec<(String, us
             all.iter().find(|(a, _)| a == n).cloned().ok_or_else(|| {
                 DynamicsError::UnknownProbe(
                     n.clone(),
-                    all.iter().map(|(a, _)| a.as_str()).collect::<Vec<_>>().join(", "),
+                    all.iter()
+                        .map(|(a, _)| a.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
                 )
             })
         })
@@ -299,7 +336,11 @@ pub fn resolve_probes(model: &Model, names: &[String]) -> Result<Vec<(String, us
 }
 
 /// Simulate an assembled system (K must hold k_b at the loose DOF).
-pub fn simulate_system(sys: &System, probes: &[(String, usize)], params: &SimParams) -> Result<Response, DynamicsError> {
+pub fn simulate_system(
+    sys: &System,
+    probes: &[(String, usize)],
+    params: &SimParams,
+) -> Result<Response, DynamicsError> {
     let constant = matches!(params.speed, SpeedProfile::Constant(_));
     let use_modal = match params.solver {
         Solver::Reference => false,
@@ -314,4 +355,133 @@ pub fn simulate_system(sys: &System, probes: &[(String, usize)], params: &SimPar
         }
     }
     run_reference(sys, probes, params)
+}
+
+impl Response {
+    /// The recorded time of sample j (s).
+    pub fn time(&self, j: usize) -> f64 {
+        self.t0 + j as f64 / self.fs_hz
+    }
+
+    /// Number of samples per channel.
+    pub fn len(&self) -> usize {
+        self.channels.first().map(Vec::len).unwrap_or(0)
+    }
+
+    /// True when nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// CSV text: header `t_s,<probe>_um,...`, displacements in µm (the format `diagnose` reads).
+    pub fn to_csv(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::with_capacity(self.len() * (12 + 14 * self.channels.len()));
+        s.push_str("t_s");
+        for n in &self.names {
+            let _ = write!(s, ",{n}_um");
+        }
+        s.push('\n');
+        for j in 0..self.len() {
+            let _ = write!(s, "{:.9}", self.time(j));
+            for c in &self.channels {
+                let _ = write!(s, ",{:.6}", c[j] * 1e6);
+            }
+            s.push('\n');
+        }
+        s
+    }
+
+    /// Write the CSV atomically.
+    pub fn write_csv(&self, path: &std::path::Path) -> Result<(), crate::io::WriteError> {
+        crate::io::write_atomic(path, self.to_csv().as_bytes())
+    }
+
+    /// Peak-to-peak of a channel (m).
+    pub fn peak_to_peak(&self, channel: usize) -> f64 {
+        let c = &self.channels[channel];
+        let max = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let min = c.iter().copied().fold(f64::INFINITY, f64::min);
+        max - min
+    }
+
+    /// Index of a channel by name.
+    pub fn channel(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+}
+
+/// Overrides of the loose pedestal's parameters (CLI and dataset sweeps), applied to a spec
+/// before validation so the usual key-path errors apply.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct LooseOverrides {
+    /// k_b (N/m) of the loose pedestal's vertical link.
+    pub kb: Option<f64>,
+    /// k_b1 / k_b.
+    pub kb1_ratio: Option<f64>,
+    /// k_b1 (N/m), absolute.
+    pub kb1: Option<f64>,
+    /// δ1 (m).
+    pub delta1: Option<f64>,
+    /// c_bl (N·s/m).
+    pub cbl: Option<f64>,
+    /// Force law.
+    pub law: Option<crate::model::LooseLaw>,
+}
+
+impl LooseOverrides {
+    /// True when nothing is overridden.
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// Apply to the first pedestal with a looseness table.
+    pub fn apply(&self, spec: &mut crate::model::RotorSpec) -> Result<(), DynamicsError> {
+        if self.is_empty() {
+            return Ok(());
+        }
+        let Some(p) = spec.pedestals.iter_mut().find(|p| p.looseness.is_some()) else {
+            return Err(invalid(
+                "looseness",
+                "overrides given but the model has no pedestal with a [pedestals.looseness] table"
+                    .into(),
+            ));
+        };
+        if let Some(kb) = self.kb {
+            p.ky_n_m = kb;
+        }
+        let kb = p.ky_n_m;
+        let l = p
+            .looseness
+            .as_mut()
+            .ok_or_else(|| invalid("looseness", "missing".into()))?;
+        if self.kb1.is_some() && self.kb1_ratio.is_some() {
+            return Err(invalid(
+                "kb1",
+                "give either k_b1 or k_b1/k_b, not both".into(),
+            ));
+        }
+        if let Some(r) = self.kb1_ratio {
+            if !(r.is_finite() && r > 0.0 && r <= 1.0) {
+                return Err(invalid("kb1-ratio", format!("must be in (0, 1], got {r}")));
+            }
+            l.kb1_n_m = r * kb;
+        }
+        if let Some(k) = self.kb1 {
+            l.kb1_n_m = k;
+        }
+        if let Some(d) = self.delta1 {
+            l.delta1_m = d;
+        }
+        if let Some(c) = self.cbl {
+            l.cbl_ns_m = c;
+        }
+        if let Some(law) = self.law {
+            l.law = Some(match law {
+                crate::model::LooseLaw::Continuous => "continuous".into(),
+                crate::model::LooseLaw::Secant => "secant".into(),
+            });
+        }
+        Ok(())
+    }
 }

@@ -19,7 +19,9 @@
 //! both paths integrate the same discrete system and agree to round-off.
 
 use super::newmark::{check_finite, initial_state, link_info, Coef, LinkInfo};
-use super::{solve_scalar, DynamicsError, Recorder, Regime, Response, SimParams, Solver, SpeedProfile, Stats};
+use super::{
+    solve_scalar, DynamicsError, Recorder, Regime, Response, SimParams, Solver, SpeedProfile, Stats,
+};
 use crate::dynamics::harmonic::unbalance_phasor;
 use crate::fe::System;
 use crate::linalg::eig;
@@ -83,7 +85,9 @@ pub struct ModalMap {
     x0: DVector<f64>,
 }
 
-struct Stepper<'a> {
+/// The linear Newmark step of a system at a fixed speed (the loose link at k_ref, no regime
+/// terms): the building block of the modal map, public for verification.
+pub struct LinearNewmark<'a> {
     sys: &'a System,
     d: DMatrix<f64>,
     c: Coef,
@@ -91,9 +95,40 @@ struct Stepper<'a> {
     mchol: Cholesky<f64, Dyn>,
 }
 
-impl Stepper<'_> {
-    /// One linear Newmark step (k_ref in K, no regime terms): x_{n+1} from x_n, f_n, f_{n+1}.
-    fn step(&self, q: &DVector<f64>, v: &DVector<f64>, f0: &DVector<f64>, f1: &DVector<f64>) -> (DVector<f64>, DVector<f64>) {
+impl<'a> LinearNewmark<'a> {
+    /// Factorise the effective matrix for speed Ω (rad/s) and step dt.
+    pub fn new(
+        sys: &'a System,
+        omega: f64,
+        params: super::NewmarkParams,
+        dt: f64,
+    ) -> Result<Self, DynamicsError> {
+        let c = Coef::new(params, dt);
+        let d = &sys.c + &sys.g * omega;
+        let s = &sys.m * c.a[0] + &d * c.a[1] + &sys.k;
+        let lu = s.lu();
+        let mchol = sys
+            .m
+            .clone()
+            .cholesky()
+            .ok_or_else(|| DynamicsError::Singular("mass matrix".into()))?;
+        Ok(Self {
+            sys,
+            d,
+            c,
+            lu,
+            mchol,
+        })
+    }
+
+    /// One step: `(q_{n+1}, q̇_{n+1})` from `(q_n, q̇_n)` and the loads f_n, f_{n+1}.
+    pub fn step(
+        &self,
+        q: &DVector<f64>,
+        v: &DVector<f64>,
+        f0: &DVector<f64>,
+        f1: &DVector<f64>,
+    ) -> (DVector<f64>, DVector<f64>) {
         let a = &self.c.a;
         let mut r = f0.clone();
         r.gemv(-1.0, &self.d, v, 1.0);
@@ -139,16 +174,7 @@ impl ModalMap {
         let n = sys.len();
         let dt = params.dt();
         let (omega, _, _) = params.kinematics(0.0);
-        let c = Coef::new(params.newmark, dt);
-        let d = &sys.c + &sys.g * omega;
-        let s = &sys.m * c.a[0] + &d * c.a[1] + &sys.k;
-        let lu = s.lu();
-        let mchol = sys
-            .m
-            .clone()
-            .cholesky()
-            .ok_or_else(|| DynamicsError::Singular("mass matrix".into()))?;
-        let st = Stepper { sys, d, c, lu, mchol };
+        let st = LinearNewmark::new(sys, omega, params.newmark, dt)?;
         let zero = DVector::zeros(n);
         // A column by column.
         let mut a = DMatrix::zeros(2 * n, 2 * n);
@@ -158,25 +184,40 @@ impl ModalMap {
             a.set_column(j, &st.step_state(&x, &zero, &zero));
         }
         let e = eig(&a).map_err(|e| DynamicsError::ModalMap(e.to_string()))?;
-        let vinv = e
-            .vectors
-            .clone()
-            .try_inverse()
-            .ok_or_else(|| DynamicsError::ModalMap("eigenvector matrix is singular (defective A)".into()))?;
-        // Conditioning guard: the map must reproduce A.
+        let vinv = e.vectors.clone().try_inverse().ok_or_else(|| {
+            DynamicsError::ModalMap("eigenvector matrix is singular (defective A)".into())
+        })?;
+        // Conditioning guard: the decomposition must reproduce A on probe vectors
+        // (O(n²) per vector instead of an O(n³) reconstruction).
         let resid = {
-            let lam = DMatrix::from_diagonal(&DVector::from_vec(e.values.clone()));
-            let ac = a.map(|v| Complex64::new(v, 0.0));
-            let r = &ac - &e.vectors * lam * &vinv;
-            r.iter().map(|z| z.norm()).fold(0.0, f64::max) / a.amax().max(1e-300)
+            let mut worst: f64 = 0.0;
+            for seed in 1..=2u64 {
+                let x = DVector::from_fn(2 * n, |i, _| {
+                    (((i as u64 + 1) * seed * 2_654_435_761) % 1000) as f64 / 500.0 - 1.0
+                });
+                let ax = &a * &x;
+                let zx = &vinv * x.map(|v| Complex64::new(v, 0.0));
+                let lz = DVector::from_fn(2 * n, |k, _| e.values[k] * zx[k]);
+                let vx = &e.vectors * lz;
+                let err = (0..2 * n)
+                    .map(|i| (vx[i] - ax[i]).norm())
+                    .fold(0.0, f64::max);
+                worst = worst.max(err / ax.amax().max(1e-300));
+            }
+            worst
         };
-        if !(resid < 1e-8) {
+        if resid.is_nan() || resid > 1e-8 {
             return Err(DynamicsError::ModalMap(format!(
                 "eigen-decomposition of the Newmark map is ill-conditioned (relative residual {resid:.1e})"
             )));
         }
         // Fold conjugate pairs.
-        let scale = e.values.iter().map(|z| z.norm()).fold(0.0, f64::max).max(1e-300);
+        let scale = e
+            .values
+            .iter()
+            .map(|z| z.norm())
+            .fold(0.0, f64::max)
+            .max(1e-300);
         let tol = 1e-9 * scale;
         let (mut kept, mut weights) = (Vec::new(), Vec::new());
         let (mut pos, mut neg) = (0, 0);
@@ -193,7 +234,9 @@ impl ModalMap {
             }
         }
         if pos != neg {
-            return Err(DynamicsError::ModalMap("eigenvalues do not pair into conjugates".into()));
+            return Err(DynamicsError::ModalMap(
+                "eigenvalues do not pair into conjugates".into(),
+            ));
         }
         let link = link_info(sys);
         let loose_dof = link.map(|l| l.dof);
@@ -202,23 +245,35 @@ impl ModalMap {
             eload[dof] = 1.0;
         }
         let z2 = DVector::zeros(2 * n);
-        let b0 = vinv.clone() * st.step_state(&z2, &eload, &zero).map(|v| Complex64::new(v, 0.0));
-        let b1 = vinv.clone() * st.step_state(&z2, &zero, &eload).map(|v| Complex64::new(v, 0.0));
+        let b0 = vinv.clone()
+            * st.step_state(&z2, &eload, &zero)
+                .map(|v| Complex64::new(v, 0.0));
+        let b1 = vinv.clone()
+            * st.step_state(&z2, &zero, &eload)
+                .map(|v| Complex64::new(v, 0.0));
         // Unbalance discrete steady state.
         let fh = unbalance_phasor(sys, omega);
         let (fr, fi) = (fh.map(|z| z.re), fh.map(|z| z.im));
         let cplx = |re: DVector<f64>, im: DVector<f64>| {
             DVector::from_fn(re.len(), |i, _| Complex64::new(re[i], im[i]))
         };
-        let b0f = cplx(st.step_state(&z2, &fr, &zero), st.step_state(&z2, &fi, &zero));
-        let b1f = cplx(st.step_state(&z2, &zero, &fr), st.step_state(&z2, &zero, &fi));
+        let b0f = cplx(
+            st.step_state(&z2, &fr, &zero),
+            st.step_state(&z2, &fi, &zero),
+        );
+        let b1f = cplx(
+            st.step_state(&z2, &zero, &fr),
+            st.step_state(&z2, &zero, &fi),
+        );
         let eith = Complex64::from_polar(1.0, omega * dt);
         let h = &vinv * (b0f + b1f * eith);
         let mut xm = DVector::from_element(2 * n, Complex64::new(0.0, 0.0));
         for k in 0..2 * n {
             let den = eith - e.values[k];
             if den.norm() < 1e-14 {
-                return Err(DynamicsError::ModalMap("an undamped mode is exactly at 1X resonance".into()));
+                return Err(DynamicsError::ModalMap(
+                    "an undamped mode is exactly at 1X resonance".into(),
+                ));
             }
             xm[k] = h[k] / den;
         }
@@ -226,8 +281,12 @@ impl ModalMap {
         // Static part.
         let fs = sys.f_static.clone();
         let static_full = if fs.iter().any(|v| *v != 0.0) {
-            let hs = &vinv * (st.step_state(&z2, &fs, &zero) + st.step_state(&z2, &zero, &fs)).map(|v| Complex64::new(v, 0.0));
-            let xs = DVector::from_fn(2 * n, |k, _| hs[k] / (Complex64::new(1.0, 0.0) - e.values[k]));
+            let hs = &vinv
+                * (st.step_state(&z2, &fs, &zero) + st.step_state(&z2, &zero, &fs))
+                    .map(|v| Complex64::new(v, 0.0));
+            let xs = DVector::from_fn(2 * n, |k, _| {
+                hs[k] / (Complex64::new(1.0, 0.0) - e.values[k])
+            });
             (&e.vectors * xs).map(|z| z.re)
         } else {
             DVector::zeros(2 * n)
@@ -240,7 +299,10 @@ impl ModalMap {
         let y0 = loose_dof.map(|d| x0[d]).unwrap_or(0.0);
 
         let pick = |v: &DVector<Complex64>| -> (Vec<f64>, Vec<f64>) {
-            (kept.iter().map(|&k| v[k].re).collect(), kept.iter().map(|&k| v[k].im).collect())
+            (
+                kept.iter().map(|&k| v[k].re).collect(),
+                kept.iter().map(|&k| v[k].im).collect(),
+            )
         };
         let lam = DVector::from_vec(e.values.clone());
         let (lr, li) = pick(&lam);
@@ -256,10 +318,14 @@ impl ModalMap {
                 (0..kept.len()).map(|j| v_rows[(dof, j)].im).collect(),
             )
         };
-        let (cr, ci) = loose_dof.map(crow).unwrap_or((vec![0.0; kept.len()], vec![0.0; kept.len()]));
+        let (cr, ci) = loose_dof
+            .map(crow)
+            .unwrap_or((vec![0.0; kept.len()], vec![0.0; kept.len()]));
         let beta1_full: Vec<Complex64> = kept.iter().map(|&k| b1[k]).collect();
         let b1_loose = match loose_dof {
-            Some(dof) => (0..kept.len()).map(|j| (v_rows[(dof, j)] * beta1_full[j]).re).sum(),
+            Some(dof) => (0..kept.len())
+                .map(|j| (v_rows[(dof, j)] * beta1_full[j]).re)
+                .sum(),
             None => 0.0,
         };
         let pad = |mut v: Vec<f64>| {
@@ -307,7 +373,11 @@ impl ModalMap {
     }
 
     /// Run the map and record the probes.
-    pub fn run(&self, probes: &[(String, usize)], params: &SimParams) -> Result<Response, DynamicsError> {
+    pub fn run(
+        &self,
+        probes: &[(String, usize)],
+        params: &SimParams,
+    ) -> Result<Response, DynamicsError> {
         let m = self.lr.len();
         let m_kept = self.kept.len();
         let np = probes.len();
@@ -324,7 +394,11 @@ impl ModalMap {
             .unzip();
         let o_b1: Vec<f64> = probes
             .iter()
-            .map(|(_, dof)| (0..m_kept).map(|j| (self.v_rows[(*dof, j)] * self.beta1_full[j]).re).sum())
+            .map(|(_, dof)| {
+                (0..m_kept)
+                    .map(|j| (self.v_rows[(*dof, j)] * self.beta1_full[j]).re)
+                    .sum()
+            })
             .collect();
         let o_ub: Vec<Complex64> = probes.iter().map(|(_, d)| self.ub_full[*d]).collect();
         let o_st: Vec<f64> = probes.iter().map(|(_, d)| self.static_full[*d]).collect();
@@ -338,7 +412,10 @@ impl ModalMap {
             ..Stats::default()
         };
         // g_0 from the initial state.
-        let mut regime = self.link.map(|l| l.law.regime(self.y0)).unwrap_or(Regime::Below);
+        let mut regime = self
+            .link
+            .map(|l| l.law.regime(self.y0))
+            .unwrap_or(Regime::Below);
         let mut g = match self.link {
             Some(l) => {
                 let (k, f0) = l.law.branch(regime);

@@ -15,8 +15,8 @@
 //! Newmark (1959), J. Eng. Mech. Div. ASCE 85; Bathe, *Finite Element Procedures* §9.2.4.
 
 use super::{
-    invalid, DynamicsError, InitialState, LoosePedestal, Recorder, Regime, Response, SimParams, Solver, SpeedProfile,
-    Stats,
+    invalid, DynamicsError, InitialState, LoosePedestal, Recorder, Regime, Response, SimParams,
+    Solver, SpeedProfile, Stats,
 };
 use crate::dynamics::harmonic::harmonic_state;
 use crate::fe::System;
@@ -35,19 +35,27 @@ pub struct NewmarkParams {
 impl NewmarkParams {
     /// Average acceleration (trapezoidal): β = 1/4, γ = 1/2; unconditionally stable,
     /// second order, no numerical damping.
-    pub const AVERAGE_ACCELERATION: Self = Self { beta: 0.25, gamma: 0.5 };
+    pub const AVERAGE_ACCELERATION: Self = Self {
+        beta: 0.25,
+        gamma: 0.5,
+    };
 
     /// Unconditional stability needs γ ≥ 1/2 and β ≥ (γ + 1/2)²/4.
     pub fn validate(&self) -> Result<(), DynamicsError> {
         let (b, g) = (self.beta, self.gamma);
         if !(g.is_finite() && (0.5..=1.0).contains(&g)) {
-            return Err(invalid("gamma", format!("must be in [0.5, 1] (γ < 1/2 is unstable), got {g}")));
+            return Err(invalid(
+                "gamma",
+                format!("must be in [0.5, 1] (γ < 1/2 is unstable), got {g}"),
+            ));
         }
         let bmin = (g + 0.5) * (g + 0.5) / 4.0;
         if !(b.is_finite() && b >= bmin - 1e-12 && b <= 1.0) {
             return Err(invalid(
                 "beta",
-                format!("must be in [(γ+1/2)²/4, 1] = [{bmin}, 1] for unconditional stability, got {b}"),
+                format!(
+                    "must be in [(γ+1/2)²/4, 1] = [{bmin}, 1] for unconditional stability, got {b}"
+                ),
             ));
         }
         Ok(())
@@ -114,10 +122,26 @@ pub(crate) fn static_state(sys: &System) -> Result<DVector<f64>, DynamicsError> 
 }
 
 /// Initial `(q, v)` for a run: rest, or the linear (tight) steady state plus static deflection.
-pub(crate) fn initial_state(sys: &System, params: &SimParams) -> Result<(DVector<f64>, DVector<f64>), DynamicsError> {
+pub(crate) fn initial_state(
+    sys: &System,
+    params: &SimParams,
+) -> Result<(DVector<f64>, DVector<f64>), DynamicsError> {
     let n = sys.len();
-    match params.initial {
+    match &params.initial {
         InitialState::Rest => Ok((DVector::zeros(n), DVector::zeros(n))),
+        InitialState::Given { q, v } => {
+            if q.len() != n || v.len() != n {
+                return Err(invalid(
+                    "initial",
+                    format!(
+                        "needs {n} displacements and {n} velocities, got {} and {}",
+                        q.len(),
+                        v.len()
+                    ),
+                ));
+            }
+            Ok((DVector::from_column_slice(q), DVector::from_column_slice(v)))
+        }
         InitialState::LinearSteadyState => {
             let (omega, _, _) = params.kinematics(0.0);
             let (q, v) = harmonic_state(sys, omega, 0.0)?;
@@ -126,7 +150,12 @@ pub(crate) fn initial_state(sys: &System, params: &SimParams) -> Result<(DVector
     }
 }
 
-fn effective(sys: &System, d: &DMatrix<f64>, c: &Coef, link: Option<(&LinkInfo, Regime)>) -> DMatrix<f64> {
+fn effective(
+    sys: &System,
+    d: &DMatrix<f64>,
+    c: &Coef,
+    link: Option<(&LinkInfo, Regime)>,
+) -> DMatrix<f64> {
     let mut s = &sys.m * c.a[0] + d * c.a[1] + &sys.k;
     if let Some((l, r)) = link {
         let (k, _) = l.law.branch(r);
@@ -135,7 +164,12 @@ fn effective(sys: &System, d: &DMatrix<f64>, c: &Coef, link: Option<(&LinkInfo, 
     s
 }
 
-pub(crate) fn check_finite(step: usize, time: f64, y: f64, q: &DVector<f64>) -> Result<(), DynamicsError> {
+pub(crate) fn check_finite(
+    step: usize,
+    time: f64,
+    y: f64,
+    q: &DVector<f64>,
+) -> Result<(), DynamicsError> {
     const LIMIT: f64 = 10.0; // metres: no rotor moves this far
     if !y.is_finite() || y.abs() > LIMIT || q.iter().any(|v| !v.is_finite() || v.abs() > LIMIT) {
         return Err(DynamicsError::Diverged {
@@ -147,8 +181,15 @@ pub(crate) fn check_finite(step: usize, time: f64, y: f64, q: &DVector<f64>) -> 
     Ok(())
 }
 
+/// A cached factorisation of S_r and S_r⁻¹e.
+type Factor = (LU<f64, nalgebra::Dyn, nalgebra::Dyn>, DVector<f64>);
+
 /// Run the reference integrator.
-pub fn run_reference(sys: &System, probes: &[(String, usize)], params: &SimParams) -> Result<Response, DynamicsError> {
+pub fn run_reference(
+    sys: &System,
+    probes: &[(String, usize)],
+    params: &SimParams,
+) -> Result<Response, DynamicsError> {
     let n = sys.len();
     let dt = params.dt();
     let c = Coef::new(params.newmark, dt);
@@ -162,7 +203,9 @@ pub fn run_reference(sys: &System, probes: &[(String, usize)], params: &SimParam
     let mut f = DVector::zeros(n);
     sys.unbalance_force(theta0, omega0, alpha0, &mut f);
     f += &f_s;
-    let mut regime = link.map(|l| l.law.regime(q[l.dof])).unwrap_or(Regime::Below);
+    let mut regime = link
+        .map(|l| l.law.regime(q[l.dof]))
+        .unwrap_or(Regime::Below);
     if let Some(l) = &link {
         let (k, f0) = l.law.branch(regime);
         f[l.dof] -= (k - l.k_ref) * q[l.dof] + f0;
@@ -184,7 +227,7 @@ pub fn run_reference(sys: &System, probes: &[(String, usize)], params: &SimParam
     let mut rec = Recorder::new(probes.len(), dt, params.settle_s, params.fs_hz, n_out);
     let n_steps = rec.steps_needed();
     let mut stats = Stats::default();
-    let mut cache: [Option<(LU<f64, nalgebra::Dyn, nalgebra::Dyn>, DVector<f64>)>; 3] = [None, None, None];
+    let mut cache: [Option<Factor>; 3] = [None, None, None];
     let mut rhs = DVector::zeros(n);
     let mut rhs_r = DVector::zeros(n);
     let mut tmp = DVector::zeros(n);
@@ -234,19 +277,25 @@ pub fn run_reference(sys: &System, probes: &[(String, usize)], params: &SimParam
                 if let Some(l) = &link {
                     z[l.dof] = 1.0;
                     if !lu.solve_mut(&mut z) {
-                        return Err(DynamicsError::Singular(format!("regime {r:?} at step {step}")));
+                        return Err(DynamicsError::Singular(format!(
+                            "regime {r:?} at step {step}"
+                        )));
                     }
                 }
                 stats.factorizations += 1;
                 cache[slot] = Some((lu, z));
             }
-            let Some((lu, z)) = &cache[slot] else { unreachable!() };
+            let Some((lu, z)) = &cache[slot] else {
+                unreachable!()
+            };
             rhs_r.copy_from(&rhs);
             if let Some(l) = &link {
                 rhs_r[l.dof] -= l.law.branch(r).1;
             }
             if !lu.solve_mut(&mut rhs_r) {
-                return Err(DynamicsError::Singular(format!("regime {r:?} at step {step}")));
+                return Err(DynamicsError::Singular(format!(
+                    "regime {r:?} at step {step}"
+                )));
             }
             q_new.copy_from(&rhs_r);
             let Some(l) = &link else { break };

@@ -66,7 +66,11 @@ impl Recorder {
         let base = n - 2;
         let t_base = base as f64 * self.dt;
         let t_hi = (n - 1) as f64 * self.dt;
-        let t_lo = if first { (n - 3) as f64 * self.dt } else { t_base };
+        let t_lo = if first {
+            (n - 3) as f64 * self.dt
+        } else {
+            t_base
+        };
         while self.next_j < self.n_out {
             let t = self.t_start + self.next_j as f64 / self.fs;
             if t >= t_hi {

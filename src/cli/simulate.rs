@@ -1,0 +1,178 @@
+//! `rotordx simulate` and `rotordx response`.
+
+use super::{parse_range, CliError, LooseArgs, ModelArgs};
+use clap::Args;
+use rotordx::dynamics::{self, InitialState, SimParams, Solver, SpeedProfile};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `rotordx simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    model: ModelArgs,
+    #[command(flatten)]
+    loose: LooseArgs,
+    /// Constant speed (rev/min).
+    #[arg(long, default_value_t = 4000.0, conflicts_with = "ramp")]
+    rpm: f64,
+    /// Linear speed ramp `FROM:TO` (rev/min) over settle + duration.
+    #[arg(long)]
+    ramp: Option<String>,
+    /// Integration steps per revolution.
+    #[arg(long, default_value_t = 512)]
+    steps_per_rev: usize,
+    /// Settle time discarded before recording (s).
+    #[arg(long, default_value_t = 2.0)]
+    settle: f64,
+    /// Recorded duration (s).
+    #[arg(long, default_value_t = 2.0)]
+    duration: f64,
+    /// Output sampling rate (Hz).
+    #[arg(long, default_value_t = 10240.0)]
+    fs: f64,
+    /// Start from the tight linear steady state instead of rest.
+    #[arg(long)]
+    from_steady_state: bool,
+    /// Solver: auto, reference or modal.
+    #[arg(long, default_value = "auto")]
+    solver: String,
+    /// Probes to record (comma-separated names); default all.
+    #[arg(long, value_delimiter = ',')]
+    probes: Vec<String>,
+    /// Output CSV (`t_s,<probe>_um,...`).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Figure in the paper's layout for node 6 (SVG or PNG).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// Machine-readable summary.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: SimulateArgs) -> Result<(), CliError> {
+    let mut spec = a.model.spec()?;
+    a.loose
+        .overrides()?
+        .apply(&mut spec)
+        .map_err(CliError::input)?;
+    let model = spec.validate()?;
+    let speed = match &a.ramp {
+        Some(r) => {
+            let (from, to, _) =
+                parse_range(r, 0.0).map_err(|e| CliError::input(anyhow::anyhow!("--ramp: {e}")))?;
+            SpeedProfile::Ramp { from, to }
+        }
+        None => SpeedProfile::Constant(a.rpm),
+    };
+    let solver = match a.solver.as_str() {
+        "auto" => Solver::Auto,
+        "reference" => Solver::Reference,
+        "modal" => Solver::Modal,
+        other => {
+            return Err(CliError::input(anyhow::anyhow!(
+                "--solver must be auto, reference or modal, got `{other}`"
+            )))
+        }
+    };
+    let params = SimParams {
+        speed,
+        steps_per_rev: a.steps_per_rev,
+        settle_s: a.settle,
+        duration_s: a.duration,
+        fs_hz: a.fs,
+        initial: if a.from_steady_state {
+            InitialState::LinearSteadyState
+        } else {
+            InitialState::Rest
+        },
+        solver,
+        probes: a.probes.clone(),
+        ..SimParams::default()
+    }
+    .validate()
+    .map_err(CliError::input)?;
+    let t = Instant::now();
+    let resp = dynamics::simulate(&model, &params).map_err(|e| match e {
+        dynamics::DynamicsError::Invalid { .. } | dynamics::DynamicsError::UnknownProbe(..) => {
+            CliError::input(e)
+        }
+        other => CliError::Internal(other.into()),
+    })?;
+    let wall = t.elapsed().as_secs_f64();
+    if let Some(out) = &a.out {
+        resp.write_csv(out).map_err(CliError::input)?;
+    }
+    let summary = rotordx::report::SimulationSummary::new(&resp, wall);
+    if let Some(path) = &a.plot {
+        let fig = rotordx::report::response_figure(
+            &resp,
+            "n6y",
+            "n6z",
+            &format!("{} at {:.0} rev/min", model.name, resp.rpm),
+        )
+        .map_err(|e| CliError::input(anyhow::anyhow!("--plot: {e}")))?;
+        rotordx::plot::response_figure(&fig, path).map_err(CliError::input)?;
+    }
+    if a.json {
+        super::print(
+            &serde_json::to_string_pretty(&summary).map_err(|e| CliError::Internal(e.into()))?,
+        );
+    } else {
+        super::print(&summary.to_text());
+    }
+    Ok(())
+}
+
+/// Arguments of `rotordx response`.
+#[derive(Debug, Args)]
+pub struct ResponseArgs {
+    #[command(flatten)]
+    model: ModelArgs,
+    /// Speeds `LO:HI:STEP` (rev/min).
+    #[arg(long, default_value = "500:8000:50")]
+    rpm: String,
+    /// Bode plot (SVG or PNG).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+    /// JSON output.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run_response(a: ResponseArgs) -> Result<(), CliError> {
+    let model = a.model.load()?;
+    let (lo, hi, step) =
+        parse_range(&a.rpm, 50.0).map_err(|e| CliError::input(anyhow::anyhow!("--rpm: {e}")))?;
+    let params = rotordx::modal::ModalParams {
+        rpm_lo: lo.max(1e-6),
+        rpm_hi: hi,
+        rpm_step: step,
+        ..Default::default()
+    }
+    .validate()?;
+    let r = dynamics::unbalance_response(&model, &params.grid())
+        .map_err(|e| CliError::Internal(e.into()))?;
+    if let Some(p) = &a.plot {
+        rotordx::plot::bode(&r, p).map_err(CliError::input)?;
+    }
+    if a.json {
+        super::print(&serde_json::to_string_pretty(&r).map_err(|e| CliError::Internal(e.into()))?);
+    } else {
+        let mut s = String::from("rpm");
+        for p in &r.probes {
+            s.push_str(&format!("  {:>12}", format!("{}_pp_um", p.name)));
+        }
+        s.push('\n');
+        for (i, rpm) in r.rpm.iter().enumerate() {
+            s.push_str(&format!("{rpm:>7.0}"));
+            for p in &r.probes {
+                s.push_str(&format!("  {:>12.4}", p.pp_m[i] * 1e6));
+            }
+            s.push('\n');
+        }
+        super::print(&s);
+    }
+    Ok(())
+}

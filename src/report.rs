@@ -1,0 +1,230 @@
+//! Human- and machine-readable summaries of simulations, and the figure data they plot.
+
+use crate::dynamics::{Response, Stats};
+use crate::plot::ResponseFigure;
+use serde::Serialize;
+
+/// Single-sided amplitude spectrum (0-peak) of `x` sampled at `fs`, over the last whole
+/// number of periods of `f_ref` (rectangular window: a line at k·f_ref/n, n | revolutions,
+/// falls exactly on a bin, so its amplitude reads true). Returns `(f_hz, amplitude)`.
+pub fn line_spectrum(x: &[f64], fs: f64, f_ref: f64) -> Vec<(f64, f64)> {
+    if x.len() < 8 || fs.is_nan() || fs <= 0.0 {
+        return Vec::new();
+    }
+    let mut n = x.len();
+    if f_ref > 0.0 {
+        // Largest number of revolutions that is a multiple of 60 (divisible by 2..6), else any.
+        let revs = (x.len() as f64 * f_ref / fs).floor() as usize;
+        let revs = if revs >= 60 {
+            revs / 60 * 60
+        } else {
+            revs.max(1)
+        };
+        n = ((revs as f64 * fs / f_ref).round() as usize).clamp(8, x.len());
+    }
+    let seg = &x[x.len() - n..];
+    let mean = seg.iter().sum::<f64>() / n as f64;
+    let mut planner = realfft::RealFftPlanner::<f64>::new();
+    let fft = planner.plan_fft_forward(n);
+    let mut input: Vec<f64> = seg.iter().map(|v| v - mean).collect();
+    let mut out = fft.make_output_vec();
+    if fft.process(&mut input, &mut out).is_err() {
+        return Vec::new();
+    }
+    out.iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let scale = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
+                1.0
+            } else {
+                2.0
+            };
+            (k as f64 * fs / n as f64, scale * c.norm() / n as f64)
+        })
+        .collect()
+}
+
+/// Name an order as a fraction, e.g. 0.3333 → `1X/3`, 1.5 → `3X/2`, 2 → `2X`.
+pub fn order_name(order: f64) -> String {
+    for den in 1..=12u32 {
+        let num = (order * den as f64).round();
+        if num >= 1.0 && (order * den as f64 - num).abs() < 0.02 {
+            let num = num as u32;
+            return if den == 1 {
+                format!("{num}X")
+            } else {
+                format!("{num}X/{den}")
+            };
+        }
+    }
+    format!("{order:.3}X")
+}
+
+/// A dominant spectral line.
+#[derive(Debug, Clone, Serialize)]
+pub struct Line {
+    /// Frequency (Hz).
+    pub freq_hz: f64,
+    /// Order (f / f_rot).
+    pub order: f64,
+    /// Name such as `1X/3`.
+    pub name: String,
+    /// Amplitude, 0-peak (µm).
+    pub amplitude_um: f64,
+}
+
+/// The strongest local maxima of a spectrum (up to `count`, above 2 % of the largest).
+pub fn dominant_lines(spec: &[(f64, f64)], f_rot: f64, count: usize) -> Vec<Line> {
+    let amax = spec.iter().skip(1).map(|p| p.1).fold(0.0, f64::max);
+    let mut peaks: Vec<(f64, f64)> = (1..spec.len().saturating_sub(1))
+        .filter(|&k| {
+            spec[k].1 >= spec[k - 1].1 && spec[k].1 >= spec[k + 1].1 && spec[k].1 > 0.02 * amax
+        })
+        .map(|k| spec[k])
+        .collect();
+    peaks.sort_by(|a, b| b.1.total_cmp(&a.1));
+    peaks
+        .into_iter()
+        .take(count)
+        .map(|(f, a)| {
+            let order = if f_rot > 0.0 { f / f_rot } else { f64::NAN };
+            Line {
+                freq_hz: f,
+                order,
+                name: order_name(order),
+                amplitude_um: a * 1e6,
+            }
+        })
+        .collect()
+}
+
+/// Per-probe summary.
+#[derive(Debug, Clone, Serialize)]
+pub struct ProbeSummary {
+    /// Probe name.
+    pub name: String,
+    /// Peak-to-peak (µm).
+    pub pp_um: f64,
+    /// Mean (µm).
+    pub mean_um: f64,
+    /// Strongest spectral lines.
+    pub lines: Vec<Line>,
+}
+
+/// What `rotordx simulate` prints.
+#[derive(Debug, Clone, Serialize)]
+pub struct SimulationSummary {
+    /// Speed (rev/min).
+    pub rpm: f64,
+    /// Per probe.
+    pub probes: Vec<ProbeSummary>,
+    /// Largest loose-pedestal displacement (µm).
+    pub max_loose_y_um: Option<f64>,
+    /// Whether the pedestal reached the bolt head (y_b > δ1).
+    pub contact: Option<bool>,
+    /// Solver counters.
+    pub stats: Stats,
+    /// Solver used.
+    pub solver: String,
+    /// Wall time (s).
+    pub wall_s: f64,
+    /// Integration steps per second of wall time.
+    pub steps_per_s: f64,
+}
+
+impl SimulationSummary {
+    /// Summarise a response.
+    pub fn new(r: &Response, wall_s: f64) -> Self {
+        let f_rot = r.rpm / 60.0;
+        Self {
+            rpm: r.rpm,
+            probes: r
+                .names
+                .iter()
+                .enumerate()
+                .map(|(i, n)| {
+                    let c = &r.channels[i];
+                    ProbeSummary {
+                        name: n.clone(),
+                        pp_um: r.peak_to_peak(i) * 1e6,
+                        mean_um: c.iter().sum::<f64>() / c.len().max(1) as f64 * 1e6,
+                        lines: dominant_lines(&line_spectrum(c, r.fs_hz, f_rot), f_rot, 5),
+                    }
+                })
+                .collect(),
+            max_loose_y_um: r.max_loose_y.map(|v| v * 1e6),
+            contact: r.contact,
+            stats: r.stats,
+            solver: format!("{:?}", r.solver).to_lowercase(),
+            wall_s,
+            steps_per_s: r.stats.steps as f64 / wall_s.max(1e-12),
+        }
+    }
+
+    /// Plain text (µm, rev/min).
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(s, "speed: {:.1} rev/min", self.rpm);
+        for p in &self.probes {
+            let lines: Vec<String> = p
+                .lines
+                .iter()
+                .map(|l| format!("{} {:.3} µm", l.name, l.amplitude_um))
+                .collect();
+            let _ = writeln!(
+                s,
+                "{:<12} p-p {:>9.3} µm  mean {:>8.3} µm  lines: {}",
+                p.name,
+                p.pp_um,
+                p.mean_um,
+                lines.join(", ")
+            );
+        }
+        if let (Some(y), Some(c)) = (self.max_loose_y_um, self.contact) {
+            let _ = writeln!(
+                s,
+                "loose pedestal: max y_b {y:.3} µm, {}",
+                if c {
+                    "reached the bolt head (y_b > δ1)"
+                } else {
+                    "within the clearance (y_b ≤ δ1)"
+                }
+            );
+        }
+        let st = &self.stats;
+        let _ = writeln!(
+            s,
+            "solver {}: {} steps, {} regime switches, {} iterations, {} factorisations; {:.3} s wall, {:.0} steps/s",
+            self.solver, st.steps, st.regime_switches, st.iterations, st.factorizations, self.wall_s, self.steps_per_s
+        );
+        s
+    }
+}
+
+/// Figure data for the paper layout from a response's y and (optional) z channels.
+pub fn response_figure(
+    r: &Response,
+    y: &str,
+    z: &str,
+    title: &str,
+) -> Result<ResponseFigure, String> {
+    let yi = r
+        .channel(y)
+        .or_else(|| (!r.names.is_empty()).then_some(0))
+        .ok_or_else(|| "no channel to plot".to_string())?;
+    let zi = r.channel(z);
+    let f_rot = r.rpm / 60.0;
+    Ok(ResponseFigure {
+        title: title.to_string(),
+        t: (0..r.len()).map(|j| r.time(j)).collect(),
+        y_um: r.channels[yi].iter().map(|v| v * 1e6).collect(),
+        z_um: zi.map(|i| r.channels[i].iter().map(|v| v * 1e6).collect()),
+        spectrum: line_spectrum(&r.channels[yi], r.fs_hz, f_rot)
+            .into_iter()
+            .map(|(f, a)| (f, a * 1e6))
+            .collect(),
+        rpm: r.rpm,
+        marks: vec![],
+    })
+}
