@@ -21,3 +21,5 @@ pub mod modal;
 pub mod model;
 pub mod plot;
 pub mod report;
+pub mod reproduce;
+pub mod signal;

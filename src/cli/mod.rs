@@ -1,6 +1,7 @@
 //! Argument structs (one per subcommand) and the dispatch to library calls.
 
 mod modal;
+mod reproduce;
 mod simulate;
 
 use clap::{Args, Parser, Subcommand};
@@ -24,6 +25,24 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Linear unbalance response over speed (frequency domain), with a Bode plot.
     Response(simulate::ResponseArgs),
+    /// Reproduce Ma et al. (2011): tables, figures, damping study.
+    Reproduce(reproduce::ReproduceArgs),
+    /// Parameter studies (`study damping`).
+    Study(reproduce::StudyArgs),
+    /// Bifurcation diagram: strobed node-6 y against a parameter.
+    Bifurcation(reproduce::BifurcationArgs),
+}
+
+/// A progress bar on stderr (hidden when stderr is not a terminal).
+pub fn progress_bar(len: u64, what: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{msg:>14} [{bar:40}] {pos}/{len} ({per_sec}, ETA {eta})",
+    ) {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb.set_message(what.to_string());
+    pb
 }
 
 /// Loose-pedestal overrides (engineering units on the command line).
@@ -182,5 +201,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Modal(a) => modal::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Response(a) => simulate::run_response(a),
+        Command::Reproduce(a) => reproduce::run(a),
+        Command::Study(a) => reproduce::run_study(a),
+        Command::Bifurcation(a) => reproduce::run_bifurcation(a),
     }
 }

@@ -367,6 +367,23 @@ impl ModalMap {
         self.x0[dof]
     }
 
+    /// Replace the loose link's law (k_b, k_b1, δ1, force law) without rebuilding the map.
+    ///
+    /// The linear part holds k_ref (the k_b the map was built with) and the link enters only
+    /// as the remainder g = −(F(y) − k_ref·y), so any law is exact with the same map: sweeps
+    /// over k_b1, δ1 or even k_b reuse one eigen-decomposition. Fails without a loose link.
+    pub fn set_law(&mut self, law: super::LoosePedestal) -> Result<(), DynamicsError> {
+        match &mut self.link {
+            Some(l) => {
+                l.law = law;
+                Ok(())
+            }
+            None => Err(DynamicsError::ModalMap(
+                "the system has no loose link".into(),
+            )),
+        }
+    }
+
     /// Number of modes carried per step (conjugate pairs folded).
     pub fn n_modes(&self) -> usize {
         self.kept.len()

@@ -1,0 +1,320 @@
+//! `rotordx reproduce`, `rotordx study damping`, `rotordx bifurcation`.
+
+use super::{parse_range, progress_bar, CliError};
+use clap::{Args, Subcommand};
+use rotordx::model::LooseLaw;
+use rotordx::reproduce::{self as rp, DampingScope, ReproduceParams, ReproduceReport};
+use std::path::PathBuf;
+
+/// Arguments of `rotordx reproduce`.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Output directory (REPORT.md, tables.json, figures).
+    #[arg(long, default_value = "reports/ma2011")]
+    out: PathBuf,
+    /// Loose-link damping c_bl (N·s/m); default: the study's choice, 2000.
+    #[arg(long)]
+    cbl: Option<f64>,
+    /// Force law: continuous or secant.
+    #[arg(long, default_value = "continuous")]
+    law: String,
+    /// Also run the damping study and the alternative readings (a few minutes on 2 cores).
+    #[arg(long)]
+    study: bool,
+    /// Revolutions discarded before the record.
+    #[arg(long, default_value_t = 1000)]
+    settle_revs: usize,
+}
+
+fn law(s: &str) -> Result<LooseLaw, CliError> {
+    s.parse()
+        .map_err(|e| CliError::input(anyhow::anyhow!("--law {e}")))
+}
+
+fn err(e: rp::ReproduceError) -> CliError {
+    match e {
+        rp::ReproduceError::Model(_) => CliError::input(e),
+        other => CliError::Internal(other.into()),
+    }
+}
+
+/// The c_bl values of the damping study (decades around the literal 2e5).
+pub const STUDY_VALUES: [f64; 10] = [2e5, 5e4, 2e4, 1e4, 5e3, 3e3, 2e3, 1.5e3, 1e3, 5e2];
+
+pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
+    if a.settle_revs < 50 {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--settle-revs must be ≥ 50, got {}",
+            a.settle_revs
+        )));
+    }
+    let params = ReproduceParams {
+        cbl: a.cbl.unwrap_or(rp::CHOSEN_CBL),
+        law: law(&a.law)?,
+        settle_revs: a.settle_revs,
+        ..ReproduceParams::default()
+    };
+    let pb = progress_bar(14, "cases");
+    let results = rp::reproduce(&params, &|d, _| pb.set_position(d as u64)).map_err(err)?;
+    pb.finish_and_clear();
+    let (cases, responses): (Vec<_>, Vec<_>) = results.into_iter().unzip();
+    let matched = cases.iter().filter(|c| c.matched).count();
+    let mut report = ReproduceReport {
+        params: params.clone(),
+        matched,
+        cases,
+        study: vec![],
+        readings: vec![],
+        fig4: rp::fig4(&[2000.0, 4000.0, 6000.0]).map_err(err)?,
+    };
+    if a.study {
+        let pb = progress_bar((STUDY_VALUES.len() * 14 * 3) as u64, "damping study");
+        report.study = rp::damping_study(
+            &STUDY_VALUES,
+            &[DampingScope::LooseLink],
+            &[LooseLaw::Continuous, LooseLaw::Secant],
+            &params,
+            &|d, _| pb.set_position(d as u64),
+        )
+        .map_err(err)?;
+        report.study.extend(
+            rp::damping_study(
+                &[2e5, 2e4, 5e3, 2e3, 1e3],
+                &[DampingScope::AllPedestalLinks],
+                &[LooseLaw::Continuous],
+                &params,
+                &|d, _| pb.set_position((STUDY_VALUES.len() * 28 + d) as u64),
+            )
+            .map_err(err)?,
+        );
+        pb.finish_and_clear();
+        for (name, reading) in [
+            (
+                "Table 4 with k_b1 = 2e5 (as printed in Table 4)",
+                rp::Reading {
+                    table4_kb1_2e5: true,
+                    ..Default::default()
+                },
+            ),
+            (
+                "Table 6 with k_b = 4e7 (as printed in Table 6)",
+                rp::Reading {
+                    table6_kb_4e7: true,
+                    ..Default::default()
+                },
+            ),
+        ] {
+            let p = ReproduceParams {
+                reading,
+                ..params.clone()
+            };
+            let res = rp::reproduce(&p, &|_, _| {}).map_err(err)?;
+            report.readings.push((
+                name.to_string(),
+                res.iter().filter(|(c, _)| c.matched).count(),
+            ));
+        }
+        report.readings.insert(
+            0,
+            (
+                "text values (k_b1 = 2.2e5, Table 6 k_b = 4e6)".into(),
+                matched,
+            ),
+        );
+    }
+    rp::write_outputs(&a.out, &report, &responses).map_err(err)?;
+    let mut s = format!(
+        "motion forms matched: {matched} of {}\n",
+        report.cases.len()
+    );
+    for c in &report.cases {
+        s.push_str(&format!(
+            "  Table {} {:<18} paper {:<12} rotordx {:<6} {}  p-p {:>6.1} µm (paper {:>5.1})\n",
+            c.table,
+            c.case,
+            c.paper_form,
+            c.form,
+            if c.matched { "✓" } else { "✗" },
+            c.pp_um,
+            c.paper_pp_um
+        ));
+    }
+    s.push_str(&format!("wrote {}\n", a.out.join("REPORT.md").display()));
+    super::print(&s);
+    Ok(())
+}
+
+/// `rotordx study …`.
+#[derive(Debug, Args)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    what: StudyKind,
+}
+
+#[derive(Debug, Subcommand)]
+enum StudyKind {
+    /// Scan c_bl and count the paper's motion forms matched.
+    Damping {
+        /// c_bl values (N·s/m), comma-separated.
+        #[arg(long, value_delimiter = ',')]
+        values: Vec<f64>,
+        /// Also damp all pedestal links with the same value.
+        #[arg(long)]
+        all_links: bool,
+        /// Force laws, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "continuous,secant")]
+        laws: Vec<String>,
+        /// JSON output.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+pub fn run_study(a: StudyArgs) -> Result<(), CliError> {
+    let StudyKind::Damping {
+        values,
+        all_links,
+        laws,
+        json,
+    } = a.what;
+    let values = if values.is_empty() {
+        STUDY_VALUES.to_vec()
+    } else {
+        values
+    };
+    if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--values must be ≥ 0 N·s/m, got {v}"
+        )));
+    }
+    let laws: Result<Vec<LooseLaw>, CliError> = laws.iter().map(|l| law(l)).collect();
+    let laws = laws?;
+    let scope = if all_links {
+        DampingScope::AllPedestalLinks
+    } else {
+        DampingScope::LooseLink
+    };
+    let pb = progress_bar((values.len() * laws.len() * 14) as u64, "damping study");
+    let rows = rp::damping_study(
+        &values,
+        &[scope],
+        &laws,
+        &ReproduceParams::default(),
+        &|d, _| pb.set_position(d as u64),
+    )
+    .map_err(err)?;
+    pb.finish_and_clear();
+    if json {
+        super::print(
+            &serde_json::to_string_pretty(&rows).map_err(|e| CliError::Internal(e.into()))?,
+        );
+    } else {
+        let mut s = String::from("c_bl (N·s/m)  law         matched  forms\n");
+        for r in rows {
+            s.push_str(&format!(
+                "{:>12.0}  {:<10}  {:>3}/14   {}\n",
+                r.cbl,
+                format!("{:?}", r.law),
+                r.matched,
+                r.forms.join(" ")
+            ));
+        }
+        super::print(&s);
+    }
+    Ok(())
+}
+
+/// Arguments of `rotordx bifurcation`.
+#[derive(Debug, Args)]
+pub struct BifurcationArgs {
+    /// Swept parameter: kb1-ratio, rpm, kb or delta1 (m).
+    #[arg(long)]
+    param: String,
+    /// Range `LO:HI`.
+    #[arg(long)]
+    range: String,
+    /// Logarithmic spacing.
+    #[arg(long)]
+    log: bool,
+    /// Number of parameter values.
+    #[arg(long, default_value_t = 200)]
+    points: usize,
+    /// Speed for non-speed sweeps (rev/min).
+    #[arg(long, default_value_t = 4000.0)]
+    rpm: f64,
+    /// Loose-link damping (N·s/m).
+    #[arg(long)]
+    cbl: Option<f64>,
+    /// Revolutions discarded per point.
+    #[arg(long, default_value_t = 1000)]
+    settle_revs: usize,
+    /// Revolutions strobed per point.
+    #[arg(long, default_value_t = 60)]
+    record_revs: usize,
+    /// Figure (SVG or PNG).
+    #[arg(long)]
+    out: PathBuf,
+    /// CSV of the points (`value,strobe_y_um,form`).
+    #[arg(long)]
+    csv: Option<PathBuf>,
+}
+
+pub fn run_bifurcation(a: BifurcationArgs) -> Result<(), CliError> {
+    let param: rp::BifParam = a
+        .param
+        .parse()
+        .map_err(|e| CliError::input(anyhow::anyhow!("--param {e}")))?;
+    let (lo, hi, _) =
+        parse_range(&a.range, 0.0).map_err(|e| CliError::input(anyhow::anyhow!("--range: {e}")))?;
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) || !(2..=5000).contains(&a.points)
+    {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--range must be LO:HI with 0 < LO < HI and --points in 2..=5000, got {}:{} and {}",
+            lo,
+            hi,
+            a.points
+        )));
+    }
+    let values: Vec<f64> = (0..a.points)
+        .map(|i| {
+            let s = i as f64 / (a.points - 1) as f64;
+            if a.log {
+                (lo.ln() + s * (hi.ln() - lo.ln())).exp()
+            } else {
+                lo + s * (hi - lo)
+            }
+        })
+        .collect();
+    let p = ReproduceParams {
+        cbl: a.cbl.unwrap_or(rp::CHOSEN_CBL),
+        settle_revs: a.settle_revs,
+        record_revs: a.record_revs,
+        ..ReproduceParams::default()
+    };
+    let pb = progress_bar(values.len() as u64, "bifurcation");
+    let cols = rp::bifurcation(param, &values, a.rpm, &p, &|d, _| pb.set_position(d as u64))
+        .map_err(err)?;
+    pb.finish_and_clear();
+    let fig = rp::BifurcationFigure {
+        columns: &cols,
+        param,
+        log: a.log,
+        marks: rp::paper_marks(param, a.rpm, p.reading),
+    };
+    rotordx::plot::render(&fig, &a.out, (1000, 650)).map_err(CliError::input)?;
+    if let Some(csv) = &a.csv {
+        let mut s = String::from("value,strobe_y_um,form\n");
+        for c in &cols {
+            for y in &c.strobes_um {
+                s.push_str(&format!("{},{:.6},{}\n", c.value, y, c.form));
+            }
+        }
+        rotordx::io::write_atomic(csv, s.as_bytes()).map_err(CliError::input)?;
+    }
+    super::print(&format!(
+        "wrote {} ({} parameter values)",
+        a.out.display(),
+        cols.len()
+    ));
+    Ok(())
+}
