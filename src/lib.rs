@@ -13,8 +13,10 @@
 //!
 //! Units are SI inside (m, s, N, rad/s); the CLI speaks rev/min and µm.
 
+pub mod dataset;
 pub mod dynamics;
 pub mod fe;
+pub mod features;
 pub mod io;
 pub mod linalg;
 pub mod modal;
@@ -22,4 +24,5 @@ pub mod model;
 pub mod plot;
 pub mod report;
 pub mod reproduce;
+pub mod rng;
 pub mod signal;

@@ -5,6 +5,7 @@
 
 mod cli;
 mod common;
+mod dataset;
 mod dynamics;
 mod fe;
 mod model;

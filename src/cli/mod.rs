@@ -1,5 +1,6 @@
 //! Argument structs (one per subcommand) and the dispatch to library calls.
 
+mod generate;
 mod modal;
 mod reproduce;
 mod simulate;
@@ -31,6 +32,10 @@ enum Command {
     Study(reproduce::StudyArgs),
     /// Bifurcation diagram: strobed node-6 y against a parameter.
     Bifurcation(reproduce::BifurcationArgs),
+    /// Generate a labelled dataset from a spec (parallel, resumable, shardable).
+    Generate(generate::GenerateArgs),
+    /// Inspect, verify or merge datasets.
+    Dataset(generate::DatasetArgs),
 }
 
 /// A progress bar on stderr (hidden when stderr is not a terminal).
@@ -204,5 +209,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Reproduce(a) => reproduce::run(a),
         Command::Study(a) => reproduce::run_study(a),
         Command::Bifurcation(a) => reproduce::run_bifurcation(a),
+        Command::Generate(a) => generate::run(a),
+        Command::Dataset(a) => generate::run_dataset(a),
     }
 }

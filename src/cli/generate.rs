@@ -1,0 +1,197 @@
+//! `rotordx generate` and `rotordx dataset info|verify|merge`.
+
+use super::{progress_bar, CliError};
+use clap::{Args, Subcommand};
+use rotordx::dataset::{self, DatasetError, GenerateOptions, GenerationSpec, SignalFormat};
+use std::path::PathBuf;
+
+/// Arguments of `rotordx generate`.
+#[derive(Debug, Args)]
+pub struct GenerateArgs {
+    /// Generation spec (TOML), e.g. datasets/specs/tiny.toml.
+    spec: PathBuf,
+    /// Output directory (default datasets/<name>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Signal storage: npy, csv or none.
+    #[arg(long, default_value = "npy")]
+    signals: String,
+    /// Produce shard i of N (`i/N`, 0-based), for cluster job arrays.
+    #[arg(long)]
+    shard: Option<String>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Override the number of signals of the spec.
+    #[arg(long)]
+    count: Option<usize>,
+    /// JSON summary.
+    #[arg(long)]
+    json: bool,
+}
+
+fn derr(e: DatasetError) -> CliError {
+    match e {
+        DatasetError::Spec(_)
+        | DatasetError::Invalid(_)
+        | DatasetError::Model(_)
+        | DatasetError::Io { .. }
+        | DatasetError::Corrupt(_) => CliError::input(e),
+        other => CliError::Internal(other.into()),
+    }
+}
+
+fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
+    let bad = || {
+        CliError::input(anyhow::anyhow!(
+            "--shard must be i/N with 0 ≤ i < N, got `{s}`"
+        ))
+    };
+    let (a, b) = s.split_once('/').ok_or_else(bad)?;
+    let (i, n): (usize, usize) = (
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+pub fn run(a: GenerateArgs) -> Result<(), CliError> {
+    let text = std::fs::read_to_string(&a.spec)
+        .map_err(|e| CliError::input(anyhow::anyhow!("cannot read {}: {e}", a.spec.display())))?;
+    let mut text_used = text.clone();
+    let mut spec =
+        GenerationSpec::from_toml_str(&text, &a.spec.display().to_string()).map_err(derr)?;
+    if let Some(c) = a.count {
+        if c == 0 {
+            return Err(CliError::input(anyhow::anyhow!("--count must be ≥ 1")));
+        }
+        spec.signals = c;
+        text_used.push_str(&format!("\n# --count {c}\n"));
+    }
+    let signals: SignalFormat = a
+        .signals
+        .parse()
+        .map_err(|e| CliError::input(anyhow::anyhow!("--signals {e}")))?;
+    let shard = match &a.shard {
+        Some(s) => parse_shard(s)?,
+        None => (0, 1),
+    };
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("datasets").join(&spec.name));
+    let opts = GenerateOptions {
+        out: out.clone(),
+        signals,
+        shard,
+        threads: a.threads,
+        spec_dir: a.spec.parent().map(PathBuf::from).unwrap_or_default(),
+        spec_text: text_used,
+    };
+    let pb = progress_bar(0, "signals");
+    let summary = dataset::generate(&spec, &opts, &|d, t| {
+        pb.set_length(t as u64);
+        pb.set_position(d as u64);
+    })
+    .map_err(derr)?;
+    pb.finish_and_clear();
+    if a.json {
+        super::print(
+            &serde_json::to_string_pretty(&summary).map_err(|e| CliError::Internal(e.into()))?,
+        );
+    } else {
+        super::print(&format!(
+            "{}: {} signals in shard {}/{} ({} generated, {} reused) in {:.1} s ({:.1} signals/s); {}",
+            out.display(),
+            summary.planned,
+            shard.0,
+            shard.1,
+            summary.generated,
+            summary.reused,
+            summary.wall_s,
+            summary.generated as f64 / summary.wall_s.max(1e-9),
+            if summary.finalized { "manifest written" } else { "merge shards with `rotordx dataset merge`" }
+        ));
+    }
+    Ok(())
+}
+
+/// `rotordx dataset …`.
+#[derive(Debug, Args)]
+pub struct DatasetArgs {
+    #[command(subcommand)]
+    what: DatasetCmd,
+}
+
+#[derive(Debug, Subcommand)]
+enum DatasetCmd {
+    /// Counts per label and parameter ranges.
+    Info {
+        /// Dataset directory.
+        dir: PathBuf,
+        /// JSON output.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Check every file against the manifest's checksums.
+    Verify {
+        /// Dataset directory.
+        dir: PathBuf,
+    },
+    /// Combine shard directories into one dataset (byte-identical to a single run).
+    Merge {
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// Shard directories.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+    },
+}
+
+pub fn run_dataset(a: DatasetArgs) -> Result<(), CliError> {
+    match a.what {
+        DatasetCmd::Info { dir, json } => {
+            let i = dataset::info(&dir).map_err(derr)?;
+            if json {
+                super::print(
+                    &serde_json::to_string_pretty(&i).map_err(|e| CliError::Internal(e.into()))?,
+                );
+            } else {
+                let mut s = format!(
+                    "{}: {} signals, {} with contact (y_b > δ1)\nseverity:",
+                    i.name, i.signals, i.contact
+                );
+                for (k, v) in &i.counts {
+                    s.push_str(&format!(" {k} {v}"));
+                }
+                s.push_str("\nmotion forms:");
+                for (k, v) in &i.motion_forms {
+                    s.push_str(&format!(" {k} {v}"));
+                }
+                s.push('\n');
+                for (k, (lo, hi)) in &i.ranges {
+                    s.push_str(&format!("  {k:<10} {lo:>12.4e} … {hi:>12.4e}\n"));
+                }
+                super::print(&s);
+            }
+        }
+        DatasetCmd::Verify { dir } => {
+            let n = dataset::verify(&dir).map_err(derr)?;
+            super::print(&format!("{}: {n} files verified", dir.display()));
+        }
+        DatasetCmd::Merge { out, shards } => {
+            let m = dataset::merge(&out, &shards).map_err(derr)?;
+            super::print(&format!(
+                "{}: merged {} signals from {} shards",
+                out.display(),
+                m.spec.signals,
+                shards.len()
+            ));
+        }
+    }
+    Ok(())
+}

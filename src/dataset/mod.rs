@@ -1,0 +1,127 @@
+//! Labelled datasets swept across the fault parameters: `rotordx generate`.
+//!
+//! Signal i depends only on (master seed, i): its machine variant on (seed, group), its fault
+//! and operating point, measurement errors and noise on separate streams of (seed, i). So a
+//! dataset is byte-identical whatever the thread count, and shards (`i mod N`) merge into
+//! exactly the dataset a single run writes.
+//!
+//! On disk (`datasets/<name>/`, readable without rotordx):
+//! ```text
+//! spec.toml            the effective generation spec (after command-line overrides)
+//! records/NNNNNN.json  one per signal: labels, parameters, features, signal checksum
+//! signals/NNNNNN.npy   float64 [samples, channels] in metres (y, then z unless y-only)
+//! labels.csv           id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only
+//! params.csv           id,fs_hz,record_s,unbalance_scale,unbalance_phase_rad,gain,dc_bias_um,runout_um,…
+//! features.csv         id,<feature names in extractor order> (NaN = absent, e.g. orbit on y-only)
+//! manifest.json        spec, seed, versions, counts, SHA-256 of every file — written last
+//! ```
+//! A file is written to a temporary name and renamed, a record only after its signal: a
+//! killed run leaves nothing that a later run trusts but is truncated, and `generate` on an
+//! existing directory verifies what is there and produces only what is missing.
+
+mod generate;
+mod spec;
+mod store;
+
+pub use generate::*;
+pub use spec::*;
+pub use store::*;
+
+/// Errors of dataset generation and I/O.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// Bad spec (message names the file and key).
+    #[error("{0}")]
+    Spec(String),
+    /// Model error.
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
+    /// Simulation error of a signal.
+    #[error("signal {id}: {source}")]
+    Simulation {
+        /// Signal index.
+        id: usize,
+        /// Cause.
+        source: crate::dynamics::DynamicsError,
+    },
+    /// Feature extraction error of a signal.
+    #[error("signal {id}: features: {message}")]
+    Features {
+        /// Signal index.
+        id: usize,
+        /// Cause.
+        message: String,
+    },
+    /// File error.
+    #[error("{path}: {message}")]
+    Io {
+        /// Path.
+        path: String,
+        /// Cause.
+        message: String,
+    },
+    /// A dataset that does not verify.
+    #[error("{0}")]
+    Corrupt(String),
+    /// Bad CLI-level option.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+impl From<crate::io::WriteError> for DatasetError {
+    fn from(e: crate::io::WriteError) -> Self {
+        DatasetError::Io {
+            path: e.path,
+            message: e.source.to_string(),
+        }
+    }
+}
+
+/// Severity label from k_b1/k_b.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    /// k_b1/k_b ≥ 0.5.
+    Tight,
+    /// [0.05, 0.5).
+    Slight,
+    /// [0.01, 0.05).
+    Moderate,
+    /// < 0.01.
+    Severe,
+}
+
+impl Severity {
+    /// All classes in order.
+    pub const ALL: [Severity; 4] = [
+        Severity::Tight,
+        Severity::Slight,
+        Severity::Moderate,
+        Severity::Severe,
+    ];
+
+    /// The class of a stiffness ratio.
+    pub fn from_ratio(r: f64) -> Self {
+        if r >= 0.5 {
+            Severity::Tight
+        } else if r >= 0.05 {
+            Severity::Slight
+        } else if r >= 0.01 {
+            Severity::Moderate
+        } else {
+            Severity::Severe
+        }
+    }
+
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Severity::Tight => "tight",
+            Severity::Slight => "slight",
+            Severity::Moderate => "moderate",
+            Severity::Severe => "severe",
+        }
+    }
+}

@@ -1,0 +1,527 @@
+//! Files of a dataset: signals (.npy / .csv), per-signal records, the assembled CSVs, the
+//! manifest; the parallel resumable driver, shard merge, verify and info.
+
+use super::{
+    base_rotor, dataset_extractor, generate_one, DatasetError, GenerationSpec, Severity,
+    SignalRecord,
+};
+use crate::io::write_atomic;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// How signals are stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SignalFormat {
+    /// NumPy `.npy`, float64, shape [samples, channels], metres.
+    Npy,
+    /// CSV `t_s,y_um[,z_um]`.
+    Csv,
+    /// Not stored (features and labels only).
+    None,
+}
+
+impl std::str::FromStr for SignalFormat {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "npy" => Ok(Self::Npy),
+            "csv" => Ok(Self::Csv),
+            "none" => Ok(Self::None),
+            o => Err(format!("must be npy, csv or none, got `{o}`")),
+        }
+    }
+}
+
+/// Options of a generation run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GenerateOptions {
+    /// Output directory.
+    pub out: PathBuf,
+    /// Signal storage.
+    pub signals: SignalFormat,
+    /// Shard `(i, n)`: produce the indices j with j mod n = i; `(0, 1)` = everything.
+    pub shard: (usize, usize),
+    /// Worker threads (None = rayon's default).
+    pub threads: Option<usize>,
+    /// Directory of the spec file (relative rotor paths).
+    pub spec_dir: PathBuf,
+    /// The spec text as read (kept for provenance in `spec.source.toml`).
+    pub spec_text: String,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct GenerateSummary {
+    /// Signals in the shard.
+    pub planned: usize,
+    /// Already present and verified.
+    pub reused: usize,
+    /// Generated now.
+    pub generated: usize,
+    /// Whether the dataset was finalised (CSVs + manifest).
+    pub finalized: bool,
+    /// Wall time (s).
+    pub wall_s: f64,
+    /// Time split (s, summed over threads): simulation+measurement+features per signal.
+    pub signal_s: f64,
+}
+
+/// SHA-256 hex of bytes.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let mut h = Sha256::new();
+    h.update(bytes);
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// `.npy` (format 1.0) bytes of a C-order float64 array [rows, cols] stored column-wise in
+/// `channels` (header padded so the data starts at a multiple of 64 bytes).
+pub fn npy_bytes(channels: &[Vec<f64>]) -> Vec<u8> {
+    let rows = channels.first().map(Vec::len).unwrap_or(0);
+    let cols = channels.len();
+    let mut header =
+        format!("{{'descr': '<f8', 'fortran_order': False, 'shape': ({rows}, {cols}), }}");
+    let total = 10 + header.len() + 1;
+    header.push_str(&" ".repeat((64 - total % 64) % 64));
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + rows * cols * 8);
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    for j in 0..rows {
+        for c in channels {
+            out.extend_from_slice(&c[j].to_le_bytes());
+        }
+    }
+    out
+}
+
+fn csv_bytes(channels: &[Vec<f64>], fs: f64) -> Vec<u8> {
+    use std::fmt::Write;
+    let mut s = String::from(if channels.len() > 1 {
+        "t_s,y_um,z_um\n"
+    } else {
+        "t_s,y_um\n"
+    });
+    let rows = channels.first().map(Vec::len).unwrap_or(0);
+    for j in 0..rows {
+        let _ = write!(s, "{:.9}", j as f64 / fs);
+        for c in channels {
+            let _ = write!(s, ",{:.6}", c[j] * 1e6);
+        }
+        s.push('\n');
+    }
+    s.into_bytes()
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> DatasetError {
+    DatasetError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+fn signal_name(id: usize, f: SignalFormat) -> Option<String> {
+    match f {
+        SignalFormat::Npy => Some(format!("signals/{id:06}.npy")),
+        SignalFormat::Csv => Some(format!("signals/{id:06}.csv")),
+        SignalFormat::None => None,
+    }
+}
+
+fn record_path(dir: &Path, id: usize) -> PathBuf {
+    dir.join(format!("records/{id:06}.json"))
+}
+
+/// A trusted record: it parses and its signal file (if any) matches its checksum.
+fn read_trusted(dir: &Path, id: usize, f: SignalFormat) -> Option<SignalRecord> {
+    let text = std::fs::read_to_string(record_path(dir, id)).ok()?;
+    let rec: SignalRecord = serde_json::from_str(&text).ok()?;
+    if rec.plan.id != id {
+        return None;
+    }
+    match signal_name(id, f) {
+        None => Some(rec),
+        Some(name) => {
+            let bytes = std::fs::read(dir.join(name)).ok()?;
+            (sha256_hex(&bytes) == rec.signal_sha256).then_some(rec)
+        }
+    }
+}
+
+/// Generate (or resume) a dataset or one shard of it; `progress(done, total)`.
+pub fn generate(
+    spec: &GenerationSpec,
+    opts: &GenerateOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<GenerateSummary, DatasetError> {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let (si, sn) = opts.shard;
+    if sn == 0 || si >= sn {
+        return Err(DatasetError::Invalid(format!(
+            "--shard must be i/N with 0 ≤ i < N, got {si}/{sn}"
+        )));
+    }
+    if let Some(t) = opts.threads {
+        if t == 0 || t > 1024 {
+            return Err(DatasetError::Invalid(format!(
+                "--threads must be in 1..=1024, got {t}"
+            )));
+        }
+    }
+    let start = std::time::Instant::now();
+    let dir = &opts.out;
+    for sub in ["records", "signals"] {
+        std::fs::create_dir_all(dir.join(sub)).map_err(|e| io_err(&dir.join(sub), e))?;
+    }
+    // The effective spec (after CLI overrides) must agree with an existing dataset's.
+    let spec_path = dir.join("spec.toml");
+    let effective = toml::to_string(spec).map_err(|e| io_err(&spec_path, e))?;
+    match std::fs::read_to_string(&spec_path) {
+        Ok(existing) if existing != effective => {
+            return Err(DatasetError::Invalid(format!(
+                "{} holds a different spec; use a new output directory",
+                spec_path.display()
+            )))
+        }
+        Ok(_) => {}
+        Err(_) => write_atomic(&spec_path, effective.as_bytes())?,
+    }
+    write_atomic(
+        &dir.join("signals_format.txt"),
+        format!("{:?}\n", opts.signals).to_lowercase().as_bytes(),
+    )?;
+    let base = base_rotor(spec, &opts.spec_dir)?;
+    base.validate()?;
+    let ids: Vec<usize> = (0..spec.signals).filter(|i| i % sn == si).collect();
+    let todo: Vec<usize> = ids
+        .iter()
+        .copied()
+        .filter(|&i| read_trusted(dir, i, opts.signals).is_none())
+        .collect();
+    let done = AtomicUsize::new(ids.len() - todo.len());
+    progress(done.load(Ordering::Relaxed), ids.len());
+    let work = || -> Result<f64, DatasetError> {
+        todo.par_iter()
+            .map(|&id| {
+                let t = std::time::Instant::now();
+                // A fresh extractor per signal: features must not depend on which signals a
+                // thread processed before (byte-identical output for any thread count).
+                let mut ex = dataset_extractor()?;
+                let (mut rec, channels) = generate_one(spec, &base, id, &mut ex)?;
+                if let Some(name) = signal_name(id, opts.signals) {
+                    let bytes = match opts.signals {
+                        SignalFormat::Npy => npy_bytes(&channels),
+                        _ => csv_bytes(&channels, rec.fs_hz),
+                    };
+                    rec.signal_sha256 = sha256_hex(&bytes);
+                    write_atomic(&dir.join(name), &bytes)?;
+                }
+                let json =
+                    serde_json::to_vec(&rec).map_err(|e| io_err(&record_path(dir, id), e))?;
+                write_atomic(&record_path(dir, id), &json)?;
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, ids.len());
+                Ok(t.elapsed().as_secs_f64())
+            })
+            .try_reduce(|| 0.0, |a, b| Ok(a + b))
+    };
+    let signal_s = match opts.threads {
+        Some(t) => rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .map_err(|e| DatasetError::Invalid(e.to_string()))?
+            .install(work)?,
+        None => work()?,
+    };
+    let finalized = if sn == 1 {
+        finalize(dir, spec, opts.signals)?;
+        true
+    } else {
+        false
+    };
+    Ok(GenerateSummary {
+        planned: ids.len(),
+        reused: ids.len() - todo.len(),
+        generated: todo.len(),
+        finalized,
+        wall_s: start.elapsed().as_secs_f64(),
+        signal_s,
+    })
+}
+
+/// The manifest (`manifest.json`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Dataset name.
+    pub name: String,
+    /// The spec.
+    pub spec: GenerationSpec,
+    /// Master seed.
+    pub seed: u64,
+    /// rotordx version.
+    pub rotordx_version: String,
+    /// Feature-set version.
+    pub feature_set_version: u32,
+    /// Feature names in column order.
+    pub feature_names: Vec<String>,
+    /// Signal storage.
+    pub signals_format: SignalFormat,
+    /// Signals per severity.
+    pub counts: BTreeMap<String, usize>,
+    /// SHA-256 of every file (relative path → hex).
+    pub checksums: BTreeMap<String, String>,
+}
+
+fn fmt_f(v: f64) -> String {
+    if v.is_nan() {
+        "NaN".into()
+    } else {
+        format!("{v}")
+    }
+}
+
+/// Write labels.csv, params.csv, features.csv and (last) manifest.json from the records.
+pub fn finalize(
+    dir: &Path,
+    spec: &GenerationSpec,
+    signals: SignalFormat,
+) -> Result<Manifest, DatasetError> {
+    use std::fmt::Write;
+    let names: Vec<String> = crate::features::definitions()
+        .iter()
+        .map(|d| d.name.to_string())
+        .collect();
+    let mut labels = String::from("id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only\n");
+    let mut params = String::from(
+        "id,fs_hz,samples,unbalance_scale,unbalance_phase_rad,gain_y,gain_z,dc_bias_y_um,dc_bias_z_um,runout_um,runout_hz,disc_mass_factor,bearing_k_factor,bearing_c_factor,pedestal_mass_factor,pp_um,max_yb_um\n",
+    );
+    let mut features = String::from("id");
+    for n in &names {
+        features.push(',');
+        features.push_str(n);
+    }
+    features.push('\n');
+    let mut counts: BTreeMap<String, usize> = Severity::ALL
+        .iter()
+        .map(|s| (s.name().to_string(), 0))
+        .collect();
+    let mut checksums = BTreeMap::new();
+    for id in 0..spec.signals {
+        let rec = read_trusted(dir, id, signals).ok_or_else(|| {
+            DatasetError::Corrupt(format!(
+                "signal {id} is missing or fails its checksum in {} (run generate again to complete it)",
+                dir.display()
+            ))
+        })?;
+        let p = &rec.plan;
+        *counts.entry(p.severity.name().to_string()).or_default() += 1;
+        let _ = writeln!(
+            labels,
+            "{id},{},{},{},{},{},{},{},{},{},{},{}",
+            p.group,
+            p.severity.name(),
+            rec.contact,
+            rec.motion_form,
+            fmt_f(p.kb1_ratio),
+            fmt_f(p.kb_n_m),
+            fmt_f(p.delta1_m),
+            fmt_f(p.cbl_ns_m),
+            fmt_f(p.rpm),
+            fmt_f(p.snr_db),
+            p.y_only
+        );
+        let _ = writeln!(
+            params,
+            "{id},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            fmt_f(rec.fs_hz),
+            rec.samples,
+            fmt_f(p.unbalance_scale),
+            fmt_f(p.unbalance_phase_rad),
+            fmt_f(p.gain[0]),
+            fmt_f(p.gain[1]),
+            fmt_f(p.dc_bias_m[0] * 1e6),
+            fmt_f(p.dc_bias_m[1] * 1e6),
+            fmt_f(p.runout[0] * 1e6),
+            fmt_f(p.runout[1]),
+            fmt_f(p.variation[0]),
+            fmt_f(p.variation[1]),
+            fmt_f(p.variation[2]),
+            fmt_f(p.variation[3]),
+            fmt_f(rec.pp_um),
+            fmt_f(rec.max_yb_um)
+        );
+        let _ = write!(features, "{id}");
+        for v in &rec.features {
+            features.push(',');
+            features.push_str(&fmt_f(*v));
+        }
+        features.push('\n');
+        if let Some(name) = signal_name(id, signals) {
+            checksums.insert(name, rec.signal_sha256.clone());
+        }
+        let rp = format!("records/{id:06}.json");
+        let bytes = std::fs::read(dir.join(&rp)).map_err(|e| io_err(&dir.join(&rp), e))?;
+        checksums.insert(rp, sha256_hex(&bytes));
+    }
+    for (name, text) in [
+        ("labels.csv", &labels),
+        ("params.csv", &params),
+        ("features.csv", &features),
+    ] {
+        write_atomic(&dir.join(name), text.as_bytes())?;
+        checksums.insert(name.to_string(), sha256_hex(text.as_bytes()));
+    }
+    let spec_bytes =
+        std::fs::read(dir.join("spec.toml")).map_err(|e| io_err(&dir.join("spec.toml"), e))?;
+    checksums.insert("spec.toml".into(), sha256_hex(&spec_bytes));
+    let manifest = Manifest {
+        name: spec.name.clone(),
+        spec: spec.clone(),
+        seed: spec.seed,
+        rotordx_version: env!("CARGO_PKG_VERSION").to_string(),
+        feature_set_version: crate::features::FEATURE_SET_VERSION,
+        feature_names: names,
+        signals_format: signals,
+        counts,
+        checksums,
+    };
+    let json = serde_json::to_string_pretty(&manifest)
+        .map_err(|e| io_err(&dir.join("manifest.json"), e))?;
+    write_atomic(&dir.join("manifest.json"), json.as_bytes())?;
+    Ok(manifest)
+}
+
+/// Read a dataset's manifest.
+pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
+    let p = dir.join("manifest.json");
+    let text = std::fs::read_to_string(&p).map_err(|e| io_err(&p, e))?;
+    serde_json::from_str(&text).map_err(|e| io_err(&p, e))
+}
+
+/// Verify every checksum of the manifest; returns the number of files checked.
+pub fn verify(dir: &Path) -> Result<usize, DatasetError> {
+    let m = read_manifest(dir)?;
+    for (name, sum) in &m.checksums {
+        let p = dir.join(name);
+        let bytes = std::fs::read(&p).map_err(|e| io_err(&p, e))?;
+        if &sha256_hex(&bytes) != sum {
+            return Err(DatasetError::Corrupt(format!(
+                "{}: checksum mismatch",
+                p.display()
+            )));
+        }
+    }
+    Ok(m.checksums.len())
+}
+
+/// Merge shard directories into `out` (copying records and signals), then finalise.
+/// The result is byte-identical to a single unsharded run.
+pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Manifest, DatasetError> {
+    let first = shards
+        .first()
+        .ok_or_else(|| DatasetError::Invalid("merge needs at least one shard directory".into()))?;
+    let spec_text = std::fs::read_to_string(first.join("spec.toml"))
+        .map_err(|e| io_err(&first.join("spec.toml"), e))?;
+    let spec =
+        GenerationSpec::from_toml_str(&spec_text, &first.join("spec.toml").display().to_string())?;
+    let fmt_text = std::fs::read_to_string(first.join("signals_format.txt"))
+        .map_err(|e| io_err(&first.join("signals_format.txt"), e))?;
+    let signals: SignalFormat = fmt_text
+        .trim()
+        .parse()
+        .map_err(|e: String| io_err(&first.join("signals_format.txt"), e))?;
+    for sub in ["records", "signals"] {
+        std::fs::create_dir_all(out.join(sub)).map_err(|e| io_err(&out.join(sub), e))?;
+    }
+    for s in shards {
+        let t = std::fs::read_to_string(s.join("spec.toml"))
+            .map_err(|e| io_err(&s.join("spec.toml"), e))?;
+        if t != spec_text {
+            return Err(DatasetError::Invalid(format!(
+                "{} was generated from a different spec",
+                s.display()
+            )));
+        }
+    }
+    write_atomic(&out.join("spec.toml"), spec_text.as_bytes())?;
+    write_atomic(&out.join("signals_format.txt"), fmt_text.as_bytes())?;
+    for id in 0..spec.signals {
+        if read_trusted(out, id, signals).is_some() {
+            continue;
+        }
+        let src = shards
+            .iter()
+            .find(|s| read_trusted(s, id, signals).is_some())
+            .ok_or_else(|| {
+                DatasetError::Corrupt(format!(
+                    "signal {id} is in none of the shards (or fails its checksum)"
+                ))
+            })?;
+        let mut files = vec![format!("records/{id:06}.json")];
+        files.extend(signal_name(id, signals));
+        // Signal first, record last: a record is only trusted once its signal is in place.
+        for f in files.iter().rev() {
+            let bytes = std::fs::read(src.join(f)).map_err(|e| io_err(&src.join(f), e))?;
+            write_atomic(&out.join(f), &bytes)?;
+        }
+    }
+    finalize(out, &spec, signals)
+}
+
+/// Summary of a dataset for `rotordx dataset info`.
+#[derive(Debug, Clone, Serialize)]
+pub struct DatasetInfo {
+    /// Name.
+    pub name: String,
+    /// Signals.
+    pub signals: usize,
+    /// Per severity.
+    pub counts: BTreeMap<String, usize>,
+    /// Per motion form.
+    pub motion_forms: BTreeMap<String, usize>,
+    /// Signals with contact.
+    pub contact: usize,
+    /// Ranges of the parameters: name → (min, max).
+    pub ranges: BTreeMap<String, (f64, f64)>,
+}
+
+/// Counts and ranges from the records.
+pub fn info(dir: &Path) -> Result<DatasetInfo, DatasetError> {
+    let m = read_manifest(dir)?;
+    let mut motion_forms = BTreeMap::new();
+    let mut ranges: BTreeMap<String, (f64, f64)> = BTreeMap::new();
+    let mut contact = 0;
+    for id in 0..m.spec.signals {
+        let rec = read_trusted(dir, id, m.signals_format)
+            .ok_or_else(|| DatasetError::Corrupt(format!("signal {id} missing or corrupt")))?;
+        *motion_forms.entry(rec.motion_form.clone()).or_insert(0) += 1;
+        contact += rec.contact as usize;
+        let p = &rec.plan;
+        for (k, v) in [
+            ("kb1_ratio", p.kb1_ratio),
+            ("kb_n_m", p.kb_n_m),
+            ("delta1_m", p.delta1_m),
+            ("cbl_ns_m", p.cbl_ns_m),
+            ("rpm", p.rpm),
+            ("snr_db", p.snr_db),
+            ("pp_um", rec.pp_um),
+        ] {
+            let e = ranges
+                .entry(k.to_string())
+                .or_insert((f64::INFINITY, f64::NEG_INFINITY));
+            e.0 = e.0.min(v);
+            e.1 = e.1.max(v);
+        }
+    }
+    Ok(DatasetInfo {
+        name: m.name,
+        signals: m.spec.signals,
+        counts: m.counts,
+        motion_forms,
+        contact,
+        ranges,
+    })
+}
