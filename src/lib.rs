@@ -14,6 +14,7 @@
 //! Units are SI inside (m, s, N, rad/s); the CLI speaks rev/min and µm.
 
 pub mod dataset;
+pub mod diagnose;
 pub mod dynamics;
 pub mod fe;
 pub mod features;

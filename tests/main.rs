@@ -9,3 +9,4 @@ mod dataset;
 mod dynamics;
 mod fe;
 mod model;
+mod reproduce;

@@ -1,0 +1,512 @@
+//! Diagnosis of a measured left-bearing displacement signal: severity with class
+//! probabilities, motion form, the strongest evidence against the healthy range of the
+//! training data, shaft-vibration zone, warnings.
+//!
+//! ```text
+//! signal.csv ─load→ Signal ─extract→ FeatureVector ─model→ probabilities
+//!                                         └──── ReferenceRanges → evidence, range warnings
+//! ```
+//!
+//! Shaft-vibration zones follow ISO 7919-3 (industrial machines, relative shaft
+//! displacement S_pp in µm, n in rev/min): A/B = 4800/√n, B/C = 9000/√n, C/D = 13200/√n.
+
+use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
+use crate::signal::{Signal, SpeedSource};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Errors of diagnosis.
+#[derive(Debug, thiserror::Error)]
+pub enum DiagnoseError {
+    /// The signal cannot be analysed (too short, no speed, …): a user-input problem.
+    #[error("{0}")]
+    Input(String),
+    /// The model failed.
+    #[error("model: {0}")]
+    Model(String),
+}
+
+/// A severity model: the diagnose stage needs only names and probabilities.
+pub trait SeverityModel {
+    /// Ordered feature names the model expects.
+    fn feature_names(&self) -> Vec<String>;
+    /// Class probabilities `(label, p)` for one feature vector in that order (NaN = absent).
+    fn probabilities(&self, features: &[f64]) -> Result<Vec<(String, f64)>, String>;
+    /// Short description (algorithm, provenance) for reports.
+    fn describe(&self) -> String;
+}
+
+/// Per-feature reference statistics of the training data.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceRanges {
+    /// Feature-set version they were computed for.
+    pub feature_set_version: u32,
+    /// Speed range of the training data (rev/min).
+    pub rpm: (f64, f64),
+    /// Per feature: healthy (tight) 5th, 50th, 95th percentiles and the overall min, max.
+    pub features: BTreeMap<String, FeatureRange>,
+}
+
+/// Reference statistics of one feature.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct FeatureRange {
+    /// Tight-class 5th percentile.
+    pub healthy_p5: f64,
+    /// Tight-class median.
+    pub healthy_p50: f64,
+    /// Tight-class 95th percentile.
+    pub healthy_p95: f64,
+    /// Smallest value in the training data.
+    pub min: f64,
+    /// Largest value in the training data.
+    pub max: f64,
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let pos = q * (sorted.len() - 1) as f64;
+    let (i, f) = (pos.floor() as usize, pos - pos.floor());
+    let j = (i + 1).min(sorted.len() - 1);
+    sorted[i] * (1.0 - f) + sorted[j] * f
+}
+
+impl ReferenceRanges {
+    /// From a dataset directory (`features.csv`, `labels.csv`).
+    pub fn from_dataset(dir: &std::path::Path) -> Result<Self, DiagnoseError> {
+        let read = |name: &str| {
+            std::fs::read_to_string(dir.join(name))
+                .map_err(|e| DiagnoseError::Input(format!("{}: {e}", dir.join(name).display())))
+        };
+        let feats = read("features.csv")?;
+        let labels = read("labels.csv")?;
+        let mut lines = feats.lines();
+        let header: Vec<String> = lines
+            .next()
+            .unwrap_or("")
+            .split(',')
+            .skip(1)
+            .map(String::from)
+            .collect();
+        let mut lab = labels.lines();
+        let lh: Vec<&str> = lab.next().unwrap_or("").split(',').collect();
+        let col = |n: &str| lh.iter().position(|h| *h == n);
+        let (sev_c, rpm_c) = (
+            col("severity")
+                .ok_or_else(|| DiagnoseError::Input("labels.csv has no severity column".into()))?,
+            col("rpm")
+                .ok_or_else(|| DiagnoseError::Input("labels.csv has no rpm column".into()))?,
+        );
+        let mut all: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
+        let mut tight: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
+        let mut rpm = (f64::INFINITY, f64::NEG_INFINITY);
+        for (fl, ll) in lines.zip(lab) {
+            let lf: Vec<&str> = ll.split(',').collect();
+            let is_tight = lf.get(sev_c) == Some(&"tight");
+            if let Some(r) = lf.get(rpm_c).and_then(|s| s.parse::<f64>().ok()) {
+                rpm = (rpm.0.min(r), rpm.1.max(r));
+            }
+            for (k, v) in fl.split(',').skip(1).enumerate() {
+                if let (Ok(v), Some(a)) = (v.parse::<f64>(), all.get_mut(k)) {
+                    if v.is_finite() {
+                        a.push(v);
+                        if is_tight {
+                            tight[k].push(v);
+                        }
+                    }
+                }
+            }
+        }
+        let mut features = BTreeMap::new();
+        for (k, name) in header.iter().enumerate() {
+            let (mut a, mut t) = (all[k].clone(), tight[k].clone());
+            a.sort_by(f64::total_cmp);
+            t.sort_by(f64::total_cmp);
+            features.insert(
+                name.clone(),
+                FeatureRange {
+                    healthy_p5: quantile(&t, 0.05),
+                    healthy_p50: quantile(&t, 0.5),
+                    healthy_p95: quantile(&t, 0.95),
+                    min: a.first().copied().unwrap_or(f64::NAN),
+                    max: a.last().copied().unwrap_or(f64::NAN),
+                },
+            );
+        }
+        Ok(Self {
+            feature_set_version: crate::features::FEATURE_SET_VERSION,
+            rpm,
+            features,
+        })
+    }
+}
+
+/// Options of a diagnosis.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DiagnoseParams {
+    /// Vertical channel name (default: `y`, `<x>_y`, or the only channel).
+    pub y: Option<String>,
+    /// Horizontal channel name (optional).
+    pub z: Option<String>,
+    /// Speed (rev/min) if known.
+    pub rpm: Option<f64>,
+    /// Analyse only the last N revolutions.
+    pub last_revs: Option<usize>,
+}
+
+/// One piece of evidence.
+#[derive(Debug, Clone, Serialize)]
+pub struct Evidence {
+    /// Feature name.
+    pub feature: String,
+    /// Value.
+    pub value: f64,
+    /// Healthy range (tight-class 5–95 %) of the training data.
+    pub healthy_range: (f64, f64),
+    /// How far outside the healthy range, in healthy widths (≤ 0 inside).
+    pub score: f64,
+    /// Plain-language statement.
+    pub message: String,
+}
+
+/// ISO 7919-3-style zone of the vertical p-p.
+#[derive(Debug, Clone, Serialize)]
+pub struct Zone {
+    /// `A` (new machine) … `D` (damage likely).
+    pub zone: char,
+    /// Boundaries A/B, B/C, C/D (µm p-p) at this speed.
+    pub limits_um: [f64; 3],
+}
+
+/// The diagnosis.
+#[derive(Debug, Clone, Serialize)]
+pub struct DiagnosisReport {
+    /// Most probable severity class.
+    pub severity: String,
+    /// Class probabilities.
+    pub probabilities: BTreeMap<String, f64>,
+    /// Motion form.
+    pub motion_form: String,
+    /// Speed (rev/min).
+    pub rpm: f64,
+    /// `given`, `tacho` or `estimated`.
+    pub rpm_source: String,
+    /// Confidence of an estimated speed.
+    pub rpm_confidence: Option<f64>,
+    /// Peak-to-peak of the vertical channel (µm).
+    pub pp_um: f64,
+    /// Vibration zone.
+    pub zone: Zone,
+    /// Feature values by name (null = absent).
+    pub features: BTreeMap<String, Option<f64>>,
+    /// The strongest evidence, most telling first (up to 5).
+    pub evidence: Vec<Evidence>,
+    /// Warnings.
+    pub warnings: Vec<String>,
+    /// Channels used.
+    pub channels: Vec<String>,
+    /// Revolutions analysed.
+    pub revolutions: usize,
+    /// Model description.
+    pub model: String,
+}
+
+/// ISO 7919-3 zone boundaries (µm p-p) at n rev/min: 4800, 9000, 13200 over √n.
+pub fn zone_of(pp_um: f64, rpm: f64) -> Zone {
+    let s = rpm.max(1.0).sqrt();
+    let limits_um = [4800.0 / s, 9000.0 / s, 13200.0 / s];
+    let zone = if pp_um < limits_um[0] {
+        'A'
+    } else if pp_um < limits_um[1] {
+        'B'
+    } else if pp_um < limits_um[2] {
+        'C'
+    } else {
+        'D'
+    };
+    Zone { zone, limits_um }
+}
+
+/// Looseness indicators: (feature, message template with `{v}`), larger = looser.
+const INDICATORS: &[(&str, &str)] = &[
+    (
+        "sub_ratio_2",
+        "X/2 family at {v} of 1X: subharmonic of order 2",
+    ),
+    (
+        "sub_ratio_3",
+        "X/3 family at {v} of 1X: subharmonic of order 3",
+    ),
+    (
+        "sub_ratio_4",
+        "X/4 family at {v} of 1X: subharmonic of order 4",
+    ),
+    (
+        "sub_ratio_5",
+        "X/5 family at {v} of 1X: subharmonic of order 5",
+    ),
+    (
+        "sub_ratio_6",
+        "X/6 family at {v} of 1X: subharmonic of order 6",
+    ),
+    (
+        "truncation_index",
+        "waveform truncated near troughs, index {v}",
+    ),
+    ("mean_offset_rel", "mean lifted by {v} of p-p"),
+    ("ratio_2x", "2X at {v} of 1X"),
+    ("ratio_3x", "3X at {v} of 1X"),
+    ("orbit_inner_loops", "orbit: inner loops {v} per revolution"),
+    ("orbit_figure8", "orbit '8'-shape indicator {v}"),
+    (
+        "spectral_entropy",
+        "spectral entropy {v} (lines spread over many orders)",
+    ),
+    ("zero_one_k", "0–1 test K = {v} (chaotic above 0.5)"),
+    ("kurtosis_excess", "excess kurtosis {v}"),
+];
+
+/// Diagnose a signal with a model and the training data's reference ranges.
+pub fn diagnose(
+    signal: &Signal,
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+    params: &DiagnoseParams,
+) -> Result<DiagnosisReport, DiagnoseError> {
+    let cfg = FeatureConfig {
+        y_channel: params.y.clone(),
+        z_channel: params.z.clone(),
+        speed_hz: params.rpm.map(|r| r / 60.0),
+        ..FeatureConfig::default()
+    };
+    let mut ex = FeatureExtractor::new(cfg).map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    let signal = match params.last_revs {
+        Some(n) => last_revolutions(signal, n, params.rpm)?,
+        None => signal.clone(),
+    };
+    let fv = ex
+        .extract(&signal)
+        .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    report(&signal, &fv, model, ranges)
+}
+
+fn last_revolutions(signal: &Signal, n: usize, rpm: Option<f64>) -> Result<Signal, DiagnoseError> {
+    let speed = rpm
+        .map(|r| r / 60.0)
+        .or_else(|| signal.speed().map(|s| s.speed_hz))
+        .ok_or_else(|| {
+            DiagnoseError::Input("--last-revs needs a known speed (--rpm or a tacho column)".into())
+        })?;
+    let keep = ((n as f64 / speed) * signal.fs_hz()).ceil() as usize;
+    if keep >= signal.len() {
+        return Ok(signal.clone());
+    }
+    let start = signal.len() - keep;
+    let chans = signal
+        .channels()
+        .iter()
+        .map(|c| crate::signal::Channel::new(c.name.clone(), c.unit, c.samples_m[start..].to_vec()))
+        .collect();
+    let s = Signal::new(
+        signal.fs_hz(),
+        signal.t0_s() + start as f64 / signal.fs_hz(),
+        chans,
+    )
+    .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    match signal.speed() {
+        Some(sp) => s
+            .with_speed(*sp)
+            .map_err(|e| DiagnoseError::Input(e.to_string())),
+        None => Ok(s),
+    }
+}
+
+fn fmt_value(v: f64) -> String {
+    if v.abs() >= 100.0 || v == v.round() {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.2}")
+    }
+}
+
+fn report(
+    signal: &Signal,
+    fv: &FeatureVector,
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+) -> Result<DiagnosisReport, DiagnoseError> {
+    let names = model.feature_names();
+    let values: Vec<f64> = names
+        .iter()
+        .map(|n| fv.by_name(n).flatten().unwrap_or(f64::NAN))
+        .collect();
+    let probs = model.probabilities(&values).map_err(DiagnoseError::Model)?;
+    let severity = probs
+        .iter()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|p| p.0.clone())
+        .unwrap_or_default();
+    let rpm = fv.speed.speed_hz * 60.0;
+    let (rpm_source, rpm_confidence) = match fv.speed.source {
+        SpeedSource::Given => ("given".to_string(), None),
+        SpeedSource::Tacho => ("tacho".to_string(), None),
+        SpeedSource::Estimated { confidence } => ("estimated".to_string(), Some(confidence)),
+    };
+    let pp_um = fv.by_name("pp_m").flatten().unwrap_or(f64::NAN) * 1e6;
+    let mut evidence: Vec<Evidence> = INDICATORS
+        .iter()
+        .filter_map(|(name, msg)| {
+            let v = fv.by_name(name).flatten()?;
+            let r = ranges.features.get(*name)?;
+            let width = (r.healthy_p95 - r.healthy_p5)
+                .abs()
+                .max(1e-12 * r.healthy_p95.abs().max(1e-300));
+            let score = (v - r.healthy_p95) / width;
+            Some(Evidence {
+                feature: name.to_string(),
+                value: v,
+                healthy_range: (r.healthy_p5, r.healthy_p95),
+                score,
+                message: msg.replace("{v}", &fmt_value(v)),
+            })
+        })
+        .collect();
+    evidence.sort_by(|a, b| b.score.total_cmp(&a.score));
+    evidence.truncate(5);
+    let mut warnings = Vec::new();
+    if fv.revolutions < 20 {
+        warnings.push(format!(
+            "record too short: {} revolutions analysed (≥ 20 needed to resolve subharmonics up to X/12)",
+            fv.revolutions
+        ));
+    }
+    if let Some(c) = rpm_confidence {
+        if c < 0.6 {
+            warnings.push(format!("speed uncertain: estimated {rpm:.0} rev/min with confidence {c:.2}; give --rpm or a tacho column"));
+        }
+    }
+    if fv.z_channel.is_none() {
+        warnings
+            .push("no horizontal channel: orbit features unavailable (y-only diagnosis)".into());
+    }
+    if let Some(ch) = signal.channels().iter().find(|c| c.name == fv.y_channel) {
+        let frac = clipped_fraction(&ch.samples_m);
+        if frac > 0.01 {
+            warnings.push(format!(
+                "sensor clipped or saturated: {:.1} % of samples sit at the extreme value",
+                frac * 100.0
+            ));
+        }
+    }
+    if ranges.rpm.0.is_finite() && (rpm < ranges.rpm.0 * 0.97 || rpm > ranges.rpm.1 * 1.03) {
+        warnings.push(format!(
+            "speed {rpm:.0} rev/min is outside the training range {:.0}–{:.0} rev/min",
+            ranges.rpm.0, ranges.rpm.1
+        ));
+    }
+    let outside: Vec<String> = names
+        .iter()
+        .zip(&values)
+        .filter(|(n, v)| {
+            v.is_finite()
+                && ranges.features.get(*n).is_some_and(|r| {
+                    let pad = 0.1 * (r.max - r.min).abs();
+                    **v < r.min - pad || **v > r.max + pad
+                })
+        })
+        .map(|(n, _)| n.clone())
+        .collect();
+    if !outside.is_empty() {
+        warnings.push(format!("out of the training range: {}", outside.join(", ")));
+    }
+    Ok(DiagnosisReport {
+        severity,
+        probabilities: probs.into_iter().collect(),
+        motion_form: fv.motion_form().to_string(),
+        rpm,
+        rpm_source,
+        rpm_confidence,
+        pp_um,
+        zone: zone_of(pp_um, rpm),
+        features: fv.iter().map(|(n, v)| (n.to_string(), v)).collect(),
+        evidence,
+        warnings,
+        channels: std::iter::once(fv.y_channel.clone())
+            .chain(fv.z_channel.clone())
+            .collect(),
+        revolutions: fv.revolutions,
+        model: model.describe(),
+    })
+}
+
+/// Fraction of samples within 1e-6·p-p of the maximum or the minimum, beyond the 2 samples a
+/// smooth waveform has there per period (a clipped sensor sits on its rail).
+pub fn clipped_fraction(x: &[f64]) -> f64 {
+    let (lo, hi) = x
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let tol = 1e-6 * (hi - lo);
+    if !(hi > lo) {
+        return 0.0;
+    }
+    let at = x
+        .iter()
+        .filter(|&&v| v >= hi - tol || v <= lo + tol)
+        .count();
+    at as f64 / x.len() as f64
+}
+
+impl DiagnosisReport {
+    /// Plain text (µm, rev/min).
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(s, "severity: {}", self.severity.to_uppercase());
+        let probs: Vec<String> = ["tight", "slight", "moderate", "severe"]
+            .iter()
+            .filter_map(|c| {
+                self.probabilities
+                    .get(*c)
+                    .map(|p| format!("{c} {:.0} %", p * 100.0))
+            })
+            .collect();
+        let _ = writeln!(s, "probabilities: {}", probs.join(", "));
+        let _ = writeln!(s, "motion form: {}", self.motion_form);
+        let src = match self.rpm_confidence {
+            Some(c) => format!("estimated from the spectrum, confidence {c:.2}"),
+            None => self.rpm_source.clone(),
+        };
+        let _ = writeln!(
+            s,
+            "speed: {:.0} rev/min ({src}); {} revolutions analysed",
+            self.rpm, self.revolutions
+        );
+        let _ = writeln!(
+            s,
+            "vibration: {:.1} µm p-p, zone {} (ISO 7919-3 limits at this speed: A/B {:.0}, B/C {:.0}, C/D {:.0} µm)",
+            self.pp_um, self.zone.zone, self.zone.limits_um[0], self.zone.limits_um[1], self.zone.limits_um[2]
+        );
+        let _ = writeln!(
+            s,
+            "evidence (healthy range = 5–95 % of tight machines in the training data):"
+        );
+        for e in &self.evidence {
+            let _ = writeln!(
+                s,
+                "  - {}  [healthy {} … {}]{}",
+                e.message,
+                fmt_value(e.healthy_range.0),
+                fmt_value(e.healthy_range.1),
+                if e.score > 0.0 { "  ← outside" } else { "" }
+            );
+        }
+        for w in &self.warnings {
+            let _ = writeln!(s, "warning: {w}");
+        }
+        let _ = writeln!(s, "model: {}", self.model);
+        s
+    }
+}
