@@ -510,3 +510,135 @@ impl DiagnosisReport {
         s
     }
 }
+
+/// The figure of a diagnosed signal (paper layout; spectrum lines at k·X/n of the dominant
+/// subharmonic order marked).
+pub fn figure(
+    signal: &Signal,
+    report: &DiagnosisReport,
+) -> Result<crate::plot::ResponseFigure, DiagnoseError> {
+    let y = signal
+        .channels()
+        .iter()
+        .find(|c| Some(&c.name) == report.channels.first())
+        .ok_or_else(|| DiagnoseError::Input("vertical channel not found".into()))?;
+    let z = report
+        .channels
+        .get(1)
+        .and_then(|n| signal.channels().iter().find(|c| &c.name == n));
+    let fs = signal.fs_hz();
+    let f_rot = report.rpm / 60.0;
+    // Show the last ~20 revolutions of the waveform and orbit.
+    let keep = ((20.0 / f_rot.max(1e-9)) * fs).ceil() as usize;
+    let start = y.samples_m.len().saturating_sub(keep.max(16));
+    let n_sub = report
+        .features
+        .get("dominant_sub_order")
+        .copied()
+        .flatten()
+        .unwrap_or(1.0)
+        .round()
+        .max(1.0) as usize;
+    let marks = (1..=5 * n_sub).map(|k| k as f64 / n_sub as f64).collect();
+    Ok(crate::plot::ResponseFigure {
+        title: format!(
+            "{} — {} ({:.0} %), {}",
+            report.channels.join(", "),
+            report.severity,
+            report
+                .probabilities
+                .get(&report.severity)
+                .copied()
+                .unwrap_or(0.0)
+                * 100.0,
+            report.motion_form
+        ),
+        t: (start..y.samples_m.len())
+            .map(|j| signal.t0_s() + j as f64 / fs)
+            .collect(),
+        y_um: y.samples_m[start..].iter().map(|v| v * 1e6).collect(),
+        z_um: z.map(|z| z.samples_m[start..].iter().map(|v| v * 1e6).collect()),
+        spectrum: crate::report::line_spectrum(&y.samples_m, fs, f_rot)
+            .into_iter()
+            .map(|(f, a)| (f, a * 1e6))
+            .collect(),
+        rpm: report.rpm,
+        marks,
+    })
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// A self-contained HTML page (inline SVG) an engineer can mail to a colleague.
+pub fn html_report(
+    signal: &Signal,
+    report: &DiagnosisReport,
+    source: &str,
+) -> Result<String, DiagnoseError> {
+    use std::fmt::Write;
+    let fig = figure(signal, report)?;
+    let svg = crate::plot::to_svg_string(&fig, (900, 1000))
+        .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    let mut bars = String::from(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="420" height="130" font-family="sans-serif" font-size="13">"#,
+    );
+    for (i, c) in ["tight", "slight", "moderate", "severe"].iter().enumerate() {
+        let p = report.probabilities.get(*c).copied().unwrap_or(0.0);
+        let y = 8 + i as i32 * 30;
+        let color = ["#2e7d32", "#f9a825", "#ef6c00", "#c62828"][i];
+        let _ = write!(
+            bars,
+            r#"<text x="0" y="{}">{c}</text><rect x="80" y="{y}" width="{:.1}" height="20" fill="{color}"/><text x="{:.1}" y="{}">{:.0} %</text>"#,
+            y + 15,
+            300.0 * p,
+            86.0 + 300.0 * p,
+            y + 15,
+            p * 100.0
+        );
+    }
+    bars.push_str("</svg>");
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        r#"<!DOCTYPE html><html><head><meta charset="utf-8"><title>rotordx diagnosis — {src}</title>
+<style>body{{font-family:sans-serif;max-width:960px;margin:2em auto;color:#222}}td,th{{padding:2px 10px;text-align:left}}.warn{{color:#b71c1c}}</style></head><body>
+<h1>Pedestal looseness diagnosis</h1><p>Signal: <code>{src}</code> — rotordx {ver}</p>
+<h2>Severity: {sev}</h2>{bars}
+<p>Motion form: <b>{form}</b>. Speed: {rpm:.0} rev/min ({rs}). Vertical vibration {pp:.1} µm p-p, zone {zone} (ISO 7919-3 limits A/B {a:.0}, B/C {b:.0}, C/D {c:.0} µm).</p>
+<h2>Evidence</h2><table><tr><th>evidence</th><th>healthy range (5–95 % of tight machines)</th></tr>"#,
+        src = esc(source),
+        ver = env!("CARGO_PKG_VERSION"),
+        sev = esc(&report.severity),
+        form = esc(&report.motion_form),
+        rpm = report.rpm,
+        rs = esc(&report.rpm_source),
+        pp = report.pp_um,
+        zone = report.zone.zone,
+        a = report.zone.limits_um[0],
+        b = report.zone.limits_um[1],
+        c = report.zone.limits_um[2],
+    );
+    for e in &report.evidence {
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td>{} … {}</td></tr>",
+            esc(&e.message),
+            fmt_value(e.healthy_range.0),
+            fmt_value(e.healthy_range.1)
+        );
+    }
+    h.push_str("</table>");
+    for w in &report.warnings {
+        let _ = write!(h, "<p class=\"warn\">Warning: {}</p>", esc(w));
+    }
+    let _ = write!(
+        h,
+        "<h2>Waveform, spectrum, orbit</h2>{svg}<p>Model: {}</p></body></html>",
+        esc(&report.model)
+    );
+    Ok(h)
+}

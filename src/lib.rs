@@ -13,17 +13,39 @@
 //!
 //! Units are SI inside (m, s, N, rad/s); the CLI speaks rev/min and µm.
 
-pub mod dataset;
-pub mod diagnose;
-pub mod dynamics;
+// Stages in pipeline order (model → assembly → integration → signal → features →
+// dataset → classifier → diagnosis); blank-line groups keep rustfmt from sorting them.
+
+/// Rotor specification, validation, presets, DOFs.
+pub mod model;
+
+/// Finite-element assembly.
 pub mod fe;
+
+/// Eigen-analysis, Campbell diagram, critical speeds.
+pub mod modal;
+
+/// Time integration with the loose pedestal.
+pub mod dynamics;
+
+/// Signals, spectra, Poincaré sections, motion form.
+pub mod signal;
+
+/// The feature vector.
 pub mod features;
+
+/// Labelled dataset generation.
+pub mod dataset;
+
+/// Diagnosis of a measured signal.
+pub mod diagnose;
+
+/// Reproduction of Ma et al. (2011).
+pub mod reproduce;
+
+// Support.
 pub mod io;
 pub mod linalg;
-pub mod modal;
-pub mod model;
 pub mod plot;
 pub mod report;
-pub mod reproduce;
 pub mod rng;
-pub mod signal;

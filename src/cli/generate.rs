@@ -141,6 +141,12 @@ enum DatasetCmd {
         /// Dataset directory.
         dir: PathBuf,
     },
+    /// Write the shipped example signals (datasets/examples).
+    Examples {
+        /// Output directory.
+        #[arg(long, default_value = "datasets/examples")]
+        out: PathBuf,
+    },
     /// Combine shard directories into one dataset (byte-identical to a single run).
     Merge {
         /// Output directory.
@@ -178,6 +184,10 @@ pub fn run_dataset(a: DatasetArgs) -> Result<(), CliError> {
                 }
                 super::print(&s);
             }
+        }
+        DatasetCmd::Examples { out } => {
+            let files = dataset::write_examples(&out).map_err(derr)?;
+            super::print(&format!("{}: wrote {}", out.display(), files.join(", ")));
         }
         DatasetCmd::Verify { dir } => {
             let n = dataset::verify(&dir).map_err(derr)?;

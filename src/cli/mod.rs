@@ -1,5 +1,6 @@
 //! Argument structs (one per subcommand) and the dispatch to library calls.
 
+mod diagnose;
 mod generate;
 mod modal;
 mod reproduce;
@@ -36,6 +37,8 @@ enum Command {
     Generate(generate::GenerateArgs),
     /// Inspect, verify or merge datasets.
     Dataset(generate::DatasetArgs),
+    /// Print the feature vector of a signal CSV (`--help` lists every feature).
+    Features(diagnose::FeaturesArgs),
 }
 
 /// A progress bar on stderr (hidden when stderr is not a terminal).
@@ -211,5 +214,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Bifurcation(a) => reproduce::run_bifurcation(a),
         Command::Generate(a) => generate::run(a),
         Command::Dataset(a) => generate::run_dataset(a),
+        Command::Features(a) => diagnose::run_features(a),
     }
 }

@@ -272,7 +272,17 @@ pub fn generate_one(
     id: usize,
     extractor: &mut FeatureExtractor,
 ) -> Result<(SignalRecord, Vec<Vec<f64>>), DatasetError> {
-    let p = plan(spec, id);
+    generate_from_plan(spec, base, plan(spec, id), extractor)
+}
+
+/// Simulate, measure and extract a given plan (the measurement settings come from `spec`).
+pub fn generate_from_plan(
+    spec: &GenerationSpec,
+    base: &RotorSpec,
+    p: SignalPlan,
+    extractor: &mut FeatureExtractor,
+) -> Result<(SignalRecord, Vec<Vec<f64>>), DatasetError> {
+    let id = p.id;
     let model = plan_rotor(base, &p)?.validate()?;
     let m = &spec.measurement;
     let rev = 60.0 / p.rpm;

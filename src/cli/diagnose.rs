@@ -1,0 +1,300 @@
+//! `rotordx diagnose` and `rotordx features`.
+
+use super::CliError;
+use clap::Args;
+use rotordx::diagnose::{self, DiagnoseParams, ReferenceRanges, SeverityModel};
+use rotordx::signal::{LengthUnit, ReadOptions, Signal};
+use std::path::PathBuf;
+
+/// Signal input options shared by `diagnose` and `features`.
+#[derive(Debug, Clone, Args)]
+pub struct SignalArgs {
+    /// Signal CSV: `t_s,<name>_<unit>,…` (units m, mm, um); `,` or `;`, `#` comments.
+    pub signal: PathBuf,
+    /// Vertical displacement column (name without unit suffix).
+    #[arg(long)]
+    pub y: Option<String>,
+    /// Horizontal displacement column (optional; enables orbit features).
+    #[arg(long)]
+    pub z: Option<String>,
+    /// Unit of the displacement columns, overriding the suffixes: m, mm or um.
+    #[arg(long)]
+    pub unit: Option<String>,
+    /// Sampling rate (Hz) when the file has no `t_s` column.
+    #[arg(long)]
+    pub fs: Option<f64>,
+    /// Rotor speed (rev/min); else from a tacho/keyphasor column, else estimated.
+    #[arg(long)]
+    pub rpm: Option<f64>,
+}
+
+impl SignalArgs {
+    /// Read the signal (adding a time column first when `--fs` is given).
+    pub fn load(&self) -> Result<Signal, CliError> {
+        if let Some(r) = self.rpm {
+            if !(r.is_finite() && (100.0..=30000.0).contains(&r)) {
+                return Err(CliError::input(anyhow::anyhow!(
+                    "--rpm must be in 100–30000 rev/min, got {r}"
+                )));
+            }
+        }
+        let unit = match self.unit.as_deref() {
+            None => None,
+            Some(u) => Some(LengthUnit::from_suffix(u).ok_or_else(|| {
+                CliError::input(anyhow::anyhow!("--unit must be m, mm or um, got `{u}`"))
+            })?),
+        };
+        let opts = ReadOptions {
+            unit,
+            ..ReadOptions::default()
+        };
+        let path = &self.signal;
+        if path.is_dir() {
+            return Err(CliError::input(anyhow::anyhow!(
+                "{} is a directory, not a signal file",
+                path.display()
+            )));
+        }
+        let bytes = std::fs::read(path)
+            .map_err(|e| CliError::input(anyhow::anyhow!("cannot read {}: {e}", path.display())))?;
+        let bytes = match self.fs {
+            Some(fs) => with_time_column(&bytes, fs)
+                .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", path.display())))?,
+            None => bytes,
+        };
+        rotordx::signal::read_csv(&bytes, &path.display().to_string(), &opts)
+            .map_err(CliError::input)
+    }
+
+    /// Diagnosis parameters.
+    pub fn params(&self, last_revs: Option<usize>) -> DiagnoseParams {
+        DiagnoseParams {
+            y: self.y.clone(),
+            z: self.z.clone(),
+            rpm: self.rpm,
+            last_revs,
+        }
+    }
+}
+
+/// Prepend `t_s = k/fs` to every data row of a CSV without a time column.
+fn with_time_column(bytes: &[u8], fs: f64) -> Result<Vec<u8>, String> {
+    if !(fs.is_finite() && fs > 0.0) {
+        return Err(format!("--fs must be > 0 Hz, got {fs}"));
+    }
+    let text = std::str::from_utf8(bytes).map_err(|_| "not UTF-8 text".to_string())?;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut out = String::with_capacity(text.len() + text.len() / 4);
+    let mut header_seen = false;
+    let mut delim = ',';
+    let mut k = 0usize;
+    for line in text.lines() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            out.push_str(line);
+        } else if !header_seen {
+            delim = if t.contains(';') { ';' } else { ',' };
+            if t.split(delim)
+                .next()
+                .is_some_and(|c| c.trim() == "t_s" || c.trim() == "time_s")
+            {
+                return Err("--fs given but the file already has a time column".into());
+            }
+            out.push_str(&format!("t_s{delim}{line}"));
+            header_seen = true;
+        } else {
+            out.push_str(&format!("{}{delim}{line}", k as f64 / fs));
+            k += 1;
+        }
+        out.push('\n');
+    }
+    Ok(out.into_bytes())
+}
+
+/// Arguments of `rotordx diagnose`.
+#[derive(Debug, Args)]
+pub struct DiagnoseArgs {
+    #[command(flatten)]
+    input: SignalArgs,
+    /// Model artifact (default: the embedded model).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Analyse only the last N revolutions.
+    #[arg(long)]
+    last_revs: Option<usize>,
+    /// Analyse consecutive windows of this length (s) and report each.
+    #[arg(long)]
+    windows: Option<f64>,
+    /// JSON output.
+    #[arg(long)]
+    json: bool,
+    /// Self-contained HTML report.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Figure (SVG or PNG).
+    #[arg(long)]
+    plot: Option<PathBuf>,
+}
+
+fn derr(e: diagnose::DiagnoseError) -> CliError {
+    match e {
+        diagnose::DiagnoseError::Input(_) => CliError::input(e),
+        other => CliError::Internal(other.into()),
+    }
+}
+
+pub fn run(
+    a: DiagnoseArgs,
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+) -> Result<(), CliError> {
+    let signal = a.input.load()?;
+    let params = a.input.params(a.last_revs);
+    if let Some(w) = a.windows {
+        return run_windows(&signal, w, model, ranges, &params, a.json);
+    }
+    let report = diagnose::diagnose(&signal, model, ranges, &params).map_err(derr)?;
+    if let Some(p) = &a.plot {
+        let fig = diagnose::figure(&signal, &report).map_err(derr)?;
+        rotordx::plot::response_figure(&fig, p).map_err(CliError::input)?;
+    }
+    if let Some(p) = &a.report {
+        let html = diagnose::html_report(&signal, &report, &a.input.signal.display().to_string())
+            .map_err(derr)?;
+        rotordx::io::write_atomic(p, html.as_bytes()).map_err(CliError::input)?;
+    }
+    if a.json {
+        super::print(
+            &serde_json::to_string_pretty(&report).map_err(|e| CliError::Internal(e.into()))?,
+        );
+    } else {
+        super::print(&report.to_text());
+    }
+    Ok(())
+}
+
+fn run_windows(
+    signal: &Signal,
+    w: f64,
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+    params: &DiagnoseParams,
+    json: bool,
+) -> Result<(), CliError> {
+    if !(w.is_finite() && w > 0.0) {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--windows must be > 0 s, got {w}"
+        )));
+    }
+    let n = (w * signal.fs_hz()).round() as usize;
+    if n < 64 || n > signal.len() {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--windows {w} s gives {n} samples per window; the record has {} (need 64 ≤ window ≤ record)",
+            signal.len()
+        )));
+    }
+    let mut out = Vec::new();
+    for (i, start) in (0..=signal.len() - n).step_by(n).enumerate() {
+        let chans = signal
+            .channels()
+            .iter()
+            .map(|c| {
+                rotordx::signal::Channel::new(
+                    c.name.clone(),
+                    c.unit,
+                    c.samples_m[start..start + n].to_vec(),
+                )
+            })
+            .collect();
+        let mut s = Signal::new(
+            signal.fs_hz(),
+            signal.t0_s() + start as f64 / signal.fs_hz(),
+            chans,
+        )
+        .map_err(CliError::input)?;
+        if let Some(sp) = signal.speed() {
+            s = s.with_speed(*sp).map_err(CliError::input)?;
+        }
+        let r = diagnose::diagnose(&s, model, ranges, params).map_err(derr)?;
+        out.push((i, s.t0_s(), r));
+    }
+    if json {
+        let v: Vec<_> = out
+            .iter()
+            .map(|(i, t, r)| serde_json::json!({"window": i, "t0_s": t, "diagnosis": r}))
+            .collect();
+        super::print(&serde_json::to_string_pretty(&v).map_err(|e| CliError::Internal(e.into()))?);
+    } else {
+        let mut s = String::from("window  t0 (s)   severity   p      motion   p-p (µm)\n");
+        for (i, t, r) in &out {
+            s.push_str(&format!(
+                "{i:>6}  {t:>7.2}  {:<9}  {:.2}   {:<7}  {:>8.1}\n",
+                r.severity,
+                r.probabilities.get(&r.severity).copied().unwrap_or(0.0),
+                r.motion_form,
+                r.pp_um
+            ));
+        }
+        super::print(&s);
+    }
+    Ok(())
+}
+
+/// Arguments of `rotordx features`.
+#[derive(Debug, Args)]
+#[command(after_long_help = feature_help())]
+pub struct FeaturesArgs {
+    #[command(flatten)]
+    input: SignalArgs,
+    /// JSON output.
+    #[arg(long)]
+    json: bool,
+}
+
+fn feature_help() -> String {
+    let mut s = String::from("Features (in vector order):\n");
+    for d in rotordx::features::definitions() {
+        s.push_str(&format!("  {:<26} {}\n", d.name, d.definition));
+    }
+    s
+}
+
+pub fn run_features(a: FeaturesArgs) -> Result<(), CliError> {
+    let signal = a.input.load()?;
+    let cfg = rotordx::features::FeatureConfig {
+        y_channel: a.input.y.clone(),
+        z_channel: a.input.z.clone(),
+        speed_hz: a.input.rpm.map(|r| r / 60.0),
+        ..Default::default()
+    };
+    let fv = rotordx::features::extract(&signal, &cfg).map_err(CliError::input)?;
+    if a.json {
+        let m: std::collections::BTreeMap<&str, Option<f64>> = fv.iter().collect();
+        let v = serde_json::json!({
+            "feature_set_version": fv.version(),
+            "rpm": fv.speed.speed_hz * 60.0,
+            "rpm_source": fv.speed.source.to_string(),
+            "motion_form": fv.motion_form().to_string(),
+            "features": m,
+        });
+        super::print(&serde_json::to_string_pretty(&v).map_err(|e| CliError::Internal(e.into()))?);
+    } else {
+        let mut s = format!(
+            "speed {:.1} rev/min ({}), {} revolutions, motion form {}\n",
+            fv.speed.speed_hz * 60.0,
+            fv.speed.source,
+            fv.revolutions,
+            fv.motion_form()
+        );
+        for (n, v) in fv.iter() {
+            s.push_str(&format!(
+                "  {:<26} {}\n",
+                n,
+                v.map(|v| format!("{v:.6e}"))
+                    .unwrap_or_else(|| "absent".into())
+            ));
+        }
+        super::print(&s);
+    }
+    Ok(())
+}
