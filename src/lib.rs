@@ -13,6 +13,7 @@
 //!
 //! Units are SI inside (m, s, N, rad/s); the CLI speaks rev/min and µm.
 
+pub mod classify;
 pub mod dynamics;
 pub mod fe;
 pub mod io;

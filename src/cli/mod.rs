@@ -2,6 +2,7 @@
 
 mod modal;
 mod simulate;
+mod train;
 
 use clap::{Args, Parser, Subcommand};
 use rotordx::model::{self, Model, RotorSpec};
@@ -24,6 +25,10 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Linear unbalance response over speed (frequency domain), with a Bode plot.
     Response(simulate::ResponseArgs),
+    /// Train a severity classifier with grouped cross-validation (`--algo all` compares).
+    Train(train::TrainArgs),
+    /// Evaluate a model artifact on a dataset (also one it was not trained on).
+    Evaluate(train::EvaluateArgs),
 }
 
 /// Loose-pedestal overrides (engineering units on the command line).
@@ -182,5 +187,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Modal(a) => modal::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Response(a) => simulate::run_response(a),
+        Command::Train(a) => train::run_train(a),
+        Command::Evaluate(a) => train::run_evaluate(a),
     }
 }

@@ -1,0 +1,524 @@
+//! The labelled feature table the classifiers learn from, and its on-disk reader.
+//!
+//! ## On-disk format (a directory, written by `rotordx generate`)
+//! ```text
+//! features.csv   id,<feature names…>          one row per signal, f64 (NaN = absent feature)
+//! labels.csv     id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,
+//!                cbl_ns_m,rpm,snr_db,y_only   severity ∈ {tight, slight, moderate, severe}
+//! manifest.json  {"feature_set_version": u32, "feature_names": [...], "checksums": {...}}
+//! ```
+//! Rows of the two CSV files are joined by `id` (any order). The header of `features.csv`
+//! must repeat `manifest.feature_names` in order. A `checksums` entry whose key is one of
+//! the two CSV file names and whose value is `sha256:<hex>` (or 64 bare hex digits) is
+//! verified; other entries are kept but not interpreted. The dataset's
+//! `manifest_checksum` is the SHA-256 of the `manifest.json` bytes.
+
+use super::{sha256_hex, ClassifyError};
+use ndarray::Array2;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The class names, in label-index order.
+pub const SEVERITIES: [&str; 4] = ["tight", "slight", "moderate", "severe"];
+
+/// The columns `labels.csv` must have, in order.
+const LABEL_COLUMNS: [&str; 12] = [
+    "id",
+    "group",
+    "severity",
+    "contact",
+    "motion_form",
+    "kb1_ratio",
+    "kb_n_m",
+    "delta1_m",
+    "cbl_ns_m",
+    "rpm",
+    "snr_db",
+    "y_only",
+];
+
+/// `manifest.json` (unknown keys are allowed and ignored).
+#[derive(Debug, Clone, Deserialize)]
+pub struct Manifest {
+    /// Version of the feature extractor that wrote `features.csv`.
+    pub feature_set_version: u32,
+    /// The ordered feature names.
+    pub feature_names: Vec<String>,
+    /// File checksums (see the module docs for which are verified).
+    #[serde(default)]
+    pub checksums: BTreeMap<String, serde_json::Value>,
+}
+
+/// A labelled feature table: one row per signal.
+#[derive(Debug, Clone)]
+pub struct Dataset {
+    /// Signal ids (row order).
+    pub ids: Vec<String>,
+    /// Features, `n_signals × n_features`; `NaN` marks an absent feature.
+    pub features: Array2<f64>,
+    /// Ordered feature names (columns of `features`).
+    pub feature_names: Vec<String>,
+    /// Label index per row, into `label_names`.
+    pub labels: Vec<usize>,
+    /// Class names.
+    pub label_names: Vec<String>,
+    /// Simulated machine per row; splits never share a group.
+    pub groups: Vec<u64>,
+    /// Signal-to-noise ratio per row (dB; `inf` = noise-free, `NaN` = unknown).
+    pub snr_db: Vec<f64>,
+    /// Shaft speed per row (rev/min; `NaN` = unknown).
+    pub rpm: Vec<f64>,
+    /// Feature-set version from the manifest.
+    pub feature_set_version: u32,
+    /// SHA-256 of `manifest.json` (`sha256:<hex>`), or a caller-chosen tag in memory.
+    pub manifest_checksum: String,
+}
+
+fn ds_err(path: &str, message: impl Into<String>) -> ClassifyError {
+    ClassifyError::Dataset {
+        path: path.to_string(),
+        message: message.into(),
+    }
+}
+
+impl Dataset {
+    /// A dataset from arrays (for tests and the generator pipeline). Ids default to
+    /// `s0, s1, …`, SNR to `inf`, speed to `NaN`, the feature-set version to 0 and the
+    /// manifest checksum to `memory`; override them with the `with_*` methods.
+    ///
+    /// Fails when the sizes disagree or a label is out of range.
+    pub fn new(
+        features: Array2<f64>,
+        feature_names: Vec<String>,
+        labels: Vec<usize>,
+        label_names: Vec<String>,
+        groups: Vec<u64>,
+    ) -> Result<Self, ClassifyError> {
+        let n = features.nrows();
+        let m = "<memory>";
+        if features.ncols() != feature_names.len() {
+            return Err(ds_err(
+                m,
+                format!(
+                    "{} feature columns but {} feature names",
+                    features.ncols(),
+                    feature_names.len()
+                ),
+            ));
+        }
+        if labels.len() != n || groups.len() != n {
+            return Err(ds_err(
+                m,
+                format!(
+                    "{n} rows but {} labels and {} groups",
+                    labels.len(),
+                    groups.len()
+                ),
+            ));
+        }
+        if let Some((i, &l)) = labels
+            .iter()
+            .enumerate()
+            .find(|(_, &l)| l >= label_names.len())
+        {
+            return Err(ds_err(
+                m,
+                format!(
+                    "label {l} of row {i} is out of range ({} classes)",
+                    label_names.len()
+                ),
+            ));
+        }
+        if let Some(i) = features.iter().position(|v| v.is_infinite()) {
+            return Err(ds_err(
+                m,
+                format!(
+                    "feature `{}` of row {} is infinite",
+                    feature_names[i % feature_names.len().max(1)],
+                    i / feature_names.len().max(1)
+                ),
+            ));
+        }
+        Ok(Dataset {
+            ids: (0..n).map(|i| format!("s{i}")).collect(),
+            features,
+            feature_names,
+            labels,
+            label_names,
+            groups,
+            snr_db: vec![f64::INFINITY; n],
+            rpm: vec![f64::NAN; n],
+            feature_set_version: 0,
+            manifest_checksum: "memory".into(),
+        })
+    }
+
+    /// Set the per-row SNR (dB). Fails on a length mismatch.
+    pub fn with_snr_db(mut self, snr_db: Vec<f64>) -> Result<Self, ClassifyError> {
+        self.check_len("snr_db", snr_db.len())?;
+        self.snr_db = snr_db;
+        Ok(self)
+    }
+
+    /// Set the per-row speed (rev/min). Fails on a length mismatch.
+    pub fn with_rpm(mut self, rpm: Vec<f64>) -> Result<Self, ClassifyError> {
+        self.check_len("rpm", rpm.len())?;
+        self.rpm = rpm;
+        Ok(self)
+    }
+
+    /// Set the signal ids. Fails on a length mismatch.
+    pub fn with_ids(mut self, ids: Vec<String>) -> Result<Self, ClassifyError> {
+        self.check_len("ids", ids.len())?;
+        self.ids = ids;
+        Ok(self)
+    }
+
+    /// Set the feature-set version and the manifest checksum.
+    pub fn with_provenance(mut self, feature_set_version: u32, manifest_checksum: String) -> Self {
+        self.feature_set_version = feature_set_version;
+        self.manifest_checksum = manifest_checksum;
+        self
+    }
+
+    fn check_len(&self, what: &str, len: usize) -> Result<(), ClassifyError> {
+        if len != self.len() {
+            return Err(ds_err(
+                "<memory>",
+                format!("{what} has {len} entries for {} rows", self.len()),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Number of signals.
+    pub fn len(&self) -> usize {
+        self.features.nrows()
+    }
+
+    /// Whether there are no signals.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Number of classes.
+    pub fn n_classes(&self) -> usize {
+        self.label_names.len()
+    }
+
+    /// The rows `idx` as a new dataset (same names and provenance).
+    pub fn subset(&self, idx: &[usize]) -> Dataset {
+        let features = self.features.select(ndarray::Axis(0), idx);
+        let pick = |v: &Vec<f64>| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+        Dataset {
+            ids: idx.iter().map(|&i| self.ids[i].clone()).collect(),
+            features,
+            feature_names: self.feature_names.clone(),
+            labels: idx.iter().map(|&i| self.labels[i]).collect(),
+            label_names: self.label_names.clone(),
+            groups: idx.iter().map(|&i| self.groups[i]).collect(),
+            snr_db: pick(&self.snr_db),
+            rpm: pick(&self.rpm),
+            feature_set_version: self.feature_set_version,
+            manifest_checksum: self.manifest_checksum.clone(),
+        }
+    }
+
+    /// Read a dataset directory (format in the module docs). Errors name the file and, for
+    /// CSV content, the line and column.
+    pub fn load(dir: &Path) -> Result<Dataset, ClassifyError> {
+        let dir_s = dir.display().to_string();
+        let read = |name: &str| {
+            let p = dir.join(name);
+            std::fs::read(&p).map_err(|source| ClassifyError::Read {
+                path: p.display().to_string(),
+                source,
+            })
+        };
+        let manifest_path = dir.join("manifest.json").display().to_string();
+        let manifest_bytes = read("manifest.json")?;
+        let manifest: Manifest =
+            serde_json::from_slice(&manifest_bytes).map_err(|e| ClassifyError::Parse {
+                path: manifest_path.clone(),
+                line: e.line() as u64,
+                column: e.column() as u64,
+                message: e.to_string(),
+            })?;
+        let features_bytes = read("features.csv")?;
+        let labels_bytes = read("labels.csv")?;
+        for (name, bytes) in [
+            ("features.csv", &features_bytes),
+            ("labels.csv", &labels_bytes),
+        ] {
+            verify_checksum(&manifest, name, bytes, &manifest_path)?;
+        }
+        let fpath = dir.join("features.csv").display().to_string();
+        let lpath = dir.join("labels.csv").display().to_string();
+        let (ids, rows) = parse_features(&features_bytes, &fpath, &manifest.feature_names)?;
+        let labels = parse_labels(&labels_bytes, &lpath)?;
+
+        let n = ids.len();
+        let m = manifest.feature_names.len();
+        let mut out_labels = Vec::with_capacity(n);
+        let mut groups = Vec::with_capacity(n);
+        let mut snr = Vec::with_capacity(n);
+        let mut rpm = Vec::with_capacity(n);
+        for (id, line) in &ids {
+            let Some(l) = labels.get(id) else {
+                return Err(ClassifyError::Parse {
+                    path: fpath.clone(),
+                    line: *line,
+                    column: 1,
+                    message: format!("signal `{id}` has no row in labels.csv"),
+                });
+            };
+            out_labels.push(l.severity);
+            groups.push(l.group);
+            snr.push(l.snr_db);
+            rpm.push(l.rpm);
+        }
+        if labels.len() != n {
+            let known: std::collections::BTreeSet<&str> =
+                ids.iter().map(|(s, _)| s.as_str()).collect();
+            if let Some((id, l)) = labels.iter().find(|(id, _)| !known.contains(id.as_str())) {
+                return Err(ClassifyError::Parse {
+                    path: lpath,
+                    line: l.line,
+                    column: 1,
+                    message: format!("signal `{id}` has no row in features.csv"),
+                });
+            }
+        }
+        if n == 0 {
+            return Err(ds_err(&dir_s, "features.csv has no rows"));
+        }
+        let features = Array2::from_shape_vec((n, m), rows)
+            .map_err(|e| ds_err(&dir_s, format!("feature table shape: {e}")))?;
+        Ok(Dataset {
+            ids: ids.into_iter().map(|(s, _)| s).collect(),
+            features,
+            feature_names: manifest.feature_names,
+            labels: out_labels,
+            label_names: SEVERITIES.iter().map(|s| s.to_string()).collect(),
+            groups,
+            snr_db: snr,
+            rpm,
+            feature_set_version: manifest.feature_set_version,
+            manifest_checksum: sha256_hex(&manifest_bytes),
+        })
+    }
+}
+
+fn verify_checksum(
+    manifest: &Manifest,
+    name: &str,
+    bytes: &[u8],
+    manifest_path: &str,
+) -> Result<(), ClassifyError> {
+    let Some(serde_json::Value::String(expected)) = manifest.checksums.get(name) else {
+        return Ok(());
+    };
+    let hex = expected.strip_prefix("sha256:").unwrap_or(expected);
+    if hex.len() != 64 || !hex.bytes().all(|b| b.is_ascii_hexdigit()) {
+        return Ok(()); // not a SHA-256 we know how to check
+    }
+    let actual = sha256_hex(bytes);
+    if actual[7..] != hex.to_ascii_lowercase() {
+        return Err(ds_err(
+            manifest_path,
+            format!("checksum of {name} is {actual}, manifest says {expected}"),
+        ));
+    }
+    Ok(())
+}
+
+fn csv_reader(bytes: &[u8]) -> csv::Reader<&[u8]> {
+    csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .flexible(false)
+        .from_reader(bytes)
+}
+
+fn csv_error(path: &str, e: csv::Error) -> ClassifyError {
+    let line = e.position().map(|p| p.line()).unwrap_or(0);
+    let column = match e.kind() {
+        csv::ErrorKind::UnequalLengths { len, .. } => *len + 1,
+        _ => 1,
+    };
+    ClassifyError::Parse {
+        path: path.to_string(),
+        line,
+        column,
+        message: e.to_string(),
+    }
+}
+
+/// Parse a number; `NaN`/`nan`/empty are absent (NaN), `inf`/`-inf` are accepted.
+fn parse_f64(s: &str) -> Option<f64> {
+    if s.is_empty() || s.eq_ignore_ascii_case("nan") {
+        return Some(f64::NAN);
+    }
+    s.parse::<f64>().ok()
+}
+
+type FeatureRows = (Vec<(String, u64)>, Vec<f64>);
+
+fn parse_features(
+    bytes: &[u8],
+    path: &str,
+    names: &[String],
+) -> Result<FeatureRows, ClassifyError> {
+    let mut rdr = csv_reader(bytes);
+    let header = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
+    let perr = |line: u64, column: u64, message: String| ClassifyError::Parse {
+        path: path.to_string(),
+        line,
+        column,
+        message,
+    };
+    if header.get(0) != Some("id") {
+        return Err(perr(1, 1, "first column must be `id`".into()));
+    }
+    let found: Vec<&str> = header.iter().skip(1).collect();
+    if found.len() != names.len() || found.iter().zip(names).any(|(a, b)| *a != b) {
+        let col = found
+            .iter()
+            .zip(names)
+            .position(|(a, b)| *a != b)
+            .unwrap_or(found.len().min(names.len()));
+        return Err(perr(
+            1,
+            col as u64 + 2,
+            format!(
+                "header does not match manifest.json feature_names ({} names in the header, {} in the manifest; first difference at column {})",
+                found.len(),
+                names.len(),
+                col + 2
+            ),
+        ));
+    }
+    let mut ids = Vec::new();
+    let mut seen = BTreeMap::new();
+    let mut values = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| csv_error(path, e))?;
+        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        let id = rec.get(0).unwrap_or("").to_string();
+        if id.is_empty() {
+            return Err(perr(line, 1, "empty id".into()));
+        }
+        if let Some(prev) = seen.insert(id.clone(), line) {
+            return Err(perr(
+                line,
+                1,
+                format!("duplicate id `{id}` (first on line {prev})"),
+            ));
+        }
+        for (j, field) in rec.iter().enumerate().skip(1) {
+            match parse_f64(field) {
+                Some(v) if !v.is_infinite() => values.push(v),
+                _ => {
+                    return Err(perr(
+                        line,
+                        j as u64 + 1,
+                        format!(
+                            "feature `{}` = `{field}` is not a finite number or NaN",
+                            names[j - 1]
+                        ),
+                    ))
+                }
+            }
+        }
+        ids.push((id, line));
+    }
+    Ok((ids, values))
+}
+
+struct LabelRow {
+    group: u64,
+    severity: usize,
+    rpm: f64,
+    snr_db: f64,
+    line: u64,
+}
+
+fn parse_labels(bytes: &[u8], path: &str) -> Result<BTreeMap<String, LabelRow>, ClassifyError> {
+    let mut rdr = csv_reader(bytes);
+    let header = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
+    let perr = |line: u64, column: u64, message: String| ClassifyError::Parse {
+        path: path.to_string(),
+        line,
+        column,
+        message,
+    };
+    for (j, want) in LABEL_COLUMNS.iter().enumerate() {
+        if header.get(j) != Some(*want) {
+            return Err(perr(
+                1,
+                j as u64 + 1,
+                format!(
+                    "expected column `{want}`, found `{}` (header must be {})",
+                    header.get(j).unwrap_or(""),
+                    LABEL_COLUMNS.join(",")
+                ),
+            ));
+        }
+    }
+    let mut out = BTreeMap::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| csv_error(path, e))?;
+        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+        let field = |j: usize| rec.get(j).unwrap_or("");
+        let id = field(0).to_string();
+        let group = field(1).parse::<u64>().map_err(|_| {
+            perr(
+                line,
+                2,
+                format!("group `{}` is not a non-negative integer", field(1)),
+            )
+        })?;
+        let severity = SEVERITIES
+            .iter()
+            .position(|s| *s == field(2))
+            .ok_or_else(|| {
+                perr(
+                    line,
+                    3,
+                    format!(
+                        "severity `{}` is not one of {}",
+                        field(2),
+                        SEVERITIES.join(", ")
+                    ),
+                )
+            })?;
+        let num = |j: usize| {
+            parse_f64(field(j)).ok_or_else(|| {
+                perr(
+                    line,
+                    j as u64 + 1,
+                    format!("{} `{}` is not a number", LABEL_COLUMNS[j], field(j)),
+                )
+            })
+        };
+        let rpm = num(9)?;
+        let snr_db = num(10)?;
+        if out
+            .insert(
+                id.clone(),
+                LabelRow {
+                    group,
+                    severity,
+                    rpm,
+                    snr_db,
+                    line,
+                },
+            )
+            .is_some()
+        {
+            return Err(perr(line, 1, format!("duplicate id `{id}`")));
+        }
+    }
+    Ok(out)
+}

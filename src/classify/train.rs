@@ -1,0 +1,496 @@
+//! Training with grouped cross-validation, model selection, and evaluation.
+
+use super::{
+    grouped_holdout, grouped_stratified_kfold, Algorithm, BaselineParams, Classifier,
+    ClassifyError, ConfusionFigure, Dataset, FitContext, FittedModel, Metrics, ModelArtifact,
+    Provenance, ReliabilityFigure, Scaler,
+};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Which algorithms `train` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AlgoChoice {
+    /// One algorithm.
+    One(Algorithm),
+    /// Every algorithm (baseline included when its features exist); the best by mean
+    /// grouped-CV balanced accuracy is kept (ties to the earlier one in [`Algorithm::ALL`]).
+    All,
+}
+
+impl std::str::FromStr for AlgoChoice {
+    type Err = ClassifyError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s == "all" {
+            Ok(AlgoChoice::All)
+        } else {
+            s.parse().map(AlgoChoice::One).map_err(|_| {
+                ClassifyError::Params(format!(
+                    "unknown algorithm `{s}` (expected all, {})",
+                    Algorithm::ALL.map(|a| a.name()).join(", ")
+                ))
+            })
+        }
+    }
+}
+
+/// Training parameters (unchecked); [`TrainParams::validate`] is the way to use them.
+#[derive(Debug, Clone)]
+pub struct TrainParams {
+    /// Algorithm(s).
+    pub algo: AlgoChoice,
+    /// Grouped CV folds (≥ 2).
+    pub folds: usize,
+    /// Seed for splits and backends.
+    pub seed: u64,
+    /// Test fraction of the grouped hold-out (0, 0.5].
+    pub holdout_fraction: f64,
+    /// Feature names and classes of the baseline rule.
+    pub baseline: BaselineParams,
+}
+
+impl Default for TrainParams {
+    fn default() -> Self {
+        TrainParams {
+            algo: AlgoChoice::One(Algorithm::Rf),
+            folds: 5,
+            seed: 42,
+            holdout_fraction: 0.2,
+            baseline: BaselineParams::default(),
+        }
+    }
+}
+
+/// Checked [`TrainParams`].
+#[derive(Debug, Clone)]
+pub struct ValidTrainParams(TrainParams);
+
+impl TrainParams {
+    /// Check the constraints: `folds ≥ 2`, `0 < holdout_fraction ≤ 0.5`.
+    pub fn validate(self) -> Result<ValidTrainParams, ClassifyError> {
+        if self.folds < 2 {
+            return Err(ClassifyError::Params(format!(
+                "folds must be >= 2, got {}",
+                self.folds
+            )));
+        }
+        if !(self.holdout_fraction > 0.0 && self.holdout_fraction <= 0.5) {
+            return Err(ClassifyError::Params(format!(
+                "holdout_fraction must be in (0, 0.5], got {}",
+                self.holdout_fraction
+            )));
+        }
+        Ok(ValidTrainParams(self))
+    }
+}
+
+impl ValidTrainParams {
+    /// The checked parameters.
+    pub fn get(&self) -> &TrainParams {
+        &self.0
+    }
+}
+
+/// Grouped cross-validation summary (std is the sample std over folds, n − 1).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CvSummary {
+    /// Folds.
+    pub folds: u64,
+    /// Mean balanced accuracy.
+    pub balanced_accuracy_mean: f64,
+    /// Std of balanced accuracy.
+    pub balanced_accuracy_std: f64,
+    /// Mean macro-F1.
+    pub macro_f1_mean: f64,
+    /// Mean accuracy.
+    pub accuracy_mean: f64,
+    /// Mean expected calibration error.
+    pub ece_mean: f64,
+}
+
+/// One row of the comparison table (timings are measured, never stored in artifacts).
+#[derive(Debug, Clone)]
+pub struct AlgoScore {
+    /// Algorithm.
+    pub algorithm: Algorithm,
+    /// Grouped CV summary.
+    pub cv: CvSummary,
+    /// Mean fit time per fold (s).
+    pub fit_s: f64,
+    /// Single-signal prediction time of the final model (µs, mean over ≤ 200 signals).
+    pub predict_us: f64,
+    /// Artifact size of the final model (bytes).
+    pub model_bytes: usize,
+}
+
+/// What `train` produced.
+#[derive(Debug)]
+pub struct TrainReport {
+    /// One row per algorithm that ran.
+    pub scores: Vec<AlgoScore>,
+    /// Algorithms skipped, with the reason (e.g. the baseline without its features).
+    pub skipped: Vec<(Algorithm, String)>,
+    /// The kept model, fitted on the whole dataset.
+    pub artifact: ModelArtifact,
+    /// The kept algorithm on the grouped hold-out (fit on the rest).
+    pub holdout: Metrics,
+    /// Where the artifact was written, if it was.
+    pub out: Option<PathBuf>,
+}
+
+impl std::fmt::Display for TrainReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "{:<11} {:>17} {:>9} {:>9} {:>13} {:>11}",
+            "algorithm", "bal.acc (±std)", "macro-F1", "fit s", "predict µs", "size"
+        )?;
+        for s in &self.scores {
+            writeln!(
+                f,
+                "{:<11} {:>8.4} ± {:<6.4} {:>9.4} {:>9.3} {:>13.1} {:>11}",
+                s.algorithm.name(),
+                s.cv.balanced_accuracy_mean,
+                s.cv.balanced_accuracy_std,
+                s.cv.macro_f1_mean,
+                s.fit_s,
+                s.predict_us,
+                human_bytes(s.model_bytes)
+            )?;
+        }
+        for (a, why) in &self.skipped {
+            writeln!(f, "{:<11} skipped: {why}", a.name())?;
+        }
+        writeln!(
+            f,
+            "\nkept: {} ({} grouped folds, seed {})",
+            self.artifact.algorithm,
+            self.artifact.provenance.cv.as_ref().map_or(0, |c| c.folds),
+            self.artifact.provenance.seed
+        )?;
+        writeln!(f, "\ngrouped hold-out of the kept algorithm:")?;
+        write!(f, "{}", self.holdout.to_text())?;
+        if let Some(p) = &self.out {
+            writeln!(f, "\nwrote {}", p.display())?;
+        }
+        Ok(())
+    }
+}
+
+fn human_bytes(b: usize) -> String {
+    if b >= 1 << 20 {
+        format!("{:.1} MiB", b as f64 / (1 << 20) as f64)
+    } else if b >= 1 << 10 {
+        format!("{:.1} KiB", b as f64 / 1024.0)
+    } else {
+        format!("{b} B")
+    }
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    if v.is_empty() {
+        return (0.0, 0.0);
+    }
+    let m = v.iter().sum::<f64>() / n;
+    let s = if v.len() > 1 {
+        (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)).sqrt()
+    } else {
+        0.0
+    };
+    (m, s)
+}
+
+/// Fit one algorithm on the whole of `data` (scaler fitted on `data`) and wrap it in an
+/// artifact with the given CV summary.
+pub fn fit_artifact(
+    algorithm: Algorithm,
+    data: &Dataset,
+    seed: u64,
+    baseline: &BaselineParams,
+    cv: Option<CvSummary>,
+) -> Result<ModelArtifact, ClassifyError> {
+    if data.is_empty() {
+        return Err(ClassifyError::Dataset {
+            path: "<memory>".into(),
+            message: "no rows to train on".into(),
+        });
+    }
+    let scaler = Scaler::fit(data.features.view());
+    let z = scaler.transform(data.features.view());
+    let ctx = FitContext {
+        feature_names: &data.feature_names,
+        label_names: &data.label_names,
+        scaler: &scaler,
+        seed,
+        baseline,
+    };
+    let model = FittedModel::fit(algorithm, z.view(), &data.labels, &ctx)?;
+    let n_groups = data
+        .groups
+        .iter()
+        .collect::<std::collections::BTreeSet<_>>()
+        .len();
+    ModelArtifact::new(
+        data.feature_set_version,
+        data.feature_names.clone(),
+        data.label_names.clone(),
+        scaler,
+        model,
+        Provenance {
+            rotordx_version: env!("CARGO_PKG_VERSION").to_string(),
+            dataset_manifest_checksum: data.manifest_checksum.clone(),
+            seed,
+            n_train: data.len() as u64,
+            n_groups: n_groups as u64,
+            cv,
+        },
+    )
+}
+
+/// Grouped stratified k-fold CV of one algorithm: per fold the scaler and the model are
+/// fitted on the training groups only. Returns the summary and the mean fit time (s).
+pub fn cross_validate(
+    algorithm: Algorithm,
+    data: &Dataset,
+    params: &ValidTrainParams,
+) -> Result<(CvSummary, f64), ClassifyError> {
+    let p = params.get();
+    let folds = grouped_stratified_kfold(
+        &data.labels,
+        &data.groups,
+        data.n_classes(),
+        p.folds,
+        p.seed,
+    )?;
+    let (mut bal, mut f1, mut acc, mut ece, mut fit_s) = (vec![], vec![], vec![], vec![], 0.0);
+    for fold in &folds {
+        let train = data.subset(&fold.train);
+        let test = data.subset(&fold.test);
+        let t0 = Instant::now();
+        let art = fit_artifact(algorithm, &train, p.seed, &p.baseline, None)?;
+        fit_s += t0.elapsed().as_secs_f64();
+        let m = evaluate(&art, &test)?;
+        bal.push(m.balanced_accuracy);
+        f1.push(m.macro_f1);
+        acc.push(m.accuracy);
+        ece.push(m.ece);
+    }
+    let (bm, bs) = mean_std(&bal);
+    Ok((
+        CvSummary {
+            folds: folds.len() as u64,
+            balanced_accuracy_mean: bm,
+            balanced_accuracy_std: bs,
+            macro_f1_mean: mean_std(&f1).0,
+            accuracy_mean: mean_std(&acc).0,
+            ece_mean: mean_std(&ece).0,
+        },
+        fit_s / folds.len().max(1) as f64,
+    ))
+}
+
+fn predict_latency_us(art: &ModelArtifact, data: &Dataset) -> Result<f64, ClassifyError> {
+    let n = data.len().min(200);
+    let rows: Vec<Vec<f64>> = (0..n).map(|i| data.features.row(i).to_vec()).collect();
+    let t0 = Instant::now();
+    for r in &rows {
+        std::hint::black_box(art.predict(r)?);
+    }
+    Ok(t0.elapsed().as_secs_f64() * 1e6 / n.max(1) as f64)
+}
+
+/// Train: grouped CV of the chosen algorithm(s), keep the best, fit it on the whole
+/// dataset, and evaluate it on a grouped hold-out (fitted on the other groups).
+pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, ClassifyError> {
+    let p = params.get();
+    let algos: Vec<Algorithm> = match p.algo {
+        AlgoChoice::One(a) => vec![a],
+        AlgoChoice::All => Algorithm::ALL.to_vec(),
+    };
+    let mut scores = Vec::new();
+    let mut skipped = Vec::new();
+    let mut best: Option<(f64, ModelArtifact)> = None;
+    for &a in &algos {
+        if a == Algorithm::Baseline && p.algo == AlgoChoice::All {
+            let has = |n: &str| data.feature_names.iter().any(|f| f == n);
+            if !has(&p.baseline.h2x_feature) || !has(&p.baseline.h3x_feature) {
+                skipped.push((
+                    a,
+                    format!(
+                        "needs features `{}` and `{}`",
+                        p.baseline.h2x_feature, p.baseline.h3x_feature
+                    ),
+                ));
+                continue;
+            }
+        }
+        let (cv, fit_s) = cross_validate(a, data, params)?;
+        let score = cv.balanced_accuracy_mean;
+        let art = fit_artifact(a, data, p.seed, &p.baseline, Some(cv.clone()))?;
+        let model_bytes = art.to_bytes()?.len();
+        let predict_us = predict_latency_us(&art, data)?;
+        scores.push(AlgoScore {
+            algorithm: a,
+            cv,
+            fit_s,
+            predict_us,
+            model_bytes,
+        });
+        if best.as_ref().is_none_or(|(s, _)| score > *s) {
+            best = Some((score, art));
+        }
+    }
+    let Some((_, artifact)) = best else {
+        return Err(ClassifyError::Params("no algorithm could run".into()));
+    };
+    let ho = grouped_holdout(
+        &data.labels,
+        &data.groups,
+        data.n_classes(),
+        p.holdout_fraction,
+        p.seed,
+    )?;
+    let ho_model = fit_artifact(
+        artifact.algorithm,
+        &data.subset(&ho.train),
+        p.seed,
+        &p.baseline,
+        None,
+    )?;
+    let holdout = evaluate(&ho_model, &data.subset(&ho.test))?;
+    Ok(TrainReport {
+        scores,
+        skipped,
+        artifact,
+        holdout,
+        out: None,
+    })
+}
+
+/// Load a dataset directory, [`train`], and write the kept artifact to `out`.
+pub fn train_dir(
+    dataset: &Path,
+    out: &Path,
+    params: &ValidTrainParams,
+) -> Result<TrainReport, ClassifyError> {
+    let data = Dataset::load(dataset)?;
+    let mut report = train(&data, params)?;
+    report.artifact.save(out)?;
+    report.out = Some(out.to_path_buf());
+    Ok(report)
+}
+
+/// Evaluate an artifact on a dataset (its training set, a held-out set, or a shifted
+/// domain): the feature names must match in order and the feature-set versions agree.
+pub fn evaluate(artifact: &ModelArtifact, data: &Dataset) -> Result<Metrics, ClassifyError> {
+    let names: Vec<&str> = data.feature_names.iter().map(|s| s.as_str()).collect();
+    artifact.check_features(&names)?;
+    if artifact.feature_set_version != data.feature_set_version {
+        return Err(ClassifyError::Params(format!(
+            "the model expects feature-set version {}, the dataset has {}",
+            artifact.feature_set_version, data.feature_set_version
+        )));
+    }
+    if artifact.label_names != data.label_names {
+        return Err(ClassifyError::Params(format!(
+            "the model's classes [{}] differ from the dataset's [{}]",
+            artifact.label_names.join(", "),
+            data.label_names.join(", ")
+        )));
+    }
+    let proba = artifact.predict_proba(data.features.view())?;
+    Ok(Metrics::compute(
+        &data.labels,
+        proba.view(),
+        &data.label_names,
+        &data.snr_db,
+        &data.rpm,
+    ))
+}
+
+/// What `rotordx evaluate` needs.
+#[derive(Debug, Clone)]
+pub struct EvaluateParams {
+    /// Model artifact file.
+    pub model: PathBuf,
+    /// Dataset directory.
+    pub dataset: PathBuf,
+    /// Directory for `confusion.svg`, `reliability.svg`, `metrics.json`, `metrics.txt`.
+    pub report: Option<PathBuf>,
+}
+
+/// The result of [`evaluate_dir`].
+#[derive(Debug)]
+pub struct EvaluationReport {
+    /// Algorithm of the model.
+    pub algorithm: Algorithm,
+    /// The metrics.
+    pub metrics: Metrics,
+    /// Files written.
+    pub written: Vec<PathBuf>,
+}
+
+impl std::fmt::Display for EvaluationReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "model: {}", self.algorithm)?;
+        write!(f, "{}", self.metrics.to_text())?;
+        for p in &self.written {
+            writeln!(f, "wrote {}", p.display())?;
+        }
+        Ok(())
+    }
+}
+
+/// Load a model and a dataset, [`evaluate`], and write the report files if asked.
+pub fn evaluate_dir(params: &EvaluateParams) -> Result<EvaluationReport, ClassifyError> {
+    let artifact = ModelArtifact::load(&params.model)?;
+    let data = Dataset::load(&params.dataset)?;
+    let metrics = evaluate(&artifact, &data)?;
+    let mut written = Vec::new();
+    if let Some(dir) = &params.report {
+        std::fs::create_dir_all(dir).map_err(|source| {
+            ClassifyError::Write(crate::io::WriteError {
+                path: dir.display().to_string(),
+                source,
+            })
+        })?;
+        let title = format!("{} on {}", artifact.algorithm, params.dataset.display());
+        let conf = crate::plot::to_svg_string(
+            &ConfusionFigure {
+                matrix: &metrics.confusion,
+                title: format!("Confusion — {title}"),
+            },
+            (720, 620),
+        )?;
+        let rel = crate::plot::to_svg_string(
+            &ReliabilityFigure {
+                bins: &metrics.reliability,
+                ece: metrics.ece,
+                title: "Reliability".into(),
+            },
+            (720, 560),
+        )?;
+        let json = serde_json::to_vec_pretty(&metrics).map_err(|e| ClassifyError::Backend {
+            algorithm: "report",
+            message: e.to_string(),
+        })?;
+        for (name, bytes) in [
+            ("confusion.svg", conf.into_bytes()),
+            ("reliability.svg", rel.into_bytes()),
+            ("metrics.json", json),
+            ("metrics.txt", metrics.to_text().into_bytes()),
+        ] {
+            let p = dir.join(name);
+            crate::io::write_atomic(&p, &bytes)?;
+            written.push(p);
+        }
+    }
+    Ok(EvaluationReport {
+        algorithm: artifact.algorithm,
+        metrics,
+        written,
+    })
+}

@@ -1,0 +1,86 @@
+//! `rotordx train` and `rotordx evaluate`.
+
+use super::CliError;
+use clap::Args;
+use rotordx::classify::{
+    self, AlgoChoice, BaselineParams, ClassifyError, EvaluateParams, TrainParams,
+};
+use std::path::PathBuf;
+
+/// Arguments of `rotordx train`.
+#[derive(Debug, Args)]
+pub struct TrainArgs {
+    /// Dataset directory (features.csv, labels.csv, manifest.json).
+    #[arg(long)]
+    dataset: PathBuf,
+    /// rf, knn, tree, nb, logistic, svm, linfa-tree, baseline, or all (compare, keep the best).
+    #[arg(long, default_value = "rf")]
+    algo: String,
+    /// Output model artifact (JSON).
+    #[arg(long)]
+    out: PathBuf,
+    /// Grouped cross-validation folds.
+    #[arg(long, default_value_t = 5)]
+    folds: usize,
+    /// Seed of every random choice.
+    #[arg(long, default_value_t = 42)]
+    seed: u64,
+    /// Feature holding A_2X/RMS, for the baseline rule.
+    #[arg(long, default_value = "h2x_over_rms")]
+    baseline_2x: String,
+    /// Feature holding A_3X/RMS, for the baseline rule.
+    #[arg(long, default_value = "h3x_over_rms")]
+    baseline_3x: String,
+}
+
+/// Arguments of `rotordx evaluate`.
+#[derive(Debug, Args)]
+pub struct EvaluateArgs {
+    /// Model artifact (JSON).
+    #[arg(long)]
+    model: PathBuf,
+    /// Dataset directory.
+    #[arg(long)]
+    dataset: PathBuf,
+    /// Directory for confusion.svg, reliability.svg, metrics.json and metrics.txt.
+    #[arg(long)]
+    report: Option<PathBuf>,
+}
+
+impl From<ClassifyError> for CliError {
+    fn from(e: ClassifyError) -> Self {
+        if e.is_input() {
+            CliError::Input(e.into())
+        } else {
+            CliError::Internal(e.into())
+        }
+    }
+}
+
+pub fn run_train(a: TrainArgs) -> Result<(), CliError> {
+    let params = TrainParams {
+        algo: a.algo.parse::<AlgoChoice>()?,
+        folds: a.folds,
+        seed: a.seed,
+        baseline: BaselineParams {
+            h2x_feature: a.baseline_2x,
+            h3x_feature: a.baseline_3x,
+            ..BaselineParams::default()
+        },
+        ..TrainParams::default()
+    }
+    .validate()?;
+    let report = classify::train_dir(&a.dataset, &a.out, &params)?;
+    super::print(&report.to_string());
+    Ok(())
+}
+
+pub fn run_evaluate(a: EvaluateArgs) -> Result<(), CliError> {
+    let report = classify::evaluate_dir(&EvaluateParams {
+        model: a.model,
+        dataset: a.dataset,
+        report: a.report,
+    })?;
+    super::print(&report.to_string());
+    Ok(())
+}
