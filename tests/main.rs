@@ -3,6 +3,7 @@
 // Matrix checks read best as explicit (row, column) loops.
 #![allow(clippy::needless_range_loop)]
 
+mod classify;
 mod cli;
 mod common;
 mod dynamics;

@@ -17,16 +17,20 @@ impl Figure for ConfusionFigure<'_> {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         root.fill(&WHITE).map_err(msg)?;
         let k = self.matrix.labels.len().max(1);
-        let labels = self.matrix.labels.clone();
-        let fmt_label = move |v: &f64| -> String {
-            let i = v.floor();
-            if (v - i - 0.5).abs() < 1e-9 && i >= 0.0 {
-                labels.get(i as usize).cloned().unwrap_or_default()
-            } else {
-                String::new()
+        // Tick at the middle of cell i; rows are drawn top-down, so the y axis is reversed.
+        let name_at = |labels: Vec<String>, reversed: bool| {
+            move |v: &f64| -> String {
+                let i = v.floor();
+                if (v - i - 0.5).abs() > 1e-9 || i < 0.0 || i as usize >= labels.len() {
+                    return String::new();
+                }
+                let i = i as usize;
+                let i = if reversed { labels.len() - 1 - i } else { i };
+                labels[i].clone()
             }
         };
-        let fmt_x = fmt_label.clone();
+        let fmt_x = name_at(self.matrix.labels.clone(), false);
+        let fmt_y = name_at(self.matrix.labels.clone(), true);
         let mut chart = ChartBuilder::on(root)
             .caption(&self.title, ("sans-serif", 20))
             .margin(14)
@@ -40,7 +44,7 @@ impl Figure for ConfusionFigure<'_> {
             .x_labels(2 * k + 1)
             .y_labels(2 * k + 1)
             .x_label_formatter(&fmt_x)
-            .y_label_formatter(&fmt_label)
+            .y_label_formatter(&fmt_y)
             .x_desc("predicted")
             .y_desc("true")
             .draw()

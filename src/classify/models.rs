@@ -12,7 +12,7 @@
 //! | `nb`         | smartcore `GaussianNB` (μ, σ², priors) | posterior, σ² + 10⁻⁹·max σ² (scikit-learn's smoothing) |
 //! | `logistic`   | linfa-logistic `MultiLogisticRegression`, L2 α = 10⁻³ | softmax |
 //! | `svm`        | linfa-svm, one-vs-all RBF `Svm<f64, Pr>`, ε = n_features, C = 1 | Platt outputs, normalised to sum 1 |
-//! | `linfa-tree` | linfa-trees `DecisionTree` (Gini) | one-hot |
+//! | `linfa-tree` | linfa-trees `DecisionTree` (Gini), HashMap-dependent fields reset | one-hot |
 //! | `baseline`   | [`BaselineRule`] | one-hot |
 //!
 //! The random forest is a bag of one-tree forests rather than one smartcore forest because
@@ -417,7 +417,10 @@ impl Classifier for FittedModel {
                 let model = linfa_trees::DecisionTree::params()
                     .fit(&ds)
                     .map_err(|e| err(e.to_string()))?;
-                FittedModel::LinfaTree { model, n_classes }
+                FittedModel::LinfaTree {
+                    model: canonical_linfa_tree(&model).map_err(err)?,
+                    n_classes,
+                }
             }
             Algorithm::Baseline => FittedModel::Baseline {
                 rule: BaselineRule::new(
@@ -516,6 +519,35 @@ impl Classifier for FittedModel {
             }
         })
     }
+}
+
+/// linfa-trees keeps class frequencies in a `HashMap`: the modal class of an internal
+/// node with tied counts, and the float sums behind `impurity_decrease`, vary from run to
+/// run. Neither affects a prediction (only leaves predict), so both are reset (internal
+/// prediction 0, impurity decrease 0) to make the artifact bytes reproducible. What stays
+/// possible: a split chosen differently when two candidate scores tie to the last bit.
+fn canonical_linfa_tree(
+    model: &linfa_trees::DecisionTree<f64, usize>,
+) -> Result<linfa_trees::DecisionTree<f64, usize>, String> {
+    fn walk(node: &mut serde_json::Value) {
+        let Some(obj) = node.as_object_mut() else {
+            return;
+        };
+        obj.insert("impurity_decrease".into(), serde_json::json!(0.0));
+        if obj.get("leaf_node") == Some(&serde_json::Value::Bool(false)) {
+            obj.insert("prediction".into(), serde_json::json!(0));
+        }
+        for child in ["left_child", "right_child"] {
+            if let Some(c) = obj.get_mut(child) {
+                walk(c);
+            }
+        }
+    }
+    let mut v = serde_json::to_value(model).map_err(|e| e.to_string())?;
+    if let Some(root) = v.get_mut("root_node") {
+        walk(root);
+    }
+    serde_json::from_value(v).map_err(|e| e.to_string())
 }
 
 fn normalise_rows(p: &mut Array2<f64>) {

@@ -3,7 +3,7 @@
 //! ```text
 //! 1. per group g: label histogram h_g (over its signals)
 //! 2. groups shuffled with SplitMix64(seed), then stably sorted by size, largest first
-//! 3. each group goes to the fold f minimising Σ_c (n_fc + h_gc − N_c/k)²,
+//! 3. each group goes to the fold f minimising the increase of Σ_c (n_fc − N_c/k)²,
 //!    ties to the smaller fold, then the lower index (greedy, as StratifiedGroupKFold)
 //! ```
 //!
@@ -70,10 +70,12 @@ pub fn grouped_stratified_kfold(
     for (g, h) in &order {
         let mut best = (f64::INFINITY, usize::MAX, 0usize);
         for (f, counts) in fold_counts.iter().enumerate() {
+            // Marginal cost of adding the group to this fold.
             let cost: f64 = (0..n_classes)
                 .map(|c| {
-                    let d = (counts[c] + h[c]) as f64 - target[c];
-                    d * d
+                    let before = counts[c] as f64 - target[c];
+                    let after = (counts[c] + h[c]) as f64 - target[c];
+                    after * after - before * before
                 })
                 .sum();
             let size: usize = counts.iter().sum();
