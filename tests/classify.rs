@@ -144,6 +144,30 @@ fn artifact_round_trip_gives_identical_predictions() {
     }
 }
 
+/// (b) A `.gz` path writes a compressed, reproducible artifact that loads to the same model.
+#[test]
+fn gzip_artifact_round_trips() {
+    let data = separable(12, 6, 5, 15);
+    let art = fit_artifact(Algorithm::Rf, &data, 2, &BaselineParams::default(), None).unwrap();
+    let dir = tmp_dir("gz");
+    let (plain, gz) = (dir.join("m.json"), dir.join("m.json.gz"));
+    art.save(&plain).unwrap();
+    art.save(&gz).unwrap();
+    let gz_bytes = std::fs::read(&gz).unwrap();
+    assert!(gz_bytes.len() * 3 < std::fs::read(&plain).unwrap().len());
+    let back = ModelArtifact::load(&gz).unwrap();
+    assert_eq!(back.checksum, art.checksum);
+    assert_eq!(
+        back.predict_proba(data.features.view()).unwrap(),
+        art.predict_proba(data.features.view()).unwrap()
+    );
+    art.save(&gz).unwrap();
+    assert!(std::fs::read(&gz).unwrap() == gz_bytes, "gzip output is reproducible");
+    let mut broken = gz_bytes.clone();
+    broken.truncate(gz_bytes.len() / 2);
+    assert!(ModelArtifact::from_bytes(&broken, "m.json.gz").is_err());
+}
+
 /// (b) Any edit of the content fails the checksum; a wrong format version is refused.
 #[test]
 fn tampered_artifact_is_rejected() {

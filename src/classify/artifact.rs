@@ -12,6 +12,11 @@
 //! Loading re-derives `canonical` from the parsed file, so any edit of any value (or an
 //! added/removed key) fails the check. The same data and seed give identical bytes: no
 //! timing, host or path is stored, and every container is ordered.
+//!
+//! ## Compression
+//! A path ending in `.gz` is written gzip-compressed (level 9, no file name, mtime 0, so
+//! still byte-reproducible); `from_bytes` recognises the gzip magic `1f 8b` and inflates
+//! first (at most [`MAX_ARTIFACT_BYTES`]). The checksum is over the uncompressed JSON.
 
 use super::{
     models::FittedModel, sha256_hex, Algorithm, Classifier, ClassifyError, CvSummary, Scaler,
@@ -19,6 +24,9 @@ use super::{
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+/// Largest uncompressed artifact `from_bytes` accepts (256 MiB).
+pub const MAX_ARTIFACT_BYTES: u64 = 256 << 20;
 
 /// Current artifact format; `load` refuses any other.
 pub const ARTIFACT_FORMAT_VERSION: u32 = 1;
@@ -168,9 +176,28 @@ impl ModelArtifact {
         Ok(bytes)
     }
 
-    /// Write the artifact atomically.
+    /// Write the artifact atomically (gzip-compressed if `path` ends in `.gz`).
     pub fn save(&self, path: &Path) -> Result<(), ClassifyError> {
-        Ok(crate::io::write_atomic(path, &self.to_bytes()?)?)
+        let bytes = self.to_bytes()?;
+        let gz = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gz"));
+        if gz {
+            use std::io::Write;
+            let mut enc = flate2::GzBuilder::new()
+                .mtime(0)
+                .write(Vec::new(), flate2::Compression::best());
+            let packed = enc
+                .write_all(&bytes)
+                .and_then(|_| enc.finish())
+                .map_err(|source| crate::io::WriteError {
+                    path: path.display().to_string(),
+                    source,
+                })?;
+            Ok(crate::io::write_atomic(path, &packed)?)
+        } else {
+            Ok(crate::io::write_atomic(path, &bytes)?)
+        }
     }
 
     /// Read and verify an artifact file.
@@ -185,6 +212,25 @@ impl ModelArtifact {
     /// Parse and verify artifact bytes: JSON, format version, checksum, shapes, and one
     /// smoke prediction (so a model that would fail at `predict` fails here instead).
     pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Self, ClassifyError> {
+        let inflated;
+        let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
+            use std::io::Read;
+            let mut out = Vec::new();
+            flate2::read::GzDecoder::new(bytes)
+                .take(MAX_ARTIFACT_BYTES + 1)
+                .read_to_end(&mut out)
+                .map_err(|e| art_err(origin, format!("bad gzip data: {e}")))?;
+            if out.len() as u64 > MAX_ARTIFACT_BYTES {
+                return Err(art_err(
+                    origin,
+                    format!("inflates to more than {MAX_ARTIFACT_BYTES} bytes"),
+                ));
+            }
+            inflated = out;
+            &inflated[..]
+        } else {
+            bytes
+        };
         let mut v: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| {
             art_err(
                 origin,

@@ -40,6 +40,7 @@ mod train;
 
 pub use artifact::{
     FeatureMismatch, ModelArtifact, Prediction, Provenance, ARTIFACT_FORMAT_VERSION,
+    MAX_ARTIFACT_BYTES,
 };
 pub use baseline::{BaselineParams, BaselineRule};
 pub use dataset::{Dataset, Manifest, SEVERITIES};

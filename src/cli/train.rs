@@ -16,7 +16,7 @@ pub struct TrainArgs {
     /// rf, knn, tree, nb, logistic, svm, linfa-tree, baseline, or all (compare, keep the best).
     #[arg(long, default_value = "rf")]
     algo: String,
-    /// Output model artifact (JSON).
+    /// Output model artifact: FILE.json, or FILE.json.gz for a gzip-compressed one.
     #[arg(long)]
     out: PathBuf,
     /// Grouped cross-validation folds.
@@ -36,7 +36,7 @@ pub struct TrainArgs {
 /// Arguments of `rotordx evaluate`.
 #[derive(Debug, Args)]
 pub struct EvaluateArgs {
-    /// Model artifact (JSON).
+    /// Model artifact (FILE.json or FILE.json.gz).
     #[arg(long)]
     model: PathBuf,
     /// Dataset directory.
