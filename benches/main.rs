@@ -71,5 +71,60 @@ fn integration(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, foundation, integration);
+/// A 2000 × 40 synthetic severity dataset (200 machines × 10 signals, overlapping classes).
+fn classify_dataset() -> rotordx::classify::Dataset {
+    let mut rng = rotordx::classify::SplitMix64::new(7);
+    let mut u = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+    let (n, m) = (2000, 40);
+    let mut x = ndarray::Array2::zeros((n, m));
+    let (mut y, mut g) = (Vec::new(), Vec::new());
+    for i in 0..n {
+        let group = (i / 10) as u64;
+        let class = (group % 4) as usize;
+        for j in 0..m {
+            let noise = (u() + u() + u() - 1.5) * 2.0;
+            x[(i, j)] =
+                (j as f64 * class as f64).sin() + 0.3 * class as f64 * (j % 3) as f64 + noise;
+        }
+        y.push(class);
+        g.push(group);
+    }
+    let names = (0..m).map(|j| format!("f{j}")).collect();
+    let labels = rotordx::classify::SEVERITIES
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    rotordx::classify::Dataset::new(x, names, y, labels, g).expect("dataset")
+}
+
+fn classify(c: &mut Criterion) {
+    use rotordx::classify::{fit_artifact, Algorithm, BaselineParams};
+    let data = classify_dataset();
+    let baseline = BaselineParams::default();
+    let row: Vec<f64> = data.features.row(3).to_vec();
+    let mut g = c.benchmark_group("classify predict one signal (2000x40 training set)");
+    for algo in [
+        Algorithm::Rf,
+        Algorithm::Knn,
+        Algorithm::Svm,
+        Algorithm::Nb,
+        Algorithm::Logistic,
+    ] {
+        let art = fit_artifact(algo, &data, 42, &baseline, None).expect("fit");
+        g.bench_function(algo.name(), |b| {
+            b.iter(|| art.predict(black_box(&row)).expect("predict"))
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("classify fit 2000x40");
+    g.sample_size(10);
+    for algo in [Algorithm::Rf, Algorithm::Nb, Algorithm::Logistic] {
+        g.bench_function(algo.name(), |b| {
+            b.iter(|| fit_artifact(algo, black_box(&data), 42, &baseline, None).expect("fit"))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, foundation, integration, classify);
 criterion_main!(benches);

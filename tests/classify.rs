@@ -162,7 +162,10 @@ fn gzip_artifact_round_trips() {
         art.predict_proba(data.features.view()).unwrap()
     );
     art.save(&gz).unwrap();
-    assert!(std::fs::read(&gz).unwrap() == gz_bytes, "gzip output is reproducible");
+    assert!(
+        std::fs::read(&gz).unwrap() == gz_bytes,
+        "gzip output is reproducible"
+    );
     let mut broken = gz_bytes.clone();
     broken.truncate(gz_bytes.len() / 2);
     assert!(ModelArtifact::from_bytes(&broken, "m.json.gz").is_err());

@@ -46,7 +46,10 @@ pub use baseline::{BaselineParams, BaselineRule};
 pub use dataset::{Dataset, Manifest, SEVERITIES};
 pub use figures::{ConfusionFigure, ReliabilityFigure};
 pub use metrics::{BinAccuracy, ClassMetrics, ConfusionMatrix, Metrics, ReliabilityBin, ECE_BINS};
-pub use models::{Algorithm, Classifier, FitContext, FittedModel};
+pub use models::{
+    argmax, Algorithm, Classifier, FitContext, FittedModel, NaiveBayes, OneVsAllSvm, KNN_K,
+    RF_TREES,
+};
 pub use rng::SplitMix64;
 pub use scaler::Scaler;
 pub use split::{grouped_holdout, grouped_stratified_kfold, Fold};
