@@ -455,6 +455,48 @@ fn bad_dataset_files_name_file_line_and_column() {
     assert!(e.contains("manifest.json:2:"), "{e}");
 }
 
+/// (b) `evaluate` works on a dataset the model never saw (another seed, other machines,
+/// shifted speeds): same names ⇒ metrics; other feature-set version ⇒ error.
+#[test]
+fn evaluate_on_a_shifted_dataset() {
+    let train_set = separable(16, 5, 5, 21);
+    let mut shifted = separable(8, 5, 5, 22);
+    shifted.rpm.iter_mut().for_each(|r| *r += 5000.0);
+    let art = fit_artifact(
+        Algorithm::Rf,
+        &train_set,
+        1,
+        &BaselineParams::default(),
+        None,
+    )
+    .unwrap();
+    let m = evaluate(&art, &shifted).unwrap();
+    assert_eq!(m.n, 40);
+    assert!(m.by_rpm.iter().all(|b| b.label.contains("rpm")));
+    let other = shifted.with_provenance(2, "x".into());
+    let e = evaluate(&art, &other).unwrap_err().to_string();
+    assert!(
+        e.contains("feature-set version 1") && e.contains("has 2"),
+        "{e}"
+    );
+}
+
+/// (b) A manifest SHA-256 that does not match the CSV bytes is reported.
+#[test]
+fn manifest_checksum_mismatch_is_reported() {
+    let data = separable(8, 3, 4, 23);
+    let dir = tmp_dir("sum");
+    write_dataset(&dir, &data);
+    let manifest = serde_json::json!({
+        "feature_set_version": 1,
+        "feature_names": data.feature_names,
+        "checksums": {"features.csv": format!("sha256:{}", "0".repeat(64)), "labels.csv": "crc32:1234"},
+    });
+    std::fs::write(dir.join("manifest.json"), manifest.to_string()).unwrap();
+    let e = Dataset::load(&dir).unwrap_err().to_string();
+    assert!(e.contains("checksum of features.csv"), "{e}");
+}
+
 /// (c) The real binary: train --algo all, then evaluate with a report directory; the
 /// written artifact reloads, and bad input exits 2 with file and line.
 #[test]

@@ -107,6 +107,9 @@ impl Dataset {
                 ),
             ));
         }
+        if let Some(d) = first_duplicate(&feature_names) {
+            return Err(ds_err(m, format!("feature name `{d}` appears twice")));
+        }
         if labels.len() != n || groups.len() != n {
             return Err(ds_err(
                 m,
@@ -245,6 +248,12 @@ impl Dataset {
                 column: e.column() as u64,
                 message: e.to_string(),
             })?;
+        if let Some(d) = first_duplicate(&manifest.feature_names) {
+            return Err(ds_err(
+                &manifest_path,
+                format!("feature name `{d}` appears twice in feature_names"),
+            ));
+        }
         let features_bytes = read("features.csv")?;
         let labels_bytes = read("labels.csv")?;
         for (name, bytes) in [
@@ -308,6 +317,14 @@ impl Dataset {
             manifest_checksum: sha256_hex(&manifest_bytes),
         })
     }
+}
+
+fn first_duplicate(names: &[String]) -> Option<&str> {
+    let mut seen = std::collections::BTreeSet::new();
+    names
+        .iter()
+        .find(|n| !seen.insert(n.as_str()))
+        .map(|s| s.as_str())
 }
 
 fn verify_checksum(

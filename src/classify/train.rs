@@ -327,9 +327,21 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
                 continue;
             }
         }
-        let (cv, fit_s) = cross_validate(a, data, params)?;
+        // With `all`, one backend failing (e.g. a fold without some class) skips that
+        // algorithm instead of aborting the comparison; input errors still abort.
+        let run = cross_validate(a, data, params).and_then(|(cv, fit_s)| {
+            let art = fit_artifact(a, data, p.seed, &p.baseline, Some(cv.clone()))?;
+            Ok((cv, fit_s, art))
+        });
+        let (cv, fit_s, art) = match run {
+            Ok(r) => r,
+            Err(e @ ClassifyError::Backend { .. }) if p.algo == AlgoChoice::All => {
+                skipped.push((a, e.to_string()));
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         let score = cv.balanced_accuracy_mean;
-        let art = fit_artifact(a, data, p.seed, &p.baseline, Some(cv.clone()))?;
         let model_bytes = art.to_bytes()?.len();
         let predict_us = predict_latency_us(&art, data)?;
         scores.push(AlgoScore {
