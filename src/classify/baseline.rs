@@ -112,8 +112,9 @@ impl BaselineRule {
     /// The class for one standardised row. A NaN-imputed feature sits at the training
     /// mean (z = 0), so it counts as a line only when the mean itself exceeds `t`.
     pub fn classify_row(&self, z: &[f64]) -> usize {
-        let lines = usize::from(z[self.h2x_index] > self.threshold_z[0])
-            + usize::from(z[self.h3x_index] > self.threshold_z[1]);
+        let above = |j: usize, t: f64| z.get(j).is_some_and(|&v| v > t);
+        let lines = usize::from(above(self.h2x_index, self.threshold_z[0]))
+            + usize::from(above(self.h3x_index, self.threshold_z[1]));
         self.classes[lines]
     }
 }

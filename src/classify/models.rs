@@ -507,7 +507,7 @@ impl Classifier for FittedModel {
             }
             FittedModel::LinfaTree { model, n_classes } => {
                 let pred: Array1<usize> = model.predict(&x);
-                one_hot(pred.as_slice().unwrap_or(&pred.to_vec()), *n_classes)
+                one_hot(&pred.to_vec(), *n_classes)
             }
             FittedModel::Baseline { rule } => {
                 let classes: Vec<usize> = x
