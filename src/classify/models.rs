@@ -6,9 +6,9 @@
 //!
 //! | algorithm    | backend | probabilities |
 //! | ---          | ---     | --- |
-//! | `rf`         | smartcore: a bag of one-tree `RandomForestClassifier`s (bootstrap + √d features per tree, seed `seed + i`) | vote fraction over the trees |
+//! | `rf`         | smartcore: a bag of one-tree `RandomForestClassifier`s (bootstrap + √d features per tree, seed `seed + i`; unused node statistics zeroed) | vote fraction over the trees |
 //! | `knn`        | smartcore `KNNClassifier`, k = 5, Euclidean, linear search | neighbour vote fraction |
-//! | `tree`       | smartcore `DecisionTreeClassifier` (Gini) | one-hot (pure leaves) |
+//! | `tree`       | smartcore `DecisionTreeClassifier` (Gini), unused node statistics zeroed | one-hot (pure leaves) |
 //! | `nb`         | smartcore `GaussianNB` (μ, σ², priors) | posterior, σ² + 10⁻⁹·max σ² (scikit-learn's smoothing) |
 //! | `logistic`   | linfa-logistic `MultiLogisticRegression`, L2 α = 10⁻³ | softmax |
 //! | `svm`        | linfa-svm, one-vs-all RBF `Svm<f64, Pr>`, ε = n_features, C = 1 | Platt outputs, normalised to sum 1 |
@@ -330,7 +330,8 @@ impl Classifier for FittedModel {
                     let params = RandomForestClassifierParameters::default()
                         .with_n_trees(1)
                         .with_seed(ctx.seed.wrapping_add(u64::from(i)));
-                    trees.push(SmartForest::fit(&xd, &y32, params).map_err(fe)?);
+                    let t = SmartForest::fit(&xd, &y32, params).map_err(fe)?;
+                    trees.push(strip_tree_stats(&t).map_err(&err)?);
                 }
                 FittedModel::Rf { trees, n_classes }
             }
@@ -357,8 +358,9 @@ impl Classifier for FittedModel {
                     seed: Some(ctx.seed),
                     ..Default::default()
                 };
+                let t = SmartTree::fit(&xd, &y32, params).map_err(fe)?;
                 FittedModel::Tree {
-                    model: SmartTree::fit(&xd, &y32, params).map_err(fe)?,
+                    model: strip_tree_stats(&t).map_err(&err)?,
                     n_classes,
                 }
             }
@@ -519,6 +521,36 @@ impl Classifier for FittedModel {
             }
         })
     }
+}
+
+/// smartcore tree nodes carry training statistics (`impurity`, `split_score`,
+/// `n_node_samples`) that prediction never reads; zeroing them shrinks a forest's JSON by
+/// about a third and its gzip by more. Works on any serialisable value holding `nodes`.
+fn strip_tree_stats<T: Serialize + serde::de::DeserializeOwned>(model: &T) -> Result<T, String> {
+    fn walk(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(m) => {
+                if let Some(serde_json::Value::Array(nodes)) = m.get_mut("nodes") {
+                    for n in nodes.iter_mut().filter_map(|n| n.as_object_mut()) {
+                        for key in ["impurity", "split_score"] {
+                            if n.contains_key(key) {
+                                n.insert(key.into(), serde_json::json!(0.0));
+                            }
+                        }
+                        if n.contains_key("n_node_samples") {
+                            n.insert("n_node_samples".into(), serde_json::json!(0));
+                        }
+                    }
+                }
+                m.values_mut().for_each(walk);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(walk),
+            _ => {}
+        }
+    }
+    let mut v = serde_json::to_value(model).map_err(|e| e.to_string())?;
+    walk(&mut v);
+    serde_json::from_value(v).map_err(|e| e.to_string())
 }
 
 /// linfa-trees keeps class frequencies in a `HashMap`: the modal class of an internal
