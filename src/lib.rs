@@ -37,6 +37,9 @@ pub mod features;
 /// Labelled dataset generation.
 pub mod dataset;
 
+/// Severity classifiers (linfa, smartcore), evaluation, model artifacts.
+pub mod classify;
+
 /// Diagnosis of a measured signal.
 pub mod diagnose;
 

@@ -5,6 +5,7 @@ mod generate;
 mod modal;
 mod reproduce;
 mod simulate;
+mod train;
 
 use clap::{Args, Parser, Subcommand};
 use rotordx::model::{self, Model, RotorSpec};
@@ -39,6 +40,10 @@ enum Command {
     Dataset(generate::DatasetArgs),
     /// Print the feature vector of a signal CSV (`--help` lists every feature).
     Features(diagnose::FeaturesArgs),
+    /// Train a severity classifier with grouped cross-validation (`--algo all` compares).
+    Train(train::TrainArgs),
+    /// Evaluate a model artifact on a dataset (also one it was not trained on).
+    Evaluate(train::EvaluateArgs),
 }
 
 /// A progress bar on stderr (hidden when stderr is not a terminal).
@@ -215,5 +220,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Generate(a) => generate::run(a),
         Command::Dataset(a) => generate::run_dataset(a),
         Command::Features(a) => diagnose::run_features(a),
+        Command::Train(a) => train::run_train(a),
+        Command::Evaluate(a) => train::run_evaluate(a),
     }
 }

@@ -1,0 +1,145 @@
+//! Orbit shape descriptors of a (y, z) trajectory.
+//!
+//! ```text
+//! 1X phasors (cosine phase):  y = Re(c_y e^{jθ}),  z = Re(c_z e^{jθ})
+//! y + jz = F e^{jθ} + B e^{−jθ},   F = (c_y + j c_z)/2,   B = (conj c_y + j conj c_z)/2
+//! semi-major a = |F| + |B|,  semi-minor b = ||F| − |B||,  ellipticity = b/a
+//! inclination ψ = (arg F + arg B)/2  mod π   (major axis, from +y towards +z)
+//! precession = sign(|F| − |B|)   (+1 forward: from +y towards +z, the spin direction)
+//!
+//! trajectory (y_m, z_m) centred on its mean, m = 0..R·M−1 (cyclic):
+//! h_m      = y_m z_{m+1} − y_{m+1} z_m               (∝ y·ż − z·ẏ)
+//! area     = ½ Σ h_m / R                              (signed, per revolution; πab for an ellipse)
+//! figure-8 = 1 − |Σ h_m| / Σ |h_m|                     (0 for a convex orbit, 1 for an '8')
+//! loops    = (sign changes of h, hysteresis ±5 % of max|h|) / (2R)
+//! PCA aspect = √(λ_min/λ_max) of the 2×2 covariance of (y, z)
+//! ```
+
+use num_complex::Complex64;
+
+/// The 1X ellipse.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ellipse {
+    /// a (m).
+    pub semi_major: f64,
+    /// b (m).
+    pub semi_minor: f64,
+    /// b/a ∈ [0, 1] (0 when a = 0).
+    pub ellipticity: f64,
+    /// ψ ∈ [0, π) rad.
+    pub inclination: f64,
+    /// +1 forward, −1 backward, 0 straight line (or no motion).
+    pub precession: f64,
+}
+
+/// The 1X ellipse from the cosine phasors of y and z at 1X.
+pub fn ellipse(cy: Complex64, cz: Complex64) -> Ellipse {
+    let j = Complex64::new(0.0, 1.0);
+    let f = 0.5 * (cy + j * cz);
+    let b = 0.5 * (cy.conj() + j * cz.conj());
+    let (rf, rb) = (f.norm(), b.norm());
+    let a = rf + rb;
+    let minor = (rf - rb).abs();
+    let mut psi = 0.5 * (f.arg() + b.arg());
+    psi = psi.rem_euclid(std::f64::consts::PI);
+    if psi >= std::f64::consts::PI {
+        psi = 0.0;
+    }
+    let eps = 1e-9 * a;
+    let precession = if rf - rb > eps {
+        1.0
+    } else if rb - rf > eps {
+        -1.0
+    } else {
+        0.0
+    };
+    Ellipse {
+        semi_major: a,
+        semi_minor: minor,
+        ellipticity: super::waveform::ratio(minor, a),
+        inclination: psi,
+        precession,
+    }
+}
+
+/// Shape descriptors of the whole trajectory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shape {
+    /// Signed area per revolution (m²), > 0 for forward precession.
+    pub area: f64,
+    /// √(λ_min/λ_max).
+    pub pca_aspect: f64,
+    /// Inner loops per revolution.
+    pub loops: f64,
+    /// '8'-shape indicator ∈ [0, 1].
+    pub figure8: f64,
+}
+
+/// Shape descriptors of a cyclic trajectory of `revolutions` revolutions.
+pub fn shape(y: &[f64], z: &[f64], revolutions: usize) -> Shape {
+    let n = y.len().min(z.len());
+    let zero = Shape {
+        area: 0.0,
+        pca_aspect: 0.0,
+        loops: 0.0,
+        figure8: 0.0,
+    };
+    if n < 3 || revolutions == 0 {
+        return zero;
+    }
+    let my = y[..n].iter().sum::<f64>() / n as f64;
+    let mz = z[..n].iter().sum::<f64>() / n as f64;
+    let (mut syy, mut szz, mut syz) = (0.0, 0.0, 0.0);
+    let (mut sum_h, mut sum_abs, mut hmax) = (0.0, 0.0, 0.0f64);
+    let h_at = |m: usize| {
+        let k = if m + 1 == n { 0 } else { m + 1 };
+        (y[m] - my) * (z[k] - mz) - (y[k] - my) * (z[m] - mz)
+    };
+    for m in 0..n {
+        let (a, b) = (y[m] - my, z[m] - mz);
+        syy += a * a;
+        szz += b * b;
+        syz += a * b;
+        let h = h_at(m);
+        sum_h += h;
+        sum_abs += h.abs();
+        if h.abs() > hmax {
+            hmax = h.abs();
+        }
+    }
+    let thr = 0.05 * hmax;
+    let sign = |h: f64| {
+        if h > thr {
+            1i8
+        } else if h < -thr {
+            -1
+        } else {
+            0
+        }
+    };
+    // Cyclic count of hysteresis sign changes, starting at the first decided sample.
+    let mut flips = 0usize;
+    if let Some(m0) = (0..n).find(|&m| sign(h_at(m)) != 0) {
+        let mut state = sign(h_at(m0));
+        for m in (m0 + 1..n).chain(0..=m0) {
+            let s = sign(h_at(m));
+            if s != 0 && s != state {
+                flips += 1;
+                state = s;
+            }
+        }
+    }
+    let half_tr = 0.5 * (syy + szz);
+    let disc = (0.25 * (syy - szz).powi(2) + syz * syz).sqrt();
+    let (lmax, lmin) = (half_tr + disc, (half_tr - disc).max(0.0));
+    Shape {
+        area: 0.5 * sum_h / revolutions as f64,
+        pca_aspect: super::waveform::ratio(lmin, lmax).sqrt(),
+        loops: flips as f64 / (2.0 * revolutions as f64),
+        figure8: if sum_abs > 0.0 {
+            1.0 - sum_h.abs() / sum_abs
+        } else {
+            0.0
+        },
+    }
+}

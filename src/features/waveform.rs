@@ -1,0 +1,116 @@
+//! Waveform statistics and the truncation index.
+
+/// Moments and shape factors of a waveform (module docs of [`super`] give the formulas).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WaveformStats {
+    /// max − min.
+    pub pp: f64,
+    /// Mean ȳ.
+    pub mean: f64,
+    /// σ = RMS of y − ȳ.
+    pub rms: f64,
+    /// E[(y−ȳ)³]/σ³.
+    pub skewness: f64,
+    /// E[(y−ȳ)⁴]/σ⁴ − 3.
+    pub kurtosis_excess: f64,
+    /// max|y−ȳ| / σ.
+    pub crest: f64,
+    /// σ / mean|y−ȳ|.
+    pub shape: f64,
+    /// max|y−ȳ| / mean|y−ȳ|.
+    pub impulse: f64,
+}
+
+/// `a/b`, or 0 when `b` is not positive (a constant waveform has no shape).
+pub(crate) fn ratio(a: f64, b: f64) -> f64 {
+    if b > 0.0 && a.is_finite() {
+        a / b
+    } else {
+        0.0
+    }
+}
+
+/// Statistics of `y` (empty input gives zeros).
+pub fn stats(y: &[f64]) -> WaveformStats {
+    let n = y.len().max(1) as f64;
+    let (lo, hi) = min_max(y);
+    let mean = y.iter().sum::<f64>() / n;
+    let (mut m2, mut m3, mut m4, mut mabs, mut peak) = (0.0, 0.0, 0.0, 0.0, 0.0f64);
+    for &v in y {
+        let d = v - mean;
+        let d2 = d * d;
+        m2 += d2;
+        m3 += d2 * d;
+        m4 += d2 * d2;
+        mabs += d.abs();
+        if d.abs() > peak {
+            peak = d.abs();
+        }
+    }
+    let (m2, m3, m4, mabs) = (m2 / n, m3 / n, m4 / n, mabs / n);
+    let rms = m2.sqrt();
+    WaveformStats {
+        pp: if y.is_empty() { 0.0 } else { hi - lo },
+        mean,
+        rms,
+        skewness: ratio(m3, rms * rms * rms),
+        kurtosis_excess: if m2 > 0.0 { m4 / (m2 * m2) - 3.0 } else { 0.0 },
+        crest: ratio(peak, rms),
+        shape: ratio(rms, mabs),
+        impulse: ratio(peak, mabs),
+    }
+}
+
+pub(crate) fn min_max(y: &[f64]) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in y {
+        if v < lo {
+            lo = v;
+        }
+        if v > hi {
+            hi = v;
+        }
+    }
+    (lo, hi)
+}
+
+/// The three parts of the truncation index.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Truncation {
+    /// α = (max + min − 2ȳ)/(max − min): midrange above the mean, per p-p.
+    pub asymmetry: f64,
+    /// β' = (β − β₀)/(1 − β₀), β the fraction of samples within ε·pp of the minimum,
+    /// β₀ = arccos(1 − 2ε)/π its value for a sine.
+    pub trough_dwell: f64,
+    /// TI = (α + β')/2.
+    pub index: f64,
+}
+
+/// β₀(ε) = arccos(1 − 2ε)/π: the fraction of a sine's period within ε·pp of its minimum.
+pub fn sine_trough_dwell(eps: f64) -> f64 {
+    (1.0 - 2.0 * eps).clamp(-1.0, 1.0).acos() / std::f64::consts::PI
+}
+
+/// Truncation index of `y` with trough band ε (see [`Truncation`]); zeros for a constant.
+pub fn truncation(y: &[f64], eps: f64) -> Truncation {
+    let (lo, hi) = min_max(y);
+    let pp = hi - lo;
+    if y.is_empty() || !(pp.is_finite() && pp > 0.0) {
+        return Truncation {
+            asymmetry: 0.0,
+            trough_dwell: 0.0,
+            index: 0.0,
+        };
+    }
+    let mean = y.iter().sum::<f64>() / y.len() as f64;
+    let asymmetry = (hi + lo - 2.0 * mean) / pp;
+    let band = lo + eps * pp;
+    let beta = y.iter().filter(|&&v| v <= band).count() as f64 / y.len() as f64;
+    let b0 = sine_trough_dwell(eps);
+    let trough_dwell = (beta - b0) / (1.0 - b0);
+    Truncation {
+        asymmetry,
+        trough_dwell,
+        index: 0.5 * (asymmetry + trough_dwell),
+    }
+}

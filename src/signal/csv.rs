@@ -1,0 +1,545 @@
+//! The signal CSV format: reader and writer.
+//!
+//! ```text
+//! # optional comment lines start with '#'; `# speed_hz = 66.6667` gives the rotor speed
+//! t_s,y_um,z_um[,tacho]
+//! 0.0000,12.5,-3.1[,0]
+//! 0.0001,12.7,-2.9[,5]
+//! ```
+//!
+//! - The header is required. The first column is the time `t_s` (alias `time_s`) in seconds.
+//! - Every other column is `<name>_<unit>` with unit `m`, `mm` or `um` (`µm` accepted);
+//!   samples are converted to metres. [`ReadOptions::unit`] (the CLI's `--unit`) overrides
+//!   the suffix: the numbers are then taken to be in that unit and an unknown or missing
+//!   suffix becomes part of the name.
+//! - A column named `tacho`, `key` or `keyphasor` (any suffix, e.g. `tacho_V`) is a
+//!   once-per-revolution pulse train; its rising edges through the mid level give the speed
+//!   (source [`SpeedSource::Tacho`]) and the angle origin (first pulse).
+//! - Velocity (`_mm_s`, `_m_s`, `_um_s`, `_in_s`, `_ips`, `…/s`) and acceleration (`_m_s2`,
+//!   `_g`, …) columns are refused with a message that says how to convert.
+//! - Delimiter `,` (or `;` — then a decimal comma is accepted — or a tab), detected from the
+//!   header line; CRLF line ends and a UTF-8 byte-order mark are accepted.
+//! - Sampling must be uniform: time must strictly increase, every interval must lie within
+//!   `2·time_tolerance·dt_median` of the median interval (the error points at the sample
+//!   after a gap), and every time within `time_tolerance·dt` of the grid `t0 + k·dt`,
+//!   `dt = (t_last − t0)/(N − 1)` (catches slow drift).
+//! - Every error names the file, the 1-based line and the 1-based column (field index).
+//!   The reader never panics, whatever the bytes.
+
+use super::{
+    speed_from_pulses, Channel, CsvProblem, LengthUnit, Location, RotorSpeed, Signal, SignalError,
+    SpeedSource,
+};
+use std::io::Write;
+use std::path::Path;
+
+/// Options of [`read_csv`] / [`load_csv`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReadOptions {
+    /// Unit override (`--unit`): the numbers of every displacement column are in this unit.
+    pub unit: Option<LengthUnit>,
+    /// Allowed deviation of each time stamp from the uniform grid, in units of dt
+    /// (default 0.2: tolerates time stamps rounded to a few significant digits, catches a
+    /// single dropped sample).
+    pub time_tolerance: f64,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions {
+            unit: None,
+            time_tolerance: 0.2,
+        }
+    }
+}
+
+/// Read a signal CSV file (see the [module docs](self) for the format).
+pub fn load_csv(path: &Path, opts: &ReadOptions) -> Result<Signal, SignalError> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| SignalError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    read_csv(&bytes, &file, opts)
+}
+
+/// Write a signal as CSV to `path` (see [`write_csv`]).
+pub fn save_csv(signal: &Signal, path: &Path, unit: Option<LengthUnit>) -> Result<(), SignalError> {
+    let file = path.display().to_string();
+    let f = std::fs::File::create(path).map_err(|source| SignalError::Write {
+        file: file.clone(),
+        source,
+    })?;
+    let mut w = std::io::BufWriter::new(f);
+    write_csv(signal, &mut w, unit)?;
+    w.flush()
+        .map_err(|source| SignalError::Write { file, source })
+}
+
+/// Write a signal as CSV: a comment line with fs, a `# speed_hz =` line when the speed is
+/// known, the header `t_s,<name>_<unit>,...` and one row per sample. `unit` overrides each
+/// channel's own unit. Numbers are written in shortest round-trip form.
+pub fn write_csv<W: Write>(
+    signal: &Signal,
+    w: &mut W,
+    unit: Option<LengthUnit>,
+) -> Result<(), SignalError> {
+    let err = |source| SignalError::Write {
+        file: "<writer>".into(),
+        source,
+    };
+    writeln!(
+        w,
+        "# rotordx signal: fs_hz = {}, samples = {}",
+        signal.fs_hz(),
+        signal.len()
+    )
+    .map_err(err)?;
+    if let Some(s) = signal.speed() {
+        writeln!(w, "# speed_hz = {} ({})", s.speed_hz, s.source).map_err(err)?;
+    }
+    let units: Vec<LengthUnit> = signal
+        .channels()
+        .iter()
+        .map(|c| unit.unwrap_or(c.unit))
+        .collect();
+    let mut line = String::from("t_s");
+    for (c, u) in signal.channels().iter().zip(&units) {
+        line.push(',');
+        line.push_str(&c.name);
+        line.push('_');
+        line.push_str(u.suffix());
+    }
+    writeln!(w, "{line}").map_err(err)?;
+    let dt = signal.dt_s();
+    for k in 0..signal.len() {
+        line.clear();
+        line.push_str(&format!("{}", signal.t0_s() + k as f64 * dt));
+        for (c, u) in signal.channels().iter().zip(&units) {
+            line.push_str(&format!(",{}", c.samples_m[k] / u.to_metres()));
+        }
+        writeln!(w, "{line}").map_err(err)?;
+    }
+    Ok(())
+}
+
+/// What a header column holds.
+enum Column {
+    Time,
+    Displacement {
+        name: String,
+        factor: f64,
+        unit: LengthUnit,
+    },
+    Tacho,
+}
+
+/// Read a signal from CSV bytes; `origin` names the source in errors.
+pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal, SignalError> {
+    let at = |line: u64, column: usize, problem: CsvProblem| SignalError::Csv {
+        at: Location {
+            file: origin.to_string(),
+            line,
+            column,
+        },
+        problem,
+    };
+    if !(opts.time_tolerance.is_finite() && opts.time_tolerance > 0.0) {
+        return Err(SignalError::Invalid(format!(
+            "time tolerance must be finite and > 0, got {}",
+            opts.time_tolerance
+        )));
+    }
+    let bytes = bytes
+        .strip_prefix(b"\xEF\xBB\xBF".as_slice())
+        .unwrap_or(bytes);
+
+    // Comment lines (speed metadata) and delimiter detection from the first content line.
+    let mut delimiter = b',';
+    let mut speed_comment: Option<f64> = None;
+    let mut found_content = false;
+    for (i, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        let line_no = i as u64 + 1;
+        let text = String::from_utf8_lossy(raw);
+        let t = text.trim();
+        if let Some(comment) = t.strip_prefix('#') {
+            if let Some(v) = parse_speed_comment(comment) {
+                match v {
+                    Ok(hz) => speed_comment = Some(hz),
+                    Err(msg) => return Err(at(line_no, 1, CsvProblem::SpeedComment(msg))),
+                }
+            }
+            continue;
+        }
+        if t.is_empty() || found_content {
+            continue;
+        }
+        found_content = true;
+        if !t.contains(',') {
+            if t.contains(';') {
+                delimiter = b';';
+            } else if t.contains('\t') {
+                delimiter = b'\t';
+            }
+        }
+    }
+    if !found_content {
+        return Err(at(1, 1, CsvProblem::Empty));
+    }
+
+    let mut rdr = ::csv::ReaderBuilder::new()
+        .has_headers(false)
+        .delimiter(delimiter)
+        .comment(Some(b'#'))
+        .flexible(true)
+        .trim(::csv::Trim::All)
+        .from_reader(bytes);
+    let mut rec = ::csv::ByteRecord::new();
+    // Lines are counted from byte offsets (the parser's own line count differs for CRLF).
+    let newlines: Vec<usize> = bytes
+        .iter()
+        .enumerate()
+        .filter(|(_, &b)| b == b'\n')
+        .map(|(i, _)| i)
+        .collect();
+    let line_of = |pos: Option<&::csv::Position>| -> u64 {
+        pos.map_or(1, |p| {
+            let mut byte = usize::try_from(p.byte()).unwrap_or(usize::MAX);
+            // A record's start may point at the line end left over from the previous one.
+            while byte < bytes.len() && matches!(bytes[byte], b'\r' | b'\n') {
+                byte += 1;
+            }
+            1 + newlines.partition_point(|&nl| nl < byte) as u64
+        })
+    };
+    let parser_err =
+        |e: ::csv::Error| at(line_of(e.position()), 1, CsvProblem::Parser(e.to_string()));
+
+    // Header.
+    let header_line;
+    let mut columns = Vec::new();
+    loop {
+        if !rdr.read_byte_record(&mut rec).map_err(parser_err)? {
+            return Err(at(1, 1, CsvProblem::Empty));
+        }
+        if rec.iter().all(|c| c.is_empty()) {
+            continue;
+        }
+        header_line = line_of(rec.position());
+        for (j, cell) in rec.iter().enumerate() {
+            let cell = String::from_utf8_lossy(cell).to_string();
+            let col =
+                classify_header(&cell, j, opts.unit).map_err(|p| at(header_line, j + 1, p))?;
+            columns.push(col);
+        }
+        break;
+    }
+    let mut names: Vec<&str> = Vec::new();
+    for (j, c) in columns.iter().enumerate() {
+        if let Column::Displacement { name, .. } = c {
+            if names.contains(&name.as_str()) {
+                return Err(at(
+                    header_line,
+                    j + 1,
+                    CsvProblem::Header(format!("duplicate channel `{name}`")),
+                ));
+            }
+            names.push(name);
+        }
+    }
+    if names.is_empty() {
+        return Err(at(
+            header_line,
+            columns.len() + 1,
+            CsvProblem::Header("no displacement column (expected `t_s,<name>_<unit>,...`)".into()),
+        ));
+    }
+    if columns
+        .iter()
+        .filter(|c| matches!(c, Column::Tacho))
+        .count()
+        > 1
+    {
+        return Err(at(
+            header_line,
+            1,
+            CsvProblem::Header("more than one tacho column".into()),
+        ));
+    }
+
+    // Data.
+    let width = columns.len();
+    let decimal_comma = delimiter == b';';
+    let mut times: Vec<f64> = Vec::new();
+    let mut lines: Vec<u64> = Vec::new();
+    let mut data: Vec<Vec<f64>> = vec![Vec::new(); width];
+    while rdr.read_byte_record(&mut rec).map_err(parser_err)? {
+        let line = line_of(rec.position());
+        if rec.len() == 1 && rec.get(0).is_some_and(|c| c.is_empty()) {
+            continue; // blank line
+        }
+        if rec.len() != width {
+            let column = rec.len().min(width) + 1;
+            return Err(at(
+                line,
+                column,
+                CsvProblem::FieldCount {
+                    expected: width,
+                    found: rec.len(),
+                },
+            ));
+        }
+        for (j, cell) in rec.iter().enumerate() {
+            let v = parse_number(cell, decimal_comma).map_err(|p| at(line, j + 1, p))?;
+            if j == 0 {
+                times.push(v);
+            } else {
+                data[j].push(v);
+            }
+        }
+        lines.push(line);
+    }
+    let n = times.len();
+    match n {
+        0 => return Err(at(header_line + 1, 1, CsvProblem::NoData)),
+        1 => return Err(at(lines[0], 1, CsvProblem::TooFewRows)),
+        _ => {}
+    }
+    for k in 1..n {
+        let (t, prev) = (times[k], times[k - 1]);
+        if t < prev {
+            return Err(at(
+                lines[k],
+                1,
+                CsvProblem::TimeBackwards {
+                    t_s: t,
+                    prev_s: prev,
+                },
+            ));
+        }
+        if t == prev {
+            return Err(at(lines[k], 1, CsvProblem::DuplicateTime(t)));
+        }
+    }
+    // Each interval against the median interval (locates a gap where it is) ...
+    let mut intervals: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    let mid = intervals.len() / 2;
+    let dt_med = *intervals.select_nth_unstable_by(mid, f64::total_cmp).1;
+    for k in 1..n {
+        let dev = ((times[k] - times[k - 1]) - dt_med).abs() / dt_med;
+        if dev > 2.0 * opts.time_tolerance {
+            return Err(at(
+                lines[k],
+                1,
+                CsvProblem::NonUniform {
+                    t_s: times[k],
+                    dev,
+                    dt_s: dt_med,
+                    tol: 2.0 * opts.time_tolerance,
+                },
+            ));
+        }
+    }
+    // ... then every stamp against the uniform grid (catches slow drift).
+    let t0 = times[0];
+    let dt = (times[n - 1] - t0) / (n - 1) as f64;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(at(
+            lines[n - 1],
+            1,
+            CsvProblem::Parser(format!("time span gives dt = {dt}")),
+        ));
+    }
+    for k in 1..n {
+        let dev = (times[k] - (t0 + k as f64 * dt)).abs() / dt;
+        if dev > opts.time_tolerance {
+            return Err(at(
+                lines[k],
+                1,
+                CsvProblem::NonUniform {
+                    t_s: times[k],
+                    dev,
+                    dt_s: dt,
+                    tol: opts.time_tolerance,
+                },
+            ));
+        }
+    }
+    let fs = 1.0 / dt;
+
+    let mut channels = Vec::new();
+    let mut speed = speed_comment.map(RotorSpeed::given_hz);
+    for (j, (col, values)) in columns.into_iter().zip(data).enumerate() {
+        match col {
+            Column::Time => {}
+            Column::Displacement { name, factor, unit } => {
+                channels.push(Channel::new(
+                    name,
+                    unit,
+                    values.into_iter().map(|v| v * factor).collect(),
+                ));
+            }
+            Column::Tacho => {
+                let (speed_hz, origin) = tacho_speed(&values, t0, dt)
+                    .map_err(|count| at(header_line, j + 1, CsvProblem::TachoPulses(count)))?;
+                speed = Some(RotorSpeed {
+                    speed_hz,
+                    angle_origin_s: origin,
+                    source: SpeedSource::Tacho,
+                });
+            }
+        }
+    }
+    let signal = Signal::new(fs, t0, channels)?;
+    match speed {
+        Some(s) => signal.with_speed(s),
+        None => Ok(signal),
+    }
+}
+
+/// `speed_hz = <v> ...` in a comment → `Some(Ok(v))`; other comments → `None`.
+fn parse_speed_comment(comment: &str) -> Option<Result<f64, String>> {
+    let rest = comment.trim().strip_prefix("speed_hz")?;
+    let rest = rest.trim_start().strip_prefix('=')?;
+    let token = rest.split_whitespace().next().unwrap_or("");
+    Some(match token.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{token}` is not a positive speed in Hz")),
+    })
+}
+
+fn parse_number(cell: &[u8], decimal_comma: bool) -> Result<f64, CsvProblem> {
+    let text = String::from_utf8_lossy(cell);
+    let text = text.trim();
+    let owned;
+    let s = if decimal_comma && text.contains(',') {
+        owned = text.replace(',', ".");
+        owned.as_str()
+    } else {
+        text
+    };
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err(CsvProblem::NonFinite(text.to_string())),
+        Err(_) => Err(CsvProblem::NotANumber(text.to_string())),
+    }
+}
+
+fn classify_header(
+    cell: &str,
+    index: usize,
+    unit_override: Option<LengthUnit>,
+) -> Result<Column, CsvProblem> {
+    let lower = cell.to_lowercase();
+    if index == 0 {
+        return if lower == "t_s" || lower == "time_s" {
+            Ok(Column::Time)
+        } else if cell.parse::<f64>().is_ok() {
+            Err(CsvProblem::Header(format!(
+                "missing header: the first record `{cell},...` is numeric; expected `t_s,<name>_<unit>,...`"
+            )))
+        } else {
+            Err(CsvProblem::Header(format!(
+                "first column must be `t_s` (time in seconds), got `{cell}`"
+            )))
+        };
+    }
+    if cell.is_empty() {
+        return Err(CsvProblem::Header("empty column name".into()));
+    }
+    let first = lower.split('_').next().unwrap_or("");
+    if matches!(first, "tacho" | "key" | "keyphasor") {
+        return Ok(Column::Tacho);
+    }
+    if let Some((quantity, unit)) = motion_quantity(&lower) {
+        return Err(CsvProblem::NotDisplacement {
+            column: cell.to_string(),
+            quantity,
+            unit,
+        });
+    }
+    let split = cell.rfind('_').map(|p| (&cell[..p], &cell[p + 1..]));
+    match (split, unit_override) {
+        (Some((name, suffix)), ov)
+            if !name.is_empty() && LengthUnit::from_suffix(suffix).is_some() =>
+        {
+            let file_unit = LengthUnit::from_suffix(suffix).unwrap_or(LengthUnit::M);
+            let unit = ov.unwrap_or(file_unit);
+            Ok(Column::Displacement {
+                name: name.to_string(),
+                factor: unit.to_metres(),
+                unit,
+            })
+        }
+        (_, Some(unit)) => Ok(Column::Displacement {
+            name: cell.to_string(),
+            factor: unit.to_metres(),
+            unit,
+        }),
+        (Some((name, suffix)), None) if !name.is_empty() => Err(CsvProblem::UnknownUnit {
+            column: cell.to_string(),
+            unit: suffix.to_string(),
+        }),
+        _ => Err(CsvProblem::UnknownUnit {
+            column: cell.to_string(),
+            unit: String::new(),
+        }),
+    }
+}
+
+/// Detect velocity / acceleration headers: `Some((quantity, unit))`.
+fn motion_quantity(lower: &str) -> Option<(&'static str, String)> {
+    let tokens: Vec<&str> = lower.split('_').collect();
+    let last = *tokens.last()?;
+    if tokens.len() < 2 {
+        return None;
+    }
+    let prev = tokens[tokens.len() - 2];
+    let is_len = |s: &str| matches!(s, "m" | "mm" | "um" | "µm" | "μm" | "in" | "mil" | "mils");
+    let unit = |n: usize| tokens[tokens.len() - n..].join("_");
+    if last == "g" || last == "gs" {
+        return Some(("acceleration", unit(1)));
+    }
+    if matches!(last, "s2" | "s^2" | "ss") && tokens.len() >= 3 && is_len(prev) {
+        return Some(("acceleration", unit(2)));
+    }
+    if last == "s" && tokens.len() >= 3 && is_len(prev) {
+        return Some(("velocity", unit(2)));
+    }
+    if last == "ips" {
+        return Some(("velocity", unit(1)));
+    }
+    if let Some((l, r)) = last.split_once('/') {
+        if is_len(l) {
+            let q = if r.starts_with("s2") || r.starts_with("s^2") || r == "s²" {
+                "acceleration"
+            } else {
+                "velocity"
+            };
+            return Some((q, last.to_string()));
+        }
+    }
+    None
+}
+
+/// Rising edges through the mid level of a tacho trace; `Err(count)` when < 2 pulses.
+fn tacho_speed(values: &[f64], t0: f64, dt: f64) -> Result<(f64, f64), usize> {
+    let (lo, hi) = values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    if !(hi.is_finite() && hi > lo) {
+        return Err(0);
+    }
+    let mid = 0.5 * (lo + hi);
+    let mut pulses = Vec::new();
+    for k in 1..values.len() {
+        let (a, b) = (values[k - 1], values[k]);
+        if a < mid && b >= mid {
+            let frac = (mid - a) / (b - a);
+            pulses.push(t0 + (k as f64 - 1.0 + frac) * dt);
+        }
+    }
+    speed_from_pulses(&pulses).ok_or(pulses.len())
+}

@@ -1,0 +1,489 @@
+//! Signals and their analysis: the [`Signal`] type, the CSV format, spectra, order
+//! analysis, speed estimation, Poincaré sections and the motion-form classifier.
+//!
+//! ```text
+//! signal.csv ─read_csv→ Signal ─┬─ SpectrumPlanner::amplitude_spectrum → Spectrum   (Hz)
+//!   Response ─(lead)→ Signal    ├─ AngleDomain::resample → order spectrum           (orders)
+//!                               ├─ estimate_speed (harmonic comb) → SpeedEstimate
+//!                               └─ PoincareSection → classify_motion → MotionForm
+//! ```
+//!
+//! # Conventions
+//! - Samples are stored in metres; the unit a channel was read in is kept only for writing.
+//! - Time is in seconds; `t_k = t0 + k / fs`.
+//! - Rotor speed is carried in Hz (`speed_hz`, revolutions per second) together with the
+//!   time of a reference angle (`angle_origin_s`, a keyphasor pulse or `0 s`); the shaft
+//!   angle is `θ(t) = 2π·speed_hz·(t − angle_origin_s)`.
+//! - Single-sided amplitude spectra are coherent-gain corrected: a tone `A cos(2π f t + φ)`
+//!   whose frequency falls on a bin reads `A` (see [`spectrum`]).
+//! - Phases are cosine phases: `x(θ) ≈ A cos(kθ + φ)`.
+
+pub mod csv;
+pub mod motion;
+pub mod order;
+pub mod spectrum;
+pub mod speed;
+
+pub use self::csv::{load_csv, read_csv, save_csv, write_csv, ReadOptions};
+pub use motion::{
+    classify_motion, zero_one_test, MotionConfig, MotionForm, MotionReport, PoincareSection,
+};
+pub use order::{AngleDomain, OrderSpectrum};
+pub use spectrum::{FullSpectrum, Spectrum, SpectrumPlanner, Window};
+pub use speed::{estimate_speed, speed_from_pulses, SpeedEstimate, SpeedSearch};
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Length unit of a displacement channel as written in a CSV header suffix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum LengthUnit {
+    /// metre (`_m`).
+    #[serde(rename = "m")]
+    M,
+    /// millimetre (`_mm`).
+    #[serde(rename = "mm")]
+    Mm,
+    /// micrometre (`_um`, also `_µm`).
+    #[serde(rename = "um")]
+    Um,
+}
+
+impl LengthUnit {
+    /// Metres per unit: `x_m = x_unit · factor`.
+    pub fn to_metres(self) -> f64 {
+        match self {
+            LengthUnit::M => 1.0,
+            LengthUnit::Mm => 1e-3,
+            LengthUnit::Um => 1e-6,
+        }
+    }
+
+    /// The header suffix (`m`, `mm`, `um`).
+    pub fn suffix(self) -> &'static str {
+        match self {
+            LengthUnit::M => "m",
+            LengthUnit::Mm => "mm",
+            LengthUnit::Um => "um",
+        }
+    }
+
+    /// Parse a suffix (`m`, `mm`, `um`, `µm`, `μm`); `None` for anything else.
+    pub fn from_suffix(s: &str) -> Option<Self> {
+        match s {
+            "m" => Some(LengthUnit::M),
+            "mm" => Some(LengthUnit::Mm),
+            "um" | "µm" | "μm" => Some(LengthUnit::Um),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for LengthUnit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.suffix())
+    }
+}
+
+impl std::str::FromStr for LengthUnit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        LengthUnit::from_suffix(s)
+            .ok_or_else(|| format!("unknown length unit `{s}` (use m, mm or um)"))
+    }
+}
+
+/// Where the rotor speed of a [`Signal`] came from.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum SpeedSource {
+    /// Given by the caller (`--rpm`, the simulation, or a `# speed_hz =` line in the CSV).
+    Given,
+    /// Measured from a once-per-revolution tacho / keyphasor column.
+    Tacho,
+    /// Estimated from the spectrum by [`estimate_speed`]; `confidence` ∈ [0, 1].
+    Estimated {
+        /// Confidence ∈ [0, 1] (see [`SpeedEstimate::confidence`]).
+        confidence: f64,
+    },
+}
+
+impl fmt::Display for SpeedSource {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SpeedSource::Given => f.write_str("given"),
+            SpeedSource::Tacho => f.write_str("tacho"),
+            SpeedSource::Estimated { confidence } => {
+                write!(f, "estimated (confidence {confidence:.2})")
+            }
+        }
+    }
+}
+
+/// A constant rotor speed with its source and angle reference.
+///
+/// ```text
+/// θ(t) = 2π · speed_hz · (t − angle_origin_s)        Ω = 2π · speed_hz  [rad/s]
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RotorSpeed {
+    /// Revolutions per second (Hz).
+    pub speed_hz: f64,
+    /// Time (s) at which the shaft angle is zero: the first keyphasor pulse, or 0 s.
+    pub angle_origin_s: f64,
+    /// Where the value came from.
+    pub source: SpeedSource,
+}
+
+impl RotorSpeed {
+    /// A given speed in Hz with the angle origin at `t = 0 s`.
+    pub fn given_hz(speed_hz: f64) -> Self {
+        RotorSpeed {
+            speed_hz,
+            angle_origin_s: 0.0,
+            source: SpeedSource::Given,
+        }
+    }
+
+    /// A given speed in rev/min with the angle origin at `t = 0 s`.
+    pub fn given_rpm(speed_rpm: f64) -> Self {
+        Self::given_hz(speed_rpm / 60.0)
+    }
+
+    /// Angular speed Ω = 2π·speed_hz in rad/s.
+    pub fn omega_rad_s(&self) -> f64 {
+        std::f64::consts::TAU * self.speed_hz
+    }
+
+    /// Speed in rev/min.
+    pub fn rpm(&self) -> f64 {
+        self.speed_hz * 60.0
+    }
+}
+
+/// One named displacement channel, samples in metres.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Channel {
+    /// Name without the unit suffix (`y`, `z`, `brg_l_y`).
+    pub name: String,
+    /// Unit the channel was read in or should be written in.
+    pub unit: LengthUnit,
+    /// Samples in metres.
+    pub samples_m: Vec<f64>,
+}
+
+impl Channel {
+    /// A channel from samples already in metres.
+    pub fn new(name: impl Into<String>, unit: LengthUnit, samples_m: Vec<f64>) -> Self {
+        Channel {
+            name: name.into(),
+            unit,
+            samples_m,
+        }
+    }
+}
+
+/// A uniformly sampled multi-channel displacement record.
+///
+/// Invariants (checked by [`Signal::new`]): `fs_hz > 0` and finite, at least one channel,
+/// all channels of equal length ≥ 2, all samples finite, channel names unique and non-empty.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Signal {
+    fs_hz: f64,
+    t0_s: f64,
+    channels: Vec<Channel>,
+    speed: Option<RotorSpeed>,
+}
+
+impl Signal {
+    /// Build a signal; `t0_s` is the time of the first sample.
+    pub fn new(fs_hz: f64, t0_s: f64, channels: Vec<Channel>) -> Result<Self, SignalError> {
+        if !(fs_hz.is_finite() && fs_hz > 0.0) {
+            return Err(SignalError::Invalid(format!(
+                "sampling rate must be finite and > 0 Hz, got {fs_hz}"
+            )));
+        }
+        if !t0_s.is_finite() {
+            return Err(SignalError::Invalid(format!(
+                "start time must be finite, got {t0_s}"
+            )));
+        }
+        let Some(first) = channels.first() else {
+            return Err(SignalError::Invalid(
+                "a signal needs at least one channel".into(),
+            ));
+        };
+        let n = first.samples_m.len();
+        if n < 2 {
+            return Err(SignalError::Invalid(format!(
+                "a signal needs at least 2 samples, channel `{}` has {n}",
+                first.name
+            )));
+        }
+        for (i, c) in channels.iter().enumerate() {
+            if c.name.is_empty() {
+                return Err(SignalError::Invalid(format!(
+                    "channel {i} has an empty name"
+                )));
+            }
+            if channels[..i].iter().any(|o| o.name == c.name) {
+                return Err(SignalError::Invalid(format!(
+                    "duplicate channel name `{}`",
+                    c.name
+                )));
+            }
+            if c.samples_m.len() != n {
+                return Err(SignalError::Invalid(format!(
+                    "channel `{}` has {} samples, channel `{}` has {n}",
+                    c.name,
+                    c.samples_m.len(),
+                    first.name
+                )));
+            }
+            if let Some(k) = c.samples_m.iter().position(|v| !v.is_finite()) {
+                return Err(SignalError::Invalid(format!(
+                    "channel `{}` sample {k} is not finite ({})",
+                    c.name, c.samples_m[k]
+                )));
+            }
+        }
+        Ok(Signal {
+            fs_hz,
+            t0_s,
+            channels,
+            speed: None,
+        })
+    }
+
+    /// Attach a rotor speed (replaces any previous one).
+    pub fn with_speed(mut self, speed: RotorSpeed) -> Result<Self, SignalError> {
+        if !(speed.speed_hz.is_finite() && speed.speed_hz > 0.0) {
+            return Err(SignalError::Invalid(format!(
+                "rotor speed must be finite and > 0 Hz, got {}",
+                speed.speed_hz
+            )));
+        }
+        if !speed.angle_origin_s.is_finite() {
+            return Err(SignalError::Invalid("angle origin must be finite".into()));
+        }
+        self.speed = Some(speed);
+        Ok(self)
+    }
+
+    /// Sampling rate in Hz.
+    pub fn fs_hz(&self) -> f64 {
+        self.fs_hz
+    }
+
+    /// Sampling interval `1/fs` in s.
+    pub fn dt_s(&self) -> f64 {
+        1.0 / self.fs_hz
+    }
+
+    /// Time of the first sample in s.
+    pub fn t0_s(&self) -> f64 {
+        self.t0_s
+    }
+
+    /// Number of samples per channel.
+    pub fn len(&self) -> usize {
+        self.channels[0].samples_m.len()
+    }
+
+    /// Always false (a signal has ≥ 2 samples); present for API symmetry.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// Duration `(len − 1)/fs` in s.
+    pub fn duration_s(&self) -> f64 {
+        (self.len() - 1) as f64 / self.fs_hz
+    }
+
+    /// The channels in file order.
+    pub fn channels(&self) -> &[Channel] {
+        &self.channels
+    }
+
+    /// The channel called `name`.
+    pub fn channel(&self, name: &str) -> Option<&Channel> {
+        self.channels.iter().find(|c| c.name == name)
+    }
+
+    /// The rotor speed, if known.
+    pub fn speed(&self) -> Option<&RotorSpeed> {
+        self.speed.as_ref()
+    }
+}
+
+/// Where in a file an error is: 1-based line and 1-based CSV column (field index).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Location {
+    /// File path or origin name (`<memory>`).
+    pub file: String,
+    /// 1-based line.
+    pub line: u64,
+    /// 1-based column = field index in the record (1 = the `t_s` column).
+    pub column: usize,
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}", self.file, self.line, self.column)
+    }
+}
+
+/// What is wrong at a [`Location`] of a signal CSV.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CsvProblem {
+    /// No header and no data.
+    #[error("empty file: expected a header `t_s,<name>_<unit>,...`")]
+    Empty,
+    /// A header but no data rows.
+    #[error("no data rows after the header")]
+    NoData,
+    /// Only one data row: the sampling rate is undefined.
+    #[error("only one data row: at least 2 samples are needed to define the sampling rate")]
+    TooFewRows,
+    /// The first record is numeric or does not start with `t_s`.
+    #[error("bad header: {0}")]
+    Header(String),
+    /// A unit suffix that is not a length.
+    #[error("column `{column}`: unknown unit `{unit}` (use m, mm or um, or pass a unit override)")]
+    UnknownUnit {
+        /// Header cell.
+        column: String,
+        /// Offending suffix.
+        unit: String,
+    },
+    /// A velocity or acceleration column.
+    #[error(
+        "column `{column}` is a {quantity} ({unit}); rotordx needs displacement: integrate it \
+         first (e.g. divide each spectral line by jω per integration, or integrate in time \
+         after a high-pass filter) and write the column as `<name>_um`"
+    )]
+    NotDisplacement {
+        /// Header cell.
+        column: String,
+        /// `velocity` or `acceleration`.
+        quantity: &'static str,
+        /// The unit seen.
+        unit: String,
+    },
+    /// A cell that is not a number.
+    #[error("`{0}` is not a number")]
+    NotANumber(String),
+    /// NaN or ±inf.
+    #[error("`{0}` is not finite")]
+    NonFinite(String),
+    /// Wrong number of cells in a record.
+    #[error("expected {expected} cells, found {found}")]
+    FieldCount {
+        /// Header width.
+        expected: usize,
+        /// Cells in this record.
+        found: usize,
+    },
+    /// Time decreases.
+    #[error("time goes backwards: {t_s} s after {prev_s} s")]
+    TimeBackwards {
+        /// This row's time.
+        t_s: f64,
+        /// Previous row's time.
+        prev_s: f64,
+    },
+    /// Two rows with the same time.
+    #[error("duplicate timestamp {0} s")]
+    DuplicateTime(f64),
+    /// The time deviates from the uniform grid `t0 + k·dt` by more than the tolerance.
+    #[error(
+        "non-uniform sampling: t = {t_s} s deviates from the uniform grid by {dev:.3}·dt \
+         (dt = {dt_s} s, tolerance {tol}·dt)"
+    )]
+    NonUniform {
+        /// This row's time.
+        t_s: f64,
+        /// Deviation in units of dt.
+        dev: f64,
+        /// Grid interval.
+        dt_s: f64,
+        /// Tolerance in units of dt.
+        tol: f64,
+    },
+    /// The tacho column has fewer than two pulses.
+    #[error("tacho column has {0} pulse(s); at least 2 are needed to measure the speed")]
+    TachoPulses(usize),
+    /// A `# speed_hz =` comment with a bad value.
+    #[error("bad speed comment: {0}")]
+    SpeedComment(String),
+    /// The CSV parser itself failed (e.g. an I/O error while reading).
+    #[error("{0}")]
+    Parser(String),
+}
+
+/// Errors of the signal stage.
+#[derive(Debug, thiserror::Error)]
+pub enum SignalError {
+    /// The file could not be opened or read.
+    #[error("cannot read {file}: {source}")]
+    Io {
+        /// Path.
+        file: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// The file could not be written.
+    #[error("cannot write {file}: {source}")]
+    Write {
+        /// Path or `<writer>`.
+        file: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// A problem at a file location.
+    #[error("{at}: {problem}")]
+    Csv {
+        /// File, line and column.
+        at: Location,
+        /// What is wrong.
+        problem: CsvProblem,
+    },
+    /// A constraint on programmatic input is violated.
+    #[error("invalid signal: {0}")]
+    Invalid(String),
+    /// The record is too short for the requested analysis.
+    #[error("record too short: {0}")]
+    TooShort(String),
+    /// Fewer samples per revolution than the analysis needs.
+    #[error(
+        "undersampled: {samples_per_rev:.1} samples per revolution, at least {needed} needed \
+         (the order band 0–10X needs a Nyquist order above 10)"
+    )]
+    Undersampled {
+        /// fs / speed_hz.
+        samples_per_rev: f64,
+        /// Minimum.
+        needed: usize,
+    },
+    /// No speed could be estimated (no spectral lines in the search range).
+    #[error("cannot estimate the rotor speed: {0}; give it explicitly (--rpm)")]
+    NoSpeed(String),
+}
+
+impl SignalError {
+    /// The location of a CSV error, if this is one.
+    pub fn location(&self) -> Option<&Location> {
+        match self {
+            SignalError::Csv { at, .. } => Some(at),
+            _ => None,
+        }
+    }
+
+    /// The CSV problem, if this is one.
+    pub fn csv_problem(&self) -> Option<&CsvProblem> {
+        match self {
+            SignalError::Csv { problem, .. } => Some(problem),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,436 @@
+//! Order analysis: resampling to constant shaft angle and the order spectrum.
+//!
+//! ```text
+//! θ_m = 2π m / M,   t_m = t_start + m / (M·speed_hz),   m = 0 .. R·M − 1
+//! c_j = 2 X_j / (R·M)  (c_0 = X_0/(R·M)),   order(j) = j / R
+//! x(θ) ≈ Σ_j |c_j| cos(j θ / R + arg c_j)
+//! ```
+//! `t_start` is a strobe time (θ ≡ 0 mod 2π relative to the angle origin), so phases are
+//! phases relative to the keyphasor (or to `t = 0 s`). Over an integer number of
+//! revolutions R, a line at order k/n falls exactly on bin `k·R/n` when n divides R.
+//!
+//! **Choice of R.** From the revolutions available after the transient cut, R is the largest
+//! multiple of 60 (= lcm(1..6), so every k/n line with n ≤ 6 is on a bin); with fewer than
+//! 60 revolutions the largest multiple of 12, then of 6, 2, 1. The *last* R revolutions of
+//! the record are used (the most settled part).
+//!
+//! **Choice of M** (samples per revolution): the largest `2^a·3^b` with a ≥ 3 that is
+//! ≤ min(fs/speed_hz, 128) (never upsampling, so no spurious content is invented; at most
+//! a 1.5× decimation without an anti-alias filter, which aliases content above order M/2
+//! only). At least 24 samples per revolution are required (Nyquist order 12 > 10).
+//! Interpolation is 4-point cubic (Catmull–Rom); its amplitude error at order q is
+//! O((2πq/spr)⁴).
+
+use super::{RotorSpeed, Signal, SignalError, SpectrumPlanner};
+use num_complex::Complex64;
+
+/// Smallest accepted samples per revolution.
+pub const MIN_SAMPLES_PER_REV: usize = 24;
+/// Largest samples per revolution used after resampling.
+pub const MAX_SAMPLES_PER_REV: usize = 128;
+
+/// Channels resampled to constant shaft angle over an integer number of revolutions.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AngleDomain {
+    /// Speed used (Hz).
+    pub speed_hz: f64,
+    /// M, samples per revolution.
+    pub samples_per_rev: usize,
+    /// R, whole revolutions.
+    pub revolutions: usize,
+    /// Time of the first resampled point (a strobe time), s.
+    pub start_s: f64,
+    /// Resampled channels, each of length R·M, in metres.
+    pub channels: Vec<Vec<f64>>,
+}
+
+/// R for `available` whole revolutions (see the module docs).
+pub fn choose_revolutions(available: usize) -> usize {
+    for base in [60, 12, 6, 2, 1] {
+        if available >= base {
+            return available / base * base;
+        }
+    }
+    0
+}
+
+/// M for `samples_per_rev` = fs/speed (see the module docs); `None` if below the minimum.
+pub fn choose_samples_per_rev(samples_per_rev: f64) -> Option<usize> {
+    let cap = samples_per_rev.min(MAX_SAMPLES_PER_REV as f64);
+    if !(cap.is_finite() && cap >= MIN_SAMPLES_PER_REV as f64) {
+        return None;
+    }
+    let mut best = MIN_SAMPLES_PER_REV;
+    let mut p2 = 8usize;
+    while p2 <= MAX_SAMPLES_PER_REV {
+        let mut m = p2;
+        while m as f64 <= cap {
+            best = best.max(m);
+            m *= 3;
+        }
+        p2 *= 2;
+    }
+    Some(best)
+}
+
+/// 4-point cubic (Catmull–Rom) interpolation of a uniformly sampled `x` at fractional
+/// index `u` (clamped to the record).
+pub(crate) fn cubic_at(x: &[f64], u: f64) -> f64 {
+    let n = x.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let last = (n - 1) as f64;
+    let u = if u.is_finite() {
+        u.clamp(0.0, last)
+    } else {
+        0.0
+    };
+    let i = (u.floor() as usize).min(n - 1);
+    let f = u - i as f64;
+    let at = |k: isize| x[(i as isize + k).clamp(0, n as isize - 1) as usize];
+    let (xm, x0, x1, x2) = (at(-1), at(0), at(1), at(2));
+    x0 + 0.5 * f * (x1 - xm)
+        + f * f * (xm - 2.5 * x0 + 2.0 * x1 - 0.5 * x2)
+        + f * f * f * (1.5 * (x0 - x1) + 0.5 * (x2 - xm))
+}
+
+/// Each of `xs` at fractional indices `u0 + m·step`, m = 0..len, into `out` (Catmull–Rom,
+/// see [`cubic_at`]); the weights are computed once per point for all channels and the
+/// output buffers are reused.
+fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Vec<Vec<f64>>) {
+    let n = xs.first().map_or(0, |x| x.len());
+    out.resize_with(xs.len(), Vec::new);
+    for o in out.iter_mut() {
+        o.clear();
+        o.resize(len, 0.0);
+    }
+    // Interior points (1 ≤ u < n − 2) need no clamping; the few edge points do.
+    let fast = |u: f64| u >= 1.0 && u < n as f64 - 2.0;
+    let lo = (0..len)
+        .find(|&m| fast(u0 + m as f64 * step))
+        .unwrap_or(len);
+    let hi = (lo..len)
+        .rev()
+        .find(|&m| fast(u0 + m as f64 * step))
+        .map_or(lo, |m| m + 1);
+    for m in lo..hi {
+        let u = u0 + m as f64 * step;
+        let i = (u as usize).clamp(1, n.saturating_sub(3).max(1));
+        let f = u - i as f64;
+        let (f2, f3) = (f * f, f * f * f);
+        let w = [
+            -0.5 * f3 + f2 - 0.5 * f,
+            1.5 * f3 - 2.5 * f2 + 1.0,
+            -1.5 * f3 + 2.0 * f2 + 0.5 * f,
+            0.5 * f3 - 0.5 * f2,
+        ];
+        for (x, o) in xs.iter().zip(out.iter_mut()) {
+            let v = &x[i - 1..i + 3];
+            o[m] = v[0] * w[0] + v[1] * w[1] + v[2] * w[2] + v[3] * w[3];
+        }
+    }
+    for m in (0..lo).chain(hi..len) {
+        for (x, o) in xs.iter().zip(out.iter_mut()) {
+            o[m] = cubic_at(x, u0 + m as f64 * step);
+        }
+    }
+}
+
+impl AngleDomain {
+    /// Resample the channels with indices `channels` of `signal` to constant angle, at
+    /// constant `speed`, skipping `transient_s` seconds at the start.
+    pub fn resample(
+        signal: &Signal,
+        channels: &[usize],
+        speed: &RotorSpeed,
+        transient_s: f64,
+    ) -> Result<Self, SignalError> {
+        let mut out = AngleDomain {
+            speed_hz: speed.speed_hz,
+            samples_per_rev: 0,
+            revolutions: 0,
+            start_s: 0.0,
+            channels: Vec::new(),
+        };
+        out.resample_from(signal, channels, speed, transient_s)?;
+        Ok(out)
+    }
+
+    /// [`AngleDomain::resample`] into `self`, reusing its buffers (no allocation once warm).
+    pub fn resample_from(
+        &mut self,
+        signal: &Signal,
+        channels: &[usize],
+        speed: &RotorSpeed,
+        transient_s: f64,
+    ) -> Result<(), SignalError> {
+        let f = speed.speed_hz;
+        if !(f.is_finite() && f > 0.0) {
+            return Err(SignalError::Invalid(format!(
+                "rotor speed must be > 0 Hz, got {f}"
+            )));
+        }
+        if !(transient_s.is_finite() && transient_s >= 0.0) {
+            return Err(SignalError::Invalid(format!(
+                "transient cut must be ≥ 0 s, got {transient_s}"
+            )));
+        }
+        if channels.is_empty() {
+            return Err(SignalError::Invalid("no channel to resample".into()));
+        }
+        if let Some(&bad) = channels.iter().find(|&&c| c >= signal.channels().len()) {
+            return Err(SignalError::Invalid(format!(
+                "channel index {bad} out of range"
+            )));
+        }
+        let spr = signal.fs_hz() / f;
+        let m = choose_samples_per_rev(spr).ok_or(SignalError::Undersampled {
+            samples_per_rev: spr,
+            needed: MIN_SAMPLES_PER_REV,
+        })?;
+        let period = 1.0 / f;
+        let t_end = signal.t0_s() + signal.duration_s();
+        let t_begin = signal.t0_s() + transient_s;
+        let k0 = ((t_begin - speed.angle_origin_s) / period - 1e-9).ceil();
+        let t_first = speed.angle_origin_s + k0 * period;
+        let avail = ((t_end - t_first) / period + 1e-9).floor();
+        if !(avail.is_finite() && avail >= 1.0) {
+            return Err(SignalError::TooShort(format!(
+                "no whole revolution after a {transient_s} s transient cut ({:.3} s of record, {:.3} s per revolution)",
+                signal.duration_s(),
+                period
+            )));
+        }
+        let avail = avail.min(1e9) as usize;
+        let r = choose_revolutions(avail);
+        let start = t_first + (avail - r) as f64 * period;
+        let u0 = (start - signal.t0_s()) * signal.fs_hz();
+        let step = spr / m as f64;
+        let len = r * m;
+        let xs: Vec<&[f64]> = channels
+            .iter()
+            .map(|&c| signal.channels()[c].samples_m.as_slice())
+            .collect();
+        resample_channels(&xs, u0, step, len, &mut self.channels);
+        self.speed_hz = f;
+        self.samples_per_rev = m;
+        self.revolutions = r;
+        self.start_s = start;
+        Ok(())
+    }
+
+    /// Number of resampled points R·M.
+    pub fn len(&self) -> usize {
+        self.samples_per_rev * self.revolutions
+    }
+
+    /// True when there are no points (never, for a value built by [`AngleDomain::resample`]).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Order spectrum of channel `i` (`None` if out of range).
+    pub fn order_spectrum(&self, planner: &mut SpectrumPlanner, i: usize) -> Option<OrderSpectrum> {
+        let x = self.channels.get(i)?;
+        Some(OrderSpectrum::compute(
+            planner,
+            x,
+            self.revolutions,
+            self.samples_per_rev,
+        ))
+    }
+}
+
+/// Single-sided order spectrum over R revolutions (see the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct OrderSpectrum {
+    /// R: revolutions analysed (bin spacing 1/R orders).
+    pub revolutions: usize,
+    /// M: samples per revolution (Nyquist order M/2).
+    pub samples_per_rev: usize,
+    /// Phasors `c_j`, j = 0..=R·M/2: `x ≈ Σ |c_j| cos(2π j m/(R·M) + arg c_j)`.
+    pub phasors: Vec<Complex64>,
+}
+
+impl OrderSpectrum {
+    /// Order spectrum of one angle-domain channel `x` of length `revolutions·samples_per_rev`.
+    pub fn compute(
+        planner: &mut SpectrumPlanner,
+        x: &[f64],
+        revolutions: usize,
+        samples_per_rev: usize,
+    ) -> Self {
+        let mut o = OrderSpectrum {
+            revolutions,
+            samples_per_rev,
+            phasors: Vec::new(),
+        };
+        o.compute_from(planner, x, revolutions, samples_per_rev);
+        o
+    }
+
+    /// [`OrderSpectrum::compute`] into `self`, reusing the phasor buffer.
+    pub fn compute_from(
+        &mut self,
+        planner: &mut SpectrumPlanner,
+        x: &[f64],
+        revolutions: usize,
+        samples_per_rev: usize,
+    ) {
+        planner.forward_into(x, &mut self.phasors);
+        self.revolutions = revolutions;
+        self.samples_per_rev = samples_per_rev;
+        normalise(&mut self.phasors, x.len());
+    }
+
+    /// Normalise an unnormalised real DFT of length `n` into phasors.
+    pub fn from_dft(
+        mut dft: Vec<Complex64>,
+        n: usize,
+        revolutions: usize,
+        samples_per_rev: usize,
+    ) -> Self {
+        normalise(&mut dft, n);
+        OrderSpectrum {
+            revolutions,
+            samples_per_rev,
+            phasors: dft,
+        }
+    }
+
+    /// Order of bin j: `j / R`.
+    pub fn order(&self, j: usize) -> f64 {
+        j as f64 / self.revolutions.max(1) as f64
+    }
+
+    /// Whether every line k/n falls exactly on a bin (n divides R).
+    pub fn is_exact(&self, n: usize) -> bool {
+        n > 0 && self.revolutions.is_multiple_of(n)
+    }
+
+    /// Bin nearest to order k/n (`None` for n = 0 or above the Nyquist order).
+    pub fn bin(&self, k: usize, n: usize) -> Option<usize> {
+        if n == 0 {
+            return None;
+        }
+        let j = ((k * self.revolutions) as f64 / n as f64).round() as usize;
+        (j < self.phasors.len()).then_some(j)
+    }
+
+    /// Phasor at order k/n (zero if out of range).
+    pub fn phasor(&self, k: usize, n: usize) -> Complex64 {
+        self.bin(k, n).map(|j| self.phasors[j]).unwrap_or_default()
+    }
+
+    /// Amplitude |c| at order k/n (zero if out of range).
+    pub fn amplitude(&self, k: usize, n: usize) -> f64 {
+        self.phasor(k, n).norm()
+    }
+
+    /// Mean-square power of bin j: `|c_j|²/2` (`|c_0|²` for DC), so Σ power = mean(x²).
+    pub fn power(&self, j: usize) -> f64 {
+        let Some(c) = self.phasors.get(j) else {
+            return 0.0;
+        };
+        let edge = j == 0
+            || (j + 1 == self.phasors.len()
+                && (self.revolutions * self.samples_per_rev).is_multiple_of(2));
+        if edge {
+            c.norm_sqr()
+        } else {
+            0.5 * c.norm_sqr()
+        }
+    }
+}
+
+/// `X_k → c_k`: ×2/n inside, ×1/n at DC and (even n) Nyquist.
+fn normalise(dft: &mut [Complex64], n: usize) {
+    let scale = 1.0 / n.max(1) as f64;
+    let last = dft.len().saturating_sub(1);
+    for (j, c) in dft.iter_mut().enumerate() {
+        let edge = j == 0 || (n.is_multiple_of(2) && j == last);
+        *c *= if edge { scale } else { 2.0 * scale };
+    }
+}
+
+/// A channel reconstructed from its significant order lines, with the estimated noise
+/// left in it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Denoised {
+    /// Reconstructed angle-domain samples (m).
+    pub samples: Vec<f64>,
+    /// Estimated RMS noise left in `samples` (m).
+    pub noise_rms: f64,
+    /// Bins kept (excluding DC).
+    pub kept: usize,
+}
+
+impl OrderSpectrum {
+    /// Keep the bins whose power exceeds `threshold` × the median bin power and invert.
+    ///
+    /// ```text
+    /// keep j ⇔ |c_j|² > λ·median_j |c_j|²        (DC always kept; λ = threshold, e.g. 20)
+    /// P̄ = median/ln 2          (mean of an exponential noise-bin power)
+    /// σ_left² = kept · P̄ / 2   (the noise riding on the kept bins)
+    /// ```
+    /// For white noise only a fraction `2^{−λ}` of the noise bins survives (≈ 1e−6 at λ = 20),
+    /// while spectral lines, which stand far above the median for any record longer than a
+    /// few revolutions, are kept intact. With no noise (median ≈ round-off) nearly every
+    /// bin is kept and the reconstruction equals the input.
+    pub fn denoised(&self, planner: &mut SpectrumPlanner, threshold: f64) -> Denoised {
+        let mut samples = Vec::new();
+        let (noise_rms, kept) = self.denoise_into(
+            planner,
+            threshold,
+            &mut samples,
+            &mut Vec::new(),
+            &mut Vec::new(),
+        );
+        Denoised {
+            samples,
+            noise_rms,
+            kept,
+        }
+    }
+
+    /// [`OrderSpectrum::denoised`] into `out` with caller-held scratch buffers; returns
+    /// `(noise_rms, kept)`.
+    pub fn denoise_into(
+        &self,
+        planner: &mut SpectrumPlanner,
+        threshold: f64,
+        out: &mut Vec<f64>,
+        power: &mut Vec<f64>,
+        spec: &mut Vec<Complex64>,
+    ) -> (f64, usize) {
+        let n = self.revolutions * self.samples_per_rev;
+        let len = self.phasors.len();
+        out.clear();
+        if len < 3 || n == 0 {
+            out.resize(n, self.phasors.first().map_or(0.0, |c| c.re));
+            return (0.0, 0);
+        }
+        power.clear();
+        power.extend(self.phasors[1..].iter().map(|c| c.norm_sqr()));
+        let mid = power.len() / 2;
+        let median = *power.select_nth_unstable_by(mid, f64::total_cmp).1;
+        let thr = threshold * median;
+        let mut kept = 0usize;
+        spec.clear();
+        for (j, c) in self.phasors.iter().enumerate() {
+            let edge = j == 0 || (n.is_multiple_of(2) && j + 1 == len);
+            if j == 0 || c.norm_sqr() > thr {
+                if j > 0 {
+                    kept += 1;
+                }
+                spec.push(if edge { *c } else { 0.5 * c });
+            } else {
+                spec.push(Complex64::new(0.0, 0.0));
+            }
+        }
+        planner.inverse_into(spec, n, out);
+        let pbar = median / std::f64::consts::LN_2;
+        ((kept as f64 * pbar / 2.0).sqrt(), kept)
+    }
+}

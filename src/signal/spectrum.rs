@@ -1,0 +1,363 @@
+//! Spectra with planned real FFTs (realfft / RustFFT): plan once, execute many.
+//!
+//! # Conventions
+//! ```text
+//! X_k = Σ_{n=0}^{N−1} w_n x_n e^{−j2πkn/N}        (unnormalised forward DFT, k = 0..N/2)
+//! CG  = (1/N) Σ w_n                                 (coherent gain of the window)
+//! A_k = 2|X_k| / (N·CG)     0 < k < N/2             (single-sided amplitude)
+//! A_0 = |X_0| / (N·CG),  A_{N/2} = |X_{N/2}| / (N·CG)
+//! f_k = k·fs/N
+//! ```
+//! so a tone `A cos(2π f_k t + φ)` reads `A` at bin k for every window (flat-top reads ≈A
+//! between bins too). Windows are *periodic* (DFT-even): `w_n = w(n/N)`.
+//!
+//! Full spectrum of `y + j·z` (precession): with `Y_k`, `Z_k` the real DFTs,
+//! ```text
+//! W_{+k} = Y_k + j·Z_k,   W_{−k} = conj(Y_k) + j·conj(Z_k)
+//! forward_k = |W_{+k}| / (N·CG),   backward_k = |W_{−k}| / (N·CG)
+//! ```
+//! so `y + jz = r e^{+jωt}` (forward circular whirl of radius r) reads `forward = r`.
+
+use super::SignalError;
+use num_complex::Complex64;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
+use std::sync::Arc;
+
+/// Spectral window.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Window {
+    /// `w = 1`: exact for tones on bins, worst leakage.
+    Rectangular,
+    /// `w = 0.5 − 0.5 cos(2πn/N)`; CG = 0.5.
+    #[default]
+    Hann,
+    /// Five-term flat-top (`a = 0.21557895, 0.41663158, 0.277263158, 0.083578947,
+    /// 0.006947368`); CG = a₀; scalloping loss < 0.01 dB.
+    FlatTop,
+}
+
+impl Window {
+    /// The periodic window `w_n`, n = 0..N−1.
+    pub fn coefficients(self, n: usize) -> Vec<f64> {
+        let x = |i: usize| TAU * i as f64 / n as f64;
+        match self {
+            Window::Rectangular => vec![1.0; n],
+            Window::Hann => (0..n).map(|i| 0.5 - 0.5 * x(i).cos()).collect(),
+            Window::FlatTop => {
+                const A: [f64; 5] = [
+                    0.21557895,
+                    0.41663158,
+                    0.277263158,
+                    0.083578947,
+                    0.006947368,
+                ];
+                (0..n)
+                    .map(|i| {
+                        let t = x(i);
+                        A[0] - A[1] * t.cos() + A[2] * (2.0 * t).cos() - A[3] * (3.0 * t).cos()
+                            + A[4] * (4.0 * t).cos()
+                    })
+                    .collect()
+            }
+        }
+    }
+}
+
+/// A single-sided amplitude spectrum (see the module conventions).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spectrum {
+    /// Bin spacing `fs/N` in Hz.
+    pub df_hz: f64,
+    /// Amplitudes `A_k`, k = 0..=N/2, in the unit of the input (m).
+    pub amplitudes: Vec<f64>,
+    /// The window used.
+    pub window: Window,
+}
+
+impl Spectrum {
+    /// Frequency of bin k in Hz.
+    pub fn frequency(&self, k: usize) -> f64 {
+        k as f64 * self.df_hz
+    }
+
+    /// Amplitude at the bin nearest to `f_hz` (`None` outside 0..fs/2).
+    pub fn amplitude_at(&self, f_hz: f64) -> Option<f64> {
+        let k = (f_hz / self.df_hz).round();
+        if k.is_finite() && k >= 0.0 && (k as usize) < self.amplitudes.len() {
+            Some(self.amplitudes[k as usize])
+        } else {
+            None
+        }
+    }
+}
+
+/// Full (two-sided, complex) spectrum of `y + j·z`: forward and backward precession lines.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FullSpectrum {
+    /// Bin spacing in Hz.
+    pub df_hz: f64,
+    /// Radius of the forward circular component at `+k·df`, k = 0..=N/2.
+    pub forward: Vec<f64>,
+    /// Radius of the backward circular component at `−k·df`, k = 0..=N/2.
+    pub backward: Vec<f64>,
+}
+
+struct WindowCache {
+    n: usize,
+    window: Window,
+    coeffs: Vec<f64>,
+    sum: f64,
+}
+
+/// Holds FFT plans, window tables and scratch buffers; reuse one planner for many spectra.
+///
+/// Plans are cached per length (a short `Vec`, so behaviour is deterministic); the
+/// scratch and input buffers grow to the largest length seen and are then reused.
+pub struct SpectrumPlanner {
+    planner: RealFftPlanner<f64>,
+    forward: Vec<(usize, Arc<dyn RealToComplex<f64>>)>,
+    inverse: Vec<(usize, Arc<dyn ComplexToReal<f64>>)>,
+    windows: Vec<WindowCache>,
+    input: Vec<f64>,
+    scratch: Vec<Complex64>,
+    spec: Vec<Complex64>,
+}
+
+impl Default for SpectrumPlanner {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl std::fmt::Debug for SpectrumPlanner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SpectrumPlanner")
+            .field(
+                "forward_lengths",
+                &self.forward.iter().map(|p| p.0).collect::<Vec<_>>(),
+            )
+            .field(
+                "inverse_lengths",
+                &self.inverse.iter().map(|p| p.0).collect::<Vec<_>>(),
+            )
+            .finish()
+    }
+}
+
+impl SpectrumPlanner {
+    /// An empty planner.
+    pub fn new() -> Self {
+        SpectrumPlanner {
+            planner: RealFftPlanner::new(),
+            forward: Vec::new(),
+            inverse: Vec::new(),
+            windows: Vec::new(),
+            input: Vec::new(),
+            scratch: Vec::new(),
+            spec: Vec::new(),
+        }
+    }
+
+    fn forward_plan(&mut self, n: usize) -> Arc<dyn RealToComplex<f64>> {
+        if let Some((_, p)) = self.forward.iter().find(|(m, _)| *m == n) {
+            return Arc::clone(p);
+        }
+        let p = self.planner.plan_fft_forward(n);
+        self.forward.push((n, Arc::clone(&p)));
+        p
+    }
+
+    fn inverse_plan(&mut self, n: usize) -> Arc<dyn ComplexToReal<f64>> {
+        if let Some((_, p)) = self.inverse.iter().find(|(m, _)| *m == n) {
+            return Arc::clone(p);
+        }
+        let p = self.planner.plan_fft_inverse(n);
+        self.inverse.push((n, Arc::clone(&p)));
+        p
+    }
+
+    /// Window coefficients and their sum for length n (cached).
+    fn window(&mut self, n: usize, window: Window) -> (&[f64], f64) {
+        let i = match self
+            .windows
+            .iter()
+            .position(|w| w.n == n && w.window == window)
+        {
+            Some(i) => i,
+            None => {
+                let coeffs = window.coefficients(n);
+                let sum = coeffs.iter().sum();
+                self.windows.push(WindowCache {
+                    n,
+                    window,
+                    coeffs,
+                    sum,
+                });
+                self.windows.len() - 1
+            }
+        };
+        let w = &self.windows[i];
+        (&w.coeffs, w.sum)
+    }
+
+    /// Unnormalised forward real DFT of `x` (no window) into `out` (length N/2 + 1).
+    ///
+    /// ```text
+    /// out_k = Σ_n x_n e^{−j2πkn/N}
+    /// ```
+    /// An empty `x` gives an empty `out`.
+    pub fn forward_into(&mut self, x: &[f64], out: &mut Vec<Complex64>) {
+        self.transform(x, None, out);
+    }
+
+    fn transform(&mut self, x: &[f64], window: Option<Window>, out: &mut Vec<Complex64>) {
+        let n = x.len();
+        out.clear();
+        if n == 0 {
+            return;
+        }
+        let plan = self.forward_plan(n);
+        let mut input = std::mem::take(&mut self.input);
+        input.clear();
+        match window {
+            None | Some(Window::Rectangular) => input.extend_from_slice(x),
+            Some(w) => {
+                let (coeffs, _) = self.window(n, w);
+                input.extend(x.iter().zip(coeffs).map(|(a, b)| a * b));
+            }
+        }
+        out.resize(n / 2 + 1, Complex64::new(0.0, 0.0));
+        let need = plan.get_scratch_len();
+        if self.scratch.len() < need {
+            self.scratch.resize(need, Complex64::new(0.0, 0.0));
+        }
+        // Lengths are consistent by construction, so the only error path cannot occur; an
+        // error would leave `out` zeroed rather than panic.
+        let _ = plan.process_with_scratch(&mut input, out, &mut self.scratch[..need]);
+        self.input = input;
+    }
+
+    /// Unnormalised inverse real DFT of a half spectrum of a length-`n` signal into `out`.
+    ///
+    /// ```text
+    /// out_m = Σ_{k=−N/2}^{N/2} X_k e^{+j2πkm/N}      (divide by N to invert forward_into)
+    /// ```
+    /// The imaginary parts of bin 0 (and bin N/2 for even n) are ignored. `spec` is used
+    /// as scratch and is overwritten. Requires `spec.len() == n/2 + 1`; otherwise `out`
+    /// is left empty.
+    pub fn inverse_into(&mut self, spec: &mut [Complex64], n: usize, out: &mut Vec<f64>) {
+        out.clear();
+        if n == 0 || spec.len() != n / 2 + 1 {
+            return;
+        }
+        spec[0].im = 0.0;
+        if n.is_multiple_of(2) {
+            spec[n / 2].im = 0.0;
+        }
+        let plan = self.inverse_plan(n);
+        out.resize(n, 0.0);
+        let need = plan.get_scratch_len();
+        if self.scratch.len() < need {
+            self.scratch.resize(need, Complex64::new(0.0, 0.0));
+        }
+        let _ = plan.process_with_scratch(spec, out, &mut self.scratch[..need]);
+    }
+
+    /// Single-sided, coherent-gain-corrected amplitude spectrum of `x` sampled at `fs_hz`.
+    pub fn amplitude_spectrum(
+        &mut self,
+        x: &[f64],
+        fs_hz: f64,
+        window: Window,
+    ) -> Result<Spectrum, SignalError> {
+        check_input(x, fs_hz)?;
+        let n = x.len();
+        let mut spec = std::mem::take(&mut self.spec);
+        self.transform(x, Some(window), &mut spec);
+        let sum = self.window_sum(n, window);
+        let amplitudes = spec
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let edge = k == 0 || (n.is_multiple_of(2) && k == n / 2);
+                c.norm() * if edge { 1.0 } else { 2.0 } / sum
+            })
+            .collect();
+        self.spec = spec;
+        Ok(Spectrum {
+            df_hz: fs_hz / n as f64,
+            amplitudes,
+            window,
+        })
+    }
+
+    fn window_sum(&mut self, n: usize, window: Window) -> f64 {
+        match window {
+            Window::Rectangular => n as f64,
+            w => self.window(n, w).1,
+        }
+    }
+
+    /// Full spectrum of `y + j·z` (forward and backward precession lines), coherent-gain
+    /// corrected so that a circular whirl of radius r reads r.
+    pub fn full_spectrum(
+        &mut self,
+        y: &[f64],
+        z: &[f64],
+        fs_hz: f64,
+        window: Window,
+    ) -> Result<FullSpectrum, SignalError> {
+        check_input(y, fs_hz)?;
+        if z.len() != y.len() {
+            return Err(SignalError::Invalid(format!(
+                "y has {} samples, z has {}",
+                y.len(),
+                z.len()
+            )));
+        }
+        check_input(z, fs_hz)?;
+        let n = y.len();
+        let mut ys = Vec::new();
+        let mut zs = Vec::new();
+        self.transform(y, Some(window), &mut ys);
+        self.transform(z, Some(window), &mut zs);
+        let sum = self.window_sum(n, window);
+        let j = Complex64::new(0.0, 1.0);
+        let forward = ys
+            .iter()
+            .zip(&zs)
+            .map(|(a, b)| (a + j * b).norm() / sum)
+            .collect();
+        let backward = ys
+            .iter()
+            .zip(&zs)
+            .map(|(a, b)| (a.conj() + j * b.conj()).norm() / sum)
+            .collect();
+        Ok(FullSpectrum {
+            df_hz: fs_hz / n as f64,
+            forward,
+            backward,
+        })
+    }
+}
+
+fn check_input(x: &[f64], fs_hz: f64) -> Result<(), SignalError> {
+    if x.len() < 2 {
+        return Err(SignalError::TooShort(format!(
+            "a spectrum needs ≥ 2 samples, got {}",
+            x.len()
+        )));
+    }
+    if !(fs_hz.is_finite() && fs_hz > 0.0) {
+        return Err(SignalError::Invalid(format!(
+            "sampling rate must be > 0 Hz, got {fs_hz}"
+        )));
+    }
+    if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+        return Err(SignalError::Invalid(format!("sample {k} is not finite")));
+    }
+    Ok(())
+}
