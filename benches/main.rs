@@ -1,5 +1,7 @@
 //! The single bench binary: `cargo bench`. Hot paths of each stage.
 
+mod features;
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use rotordx::dynamics::{simulate, LooseOverrides, SimParams, Solver};
 use rotordx::fe::{assemble, LinkStiffness};
@@ -126,5 +128,11 @@ fn classify(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, foundation, integration, classify);
+criterion_group!(
+    benches,
+    foundation,
+    integration,
+    classify,
+    features::benches
+);
 criterion_main!(benches);

@@ -285,10 +285,40 @@ pub fn diagnose(
         Some(n) => last_revolutions(signal, n, params.rpm)?,
         None => signal.clone(),
     };
+    check_signal(&signal, params.y.as_deref())?;
     let fv = ex
         .extract(&signal)
         .map_err(|e| DiagnoseError::Input(e.to_string()))?;
     report(&signal, &fv, model, ranges)
+}
+
+/// Refuse a constant (e.g. all-zero) or absurd (> 10 cm) displacement record.
+fn check_signal(signal: &Signal, y: Option<&str>) -> Result<(), DiagnoseError> {
+    for c in signal.channels() {
+        if y.is_some_and(|n| n != c.name) {
+            continue;
+        }
+        let (lo, hi) = c
+            .samples_m
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        if hi - lo <= 0.0 {
+            return Err(DiagnoseError::Input(format!(
+                "channel `{}` is constant ({} m): no vibration to diagnose (sensor disconnected?)",
+                c.name, lo
+            )));
+        }
+        if hi.abs().max(lo.abs()) > 0.1 {
+            return Err(DiagnoseError::Input(format!(
+                "channel `{}` reaches {:.3e} m: not a shaft displacement (check the unit suffix or --unit)",
+                c.name,
+                hi.abs().max(lo.abs())
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn last_revolutions(signal: &Signal, n: usize, rpm: Option<f64>) -> Result<Signal, DiagnoseError> {
@@ -449,7 +479,7 @@ pub fn clipped_fraction(x: &[f64]) -> f64 {
             (a.min(v), b.max(v))
         });
     let tol = 1e-6 * (hi - lo);
-    if !(hi > lo) {
+    if hi.is_nan() || lo.is_nan() || hi <= lo {
         return 0.0;
     }
     let at = x
@@ -641,4 +671,59 @@ pub fn html_report(
         esc(&report.model)
     );
     Ok(h)
+}
+
+impl SeverityModel for crate::classify::ModelArtifact {
+    fn feature_names(&self) -> Vec<String> {
+        self.feature_names.clone()
+    }
+
+    fn probabilities(&self, features: &[f64]) -> Result<Vec<(String, f64)>, String> {
+        self.predict(features)
+            .map(|p| p.probabilities)
+            .map_err(|e| e.to_string())
+    }
+
+    fn describe(&self) -> String {
+        format!(
+            "{:?} trained on {} signals from {} machines (rotordx {}, feature set {})",
+            self.algorithm,
+            self.provenance.n_train,
+            self.provenance.n_groups,
+            self.provenance.rotordx_version,
+            self.feature_set_version
+        )
+    }
+}
+
+/// The shipped default model (`models/classifiers/default.json.gz`), embedded in the binary.
+pub fn default_model() -> Result<crate::classify::ModelArtifact, DiagnoseError> {
+    const BYTES: &[u8] = include_bytes!("../models/classifiers/default.json.gz");
+    let m = crate::classify::ModelArtifact::from_bytes(BYTES, "embedded default model")
+        .map_err(|e| DiagnoseError::Model(e.to_string()))?;
+    check_model(&m)?;
+    Ok(m)
+}
+
+/// The training data's reference ranges for the default model.
+pub fn default_ranges() -> Result<ReferenceRanges, DiagnoseError> {
+    const TEXT: &str = include_str!("../models/classifiers/default.ranges.json");
+    serde_json::from_str(TEXT).map_err(|e| DiagnoseError::Model(format!("embedded ranges: {e}")))
+}
+
+/// A model must expect exactly the running extractor's features (names, order, version).
+pub fn check_model(m: &crate::classify::ModelArtifact) -> Result<(), DiagnoseError> {
+    let names: Vec<&str> = crate::features::definitions()
+        .iter()
+        .map(|d| d.name)
+        .collect();
+    if m.feature_set_version != crate::features::FEATURE_SET_VERSION {
+        return Err(DiagnoseError::Model(format!(
+            "model was trained on feature set {}, this rotordx extracts feature set {}",
+            m.feature_set_version,
+            crate::features::FEATURE_SET_VERSION
+        )));
+    }
+    m.check_features(&names)
+        .map_err(|e| DiagnoseError::Model(e.to_string()))
 }

@@ -119,6 +119,9 @@ pub struct DiagnoseArgs {
     /// Model artifact (default: the embedded model).
     #[arg(long)]
     model: Option<PathBuf>,
+    /// Reference ranges JSON (`rotordx dataset ranges`) for a custom model.
+    #[arg(long)]
+    ranges: Option<PathBuf>,
     /// Analyse only the last N revolutions.
     #[arg(long)]
     last_revs: Option<usize>,
@@ -134,6 +137,30 @@ pub struct DiagnoseArgs {
     /// Figure (SVG or PNG).
     #[arg(long)]
     plot: Option<PathBuf>,
+}
+
+/// Load the model (`--model` or the embedded default) and its reference ranges, then run.
+pub fn run_with_model(a: DiagnoseArgs) -> Result<(), CliError> {
+    let model = match &a.model {
+        Some(p) => {
+            let m = rotordx::classify::ModelArtifact::load(p).map_err(CliError::input)?;
+            diagnose::check_model(&m)
+                .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", p.display())))?;
+            m
+        }
+        None => diagnose::default_model().map_err(|e| CliError::Internal(e.into()))?,
+    };
+    let ranges = match &a.ranges {
+        Some(p) => {
+            let t = std::fs::read_to_string(p).map_err(|e| {
+                CliError::input(anyhow::anyhow!("cannot read {}: {e}", p.display()))
+            })?;
+            serde_json::from_str(&t)
+                .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", p.display())))?
+        }
+        None => diagnose::default_ranges().map_err(|e| CliError::Internal(e.into()))?,
+    };
+    run(a, &model, &ranges)
 }
 
 fn derr(e: diagnose::DiagnoseError) -> CliError {

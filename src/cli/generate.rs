@@ -141,6 +141,14 @@ enum DatasetCmd {
         /// Dataset directory.
         dir: PathBuf,
     },
+    /// Reference ranges (healthy 5–95 %, overall min/max per feature) for diagnose.
+    Ranges {
+        /// Dataset directory.
+        dir: PathBuf,
+        /// Output JSON.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Write the shipped example signals (datasets/examples).
     Examples {
         /// Output directory.
@@ -184,6 +192,18 @@ pub fn run_dataset(a: DatasetArgs) -> Result<(), CliError> {
                 }
                 super::print(&s);
             }
+        }
+        DatasetCmd::Ranges { dir, out } => {
+            let r =
+                rotordx::diagnose::ReferenceRanges::from_dataset(&dir).map_err(CliError::input)?;
+            let json =
+                serde_json::to_string_pretty(&r).map_err(|e| CliError::Internal(e.into()))?;
+            rotordx::io::write_atomic(&out, json.as_bytes()).map_err(CliError::input)?;
+            super::print(&format!(
+                "{}: ranges of {} features",
+                out.display(),
+                r.features.len()
+            ));
         }
         DatasetCmd::Examples { out } => {
             let files = dataset::write_examples(&out).map_err(derr)?;

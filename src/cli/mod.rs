@@ -38,6 +38,8 @@ enum Command {
     Generate(generate::GenerateArgs),
     /// Inspect, verify or merge datasets.
     Dataset(generate::DatasetArgs),
+    /// Diagnose a measured left-bearing signal: severity, confidence, evidence, report.
+    Diagnose(diagnose::DiagnoseArgs),
     /// Print the feature vector of a signal CSV (`--help` lists every feature).
     Features(diagnose::FeaturesArgs),
     /// Train a severity classifier with grouped cross-validation (`--algo all` compares).
@@ -220,6 +222,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Generate(a) => generate::run(a),
         Command::Dataset(a) => generate::run_dataset(a),
         Command::Features(a) => diagnose::run_features(a),
+        Command::Diagnose(a) => diagnose::run_with_model(a),
         Command::Train(a) => train::run_train(a),
         Command::Evaluate(a) => train::run_evaluate(a),
     }

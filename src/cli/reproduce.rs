@@ -266,7 +266,7 @@ pub fn run_bifurcation(a: BifurcationArgs) -> Result<(), CliError> {
         .map_err(|e| CliError::input(anyhow::anyhow!("--param {e}")))?;
     let (lo, hi, _) =
         parse_range(&a.range, 0.0).map_err(|e| CliError::input(anyhow::anyhow!("--range: {e}")))?;
-    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo) || !(2..=5000).contains(&a.points)
+    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo && (2..=5000).contains(&a.points))
     {
         return Err(CliError::input(anyhow::anyhow!(
             "--range must be LO:HI with 0 < LO < HI and --points in 2..=5000, got {}:{} and {}",

@@ -191,14 +191,9 @@ pub fn write_examples(dir: &std::path::Path) -> Result<Vec<String>, DatasetError
                     "# Exported by DAQ logger, channel group 'Lagerbock links'\r\n# units: mm\r\n"
                 );
                 s.push_str("t_s;brg_l_y_mm;brg_l_z_mm\r\n");
-                for j in 0..ch[0].len() {
-                    let row = format!(
-                        "{:.6};{:.7};{:.7}",
-                        j as f64 / fs,
-                        ch[0][j] * 1e3,
-                        ch[1][j] * 1e3
-                    )
-                    .replace('.', ",");
+                for (j, (y, z)) in ch[0].iter().zip(&ch[1]).enumerate() {
+                    let row = format!("{:.6};{:.7};{:.7}", j as f64 / fs, y * 1e3, z * 1e3)
+                        .replace('.', ",");
                     s.push_str(&row);
                     s.push_str("\r\n");
                 }

@@ -53,7 +53,7 @@ use std::fmt;
 
 /// Version of the feature set: bumped whenever a feature is added, removed, reordered or
 /// redefined. Classifier artifacts record it and refuse a mismatch.
-pub const FEATURE_SET_VERSION: u32 = 1;
+pub const FEATURE_SET_VERSION: u32 = 2;
 
 /// Errors of the feature stage.
 #[derive(Debug, thiserror::Error)]
@@ -136,6 +136,8 @@ feature_set! {
     SpectralCentroid => "spectral_centroid_order", "", "Σ q P(q) / Σ P(q) of y over orders 0 < q ≤ 10";
     MotionCode => "motion_form_code", "", "motion form: n for P-n, 13 for QP, 14 for chaos";
     ZeroOneK => "zero_one_k", "", "0–1 test K (Gottwald–Melbourne) of the strobed y when no period ≤ 12 fits (≈0 QP, ≈1 chaos); 0 for P-n";
+    H2xOverRms => "h2x_over_rms", "", "A(2)/σ: the 2X amplitude over the RMS (the public looseness rule flags > 0.3)";
+    H3xOverRms => "h3x_over_rms", "", "A(3)/σ: the 3X amplitude over the RMS";
     OrbitSemiMajor => "orbit_semi_major_m", "m", "1X ellipse semi-major axis |F| + |B| from forward/backward phasors of y + jz";
     OrbitSemiMinor => "orbit_semi_minor_m", "m", "1X ellipse semi-minor axis ||F| − |B||";
     OrbitEllipticity => "orbit_ellipticity", "", "1X ellipse b/a ∈ [0, 1] (1 circle, 0 line)";
@@ -531,7 +533,7 @@ impl FeatureExtractor {
     pub fn features_of(&self, a: &Analysis) -> FeatureVector {
         use Feature as F;
         let mut v = vec![f64::NAN; FEATURES.len()];
-        let y = &a.angle.channels[0];
+        let y: &[f64] = a.angle.channels.first().map_or(&[], Vec::as_slice);
         let st = stats(y);
         v[F::PeakToPeak as usize] = st.pp;
         v[F::Rms as usize] = st.rms;
@@ -550,6 +552,8 @@ impl FeatureExtractor {
         v[F::Ratio2x as usize] = waveform::ratio(o.amplitude(2, 1), a1);
         v[F::Ratio3x as usize] = waveform::ratio(o.amplitude(3, 1), a1);
         v[F::Ratio4x as usize] = waveform::ratio(o.amplitude(4, 1), a1);
+        v[F::H2xOverRms as usize] = waveform::ratio(o.amplitude(2, 1), st.rms);
+        v[F::H3xOverRms as usize] = waveform::ratio(o.amplitude(3, 1), st.rms);
         let mut dominant = (1usize, 0.0f64);
         for n in 2..=6usize {
             let e: f64 = (1..5 * n)
@@ -618,11 +622,11 @@ impl FeatureExtractor {
 /// length, and orders do not depend on fs.
 pub fn entropy_and_centroid(o: &OrderSpectrum) -> (f64, f64) {
     const BANDS: usize = 600;
-    let r = o.revolutions.max(1) as f64;
+    let rev = o.revolutions.max(1);
     let mut bands = [0.0f64; BANDS];
     let (mut total, mut moment) = (0.0, 0.0);
     for j in 1..o.phasors.len() {
-        let b = (60.0 * j as f64 / r).round() as usize;
+        let b = (120 * j + rev) / (2 * rev); // round(60 j / R), ties up
         if b > BANDS {
             break;
         }

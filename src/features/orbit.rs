@@ -91,43 +91,47 @@ pub fn shape(y: &[f64], z: &[f64], revolutions: usize) -> Shape {
     let mz = z[..n].iter().sum::<f64>() / n as f64;
     let (mut syy, mut szz, mut syz) = (0.0, 0.0, 0.0);
     let (mut sum_h, mut sum_abs, mut hmax) = (0.0, 0.0, 0.0f64);
-    let h_at = |m: usize| {
-        let k = if m + 1 == n { 0 } else { m + 1 };
-        (y[m] - my) * (z[k] - mz) - (y[k] - my) * (z[m] - mz)
-    };
-    for m in 0..n {
-        let (a, b) = (y[m] - my, z[m] - mz);
+    // h_m = y'_m z'_{m+1} − y'_{m+1} z'_m on the centred orbit, cyclic (m = n−1 wraps to 0).
+    let h_of = |m: usize, k: usize| (y[m] - my) * (z[k] - mz) - (y[k] - my) * (z[m] - mz);
+    let mut acc = |a: f64, b: f64, h: f64| {
         syy += a * a;
         szz += b * b;
         syz += a * b;
-        let h = h_at(m);
         sum_h += h;
         sum_abs += h.abs();
         if h.abs() > hmax {
             hmax = h.abs();
         }
+    };
+    for m in 0..n - 1 {
+        acc(y[m] - my, z[m] - mz, h_of(m, m + 1));
     }
+    acc(y[n - 1] - my, z[n - 1] - mz, h_of(n - 1, 0));
     let thr = 0.05 * hmax;
-    let sign = |h: f64| {
-        if h > thr {
-            1i8
+    // Cyclic count of hysteresis sign changes: every change of the decided sign (the
+    // first decided sample's sign closes the cycle).
+    let (mut flips, mut first, mut state) = (0usize, 0i8, 0i8);
+    let mut step = |h: f64| {
+        let s = if h > thr {
+            1
         } else if h < -thr {
             -1
         } else {
-            0
+            return;
+        };
+        if state == 0 {
+            first = s;
+        } else if s != state {
+            flips += 1;
         }
+        state = s;
     };
-    // Cyclic count of hysteresis sign changes, starting at the first decided sample.
-    let mut flips = 0usize;
-    if let Some(m0) = (0..n).find(|&m| sign(h_at(m)) != 0) {
-        let mut state = sign(h_at(m0));
-        for m in (m0 + 1..n).chain(0..=m0) {
-            let s = sign(h_at(m));
-            if s != 0 && s != state {
-                flips += 1;
-                state = s;
-            }
-        }
+    for m in 0..n - 1 {
+        step(h_of(m, m + 1));
+    }
+    step(h_of(n - 1, 0));
+    if state != 0 && state != first {
+        flips += 1;
     }
     let half_tr = 0.5 * (syy + szz);
     let disc = (0.25 * (syy - szz).powi(2) + syz * syz).sqrt();

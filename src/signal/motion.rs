@@ -223,12 +223,18 @@ impl PoincareSection {
     }
 
     /// All `phases × dims` values of revolution i.
+    ///
+    /// # Panics
+    /// If `i >= self.revolutions` (a programmer error).
     pub fn revolution(&self, i: usize) -> &[f64] {
         let per = self.phases * self.dims;
         &self.points[i * per..(i + 1) * per]
     }
 
     /// The strobed point (phase 0) of revolution i: `dims` coordinates.
+    ///
+    /// # Panics
+    /// If `i >= self.revolutions` (a programmer error).
     pub fn strobe(&self, i: usize) -> &[f64] {
         &self.revolution(i)[..self.dims]
     }
@@ -253,6 +259,7 @@ fn bbox_diagonal(points: &[f64], dims: usize) -> f64 {
 
 /// Tolerances of [`classify_motion`] (module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct MotionConfig {
     /// Largest period tested (≤ 12).
     pub max_period: usize,

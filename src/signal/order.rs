@@ -19,7 +19,9 @@
 //! a 1.5× decimation without an anti-alias filter, which aliases content above order M/2
 //! only). At least 24 samples per revolution are required (Nyquist order 12 > 10).
 //! Interpolation is 4-point cubic (Catmull–Rom); its amplitude error at order q is
-//! O((2πq/spr)⁴).
+//! O((2πq/spr)⁴). When fs/speed is an integer multiple of M and the window starts on a
+//! sample (e.g. a simulation written at 128 or 256 samples per revolution), the samples
+//! are picked directly: exact and cheap.
 
 use super::{RotorSpeed, Signal, SignalError, SpectrumPlanner};
 use num_complex::Complex64;
@@ -104,6 +106,20 @@ fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Ve
     for o in out.iter_mut() {
         o.clear();
         o.resize(len, 0.0);
+    }
+    // Integer step from a grid point (e.g. 256 samples/rev → M = 128): pick samples, exact.
+    // Positions within 1e-6 sample of a grid point are taken as that sample.
+    let (s_int, u_int) = (step.round(), u0.round());
+    if (step - s_int).abs() * len as f64 <= 1e-6 && (u0 - u_int).abs() <= 1e-6 && u_int >= 0.0 {
+        let (s, u) = (s_int as usize, u_int as usize);
+        if s >= 1 && len > 0 && u + (len - 1) * s < n {
+            for (x, o) in xs.iter().zip(out.iter_mut()) {
+                for (m, v) in o.iter_mut().enumerate() {
+                    *v = x[u + m * s];
+                }
+            }
+            return;
+        }
     }
     // Interior points (1 ≤ u < n − 2) need no clamping; the few edge points do.
     let fast = |u: f64| u >= 1.0 && u < n as f64 - 2.0;
@@ -314,7 +330,7 @@ impl OrderSpectrum {
         if n == 0 {
             return None;
         }
-        let j = ((k * self.revolutions) as f64 / n as f64).round() as usize;
+        let j = (k.saturating_mul(self.revolutions) as f64 / n as f64).round() as usize;
         (j < self.phasors.len()).then_some(j)
     }
 

@@ -34,6 +34,7 @@ use serde::{Deserialize, Serialize};
 
 /// Search range and prior of [`estimate_speed`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SpeedSearch {
     /// Lowest candidate speed (Hz).
     pub min_hz: f64,

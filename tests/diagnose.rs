@@ -1,0 +1,229 @@
+//! `rotordx diagnose` end to end on the shipped examples and on bad input (exit codes,
+//! located messages, no panics, nothing half-written).
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rotordx"))
+}
+
+fn example(name: &str) -> String {
+    format!("{}/datasets/examples/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rotordx-diag-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn diagnose_json(args: &[&str]) -> serde_json::Value {
+    let out = bin()
+        .arg("diagnose")
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The examples are simulated at known fault states (reference: the simulator's labels).
+/// The tight machine must read tight; every loose one must read loose (not tight) with its
+/// true class among the two most probable (the shipped model confuses adjacent severities,
+/// see models/classifiers/README.md).
+#[test]
+fn examples_are_diagnosed_with_their_class() {
+    let cases = [
+        ("tight.csv", "tight", vec![]),
+        ("slight.csv", "slight", vec![]),
+        ("moderate.csv", "moderate", vec![]),
+        ("severe.csv", "severe", vec![]),
+        ("severe_y_only.csv", "severe", vec![]),
+        ("moderate_tacho.csv", "moderate", vec![]),
+        ("severe_logger.csv", "severe", vec!["--rpm", "5000"]),
+    ];
+    for (file, truth, extra) in cases {
+        let path = example(file);
+        let mut args = vec![path.as_str()];
+        args.extend(extra.iter().copied());
+        let v = diagnose_json(&args);
+        for key in [
+            "severity",
+            "probabilities",
+            "motion_form",
+            "rpm",
+            "rpm_source",
+            "features",
+            "evidence",
+            "warnings",
+        ] {
+            assert!(v.get(key).is_some(), "{file}: missing `{key}`");
+        }
+        let mut probs: Vec<(String, f64)> = v["probabilities"]
+            .as_object()
+            .unwrap()
+            .iter()
+            .map(|(k, p)| (k.clone(), p.as_f64().unwrap()))
+            .collect();
+        probs.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let sum: f64 = probs.iter().map(|p| p.1).sum();
+        assert!(
+            (sum - 1.0).abs() < 1e-6,
+            "{file}: probabilities sum to {sum}"
+        );
+        if truth == "tight" {
+            assert_eq!(v["severity"], "tight", "{file}");
+        } else {
+            assert_ne!(v["severity"], "tight", "{file}: looseness missed");
+            assert!(
+                probs[..2].iter().any(|p| p.0 == truth),
+                "{file}: {truth} not in the top two {probs:?}"
+            );
+        }
+    }
+    let v = diagnose_json(&[&example("moderate_tacho.csv")]);
+    assert_eq!(v["rpm_source"], "tacho");
+    assert!((v["rpm"].as_f64().unwrap() - 3000.0).abs() < 3.0);
+    let v = diagnose_json(&[&example("severe_y_only.csv")]);
+    assert!(v["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("no horizontal channel")));
+}
+
+#[test]
+fn html_report_and_plot_are_written() {
+    let html = tmp("r.html");
+    let svg = tmp("r.svg");
+    let out = bin()
+        .args(["diagnose", &example("severe.csv"), "--report"])
+        .arg(&html)
+        .arg("--plot")
+        .arg(&svg)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let h = std::fs::read_to_string(&html).unwrap();
+    assert!(h.starts_with("<!DOCTYPE html>") && h.contains("<svg") && h.contains("Severity"));
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("severity:") && text.contains("evidence"),
+        "{text}"
+    );
+}
+
+fn expect_exit_2(file: &std::path::Path, extra: &[&str], needle: &str) {
+    let out = bin()
+        .arg("diagnose")
+        .arg(file)
+        .args(extra)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{}: {err}", file.display());
+    assert!(
+        err.contains(needle),
+        "{}: `{err}` lacks `{needle}`",
+        file.display()
+    );
+    assert!(!err.contains("panicked"));
+}
+
+#[test]
+fn bad_inputs_exit_2_with_the_location() {
+    let w = |name: &str, bytes: &[u8]| {
+        let p = tmp(name);
+        std::fs::write(&p, bytes).unwrap();
+        p
+    };
+    expect_exit_2(&w("empty.csv", b""), &[], "empty.csv");
+    expect_exit_2(&w("header.csv", b"t_s,y_um\n"), &[], "header.csv");
+    let mut rows = String::from("t_s,y_um\n");
+    for i in 0..2000 {
+        rows.push_str(&format!(
+            "{},{}\n",
+            i as f64 / 1000.0,
+            if i == 700 {
+                "abc".to_string()
+            } else {
+                format!("{}", (i as f64 * 0.4).sin())
+            }
+        ));
+    }
+    expect_exit_2(&w("cell.csv", rows.as_bytes()), &[], "cell.csv:702:2");
+    expect_exit_2(
+        &w("nan.csv", b"t_s,y_um\n0,1\n0.001,NaN\n0.002,1\n"),
+        &[],
+        "nan.csv",
+    );
+    expect_exit_2(
+        &w("back.csv", b"t_s,y_um\n0,1\n0.002,1\n0.001,1\n0.003,1\n"),
+        &[],
+        "back.csv:4",
+    );
+    expect_exit_2(
+        &w("vel.csv", b"t_s,y_mm_s\n0,1\n0.001,2\n"),
+        &[],
+        "velocity",
+    );
+    expect_exit_2(
+        &w("bin.csv", &[0u8, 159, 146, 150, 255, 0, 1, 2]),
+        &[],
+        "bin.csv",
+    );
+    expect_exit_2(&tmp(""), &[], "directory");
+    expect_exit_2(
+        std::path::Path::new("/nonexistent/signal.csv"),
+        &[],
+        "/nonexistent/signal.csv",
+    );
+    expect_exit_2(
+        std::path::Path::new(&example("tight.csv")),
+        &["--rpm", "50"],
+        "--rpm must be in 100–30000",
+    );
+    let mut zero = String::from("t_s,y_um\n");
+    for i in 0..4000 {
+        zero.push_str(&format!("{},0\n", i as f64 / 2000.0));
+    }
+    let p = w("zero.csv", zero.as_bytes());
+    let out = bin()
+        .arg("diagnose")
+        .arg(&p)
+        .args(["--rpm", "3000"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "all-zero signal: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn gigantic_values_are_refused() {
+    let p = tmp("huge.csv");
+    let mut s = String::from("t_s,y_m\n");
+    for i in 0..4000 {
+        s.push_str(&format!(
+            "{},{}\n",
+            i as f64 / 2000.0,
+            5.0 * (i as f64 * 0.2).sin()
+        ));
+    }
+    std::fs::write(&p, s).unwrap();
+    expect_exit_2(&p, &["--rpm", "3000"], "not a shaft displacement");
+}

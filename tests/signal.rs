@@ -1,0 +1,811 @@
+//! Signal stage tests.
+//!
+//! References, kept apart: (a) independent methods — a naive O(N²) DFT for every spectrum,
+//! Parseval's theorem, closed-form tones and orbits; (b) analytic values — amplitudes and
+//! phases of synthetic k/n·X lines, the logistic map at r = 4 (chaotic, Lyapunov ln 2).
+//! No golden masters.
+
+#[allow(clippy::duplicate_mod)]
+#[path = "signal/synth.rs"]
+pub mod synth;
+
+use num_complex::Complex64;
+use proptest::prelude::*;
+use rotordx::signal::*;
+use std::f64::consts::{PI, TAU};
+use synth::{add_noise, line, sig_y, synth, Rng};
+
+// ---------------------------------------------------------------- spectra (reference a)
+
+fn naive_dft(x: &[f64], w: &[f64]) -> Vec<Complex64> {
+    let n = x.len();
+    (0..=n / 2)
+        .map(|k| {
+            (0..n)
+                .map(|i| Complex64::from_polar(x[i] * w[i], -TAU * (k * i) as f64 / n as f64))
+                .sum()
+        })
+        .collect()
+}
+
+/// Independent window formulas (periodic).
+fn window_ref(win: Window, n: usize) -> Vec<f64> {
+    (0..n)
+        .map(|i| {
+            let t = TAU * i as f64 / n as f64;
+            match win {
+                Window::Rectangular => 1.0,
+                Window::Hann => (0.5 * t).sin().powi(2),
+                Window::FlatTop => {
+                    0.21557895 - 0.41663158 * t.cos() + 0.277263158 * (2.0 * t).cos()
+                        - 0.083578947 * (3.0 * t).cos()
+                        + 0.006947368 * (4.0 * t).cos()
+                }
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn amplitude_spectrum_matches_naive_dft_for_all_windows_and_lengths() {
+    let mut planner = SpectrumPlanner::new();
+    let mut rng = Rng(7);
+    for &n in &[64usize, 100, 127, 250] {
+        let x: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+        for win in [Window::Rectangular, Window::Hann, Window::FlatTop] {
+            let w = window_ref(win, n);
+            let sum: f64 = w.iter().sum();
+            let reference = naive_dft(&x, &w);
+            let s = planner.amplitude_spectrum(&x, 1000.0, win).unwrap();
+            assert_eq!(s.amplitudes.len(), n / 2 + 1);
+            assert!((s.df_hz - 1000.0 / n as f64).abs() < 1e-12);
+            for (k, (a, r)) in s.amplitudes.iter().zip(&reference).enumerate() {
+                let edge = k == 0 || (n % 2 == 0 && k == n / 2);
+                let expect = r.norm() * if edge { 1.0 } else { 2.0 } / sum;
+                assert!(
+                    (a - expect).abs() < 1e-12 * (1.0 + expect),
+                    "n={n} {win:?} k={k}: {a} vs {expect}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn tone_of_amplitude_a_reads_a_with_every_window() {
+    let mut planner = SpectrumPlanner::new();
+    let (n, fs) = (1024usize, 1024.0);
+    let x: Vec<f64> = (0..n)
+        .map(|i| 3.5 * (TAU * 50.0 * i as f64 / fs + 0.7).cos())
+        .collect();
+    for win in [Window::Rectangular, Window::Hann, Window::FlatTop] {
+        let s = planner.amplitude_spectrum(&x, fs, win).unwrap();
+        assert!(
+            (s.amplitudes[50] - 3.5).abs() < 1e-9,
+            "{win:?}: {}",
+            s.amplitudes[50]
+        );
+        assert!((s.amplitude_at(50.2).unwrap() - 3.5).abs() < 1e-9);
+    }
+    // Between bins the flat-top window still reads A (scalloping < 0.01 dB).
+    let x: Vec<f64> = (0..n)
+        .map(|i| 2.0 * (TAU * 50.5 * i as f64 / fs).cos())
+        .collect();
+    let s = planner.amplitude_spectrum(&x, fs, Window::FlatTop).unwrap();
+    let peak = s.amplitudes[50].max(s.amplitudes[51]);
+    assert!(
+        (peak / 2.0 - 1.0).abs() < 2e-3,
+        "flat-top between bins reads {peak}"
+    );
+}
+
+#[test]
+fn parseval_holds_for_the_rectangular_spectrum() {
+    let mut planner = SpectrumPlanner::new();
+    let mut rng = Rng(11);
+    for &n in &[256usize, 301] {
+        let x: Vec<f64> = (0..n).map(|_| rng.normal() + 0.3).collect();
+        let s = planner
+            .amplitude_spectrum(&x, 1.0, Window::Rectangular)
+            .unwrap();
+        let ms = x.iter().map(|v| v * v).sum::<f64>() / n as f64;
+        let mut sum = s.amplitudes[0].powi(2);
+        for (k, a) in s.amplitudes.iter().enumerate().skip(1) {
+            sum += if n % 2 == 0 && k == n / 2 {
+                a * a
+            } else {
+                a * a / 2.0
+            };
+        }
+        assert!((sum - ms).abs() < 1e-12 * ms, "n={n}: {sum} vs {ms}");
+    }
+}
+
+#[test]
+fn spectrum_rejects_bad_input_without_panicking() {
+    let mut planner = SpectrumPlanner::new();
+    assert!(planner.amplitude_spectrum(&[], 1.0, Window::Hann).is_err());
+    assert!(planner
+        .amplitude_spectrum(&[1.0], 1.0, Window::Hann)
+        .is_err());
+    assert!(planner
+        .amplitude_spectrum(&[1.0, f64::NAN], 1.0, Window::Hann)
+        .is_err());
+    assert!(planner
+        .amplitude_spectrum(&[1.0, 2.0], 0.0, Window::Hann)
+        .is_err());
+    assert!(planner
+        .full_spectrum(&[1.0, 2.0], &[1.0], 1.0, Window::Hann)
+        .is_err());
+}
+
+#[test]
+fn full_spectrum_separates_forward_and_backward_whirl() {
+    let mut planner = SpectrumPlanner::new();
+    let (n, fs, f) = (512usize, 512.0, 20.0);
+    let th = |i: usize| TAU * f * i as f64 / fs;
+    // Ellipse with semi-axes a = 3 (along y), b = 1, forward: y = a cos θ, z = b sin θ.
+    let y: Vec<f64> = (0..n).map(|i| 3.0 * th(i).cos()).collect();
+    let z: Vec<f64> = (0..n).map(|i| 1.0 * th(i).sin()).collect();
+    for win in [Window::Rectangular, Window::Hann] {
+        let s = planner.full_spectrum(&y, &z, fs, win).unwrap();
+        assert!(
+            (s.forward[20] - 2.0).abs() < 1e-9,
+            "forward (a+b)/2: {}",
+            s.forward[20]
+        );
+        assert!(
+            (s.backward[20] - 1.0).abs() < 1e-9,
+            "backward (a−b)/2: {}",
+            s.backward[20]
+        );
+    }
+    let zb: Vec<f64> = z.iter().map(|v| -v).collect();
+    let s = planner
+        .full_spectrum(&y, &zb, fs, Window::Rectangular)
+        .unwrap();
+    assert!((s.forward[20] - 1.0).abs() < 1e-9 && (s.backward[20] - 2.0).abs() < 1e-9);
+}
+
+// ---------------------------------------------------------------- order analysis
+
+#[test]
+fn sample_and_revolution_counts_follow_the_documented_rules() {
+    use rotordx::signal::order::{choose_revolutions, choose_samples_per_rev};
+    assert_eq!(choose_revolutions(437), 420);
+    assert_eq!(choose_revolutions(59), 48);
+    assert_eq!(choose_revolutions(11), 6);
+    assert_eq!(choose_revolutions(5), 4);
+    assert_eq!(choose_revolutions(1), 1);
+    assert_eq!(choose_samples_per_rev(150.0), Some(128));
+    assert_eq!(choose_samples_per_rev(100.0), Some(96));
+    assert_eq!(choose_samples_per_rev(75.0), Some(72));
+    assert_eq!(choose_samples_per_rev(128.0), Some(128));
+    assert_eq!(choose_samples_per_rev(1000.0), Some(128));
+    assert_eq!(choose_samples_per_rev(64.0), Some(64));
+    assert_eq!(choose_samples_per_rev(30.0), Some(24));
+    assert_eq!(choose_samples_per_rev(20.0), None);
+}
+
+#[test]
+fn order_spectrum_reads_amplitude_and_phase_of_k_over_n_lines() {
+    // fs/speed = 150 (not a smooth number): exercises the cubic resampler.
+    let (fs, speed) = (10_000.0, 200.0 / 3.0);
+    let lines = [
+        line(1.0, 1.0, 20e-6, 0.4),
+        line(1.0, 2.0, 6e-6, -1.0),
+        line(3.0, 2.0, 3e-6, 2.0),
+        line(2.0, 1.0, 4e-6, 0.0),
+        line(2.0, 5.0, 2e-6, 1.2),
+        line(7.0, 6.0, 1e-6, -2.5),
+    ];
+    let y = synth(fs, speed, 1 << 16, &lines);
+    let s = sig_y(fs, y)
+        .with_speed(RotorSpeed::given_hz(speed))
+        .unwrap();
+    let ad = AngleDomain::resample(&s, &[0], s.speed().unwrap(), 0.0).unwrap();
+    assert_eq!((ad.revolutions, ad.samples_per_rev), (420, 128));
+    let mut planner = SpectrumPlanner::new();
+    let o = ad.order_spectrum(&mut planner, 0).unwrap();
+    for l in &lines {
+        let (k, n) = (l.k as usize, l.n as usize);
+        assert!(o.is_exact(n));
+        let c = o.phasor(k, n);
+        assert!(
+            (c.norm() - l.amp).abs() < 1e-4 * 20e-6,
+            "{k}/{n}: {} vs {}",
+            c.norm(),
+            l.amp
+        );
+        // Phase relative to t = 0; the window starts at a whole revolution, so the k/n line
+        // has phase φ + 2π (k/n)·(revolutions skipped).
+        let skipped = (ad.start_s * speed).round();
+        let expect = (l.phase + TAU * l.k / l.n * skipped).rem_euclid(TAU);
+        let d = (c.arg().rem_euclid(TAU) - expect).rem_euclid(TAU);
+        assert!(
+            d.min(TAU - d) < 1e-4,
+            "{k}/{n} phase {} vs {expect}",
+            c.arg()
+        );
+    }
+    // Empty bins stay empty (leakage-free): a bin between lines.
+    assert!(o.amplitude(5, 4) < 1e-9);
+}
+
+#[test]
+fn resample_rejects_undersampled_and_short_records() {
+    let s = sig_y(1000.0, vec![0.0; 1000]);
+    let e = AngleDomain::resample(&s, &[0], &RotorSpeed::given_hz(50.0), 0.0).unwrap_err();
+    assert!(matches!(e, SignalError::Undersampled { .. }), "{e}");
+    let e = AngleDomain::resample(&s, &[0], &RotorSpeed::given_hz(0.5), 0.0).unwrap_err();
+    assert!(matches!(e, SignalError::TooShort(_)), "{e}");
+    assert!(AngleDomain::resample(&s, &[3], &RotorSpeed::given_hz(10.0), 0.0).is_err());
+}
+
+// ---------------------------------------------------------------- speed estimation
+
+fn estimate(y: &[f64], fs: f64) -> SpeedEstimate {
+    let mut planner = SpectrumPlanner::new();
+    estimate_speed(&mut planner, &[y], fs, &SpeedSearch::default()).unwrap()
+}
+
+#[test]
+fn speed_estimate_finds_1x_of_a_harmonic_series() {
+    let (fs, speed) = (10_000.0, 4000.0 / 60.0);
+    let mut y = synth(
+        fs,
+        speed,
+        1 << 16,
+        &[
+            line(1.0, 1.0, 1.0, 0.0),
+            line(2.0, 1.0, 0.3, 1.0),
+            line(3.0, 1.0, 0.1, 2.0),
+        ],
+    );
+    let e = estimate(&y, fs);
+    assert!((e.speed_hz / speed - 1.0).abs() < 1e-5, "{e:?}");
+    assert!(e.confidence > 0.6, "{e:?}");
+    add_noise(&mut y, 20.0, 1);
+    let e = estimate(&y, fs);
+    assert!((e.speed_hz / speed - 1.0).abs() < 1e-4, "{e:?}");
+}
+
+#[test]
+fn speed_estimate_is_not_fooled_by_a_strong_half_or_third_order_line() {
+    let (fs, speed) = (8_000.0, 55.0);
+    // X/2 at 1.8× the 1X line, with 3X/2 and 2X.
+    let p2 = [
+        line(1.0, 2.0, 1.8, 0.0),
+        line(1.0, 1.0, 1.0, 0.5),
+        line(3.0, 2.0, 0.5, 1.0),
+        line(2.0, 1.0, 0.3, 0.0),
+    ];
+    // X/3 at 1.5× the 1X line, with 2X/3 and 4X/3.
+    let p3 = [
+        line(1.0, 3.0, 1.5, 0.0),
+        line(2.0, 3.0, 0.4, 0.3),
+        line(1.0, 1.0, 1.0, 0.0),
+        line(4.0, 3.0, 0.3, 0.0),
+    ];
+    for (name, lines) in [("P-2", &p2[..]), ("P-3", &p3[..])] {
+        for noisy in [false, true] {
+            let mut y = synth(fs, speed, 1 << 16, lines);
+            if noisy {
+                add_noise(&mut y, 20.0, 5);
+            }
+            let e = estimate(&y, fs);
+            assert!(
+                (e.speed_hz / speed - 1.0).abs() < 1e-4,
+                "{name} noisy={noisy}: {e:?}"
+            );
+            assert!(e.explained_fraction > 0.9, "{name}: {e:?}");
+        }
+    }
+}
+
+#[test]
+fn speed_estimate_fails_cleanly_on_silence() {
+    let mut planner = SpectrumPlanner::new();
+    let e = estimate_speed(
+        &mut planner,
+        &[&vec![0.0; 4096]],
+        1000.0,
+        &SpeedSearch::default(),
+    );
+    assert!(matches!(e, Err(SignalError::NoSpeed(_))));
+}
+
+#[test]
+fn pulses_give_speed_and_origin() {
+    let pulses: Vec<f64> = (0..10).map(|i| 0.013 + i as f64 * 0.02).collect();
+    let (f, t0) = speed_from_pulses(&pulses).unwrap();
+    assert!((f - 50.0).abs() < 1e-9 && (t0 - 0.013).abs() < 1e-12);
+    assert!(speed_from_pulses(&[1.0]).is_none());
+    assert!(speed_from_pulses(&[1.0, 1.0]).is_none());
+}
+
+// ---------------------------------------------------------------- motion form (section level)
+
+#[test]
+fn logistic_map_is_chaos_and_its_zero_one_k_is_near_one() {
+    let mut x = 0.3;
+    let pts: Vec<f64> = (0..1200)
+        .map(|_| {
+            x = 4.0 * x * (1.0 - x);
+            x
+        })
+        .skip(200)
+        .collect();
+    let k = zero_one_test(&pts, 64);
+    assert!(k > 0.8, "K = {k}");
+    let sec = PoincareSection::from_points(pts.clone(), 1).unwrap();
+    let r = classify_motion(&sec, &MotionConfig::default()).unwrap();
+    assert_eq!(r.form, MotionForm::Chaotic, "{r:?}");
+    // With 20 dB noise on the map output it is still chaos.
+    let mut noisy = pts;
+    add_noise(&mut noisy, 20.0, 3);
+    let sec = PoincareSection::from_points(noisy, 1).unwrap();
+    assert_eq!(
+        classify_motion(&sec, &MotionConfig::default())
+            .unwrap()
+            .form,
+        MotionForm::Chaotic
+    );
+}
+
+#[test]
+fn circle_rotation_is_quasi_periodic_and_cycles_are_periodic() {
+    let rho = (5f64.sqrt() - 1.0) / 2.0;
+    let pts: Vec<f64> = (0..600)
+        .flat_map(|i| {
+            let a = TAU * rho * i as f64;
+            [a.cos(), a.sin()]
+        })
+        .collect();
+    assert!(zero_one_test(&pts.iter().step_by(2).cloned().collect::<Vec<_>>(), 32) < 0.2);
+    let r = classify_motion(
+        &PoincareSection::from_points(pts, 2).unwrap(),
+        &MotionConfig::default(),
+    )
+    .unwrap();
+    assert_eq!(r.form, MotionForm::QuasiPeriodic, "{r:?}");
+    for n in [1usize, 2, 3, 5, 6, 7, 12] {
+        let pts: Vec<f64> = (0..300).map(|i| ((i % n) as f64 * 1.7).sin()).collect();
+        let r = classify_motion(
+            &PoincareSection::from_points(pts, 1).unwrap(),
+            &MotionConfig::default(),
+        )
+        .unwrap();
+        assert_eq!(r.form, MotionForm::Periodic(n as u8), "n = {n}: {r:?}");
+        assert!(r.clusters <= n);
+    }
+}
+
+#[test]
+fn too_few_strobes_is_an_error() {
+    let sec = PoincareSection::from_points(vec![1.0; 5], 1).unwrap();
+    assert!(matches!(
+        classify_motion(&sec, &MotionConfig::default()),
+        Err(SignalError::TooShort(_))
+    ));
+    assert!(PoincareSection::new(vec![1.0; 5], 2, 1, 1.0, 0.0).is_err());
+    assert!(zero_one_test(&[1.0; 5], 8).is_nan());
+}
+
+#[test]
+fn motion_form_displays_parses_and_serialises_as_strings() {
+    let forms = [
+        MotionForm::Periodic(1),
+        MotionForm::Periodic(12),
+        MotionForm::QuasiPeriodic,
+        MotionForm::Chaotic,
+    ];
+    let texts = ["P-1", "P-12", "QP", "chaos"];
+    for (f, t) in forms.iter().zip(texts) {
+        assert_eq!(f.to_string(), t);
+        assert_eq!(t.parse::<MotionForm>().unwrap(), *f);
+        assert_eq!(serde_json::to_string(f).unwrap(), format!("\"{t}\""));
+        assert_eq!(
+            serde_json::from_str::<MotionForm>(&format!("\"{t}\"")).unwrap(),
+            *f
+        );
+    }
+    assert!("P-13".parse::<MotionForm>().is_err());
+    assert!("P-0".parse::<MotionForm>().is_err());
+    assert!(serde_json::from_str::<MotionForm>("\"period-2\"").is_err());
+    assert_eq!(MotionForm::Periodic(3).code(), 3.0);
+}
+
+// ---------------------------------------------------------------- CSV
+
+fn read(text: &str) -> Result<Signal, SignalError> {
+    read_csv(text.as_bytes(), "mem.csv", &ReadOptions::default())
+}
+
+#[track_caller]
+fn err_at(text: &str, line: u64, column: usize) -> CsvProblem {
+    let e = read(text).expect_err("should fail");
+    let at = e.location().unwrap_or_else(|| panic!("no location in {e}"));
+    assert_eq!(
+        (at.file.as_str(), at.line, at.column),
+        ("mem.csv", line, column),
+        "{e}"
+    );
+    assert!(
+        e.to_string()
+            .starts_with(&format!("mem.csv:{line}:{column}: ")),
+        "{e}"
+    );
+    e.csv_problem().unwrap().clone()
+}
+
+#[test]
+fn csv_round_trip_preserves_samples_units_and_speed() {
+    let fs = 2000.0;
+    let y: Vec<f64> = (0..500).map(|i| 1e-5 * (i as f64 * 0.1).sin()).collect();
+    let z: Vec<f64> = (0..500).map(|i| -2e-6 * (i as f64 * 0.1).cos()).collect();
+    let s = Signal::new(
+        fs,
+        0.25,
+        vec![
+            Channel::new("y", LengthUnit::Um, y),
+            Channel::new("z", LengthUnit::Mm, z),
+        ],
+    )
+    .unwrap()
+    .with_speed(RotorSpeed::given_hz(66.5))
+    .unwrap();
+    let mut buf = Vec::new();
+    write_csv(&s, &mut buf, None).unwrap();
+    let text = String::from_utf8(buf.clone()).unwrap();
+    assert!(text.contains("t_s,y_um,z_mm\n"), "{text}");
+    let r = read_csv(&buf, "rt", &ReadOptions::default()).unwrap();
+    assert!((r.fs_hz() / fs - 1.0).abs() < 1e-9 && (r.t0_s() - 0.25).abs() < 1e-12);
+    assert_eq!(r.len(), 500);
+    for (a, b) in s.channels().iter().zip(r.channels()) {
+        assert_eq!((&a.name, a.unit), (&b.name, b.unit));
+        for (x, y) in a.samples_m.iter().zip(&b.samples_m) {
+            assert!((x - y).abs() <= 1e-15 * x.abs().max(1e-9), "{x} vs {y}");
+        }
+    }
+    assert_eq!(r.speed().unwrap().speed_hz, 66.5);
+    assert_eq!(r.speed().unwrap().source, SpeedSource::Given);
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("s.csv");
+    save_csv(&s, &p, Some(LengthUnit::M)).unwrap();
+    let r = load_csv(&p, &ReadOptions::default()).unwrap();
+    assert_eq!(r.channels()[1].unit, LengthUnit::M);
+    assert!(matches!(
+        load_csv(&dir.path().join("missing.csv"), &ReadOptions::default()),
+        Err(SignalError::Io { .. })
+    ));
+}
+
+#[test]
+fn csv_accepts_bom_semicolon_crlf_and_comments() {
+    let plain = read("t_s,y_um\n0,1.5\n0.001,2\n0.002,2.5\n").unwrap();
+    let variants = [
+        "\u{feff}t_s,y_um\n0,1.5\n0.001,2\n0.002,2.5\n",
+        "t_s;y_um\n0;1,5\n0,001;2\n0,002;2,5\n",
+        "t_s,y_um\r\n0,1.5\r\n0.001,2\r\n0.002,2.5\r\n",
+        "# a comment\n\nt_s,y_um\n# inside\n0,1.5\n0.001,2\n\n0.002,2.5\n# trailing",
+        "t_s,y_mm\n0,0.0015\n0.001,0.002\n0.002,0.0025\n",
+        " t_s , y_um \n 0 , 1.5 \n0.001,2\n0.002,2.5",
+        "t_s\ty_um\n0\t1.5\n0.001\t2\n0.002\t2.5\n",
+    ];
+    for v in variants {
+        let s = read(v).unwrap_or_else(|e| panic!("{v:?}: {e}"));
+        assert_eq!(s.channels()[0].name, "y");
+        for (a, b) in s.channels()[0]
+            .samples_m
+            .iter()
+            .zip(&plain.channels()[0].samples_m)
+        {
+            assert!((a - b).abs() < 1e-18, "{v:?}");
+        }
+        assert!((s.fs_hz() - 1000.0).abs() < 1e-6);
+    }
+    assert!((plain.channels()[0].samples_m[0] - 1.5e-6).abs() < 1e-20);
+}
+
+#[test]
+fn csv_errors_name_file_line_and_column() {
+    assert_eq!(err_at("", 1, 1), CsvProblem::Empty);
+    assert_eq!(err_at("# only a comment\n", 1, 1), CsvProblem::Empty);
+    assert_eq!(err_at("t_s,y_um\n", 2, 1), CsvProblem::NoData);
+    assert_eq!(err_at("t_s,y_um\n0,1\n", 2, 1), CsvProblem::TooFewRows);
+    assert_eq!(
+        err_at("t_s,y_um\n0,1\n0.001,abc\n", 3, 2),
+        CsvProblem::NotANumber("abc".into())
+    );
+    assert_eq!(
+        err_at("t_s,y_um\n0,1\n0.001,\n", 3, 2),
+        CsvProblem::NotANumber("".into())
+    );
+    assert_eq!(
+        err_at("t_s,y_um\n0,1\n0.001,NaN\n", 3, 2),
+        CsvProblem::NonFinite("NaN".into())
+    );
+    assert_eq!(
+        err_at("t_s,y_um\n0,1\ninf,1\n", 3, 1),
+        CsvProblem::NonFinite("inf".into())
+    );
+    assert_eq!(
+        err_at("t_s,y_um\n0,1\n0.001,-inf\n", 3, 2),
+        CsvProblem::NonFinite("-inf".into())
+    );
+    assert!(matches!(
+        err_at("t_s,y_um\n0,1\n0.002,1\n0.001,1\n", 4, 1),
+        CsvProblem::TimeBackwards { .. }
+    ));
+    assert_eq!(
+        err_at("t_s,y_um\n0,1\n0.001,1\n0.001,1\n", 4, 1),
+        CsvProblem::DuplicateTime(0.001)
+    );
+    // A dropped sample in the middle of a uniform record.
+    let mut t = String::from("t_s,y_um\n");
+    for k in (0..20).filter(|&k| k != 10) {
+        t.push_str(&format!("{},0\n", k as f64 * 1e-3));
+    }
+    assert!(
+        matches!(err_at(&t, 12, 1), CsvProblem::NonUniform { .. }),
+        "{t}"
+    );
+    assert_eq!(
+        err_at("t_s,y_um\n0,1\n0.001,1,2\n", 3, 3),
+        CsvProblem::FieldCount {
+            expected: 2,
+            found: 3
+        }
+    );
+    assert_eq!(
+        err_at("t_s,y_um,z_um\n0,1\n", 2, 3),
+        CsvProblem::FieldCount {
+            expected: 3,
+            found: 2
+        }
+    );
+    assert!(matches!(
+        err_at("0,1\n0.001,2\n", 1, 1),
+        CsvProblem::Header(_)
+    ));
+    assert!(matches!(
+        err_at("time,y_um\n0,1\n", 1, 1),
+        CsvProblem::Header(_)
+    ));
+    assert!(matches!(
+        err_at("t_s,y_um,y_mm\n0,1,1\n", 1, 3),
+        CsvProblem::Header(_)
+    ));
+    assert!(matches!(
+        err_at("t_s\n0\n0.001\n", 1, 2),
+        CsvProblem::Header(_)
+    ));
+    assert!(matches!(
+        err_at("t_s,y_V\n0,1\n", 1, 2),
+        CsvProblem::UnknownUnit { .. }
+    ));
+    assert!(matches!(
+        err_at("t_s,y\n0,1\n", 1, 2),
+        CsvProblem::UnknownUnit { .. }
+    ));
+    // Errors after comment lines still point at the physical line.
+    assert_eq!(
+        err_at("# c\nt_s,y_um\n# c2\n0,1\n0.001,x\n", 5, 2),
+        CsvProblem::NotANumber("x".into())
+    );
+    assert_eq!(
+        err_at("t_s,y_um\r\n0,1\r\n0.001,x\r\n", 3, 2),
+        CsvProblem::NotANumber("x".into())
+    );
+    assert!(matches!(
+        err_at("# speed_hz = -3\nt_s,y_um\n0,1\n0.001,1\n", 1, 1),
+        CsvProblem::SpeedComment(_)
+    ));
+    assert!(matches!(
+        err_at("t_s,y_um,tacho\n0,1,0\n0.001,1,0\n", 1, 3),
+        CsvProblem::TachoPulses(0)
+    ));
+}
+
+#[test]
+fn csv_refuses_velocity_and_acceleration_columns_with_advice() {
+    for (h, q) in [
+        ("y_mm_s", "velocity"),
+        ("y_m_s", "velocity"),
+        ("y_um_s", "velocity"),
+        ("y_in_s", "velocity"),
+        ("y_ips", "velocity"),
+        ("y_mm/s", "velocity"),
+        ("y_m_s2", "acceleration"),
+        ("y_mm_s2", "acceleration"),
+        ("y_g", "acceleration"),
+        ("y_m/s2", "acceleration"),
+    ] {
+        let e = read(&format!("t_s,{h}\n0,1\n0.001,1\n")).unwrap_err();
+        match e.csv_problem() {
+            Some(CsvProblem::NotDisplacement { quantity, .. }) => assert_eq!(*quantity, q, "{h}"),
+            other => panic!("{h}: {other:?}"),
+        }
+        let msg = e.to_string();
+        assert!(msg.contains("integrate") && msg.contains("_um"), "{msg}");
+        assert!(msg.starts_with("mem.csv:1:2: "), "{msg}");
+    }
+}
+
+#[test]
+fn csv_unit_override_applies_to_every_displacement_column() {
+    let opts = ReadOptions {
+        unit: Some(LengthUnit::Mm),
+        ..ReadOptions::default()
+    };
+    let s = read_csv(b"t_s,y_um,probe\n0,1,2\n0.001,1,2\n", "o", &opts).unwrap();
+    assert_eq!(s.channels()[0].name, "y");
+    assert!((s.channels()[0].samples_m[0] - 1e-3).abs() < 1e-18);
+    assert_eq!(s.channels()[1].name, "probe");
+    assert!((s.channels()[1].samples_m[0] - 2e-3).abs() < 1e-18);
+    // Velocity is refused even with an override.
+    assert!(read_csv(b"t_s,y_mm_s\n0,1\n0.001,1\n", "o", &opts).is_err());
+}
+
+#[test]
+fn csv_tacho_column_gives_the_speed_and_the_angle_origin() {
+    let (fs, f) = (5000.0, 50.0);
+    let mut text = String::from("t_s,y_um,tacho_V\n");
+    for k in 0..5000 {
+        let t = k as f64 / fs;
+        let phase = ((t - 0.0031) * f).rem_euclid(1.0);
+        let pulse = if phase < 0.1 { 5.0 } else { 0.0 };
+        text.push_str(&format!("{t},{},{pulse}\n", (TAU * f * t).cos()));
+    }
+    let s = read(&text).unwrap();
+    let sp = s.speed().unwrap();
+    assert_eq!(sp.source, SpeedSource::Tacho);
+    assert!((sp.speed_hz / f - 1.0).abs() < 1e-4, "{sp:?}");
+    assert!(
+        (sp.angle_origin_s - 0.0031).rem_euclid(1.0 / f) < 2.0 / fs,
+        "{sp:?}"
+    );
+    assert_eq!(s.channels().len(), 1);
+}
+
+#[test]
+fn csv_time_tolerance_accepts_rounded_stamps() {
+    // Stamps rounded to 4 significant digits at fs = 3 kHz.
+    let mut text = String::from("t_s,y_um\n");
+    for k in 0..300 {
+        text.push_str(&format!("{:.4e},{}\n", k as f64 / 3000.0, k % 7));
+    }
+    let s = read(&text).unwrap();
+    assert!((s.fs_hz() / 3000.0 - 1.0).abs() < 1e-3);
+    let strict = ReadOptions {
+        time_tolerance: 1e-6,
+        ..ReadOptions::default()
+    };
+    assert!(read_csv(text.as_bytes(), "x", &strict).is_err());
+    let bad = ReadOptions {
+        time_tolerance: 0.0,
+        ..ReadOptions::default()
+    };
+    assert!(read_csv(text.as_bytes(), "x", &bad).is_err());
+}
+
+#[test]
+fn signal_new_checks_its_invariants() {
+    let c = |n: &str, v: Vec<f64>| Channel::new(n, LengthUnit::Um, v);
+    assert!(Signal::new(0.0, 0.0, vec![c("y", vec![0.0; 4])]).is_err());
+    assert!(Signal::new(f64::NAN, 0.0, vec![c("y", vec![0.0; 4])]).is_err());
+    assert!(Signal::new(1.0, 0.0, vec![]).is_err());
+    assert!(Signal::new(1.0, 0.0, vec![c("y", vec![0.0])]).is_err());
+    assert!(Signal::new(1.0, 0.0, vec![c("y", vec![0.0; 4]), c("z", vec![0.0; 3])]).is_err());
+    assert!(Signal::new(1.0, 0.0, vec![c("y", vec![0.0; 4]), c("y", vec![0.0; 4])]).is_err());
+    assert!(Signal::new(1.0, 0.0, vec![c("y", vec![0.0, f64::INFINITY])]).is_err());
+    let s = Signal::new(10.0, 1.0, vec![c("y", vec![0.0; 11])]).unwrap();
+    assert!(
+        (s.duration_s() - 1.0).abs() < 1e-12
+            && s.channel("y").is_some()
+            && s.channel("z").is_none()
+    );
+    assert!(s.clone().with_speed(RotorSpeed::given_hz(-1.0)).is_err());
+    assert!((RotorSpeed::given_rpm(3000.0).omega_rad_s() - 100.0 * PI).abs() < 1e-9);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 512, rng_seed: proptest::test_runner::RngSeed::Fixed(42), ..ProptestConfig::default() })]
+
+    #[test]
+    fn csv_reader_never_panics_on_random_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+        let _ = read_csv(&bytes, "fuzz", &ReadOptions::default());
+    }
+
+    #[test]
+    fn csv_reader_never_panics_on_csv_like_text(
+        body in "[t_s,;yzum#\\n\\r0-9.eE+\\- naifNI\t\"µ]{0,300}",
+        header in prop_oneof![Just(""), Just("t_s,y_um\n"), Just("t_s;y_um;z_mm\n"), Just("\u{feff}t_s,y_um,tacho\n")],
+    ) {
+        let text = format!("{header}{body}");
+        if let Err(e) = read_csv(text.as_bytes(), "fuzz", &ReadOptions::default()) {
+            let _ = e.to_string();
+        }
+    }
+
+    #[test]
+    fn csv_reader_reports_line_and_column_within_the_input(
+        rows in proptest::collection::vec((0u32..5, "[0-9a.]{0,4}"), 0..20),
+    ) {
+        let mut text = String::from("t_s,y_um\n");
+        for (i, (_, cell)) in rows.iter().enumerate() {
+            text.push_str(&format!("{},{}\n", i as f64 * 1e-3, cell));
+        }
+        if let Err(e) = read_csv(text.as_bytes(), "fuzz", &ReadOptions::default()) {
+            if let Some(at) = e.location() {
+                prop_assert!(at.line >= 1 && at.line as usize <= rows.len() + 2);
+                prop_assert!(at.column >= 1 && at.column <= 3);
+            }
+        }
+    }
+}
+
+#[test]
+fn order_spectrum_power_sums_to_the_mean_square() {
+    let (fs, f) = (6_000.0, 50.0); // 120 samples/rev → M = 96 (resampled)
+    let mut y = synth(
+        fs,
+        f,
+        6_000 * 3,
+        &[line(1.0, 1.0, 1.0, 0.2), line(1.0, 3.0, 0.4, 0.0)],
+    );
+    add_noise(&mut y, 10.0, 9);
+    let s = sig_y(fs, y);
+    let ad = AngleDomain::resample(&s, &[0], &RotorSpeed::given_hz(f), 0.0).unwrap();
+    let o = ad.order_spectrum(&mut SpectrumPlanner::new(), 0).unwrap();
+    let x = &ad.channels[0];
+    let ms = x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64;
+    let total: f64 = (0..o.phasors.len()).map(|j| o.power(j)).sum();
+    assert!((total / ms - 1.0).abs() < 1e-12, "{total} vs {ms}");
+}
+
+#[test]
+fn denoising_keeps_lines_and_removes_white_noise() {
+    let (fs, f) = (6_400.0, 50.0);
+    let lines = [
+        line(1.0, 1.0, 1.0, 0.2),
+        line(1.0, 2.0, 0.3, 1.0),
+        line(3.0, 1.0, 0.05, 0.0),
+    ];
+    let clean = synth(fs, f, 6_400 * 6, &lines);
+    let mut planner = SpectrumPlanner::new();
+    let resampled = |y: Vec<f64>| {
+        let ad = AngleDomain::resample(&sig_y(fs, y), &[0], &RotorSpeed::given_hz(f), 0.0).unwrap();
+        ad.channels[0].clone()
+    };
+    let reference = resampled(clean.clone());
+    let (r, m) = (reference.len() / 128, 128);
+    // Noise-free: the reconstruction is the input.
+    let o = OrderSpectrum::compute(&mut planner, &reference, r, m);
+    let d = o.denoised(&mut planner, 20.0);
+    let err = reference
+        .iter()
+        .zip(&d.samples)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(err < 1e-12, "{err}");
+    // 20 dB noise: what is left is ≪ the noise, and the estimate is of the right size.
+    let mut noisy = clean;
+    add_noise(&mut noisy, 20.0, 4);
+    let noisy = resampled(noisy);
+    let o = OrderSpectrum::compute(&mut planner, &noisy, r, m);
+    let d = o.denoised(&mut planner, 20.0);
+    let rms = |a: &[f64], b: &[f64]| {
+        (a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64).sqrt()
+    };
+    let before = rms(&noisy, &reference);
+    let after = rms(&d.samples, &reference);
+    assert!(after < 0.1 * before, "noise {before} → {after}");
+    assert!(
+        d.noise_rms < 3.0 * after && d.noise_rms > after / 3.0,
+        "estimate {} vs actual {after}",
+        d.noise_rms
+    );
+    assert!(d.kept >= 3 && d.kept < 20, "kept {}", d.kept);
+}
