@@ -696,11 +696,16 @@ impl SeverityModel for crate::classify::ModelArtifact {
     }
 }
 
+/// The bytes of the shipped default model, embedded in the binary.
+pub const DEFAULT_MODEL_BYTES: &[u8] = include_bytes!("../models/classifiers/default.json.gz");
+
 /// The shipped default model (`models/classifiers/default.json.gz`), embedded in the binary.
 pub fn default_model() -> Result<crate::classify::ModelArtifact, DiagnoseError> {
-    const BYTES: &[u8] = include_bytes!("../models/classifiers/default.json.gz");
-    let m = crate::classify::ModelArtifact::from_bytes(BYTES, "embedded default model")
-        .map_err(|e| DiagnoseError::Model(e.to_string()))?;
+    let m = crate::classify::ModelArtifact::from_trusted_bytes(
+        DEFAULT_MODEL_BYTES,
+        "embedded default model",
+    )
+    .map_err(|e| DiagnoseError::Model(e.to_string()))?;
     check_model(&m)?;
     Ok(m)
 }

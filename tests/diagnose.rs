@@ -227,3 +227,23 @@ fn gigantic_values_are_refused() {
     std::fs::write(&p, s).unwrap();
     expect_exit_2(&p, &["--rpm", "3000"], "not a shaft displacement");
 }
+
+/// The embedded model passes the full checksum verification (which the fast embedded
+/// load path skips) and expects exactly the running extractor's features.
+#[test]
+fn embedded_model_verifies_and_matches_the_feature_set() {
+    let full = rotordx::classify::ModelArtifact::from_bytes(
+        rotordx::diagnose::DEFAULT_MODEL_BYTES,
+        "embedded",
+    )
+    .unwrap();
+    rotordx::diagnose::check_model(&full).unwrap();
+    let fast = rotordx::diagnose::default_model().unwrap();
+    let x: Vec<f64> = (0..full.feature_names.len())
+        .map(|i| i as f64 * 0.01)
+        .collect();
+    assert_eq!(
+        full.predict(&x).unwrap().probabilities,
+        fast.predict(&x).unwrap().probabilities
+    );
+}

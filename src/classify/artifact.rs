@@ -274,6 +274,36 @@ impl ModelArtifact {
         Ok(a)
     }
 
+    /// Parse artifact bytes whose checksum was verified when they were built in (the
+    /// embedded default model; `tests/diagnose.rs` checks it with [`Self::from_bytes`]).
+    /// Skips the canonical re-serialisation of the checksum (≈4× the parse time) but still
+    /// checks the format version, the shapes and a smoke prediction.
+    pub fn from_trusted_bytes(bytes: &[u8], origin: &str) -> Result<Self, ClassifyError> {
+        let inflated;
+        let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
+            use std::io::Read;
+            let mut out = Vec::new();
+            flate2::read::GzDecoder::new(bytes)
+                .take(MAX_ARTIFACT_BYTES + 1)
+                .read_to_end(&mut out)
+                .map_err(|e| art_err(origin, format!("bad gzip data: {e}")))?;
+            inflated = out;
+            &inflated[..]
+        } else {
+            bytes
+        };
+        let a: ModelArtifact = serde_json::from_slice(bytes)
+            .map_err(|e| art_err(origin, format!("unexpected content: {e}")))?;
+        if a.format_version != ARTIFACT_FORMAT_VERSION {
+            return Err(art_err(
+                origin,
+                format!("format_version {} is not supported", a.format_version),
+            ));
+        }
+        a.validate(origin)?;
+        Ok(a)
+    }
+
     fn validate(&self, origin: &str) -> Result<(), ClassifyError> {
         let m = self.feature_names.len();
         if self.scaler.len() != m || self.scaler.std.len() != m {
