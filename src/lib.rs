@@ -43,6 +43,9 @@ pub mod classify;
 /// Diagnosis of a measured signal.
 pub mod diagnose;
 
+/// Inverse identification of the looseness parameters.
+pub mod identify;
+
 /// Reproduction of Ma et al. (2011).
 pub mod reproduce;
 

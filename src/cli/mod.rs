@@ -1,7 +1,8 @@
 //! Argument structs (one per subcommand) and the dispatch to library calls.
 
-mod diagnose;
+pub(crate) mod diagnose;
 mod generate;
+mod identify;
 mod modal;
 mod reproduce;
 mod simulate;
@@ -42,6 +43,10 @@ enum Command {
     Diagnose(diagnose::DiagnoseArgs),
     /// Print the feature vector of a signal CSV (`--help` lists every feature).
     Features(diagnose::FeaturesArgs),
+    /// Estimate k_b1/k_b, δ1 and c_bl of a measured signal (stage 1; `--refine` simulates).
+    Identify(identify::IdentifyArgs),
+    /// Train the stage-1 identification regressors on a dataset.
+    TrainIdentify(identify::TrainIdentifyArgs),
     /// Train a severity classifier with grouped cross-validation (`--algo all` compares).
     Train(train::TrainArgs),
     /// Evaluate a model artifact on a dataset (also one it was not trained on).
@@ -223,6 +228,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Dataset(a) => generate::run_dataset(a),
         Command::Features(a) => diagnose::run_features(a),
         Command::Diagnose(a) => diagnose::run_with_model(a),
+        Command::Identify(a) => identify::run(a),
+        Command::TrainIdentify(a) => identify::run_train(a),
         Command::Train(a) => train::run_train(a),
         Command::Evaluate(a) => train::run_evaluate(a),
     }

@@ -1,0 +1,480 @@
+//! Inverse identification: estimate the looseness parameters from a measured signal.
+//!
+//! Stage 1 (fast): one random-forest regressor per target on the feature vector —
+//! log10(k_b1/k_b), log10(δ1), log10(c_bl) — with split-conformal 90 % intervals:
+//! `ŷ ± q`, q the ⌈0.9(n+1)⌉-th smallest |y − ŷ| on a calibration split of machines
+//! never used for fitting (Vovk et al. 2005; Lei et al. 2018, JASA 113).
+//!
+//! Stage 2 (physical): starting from stage 1, Nelder–Mead over (log10 k_b1/k_b, log10 δ1)
+//! on the rotor model, minimising the distance between the measured and simulated
+//! looseness features (subharmonic and harmonic ratios, truncation index, log p-p), each
+//! evaluation a short simulation at the measured speed.
+
+use crate::classify::{grouped_holdout, ClassifyError, Dataset, Scaler};
+use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
+use serde::{Deserialize, Serialize};
+use smartcore::ensemble::random_forest_regressor::{
+    RandomForestRegressor, RandomForestRegressorParameters,
+};
+use smartcore::linalg::basic::matrix::DenseMatrix;
+
+type Forest = RandomForestRegressor<f64, f64, DenseMatrix<f64>, Vec<f64>>;
+
+/// Errors of identification.
+#[derive(Debug, thiserror::Error)]
+pub enum IdentifyError {
+    /// Dataset or input problem.
+    #[error("{0}")]
+    Input(String),
+    /// Backend failure.
+    #[error("identification model: {0}")]
+    Model(String),
+}
+
+impl From<ClassifyError> for IdentifyError {
+    fn from(e: ClassifyError) -> Self {
+        IdentifyError::Input(e.to_string())
+    }
+}
+
+/// The regression targets, as stored in `labels.csv` (regressed in log10).
+pub const TARGETS: [&str; 3] = ["kb1_ratio", "delta1_m", "cbl_ns_m"];
+
+/// One target's regressor and its conformal half-width.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct TargetModel {
+    /// Target name.
+    pub name: String,
+    /// The forest (on standardised features, target in log10).
+    pub forest: Forest,
+    /// 90 % conformal half-width (log10 units).
+    pub q90: f64,
+}
+
+/// Stage-1 model (serialised next to the default classifier).
+#[derive(Debug, Serialize, Deserialize)]
+pub struct IdentifyModel {
+    /// Ordered feature names.
+    pub feature_names: Vec<String>,
+    /// Feature-set version.
+    pub feature_set_version: u32,
+    /// Scaler fitted on the training split.
+    pub scaler: Scaler,
+    /// One model per target.
+    pub targets: Vec<TargetModel>,
+}
+
+/// Held-out validation of stage 1.
+#[derive(Debug, Clone, Serialize)]
+pub struct IdentifyValidation {
+    /// Test signals (machines never used for fitting or calibration).
+    pub n_test: usize,
+    /// Per target: (name, median |error| in log10, coverage of the 90 % interval).
+    pub targets: Vec<(String, f64, f64)>,
+}
+
+fn dense(x: &ndarray::Array2<f64>) -> Result<DenseMatrix<f64>, IdentifyError> {
+    let (n, m) = x.dim();
+    DenseMatrix::new(n, m, x.iter().copied().collect(), false)
+        .map_err(|e| IdentifyError::Model(e.to_string()))
+}
+
+fn read_targets(dir: &std::path::Path, ids: &[String]) -> Result<Vec<[f64; 3]>, IdentifyError> {
+    let p = dir.join("labels.csv");
+    let text = std::fs::read_to_string(&p)
+        .map_err(|e| IdentifyError::Input(format!("{}: {e}", p.display())))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |n: &str| {
+        header
+            .iter()
+            .position(|h| *h == n)
+            .ok_or_else(|| IdentifyError::Input(format!("{}: no column `{n}`", p.display())))
+    };
+    let cols = [
+        col("id")?,
+        col(TARGETS[0])?,
+        col(TARGETS[1])?,
+        col(TARGETS[2])?,
+    ];
+    let mut by_id = std::collections::BTreeMap::new();
+    for (ln, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let get = |c: usize| -> Result<f64, IdentifyError> {
+            f.get(c)
+                .and_then(|s| s.parse::<f64>().ok())
+                .filter(|v| v.is_finite() && *v > 0.0)
+                .ok_or_else(|| {
+                    IdentifyError::Input(format!(
+                        "{}:{}:{}: expected a positive number",
+                        p.display(),
+                        ln + 2,
+                        c + 1
+                    ))
+                })
+        };
+        let id = f.get(cols[0]).map(|s| s.to_string()).unwrap_or_default();
+        by_id.insert(
+            id,
+            [
+                get(cols[1])?.log10(),
+                get(cols[2])?.log10(),
+                get(cols[3])?.log10(),
+            ],
+        );
+    }
+    ids.iter()
+        .map(|id| {
+            by_id
+                .get(id)
+                .copied()
+                .ok_or_else(|| IdentifyError::Input(format!("{}: no row for id {id}", p.display())))
+        })
+        .collect()
+}
+
+fn conformal_q(mut residuals: Vec<f64>, level: f64) -> f64 {
+    residuals.sort_by(f64::total_cmp);
+    let n = residuals.len();
+    if n == 0 {
+        return f64::INFINITY;
+    }
+    let k = ((level * (n + 1) as f64).ceil() as usize).clamp(1, n);
+    residuals[k - 1]
+}
+
+/// Train stage 1 on a generated dataset: 60 % of machines fit, 20 % calibrate the
+/// intervals, 20 % test. Returns the model and its held-out validation.
+pub fn train(
+    dir: &std::path::Path,
+    seed: u64,
+) -> Result<(IdentifyModel, IdentifyValidation), IdentifyError> {
+    let ds = Dataset::load(dir)?;
+    let y = read_targets(dir, &ds.ids)?;
+    let outer = grouped_holdout(&ds.labels, &ds.groups, ds.n_classes(), 0.2, seed)?;
+    let rest = ds.subset(&outer.train);
+    let inner = grouped_holdout(&rest.labels, &rest.groups, rest.n_classes(), 0.25, seed + 1)?;
+    let fit_idx: Vec<usize> = inner.train.iter().map(|&i| outer.train[i]).collect();
+    let cal_idx: Vec<usize> = inner.test.iter().map(|&i| outer.train[i]).collect();
+    let test_idx = outer.test.clone();
+    let x_fit = ds.subset(&fit_idx).features;
+    let scaler = Scaler::fit(x_fit.view());
+    let xs = |idx: &[usize]| dense(&scaler.transform(ds.subset(idx).features.view()));
+    let (xf, xc, xt) = (xs(&fit_idx)?, xs(&cal_idx)?, xs(&test_idx)?);
+    let mut targets = Vec::new();
+    let mut val = Vec::new();
+    for (t, name) in TARGETS.iter().enumerate() {
+        let yt = |idx: &[usize]| idx.iter().map(|&i| y[i][t]).collect::<Vec<f64>>();
+        let params = RandomForestRegressorParameters::default()
+            .with_n_trees(30)
+            .with_max_depth(12)
+            .with_min_samples_leaf(3)
+            .with_seed(seed + t as u64);
+        let forest = Forest::fit(&xf, &yt(&fit_idx), params)
+            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let pc = forest
+            .predict(&xc)
+            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let q90 = conformal_q(
+            pc.iter()
+                .zip(yt(&cal_idx))
+                .map(|(p, y)| (p - y).abs())
+                .collect(),
+            0.9,
+        );
+        let pt = forest
+            .predict(&xt)
+            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let errs: Vec<f64> = pt
+            .iter()
+            .zip(yt(&test_idx))
+            .map(|(p, y)| (p - y).abs())
+            .collect();
+        let coverage = errs.iter().filter(|e| **e <= q90).count() as f64 / errs.len().max(1) as f64;
+        let mut sorted = errs.clone();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
+        val.push((name.to_string(), median, coverage));
+        targets.push(TargetModel {
+            name: name.to_string(),
+            forest,
+            q90,
+        });
+    }
+    Ok((
+        IdentifyModel {
+            feature_names: ds.feature_names.clone(),
+            feature_set_version: ds.feature_set_version,
+            scaler,
+            targets,
+        },
+        IdentifyValidation {
+            n_test: test_idx.len(),
+            targets: val,
+        },
+    ))
+}
+
+/// One estimated parameter.
+#[derive(Debug, Clone, Serialize)]
+pub struct Estimate {
+    /// Name (`kb1_ratio`, `delta1_m`, `cbl_ns_m`).
+    pub name: String,
+    /// Point estimate (natural units).
+    pub value: f64,
+    /// 90 % interval (natural units).
+    pub interval90: (f64, f64),
+}
+
+impl IdentifyModel {
+    /// Stage-1 estimates for a feature vector.
+    pub fn predict(&self, fv: &FeatureVector) -> Result<Vec<Estimate>, IdentifyError> {
+        let x: Vec<f64> = self
+            .feature_names
+            .iter()
+            .map(|n| fv.by_name(n).flatten().unwrap_or(f64::NAN))
+            .collect();
+        let z = self.scaler.transform_row(&x);
+        let m = DenseMatrix::new(1, z.len(), z, false)
+            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        self.targets
+            .iter()
+            .map(|t| {
+                let p = t
+                    .forest
+                    .predict(&m)
+                    .map_err(|e| IdentifyError::Model(e.to_string()))?;
+                let v = p.first().copied().unwrap_or(f64::NAN);
+                Ok(Estimate {
+                    name: t.name.clone(),
+                    value: 10f64.powf(v),
+                    interval90: (10f64.powf(v - t.q90), 10f64.powf(v + t.q90)),
+                })
+            })
+            .collect()
+    }
+
+    /// Serialise (gzip when the path ends in `.gz`), atomically.
+    pub fn save(&self, path: &std::path::Path) -> Result<(), IdentifyError> {
+        let json = serde_json::to_vec(self).map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let bytes = if path.extension().is_some_and(|e| e == "gz") {
+            use std::io::Write;
+            let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+            enc.write_all(&json)
+                .map_err(|e| IdentifyError::Model(e.to_string()))?;
+            enc.finish()
+                .map_err(|e| IdentifyError::Model(e.to_string()))?
+        } else {
+            json
+        };
+        crate::io::write_atomic(path, &bytes).map_err(|e| IdentifyError::Input(e.to_string()))
+    }
+
+    /// Load from bytes (gzip or JSON).
+    pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Self, IdentifyError> {
+        let mut out = Vec::new();
+        let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
+            use std::io::Read;
+            flate2::read::GzDecoder::new(bytes)
+                .take(512 << 20)
+                .read_to_end(&mut out)
+                .map_err(|e| IdentifyError::Input(format!("{origin}: bad gzip data: {e}")))?;
+            &out[..]
+        } else {
+            bytes
+        };
+        let m: Self = serde_json::from_slice(bytes)
+            .map_err(|e| IdentifyError::Input(format!("{origin}: {e}")))?;
+        let names: Vec<&str> = crate::features::definitions()
+            .iter()
+            .map(|d| d.name)
+            .collect();
+        if m.feature_names != names {
+            return Err(IdentifyError::Input(format!(
+                "{origin}: trained on other features than this rotordx extracts"
+            )));
+        }
+        Ok(m)
+    }
+}
+
+/// Stage-2 result.
+#[derive(Debug, Clone, Serialize)]
+pub struct Refinement {
+    /// Fitted k_b1/k_b.
+    pub kb1_ratio: f64,
+    /// Fitted δ1 (m).
+    pub delta1_m: f64,
+    /// Feature distance at the start and at the optimum.
+    pub residual_start: f64,
+    /// Residual at the optimum.
+    pub residual: f64,
+    /// Simulations run.
+    pub evaluations: usize,
+    /// Wall time (s).
+    pub wall_s: f64,
+}
+
+const FIT_FEATURES: [&str; 10] = [
+    "sub_ratio_2",
+    "sub_ratio_3",
+    "sub_ratio_4",
+    "sub_ratio_5",
+    "sub_ratio_6",
+    "ratio_2x",
+    "ratio_3x",
+    "ratio_4x",
+    "truncation_index",
+    "pp_m",
+];
+
+fn fit_vector(fv: &FeatureVector) -> Vec<f64> {
+    FIT_FEATURES
+        .iter()
+        .map(|n| {
+            let v = fv.by_name(n).flatten().unwrap_or(0.0);
+            if *n == "pp_m" {
+                (v.max(1e-9) * 1e6).ln()
+            } else {
+                v
+            }
+        })
+        .collect()
+}
+
+/// Stage 2: refine (k_b1/k_b, δ1) by Nelder–Mead on simulations of `base` at `rpm`.
+pub fn refine(
+    base: &crate::model::RotorSpec,
+    measured: &FeatureVector,
+    start: (f64, f64),
+    cbl: f64,
+    budget_s: f64,
+) -> Result<Refinement, IdentifyError> {
+    let t0 = std::time::Instant::now();
+    let rpm = measured.speed.speed_hz * 60.0;
+    let target = fit_vector(measured);
+    let evaluations = std::cell::Cell::new(0usize);
+    let eval = |x: [f64; 2]| -> f64 {
+        evaluations.set(evaluations.get() + 1);
+        let ratio = 10f64.powf(x[0].clamp(-4.0, 0.0));
+        let delta1 = 10f64.powf(x[1].clamp(-6.0, -2.0));
+        let mut spec = base.clone();
+        let ok = crate::dynamics::LooseOverrides {
+            kb1_ratio: Some(ratio),
+            delta1: Some(delta1),
+            cbl: Some(cbl),
+            ..Default::default()
+        }
+        .apply(&mut spec)
+        .is_ok();
+        let Some(model) = ok.then(|| spec.validate().ok()).flatten() else {
+            return f64::INFINITY;
+        };
+        let p = crate::reproduce::case_sim_params(
+            rpm,
+            &crate::reproduce::ReproduceParams {
+                settle_revs: 300,
+                record_revs: 60,
+                steps_per_rev: 256,
+                ..Default::default()
+            },
+        );
+        let Ok(r) = crate::dynamics::simulate(&model, &p) else {
+            return f64::INFINITY;
+        };
+        let Ok(sig) = crate::dataset::to_signal(&r.channels, r.fs_hz, rpm) else {
+            return f64::INFINITY;
+        };
+        let Ok(mut ex) = FeatureExtractor::new(FeatureConfig::default()) else {
+            return f64::INFINITY;
+        };
+        let Ok(fv) = ex.extract(&sig) else {
+            return f64::INFINITY;
+        };
+        fit_vector(&fv)
+            .iter()
+            .zip(&target)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    // A coarse grid (k_b1/k_b 1e-4…1 in half decades × δ1 5 µm…1 mm) against local minima,
+    // then Nelder–Mead (coefficients 1, 2, 0.5, 0.5) in log10 space from the best of the grid
+    // and the stage-1 start.
+    let mut x0 = [start.0.max(1e-4).log10(), start.1.max(1e-6).log10()];
+    let mut f0 = eval(x0);
+    'grid: for i in 0..9 {
+        for j in 0..5 {
+            if t0.elapsed().as_secs_f64() > 0.5 * budget_s {
+                break 'grid;
+            }
+            let x = [-4.0 + 0.5 * i as f64, -5.3 + 0.575 * j as f64];
+            let fx = eval(x);
+            if fx < f0 {
+                x0 = x;
+                f0 = fx;
+            }
+        }
+    }
+    let mut simplex = [x0, [x0[0] + 0.3, x0[1]], [x0[0], x0[1] + 0.3]];
+    let residual_start = eval([start.0.max(1e-4).log10(), start.1.max(1e-6).log10()]);
+    let mut f: Vec<f64> = vec![f0, eval(simplex[1]), eval(simplex[2])];
+    while t0.elapsed().as_secs_f64() < budget_s && evaluations.get() < 400 {
+        let mut idx = [0usize, 1, 2];
+        idx.sort_by(|&a, &b| f[a].total_cmp(&f[b]));
+        let (b, m, w) = (idx[0], idx[1], idx[2]);
+        if (f[w] - f[b]).abs() < 1e-4 * f[b].abs().max(1e-9) {
+            break;
+        }
+        let c = [
+            (simplex[b][0] + simplex[m][0]) / 2.0,
+            (simplex[b][1] + simplex[m][1]) / 2.0,
+        ];
+        let at = |t: f64| {
+            [
+                c[0] + t * (simplex[w][0] - c[0]),
+                c[1] + t * (simplex[w][1] - c[1]),
+            ]
+        };
+        let xr = at(-1.0);
+        let fr = eval(xr);
+        if fr < f[b] {
+            let xe = at(-2.0);
+            let fe = eval(xe);
+            if fe < fr {
+                simplex[w] = xe;
+                f[w] = fe;
+            } else {
+                simplex[w] = xr;
+                f[w] = fr;
+            }
+        } else if fr < f[m] {
+            simplex[w] = xr;
+            f[w] = fr;
+        } else {
+            let xc = at(0.5);
+            let fc = eval(xc);
+            if fc < f[w] {
+                simplex[w] = xc;
+                f[w] = fc;
+            } else {
+                for i in [m, w] {
+                    simplex[i] = [
+                        (simplex[i][0] + simplex[b][0]) / 2.0,
+                        (simplex[i][1] + simplex[b][1]) / 2.0,
+                    ];
+                    f[i] = eval(simplex[i]);
+                }
+            }
+        }
+    }
+    let best = (0..3).min_by(|&a, &b| f[a].total_cmp(&f[b])).unwrap_or(0);
+    Ok(Refinement {
+        kb1_ratio: 10f64.powf(simplex[best][0].clamp(-4.0, 0.0)),
+        delta1_m: 10f64.powf(simplex[best][1].clamp(-6.0, -2.0)),
+        residual_start,
+        residual: f[best],
+        evaluations: evaluations.get(),
+        wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
