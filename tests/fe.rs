@@ -299,3 +299,10 @@ fn random_models_satisfy_matrix_invariants() {
         }
     }
 }
+
+/// Reference: Hutchinson (2001) closed form for a solid circle, 6(1+ν)²/(7+12ν+4ν²).
+#[test]
+fn default_shear_coefficient_is_hutchinsons() {
+    let k = rotordx::model::hutchinson_shear_coefficient(0.3, 0.0);
+    assert!((k - 10.14 / 10.96).abs() < 1e-12, "{k}");
+}

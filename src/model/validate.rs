@@ -218,7 +218,8 @@ fn node_index(key: &str, node: usize, n_nodes: usize) -> Result<usize, ModelErro
 /// ```text
 /// κ = 6 (1+ν)² (1+r²)² / [ (7 + 12ν + 4ν²)(1+r²)² + 4 (5 + 6ν + 2ν²) r² ]
 /// ```
-/// (Hutchinson 2001, J. Appl. Mech. 68; for a solid circle κ = 6(1+ν)²/(7+12ν+4ν²) ≈ 0.8857 at ν = 0.3.)
+/// (Hutchinson 2001, J. Appl. Mech. 68; for a solid circle κ = 6(1+ν)²/(7+12ν+4ν²) ≈ 0.925 at ν = 0.3;
+/// Cowper's older 6(1+ν)/(7+6ν) gives 0.886; Hutchinson's comes from 3-D elasticity.)
 pub fn hutchinson_shear_coefficient(nu: f64, inner_over_outer: f64) -> f64 {
     let r2 = inner_over_outer * inner_over_outer;
     let a = (1.0 + r2) * (1.0 + r2);
