@@ -75,7 +75,7 @@ fn integration(c: &mut Criterion) {
 
 /// A 2000 × 40 synthetic severity dataset (200 machines × 10 signals, overlapping classes).
 fn classify_dataset() -> rotordx::classify::Dataset {
-    let mut rng = rotordx::classify::SplitMix64::new(7);
+    let mut rng = rotordx::classify::SplitMix64::from_seed(7);
     let mut u = move || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
     let (n, m) = (2000, 40);
     let mut x = ndarray::Array2::zeros((n, m));

@@ -15,6 +15,27 @@ impl Rng {
         Rng(b)
     }
 
+    /// A generator whose state is the raw seed (the plain SplitMix64 sequence).
+    pub fn from_seed(seed: u64) -> Self {
+        Rng(seed)
+    }
+
+    /// Uniform integer in `0..n` (0 when `n == 0`).
+    pub fn below(&mut self, n: usize) -> usize {
+        if n == 0 {
+            return 0;
+        }
+        (self.next_u64() % n as u64) as usize
+    }
+
+    /// Fisher–Yates shuffle in place.
+    pub fn shuffle<T>(&mut self, v: &mut [T]) {
+        for i in (1..v.len()).rev() {
+            let j = self.below(i + 1);
+            v.swap(i, j);
+        }
+    }
+
     /// Next 64 random bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);

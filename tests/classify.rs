@@ -5,7 +5,7 @@
 //! (b) invariants: grouped splits, checksums, determinism, round trips;
 //! (c) the real binary on temp dirs (train → evaluate, bad input ⇒ exit 2 with file:line).
 
-use crate::common::Rng;
+use rotordx::rng::Rng;
 use ndarray::Array2;
 use rotordx::classify::*;
 use std::path::{Path, PathBuf};
@@ -30,7 +30,7 @@ fn labels4() -> Vec<String> {
 /// looseness rule's pattern; every 7th row has its last feature absent (NaN).
 fn separable(groups: u64, per_group: usize, n_feat: usize, seed: u64) -> Dataset {
     assert!(n_feat >= 4);
-    let mut rng = Rng(seed);
+    let mut rng = Rng::from_seed(seed);
     let n = groups as usize * per_group;
     let mut x = Array2::zeros((n, n_feat));
     let (mut y, mut g, mut snr, mut rpm) = (vec![], vec![], vec![], vec![]);
@@ -222,7 +222,7 @@ fn wrong_feature_names_error_lists_them() {
 /// and the folds roughly stratified.
 #[test]
 fn grouped_split_never_shares_a_group() {
-    let mut rng = Rng(11);
+    let mut rng = Rng::from_seed(11);
     for trial in 0..50u64 {
         let n = 40 + (rng.next_u64() % 200) as usize;
         let n_groups = 6 + rng.next_u64() % 30;

@@ -130,6 +130,26 @@ fn canonical(value: &serde_json::Value, origin: &str) -> Result<Vec<u8>, Classif
     serde_json::to_vec(value).map_err(|e| art_err(origin, format!("cannot serialise: {e}")))
 }
 
+/// Gunzip `bytes` if they are gzip (bounded by [`MAX_ARTIFACT_BYTES`]); `None` for plain JSON.
+fn inflate(bytes: &[u8], origin: &str) -> Result<Option<Vec<u8>>, ClassifyError> {
+    if !bytes.starts_with(&[0x1f, 0x8b]) {
+        return Ok(None);
+    }
+    use std::io::Read;
+    let mut out = Vec::new();
+    flate2::read::GzDecoder::new(bytes)
+        .take(MAX_ARTIFACT_BYTES + 1)
+        .read_to_end(&mut out)
+        .map_err(|e| art_err(origin, format!("bad gzip data: {e}")))?;
+    if out.len() as u64 > MAX_ARTIFACT_BYTES {
+        return Err(art_err(
+            origin,
+            format!("inflates to more than {MAX_ARTIFACT_BYTES} bytes"),
+        ));
+    }
+    Ok(Some(out))
+}
+
 impl ModelArtifact {
     /// Assemble an artifact and compute its checksum.
     pub fn new(
@@ -212,25 +232,8 @@ impl ModelArtifact {
     /// Parse and verify artifact bytes: JSON, format version, checksum, shapes, and one
     /// smoke prediction (so a model that would fail at `predict` fails here instead).
     pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Self, ClassifyError> {
-        let inflated;
-        let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
-            use std::io::Read;
-            let mut out = Vec::new();
-            flate2::read::GzDecoder::new(bytes)
-                .take(MAX_ARTIFACT_BYTES + 1)
-                .read_to_end(&mut out)
-                .map_err(|e| art_err(origin, format!("bad gzip data: {e}")))?;
-            if out.len() as u64 > MAX_ARTIFACT_BYTES {
-                return Err(art_err(
-                    origin,
-                    format!("inflates to more than {MAX_ARTIFACT_BYTES} bytes"),
-                ));
-            }
-            inflated = out;
-            &inflated[..]
-        } else {
-            bytes
-        };
+        let inflated = inflate(bytes, origin)?;
+        let bytes = inflated.as_deref().unwrap_or(bytes);
         let mut v: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| {
             art_err(
                 origin,
@@ -279,19 +282,8 @@ impl ModelArtifact {
     /// Skips the canonical re-serialisation of the checksum (≈4× the parse time) but still
     /// checks the format version, the shapes and a smoke prediction.
     pub fn from_trusted_bytes(bytes: &[u8], origin: &str) -> Result<Self, ClassifyError> {
-        let inflated;
-        let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
-            use std::io::Read;
-            let mut out = Vec::new();
-            flate2::read::GzDecoder::new(bytes)
-                .take(MAX_ARTIFACT_BYTES + 1)
-                .read_to_end(&mut out)
-                .map_err(|e| art_err(origin, format!("bad gzip data: {e}")))?;
-            inflated = out;
-            &inflated[..]
-        } else {
-            bytes
-        };
+        let inflated = inflate(bytes, origin)?;
+        let bytes = inflated.as_deref().unwrap_or(bytes);
         let a: ModelArtifact = serde_json::from_slice(bytes)
             .map_err(|e| art_err(origin, format!("unexpected content: {e}")))?;
         if a.format_version != ARTIFACT_FORMAT_VERSION {

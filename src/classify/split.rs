@@ -57,7 +57,7 @@ pub fn grouped_stratified_kfold(
         )));
     }
     let mut order: Vec<(u64, Vec<usize>)> = hist.into_iter().collect();
-    SplitMix64::new(seed).shuffle(&mut order);
+    SplitMix64::from_seed(seed).shuffle(&mut order);
     order.sort_by_key(|(_, h)| std::cmp::Reverse(h.iter().sum::<usize>()));
 
     let mut totals = vec![0usize; n_classes];
