@@ -342,13 +342,48 @@ fn fit_vector(fv: &FeatureVector) -> Vec<f64> {
         .collect()
 }
 
-/// Stage 2: refine (k_b1/k_b, δ1) by Nelder–Mead on simulations of `base` at `rpm`.
+/// Simulate `base` with the given looseness at `rpm` (300 settling and 60 recorded
+/// revolutions at 64 samples per revolution): the stage-2 forward model.
+pub fn simulate_fit(
+    base: &crate::model::RotorSpec,
+    rpm: f64,
+    ratio: f64,
+    delta1: f64,
+    cbl: f64,
+) -> Result<crate::dynamics::Response, IdentifyError> {
+    let mut spec = base.clone();
+    crate::dynamics::LooseOverrides {
+        kb1_ratio: Some(ratio),
+        delta1: Some(delta1),
+        cbl: Some(cbl),
+        ..Default::default()
+    }
+    .apply(&mut spec)
+    .map_err(|e| IdentifyError::Input(e.to_string()))?;
+    let model = spec
+        .validate()
+        .map_err(|e| IdentifyError::Input(e.to_string()))?;
+    let p = crate::reproduce::case_sim_params(
+        rpm,
+        &crate::reproduce::ReproduceParams {
+            settle_revs: 300,
+            record_revs: 60,
+            steps_per_rev: 256,
+            ..Default::default()
+        },
+    );
+    crate::dynamics::simulate(&model, &p).map_err(|e| IdentifyError::Model(e.to_string()))
+}
+
+/// Stage 2: refine (k_b1/k_b, δ1) by Nelder–Mead on simulations of `base` at the measured
+/// speed; `progress(evaluations, elapsed_s)` after each simulation.
 pub fn refine(
     base: &crate::model::RotorSpec,
     measured: &FeatureVector,
     start: (f64, f64),
     cbl: f64,
     budget_s: f64,
+    progress: &dyn Fn(usize, f64),
 ) -> Result<Refinement, IdentifyError> {
     let t0 = std::time::Instant::now();
     let rpm = measured.speed.speed_hz * 60.0;
@@ -356,30 +391,10 @@ pub fn refine(
     let evaluations = std::cell::Cell::new(0usize);
     let eval = |x: [f64; 2]| -> f64 {
         evaluations.set(evaluations.get() + 1);
+        progress(evaluations.get(), t0.elapsed().as_secs_f64());
         let ratio = 10f64.powf(x[0].clamp(-4.0, 0.0));
         let delta1 = 10f64.powf(x[1].clamp(-6.0, -2.0));
-        let mut spec = base.clone();
-        let ok = crate::dynamics::LooseOverrides {
-            kb1_ratio: Some(ratio),
-            delta1: Some(delta1),
-            cbl: Some(cbl),
-            ..Default::default()
-        }
-        .apply(&mut spec)
-        .is_ok();
-        let Some(model) = ok.then(|| spec.validate().ok()).flatten() else {
-            return f64::INFINITY;
-        };
-        let p = crate::reproduce::case_sim_params(
-            rpm,
-            &crate::reproduce::ReproduceParams {
-                settle_revs: 300,
-                record_revs: 60,
-                steps_per_rev: 256,
-                ..Default::default()
-            },
-        );
-        let Ok(r) = crate::dynamics::simulate(&model, &p) else {
+        let Ok(r) = simulate_fit(base, rpm, ratio, delta1, cbl) else {
             return f64::INFINITY;
         };
         let Ok(sig) = crate::dataset::to_signal(&r.channels, r.fs_hz, rpm) else {
@@ -476,5 +491,195 @@ pub fn refine(
         residual: f[best],
         evaluations: evaluations.get(),
         wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Spectral lines `(order, amplitude µm)`.
+pub type LineList = Vec<(f64, f64)>;
+
+/// Measured against fitted: waveform, spectrum (orders), orbit.
+pub struct ComparisonFigure {
+    /// Title.
+    pub title: String,
+    /// Measured (t, y µm, z µm).
+    pub measured: (Vec<f64>, Vec<f64>, Option<Vec<f64>>),
+    /// Fitted simulation (t, y µm, z µm).
+    pub fitted: (Vec<f64>, Vec<f64>, Option<Vec<f64>>),
+    /// Spectra (order, amplitude µm) of measured and fitted y.
+    pub spectra: (LineList, LineList),
+}
+
+impl crate::plot::Figure for ComparisonFigure {
+    fn draw<DB: plotters::prelude::DrawingBackend>(
+        &self,
+        root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    ) -> Result<(), String> {
+        use crate::plot::msg;
+        use plotters::prelude::*;
+        root.fill(&WHITE).map_err(msg)?;
+        let root = root.titled(&self.title, ("sans-serif", 18)).map_err(msg)?;
+        let panels = root.split_evenly((3, 1));
+        let range = |v: &[f64]| {
+            let (a, b) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                });
+            if b > a {
+                (a - 0.05 * (b - a), b + 0.05 * (b - a))
+            } else {
+                (a - 1.0, a + 1.0)
+            }
+        };
+        // Waveforms on a common time axis starting at 0.
+        let shift = |t: &[f64]| {
+            t.iter()
+                .map(|x| x - t.first().copied().unwrap_or(0.0))
+                .collect::<Vec<f64>>()
+        };
+        let (tm, tf) = (shift(&self.measured.0), shift(&self.fitted.0));
+        let t_hi = tm
+            .last()
+            .copied()
+            .unwrap_or(1.0)
+            .min(tf.last().copied().unwrap_or(1.0))
+            .max(1e-6);
+        let all_y: Vec<f64> = self
+            .measured
+            .1
+            .iter()
+            .chain(&self.fitted.1)
+            .copied()
+            .collect();
+        let (y0, y1) = range(&all_y);
+        let mut ch = ChartBuilder::on(&panels[0])
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..t_hi, y0..y1)
+            .map_err(msg)?;
+        ch.configure_mesh()
+            .x_desc("t (s)")
+            .y_desc("y (µm)")
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(msg)?;
+        ch.draw_series(LineSeries::new(
+            tm.iter()
+                .copied()
+                .zip(self.measured.1.iter().copied())
+                .filter(|p| p.0 <= t_hi),
+            BLUE,
+        ))
+        .map_err(msg)?
+        .label("measured")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 14, y)], BLUE));
+        ch.draw_series(LineSeries::new(
+            tf.iter()
+                .copied()
+                .zip(self.fitted.1.iter().copied())
+                .filter(|p| p.0 <= t_hi),
+            RED,
+        ))
+        .map_err(msg)?
+        .label("fitted simulation")
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 14, y)], RED));
+        ch.configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(msg)?;
+        let a_hi = self
+            .spectra
+            .0
+            .iter()
+            .chain(&self.spectra.1)
+            .filter(|p| p.0 <= 5.0)
+            .map(|p| p.1)
+            .fold(1e-9, f64::max)
+            * 1.1;
+        let mut ch = ChartBuilder::on(&panels[1])
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..5.0, 0.0..a_hi)
+            .map_err(msg)?;
+        ch.configure_mesh()
+            .x_desc("order")
+            .y_desc("amplitude (µm)")
+            .label_style(("sans-serif", 12))
+            .draw()
+            .map_err(msg)?;
+        for (spec, color, dx) in [(&self.spectra.0, BLUE, -0.01), (&self.spectra.1, RED, 0.01)] {
+            ch.draw_series(
+                spec.iter()
+                    .filter(|p| p.0 <= 5.0)
+                    .map(|&(o, a)| PathElement::new([(o + dx, 0.0), (o + dx, a)], color)),
+            )
+            .map_err(msg)?;
+        }
+        if let (Some(zm), Some(zf)) = (&self.measured.2, &self.fitted.2) {
+            let all_z: Vec<f64> = zm.iter().chain(zf).copied().collect();
+            let (z0, z1) = range(&all_z);
+            let mut ch = ChartBuilder::on(&panels[2])
+                .margin(8)
+                .x_label_area_size(30)
+                .y_label_area_size(50)
+                .build_cartesian_2d(z0..z1, y0..y1)
+                .map_err(msg)?;
+            ch.configure_mesh()
+                .x_desc("z (µm)")
+                .y_desc("y (µm)")
+                .label_style(("sans-serif", 12))
+                .draw()
+                .map_err(msg)?;
+            ch.draw_series(LineSeries::new(
+                zm.iter().copied().zip(self.measured.1.iter().copied()),
+                BLUE,
+            ))
+            .map_err(msg)?;
+            ch.draw_series(LineSeries::new(
+                zf.iter().copied().zip(self.fitted.1.iter().copied()),
+                RED,
+            ))
+            .map_err(msg)?;
+        }
+        Ok(())
+    }
+}
+
+/// Stage-1 errors and interval coverage on another dataset (e.g. the paper's ranges).
+pub fn validate(
+    model: &IdentifyModel,
+    dir: &std::path::Path,
+) -> Result<IdentifyValidation, IdentifyError> {
+    let ds = Dataset::load(dir)?;
+    if ds.feature_names != model.feature_names {
+        return Err(IdentifyError::Input(format!(
+            "{}: other features than the model's",
+            dir.display()
+        )));
+    }
+    let y = read_targets(dir, &ds.ids)?;
+    let x = dense(&model.scaler.transform(ds.features.view()))?;
+    let mut targets = Vec::new();
+    for (t, tm) in model.targets.iter().enumerate() {
+        let p = tm
+            .forest
+            .predict(&x)
+            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let mut errs: Vec<f64> = p.iter().zip(&y).map(|(p, y)| (p - y[t]).abs()).collect();
+        let coverage =
+            errs.iter().filter(|e| **e <= tm.q90).count() as f64 / errs.len().max(1) as f64;
+        errs.sort_by(f64::total_cmp);
+        targets.push((
+            tm.name.clone(),
+            errs.get(errs.len() / 2).copied().unwrap_or(f64::NAN),
+            coverage,
+        ));
+    }
+    Ok(IdentifyValidation {
+        n_test: ds.len(),
+        targets,
     })
 }

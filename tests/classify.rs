@@ -5,9 +5,9 @@
 //! (b) invariants: grouped splits, checksums, determinism, round trips;
 //! (c) the real binary on temp dirs (train → evaluate, bad input ⇒ exit 2 with file:line).
 
-use rotordx::rng::Rng;
 use ndarray::Array2;
 use rotordx::classify::*;
+use rotordx::rng::Rng;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -25,6 +25,9 @@ pub struct TrainIdentifyArgs {
     /// Seed of the splits and forests.
     #[arg(long, default_value_t = 42)]
     seed: u64,
+    /// Also validate on these datasets (e.g. the paper's ranges).
+    #[arg(long)]
+    validate: Vec<PathBuf>,
 }
 
 pub fn run_train(a: TrainIdentifyArgs) -> Result<(), CliError> {
@@ -37,6 +40,20 @@ pub fn run_train(a: TrainIdentifyArgs) -> Result<(), CliError> {
             "  log10 {name:<10} median |error| {med:.3}   90 % interval coverage {:.1} %\n",
             cov * 100.0
         ));
+    }
+    for d in &a.validate {
+        let v = identify::validate(&m, d).map_err(ierr)?;
+        s.push_str(&format!(
+            "validation on {} ({} signals):\n",
+            d.display(),
+            v.n_test
+        ));
+        for (name, med, cov) in &v.targets {
+            s.push_str(&format!(
+                "  log10 {name:<10} median |error| {med:.3}   90 % interval coverage {:.1} %\n",
+                cov * 100.0
+            ));
+        }
     }
     s.push_str(&format!("wrote {}", a.out.display()));
     super::print(&s);
@@ -59,6 +76,9 @@ pub struct IdentifyArgs {
     budget: f64,
     #[command(flatten)]
     rotor: ModelArgs,
+    /// Comparison figure, measured against the fitted simulation (needs --refine).
+    #[arg(long)]
+    plot: Option<PathBuf>,
     /// JSON output.
     #[arg(long)]
     json: bool,
@@ -100,17 +120,33 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
                 .map(|e| e.value)
                 .unwrap_or(f64::NAN)
         };
-        Some(
-            identify::refine(
-                &spec,
-                &fv,
-                (get("kb1_ratio"), get("delta1_m")),
-                get("cbl_ns_m"),
-                a.budget,
-            )
-            .map_err(ierr)?,
+        let pb = super::progress_bar(0, "simulations");
+        let r = identify::refine(
+            &spec,
+            &fv,
+            (get("kb1_ratio"), get("delta1_m")),
+            get("cbl_ns_m"),
+            a.budget,
+            &|n, _| {
+                pb.set_length(n as u64);
+                pb.set_position(n as u64);
+            },
         )
+        .map_err(ierr)?;
+        pb.finish_and_clear();
+        if let Some(path) = &a.plot {
+            let rpm = fv.speed.speed_hz * 60.0;
+            let fit = identify::simulate_fit(&spec, rpm, r.kb1_ratio, r.delta1_m, get("cbl_ns_m"))
+                .map_err(ierr)?;
+            plot_comparison(&signal, &fv, &fit, rpm, path)?;
+        }
+        Some(r)
     } else {
+        if a.plot.is_some() {
+            return Err(CliError::input(anyhow::anyhow!(
+                "--plot needs --refine (it compares with the fitted simulation)"
+            )));
+        }
         None
     };
     if a.json {
@@ -142,4 +178,44 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         super::print(&s);
     }
     Ok(())
+}
+
+fn plot_comparison(
+    signal: &rotordx::signal::Signal,
+    fv: &rotordx::features::FeatureVector,
+    fit: &rotordx::dynamics::Response,
+    rpm: f64,
+    path: &std::path::Path,
+) -> Result<(), CliError> {
+    let f_rot = rpm / 60.0;
+    let find = |n: &str| signal.channels().iter().find(|c| c.name == n);
+    let y = find(&fv.y_channel)
+        .ok_or_else(|| CliError::input(anyhow::anyhow!("vertical channel missing")))?;
+    let z = fv.z_channel.as_deref().and_then(find);
+    let fs = signal.fs_hz();
+    let keep = |n: usize, fs: f64| n.saturating_sub(((10.0 / f_rot) * fs) as usize);
+    let sm = keep(y.samples_m.len(), fs);
+    let um = |v: &[f64]| v.iter().map(|x| x * 1e6).collect::<Vec<f64>>();
+    let spec = |x: &[f64], fs: f64| {
+        rotordx::report::line_spectrum(x, fs, f_rot)
+            .into_iter()
+            .map(|(f, a)| (f / f_rot, a * 1e6))
+            .collect::<Vec<_>>()
+    };
+    let sf = keep(fit.len(), fit.fs_hz);
+    let fig = identify::ComparisonFigure {
+        title: "measured (blue) against the fitted simulation (red)".into(),
+        measured: (
+            (sm..y.samples_m.len()).map(|j| j as f64 / fs).collect(),
+            um(&y.samples_m[sm..]),
+            z.map(|z| um(&z.samples_m[sm..])),
+        ),
+        fitted: (
+            (sf..fit.len()).map(|j| fit.time(j)).collect(),
+            um(&fit.channels[0][sf..]),
+            fit.channels.get(1).map(|c| um(&c[sf..])),
+        ),
+        spectra: (spec(&y.samples_m, fs), spec(&fit.channels[0], fit.fs_hz)),
+    };
+    rotordx::plot::render(&fig, path, (900, 1000)).map_err(CliError::input)
 }
