@@ -207,15 +207,25 @@ fn plot_comparison(
         title: "measured (blue) against the fitted simulation (red)".into(),
         measured: (
             (sm..y.samples_m.len()).map(|j| j as f64 / fs).collect(),
-            um(&y.samples_m[sm..]),
-            z.map(|z| um(&z.samples_m[sm..])),
+            um(y.samples_m.get(sm..).unwrap_or(&[])),
+            z.map(|z| um(z.samples_m.get(sm..).unwrap_or(&[]))),
         ),
         fitted: (
             (sf..fit.len()).map(|j| fit.time(j)).collect(),
-            um(&fit.channels[0][sf..]),
-            fit.channels.get(1).map(|c| um(&c[sf..])),
+            um(fit
+                .channels
+                .first()
+                .and_then(|c| c.get(sf..))
+                .unwrap_or(&[])),
+            fit.channels.get(1).map(|c| um(c.get(sf..).unwrap_or(&[]))),
         ),
-        spectra: (spec(&y.samples_m, fs), spec(&fit.channels[0], fit.fs_hz)),
+        spectra: (
+            spec(&y.samples_m, fs),
+            spec(
+                fit.channels.first().map(|c| &c[..]).unwrap_or(&[]),
+                fit.fs_hz,
+            ),
+        ),
     };
     rotordx::plot::render(&fig, path, (900, 1000)).map_err(CliError::input)
 }
