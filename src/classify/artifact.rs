@@ -18,6 +18,9 @@
 //! still byte-reproducible); `from_bytes` recognises the gzip magic `1f 8b` and inflates
 //! first (at most [`MAX_ARTIFACT_BYTES`]). The checksum is over the uncompressed JSON.
 
+// File and option data reach this module: no panicking shortcuts (RELIABILITY.md).
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
 use super::{
     models::FittedModel, sha256_hex, Algorithm, Classifier, ClassifyError, CvSummary, Scaler,
 };

@@ -13,6 +13,9 @@
 //! verified; other entries are kept but not interpreted. The dataset's
 //! `manifest_checksum` is the SHA-256 of the `manifest.json` bytes.
 
+// File and option data reach this module: no panicking shortcuts (RELIABILITY.md).
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
 use super::{sha256_hex, ClassifyError};
 use ndarray::Array2;
 use serde::Deserialize;
@@ -138,7 +141,9 @@ impl Dataset {
                 m,
                 format!(
                     "feature `{}` of row {} is infinite",
-                    feature_names[i % feature_names.len().max(1)],
+                    feature_names
+                        .get(i % feature_names.len().max(1))
+                        .map_or("?", String::as_str),
                     i / feature_names.len().max(1)
                 ),
             ));
@@ -211,6 +216,11 @@ impl Dataset {
     }
 
     /// The rows `idx` as a new dataset (same names and provenance).
+    ///
+    /// # Panics
+    /// If an index is out of range: a programmer error, since the indices come from the
+    /// splitters over this dataset, never from a file.
+    #[allow(clippy::indexing_slicing)]
     pub fn subset(&self, idx: &[usize]) -> Dataset {
         let features = self.features.select(ndarray::Axis(0), idx);
         let pick = |v: &Vec<f64>| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
@@ -442,7 +452,7 @@ fn parse_features(
                         j as u64 + 1,
                         format!(
                             "feature `{}` = `{field}` is not a finite number or NaN",
-                            names[j - 1]
+                            names.get(j - 1).map_or("?", String::as_str)
                         ),
                     ))
                 }
@@ -515,7 +525,11 @@ fn parse_labels(bytes: &[u8], path: &str) -> Result<BTreeMap<String, LabelRow>, 
                 perr(
                     line,
                     j as u64 + 1,
-                    format!("{} `{}` is not a number", LABEL_COLUMNS[j], field(j)),
+                    format!(
+                        "{} `{}` is not a number",
+                        LABEL_COLUMNS.get(j).copied().unwrap_or("column"),
+                        field(j)
+                    ),
                 )
             })
         };

@@ -23,6 +23,9 @@ pub struct SignalArgs {
     /// Sampling rate (Hz) when the file has no `t_s` column.
     #[arg(long)]
     pub fs: Option<f64>,
+    /// Most data rows read from the signal file (a larger file is refused).
+    #[arg(long, default_value_t = rotordx::signal::DEFAULT_MAX_ROWS)]
+    pub max_rows: usize,
     /// Rotor speed (rev/min); else from a tacho/keyphasor column, else estimated.
     #[arg(long)]
     pub rpm: Option<f64>,
@@ -46,6 +49,7 @@ impl SignalArgs {
         };
         let opts = ReadOptions {
             unit,
+            max_rows: self.max_rows,
             ..ReadOptions::default()
         };
         let path = &self.signal;
@@ -229,7 +233,10 @@ fn run_windows(
                 rotordx::signal::Channel::new(
                     c.name.clone(),
                     c.unit,
-                    c.samples_m[start..start + n].to_vec(),
+                    c.samples_m
+                        .get(start..start + n)
+                        .unwrap_or_default()
+                        .to_vec(),
                 )
             })
             .collect();

@@ -1,5 +1,8 @@
 //! Argument structs (one per subcommand) and the dispatch to library calls.
 
+// File and option data reach the CLI (and its submodules): no panicking shortcuts (RELIABILITY.md).
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
 mod diagnose;
 mod generate;
 mod modal;

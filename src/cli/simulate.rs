@@ -168,7 +168,8 @@ pub fn run_response(a: ResponseArgs) -> Result<(), CliError> {
         for (i, rpm) in r.rpm.iter().enumerate() {
             s.push_str(&format!("{rpm:>7.0}"));
             for p in &r.probes {
-                s.push_str(&format!("  {:>12.4}", p.pp_m[i] * 1e6));
+                let pp = p.pp_m.get(i).copied().unwrap_or(f64::NAN);
+                s.push_str(&format!("  {:>12.4}", pp * 1e6));
             }
             s.push('\n');
         }

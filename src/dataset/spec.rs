@@ -1,5 +1,8 @@
 //! Generation specs (`datasets/specs/*.toml`): the raw TOML mirror and its validation.
 
+// File and option data reach this module: no panicking shortcuts (RELIABILITY.md).
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
 use serde::{Deserialize, Serialize};
 
 /// A sampled quantity: a fixed value, `{ uniform = [lo, hi] }` or `{ log_uniform = [lo, hi] }`.

@@ -1,6 +1,9 @@
 //! Files of a dataset: signals (.npy / .csv), per-signal records, the assembled CSVs, the
 //! manifest; the parallel resumable driver, shard merge, verify and info.
 
+// File and option data reach this module: no panicking shortcuts (RELIABILITY.md).
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
 use super::{
     base_rotor, dataset_extractor, generate_one, DatasetError, GenerationSpec, Severity,
     SignalRecord,
@@ -92,7 +95,8 @@ pub fn npy_bytes(channels: &[Vec<f64>]) -> Vec<u8> {
     out.extend_from_slice(header.as_bytes());
     for j in 0..rows {
         for c in channels {
-            out.extend_from_slice(&c[j].to_le_bytes());
+            let v = c.get(j).copied().unwrap_or(f64::NAN);
+            out.extend_from_slice(&v.to_le_bytes());
         }
     }
     out
@@ -109,7 +113,8 @@ fn csv_bytes(channels: &[Vec<f64>], fs: f64) -> Vec<u8> {
     for j in 0..rows {
         let _ = write!(s, "{:.9}", j as f64 / fs);
         for c in channels {
-            let _ = write!(s, ",{:.6}", c[j] * 1e6);
+            let v = c.get(j).copied().unwrap_or(f64::NAN);
+            let _ = write!(s, ",{:.6}", v * 1e6);
         }
         s.push('\n');
     }

@@ -4,6 +4,9 @@
 //! [`RotorSpec::validate`](crate::model::RotorSpec::validate) is the only way to a
 //! [`Model`](crate::model::Model). Units are SI or named in the key (`_m`, `_kg`, `_n_m`).
 
+// File and option data reach this module: no panicking shortcuts (RELIABILITY.md).
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 

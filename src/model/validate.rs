@@ -1,5 +1,8 @@
 //! Validation: [`RotorSpec`] → [`Model`]. Every error names the key path and the constraint.
 
+// File and option data reach this module: no panicking shortcuts (RELIABILITY.md).
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
 use super::dof::{Dir, DofMap, Point};
 use super::spec::*;
 use super::ModelError;
@@ -272,13 +275,13 @@ impl RotorSpec {
         }
         for (i, v) in x.iter().enumerate() {
             finite(&format!("nodes.x_m[{i}]"), *v, "m")?;
-            if i > 0 && *v <= x[i - 1] {
+            let prev = i.checked_sub(1).and_then(|p| x.get(p));
+            if let Some(prev) = prev.filter(|&&p| *v <= p) {
                 return Err(invalid(
                     format!("nodes.x_m[{i}]"),
                     format!(
-                        "must be > nodes.x_m[{}] = {} m (strictly increasing), got {v}",
+                        "must be > nodes.x_m[{}] = {prev} m (strictly increasing), got {v}",
                         i - 1,
-                        x[i - 1]
                     ),
                 ));
             }
@@ -290,7 +293,9 @@ impl RotorSpec {
                 .parse()
                 .map_err(|_| invalid(format!("nodes.labels.{key}"), "key must be a node number"))?;
             let n = node_index(&format!("nodes.labels.{key}"), n, n_nodes)?;
-            node_labels[n] = label.clone();
+            if let Some(slot) = node_labels.get_mut(n) {
+                *slot = label.clone();
+            }
         }
         // Shaft elements.
         let mut covered = vec![false; n_nodes - 1];
@@ -336,7 +341,13 @@ impl RotorSpec {
                 None => hutchinson_shear_coefficient(mat.nu, id / od),
             };
             for left in a..b {
-                if covered[left] {
+                // `node_index` checked a < b < n_nodes, so both lookups succeed.
+                let (Some(cov), Some(&x_left), Some(&x_right)) =
+                    (covered.get_mut(left), x.get(left), x.get(left + 1))
+                else {
+                    return Err(invalid(k("to_node"), "node out of range"));
+                };
+                if *cov {
                     return Err(invalid(
                         k("from_node"),
                         format!(
@@ -346,10 +357,10 @@ impl RotorSpec {
                         ),
                     ));
                 }
-                covered[left] = true;
+                *cov = true;
                 elements.push(ShaftElement {
                     left,
-                    length: x[left + 1] - x[left],
+                    length: x_right - x_left,
                     outer_diameter: od,
                     inner_diameter: id,
                     material: mat.clone(),
@@ -450,9 +461,9 @@ impl RotorSpec {
                 None => None,
                 Some(name) => Some(pedestal_by_name(k("pedestal"), name)?),
             };
-            if let Some(p) = pedestal {
-                if pedestal_after[p].is_none() {
-                    pedestal_after[p] = Some(node);
+            if let Some(slot) = pedestal.and_then(|p| pedestal_after.get_mut(p)) {
+                if slot.is_none() {
+                    *slot = Some(node);
                 }
             }
             let kk = [
@@ -486,8 +497,8 @@ impl RotorSpec {
                 c: cc,
             });
         }
-        for (i, p) in pedestals.iter().enumerate() {
-            if pedestal_after[i].is_none() {
+        for (i, (p, after)) in pedestals.iter().zip(&pedestal_after).enumerate() {
+            if after.is_none() {
                 return Err(invalid(
                     format!("pedestals[{i}]"),
                     format!("pedestal `{}` carries no bearing", p.name),

@@ -24,7 +24,12 @@
 //!   after a gap), and every time within `time_tolerance·dt` of the grid `t0 + k·dt`,
 //!   `dt = (t_last − t0)/(N − 1)` (catches slow drift).
 //! - Every error names the file, the 1-based line and the 1-based column (field index).
-//!   The reader never panics, whatever the bytes.
+//!   The reader never panics, whatever the bytes (fuzzed: `fuzz/`, RELIABILITY.md).
+//! - At most [`ReadOptions::max_rows`] data rows (default [`DEFAULT_MAX_ROWS`]); memory
+//!   stays below 7× the file size (see [`DEFAULT_MAX_ROWS`]).
+
+// File and option data reach this module: no panicking shortcuts (RELIABILITY.md).
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use super::{
     speed_from_pulses, Channel, CsvProblem, LengthUnit, Location, RotorSpeed, Signal, SignalError,
@@ -42,13 +47,26 @@ pub struct ReadOptions {
     /// (default 0.2: tolerates time stamps rounded to a few significant digits, catches a
     /// single dropped sample).
     pub time_tolerance: f64,
+    /// Most data rows accepted (default [`DEFAULT_MAX_ROWS`]); one more is a
+    /// [`CsvProblem::TooManyRows`] error at that row's line.
+    pub max_rows: usize,
 }
+
+/// Default [`ReadOptions::max_rows`]: 10⁸ rows (5.4 h at 5120 Hz; with three channels
+/// about 3.2 GB of samples).
+///
+/// Memory: besides the file bytes, the reader holds `8·width` bytes per row for the samples
+/// and, during the interval check, 8 more per row; a valid row is at least `2·width` bytes,
+/// so the peak is below 7× the file size in the worst case (one-digit cells) and about
+/// 1–2× for files as loggers and `rotordx simulate` write them.
+pub const DEFAULT_MAX_ROWS: usize = 100_000_000;
 
 impl Default for ReadOptions {
     fn default() -> Self {
         ReadOptions {
             unit: None,
             time_tolerance: 0.2,
+            max_rows: DEFAULT_MAX_ROWS,
         }
     }
 }
@@ -116,7 +134,8 @@ pub fn write_csv<W: Write>(
         line.clear();
         line.push_str(&format!("{}", signal.t0_s() + k as f64 * dt));
         for (c, u) in signal.channels().iter().zip(&units) {
-            line.push_str(&format!(",{}", c.samples_m[k] / u.to_metres()));
+            let v = c.samples_m.get(k).copied().unwrap_or(f64::NAN);
+            line.push_str(&format!(",{}", v / u.to_metres()));
         }
         writeln!(w, "{line}").map_err(err)?;
     }
@@ -187,31 +206,12 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
         return Err(at(1, 1, CsvProblem::Empty));
     }
 
-    let mut rdr = ::csv::ReaderBuilder::new()
-        .has_headers(false)
-        .delimiter(delimiter)
-        .comment(Some(b'#'))
-        .flexible(true)
-        .trim(::csv::Trim::All)
-        .from_reader(bytes);
+    let mut rdr = csv_reader(bytes, delimiter);
     let mut rec = ::csv::ByteRecord::new();
-    // Lines are counted from byte offsets (the parser's own line count differs for CRLF).
-    let newlines: Vec<usize> = bytes
-        .iter()
-        .enumerate()
-        .filter(|(_, &b)| b == b'\n')
-        .map(|(i, _)| i)
-        .collect();
-    let line_of = |pos: Option<&::csv::Position>| -> u64 {
-        pos.map_or(1, |p| {
-            let mut byte = usize::try_from(p.byte()).unwrap_or(usize::MAX);
-            // A record's start may point at the line end left over from the previous one.
-            while byte < bytes.len() && matches!(bytes[byte], b'\r' | b'\n') {
-                byte += 1;
-            }
-            1 + newlines.partition_point(|&nl| nl < byte) as u64
-        })
-    };
+    // Lines are counted from byte offsets (the parser's own line count differs for CRLF),
+    // incrementally: records arrive in file order, so no per-line table is kept.
+    let cursor = std::cell::Cell::new((0usize, 1u64));
+    let line_of = |pos: Option<&::csv::Position>| line_at(bytes, &cursor, pos);
     let parser_err =
         |e: ::csv::Error| at(line_of(e.position()), 1, CsvProblem::Parser(e.to_string()));
 
@@ -222,7 +222,7 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
         if !rdr.read_byte_record(&mut rec).map_err(parser_err)? {
             return Err(at(1, 1, CsvProblem::Empty));
         }
-        if rec.iter().all(|c| c.is_empty()) {
+        if is_blank_header(&rec) {
             continue;
         }
         header_line = line_of(rec.position());
@@ -267,17 +267,24 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
         ));
     }
 
-    // Data.
+    // Data: one column vector per header cell, time first. Memory: a valid row has at least
+    // `2·width` bytes (a digit and a separator per cell), so sizing each column for
+    // `len/(2·width) + 1` rows (and never more than the lines in the file) bounds the
+    // samples at 4 bytes per file byte, without reallocation (RELIABILITY.md).
     let width = columns.len();
     let decimal_comma = delimiter == b';';
-    let mut times: Vec<f64> = Vec::new();
-    let mut lines: Vec<u64> = Vec::new();
-    let mut data: Vec<Vec<f64>> = vec![Vec::new(); width];
+    let line_ends = bytes.iter().filter(|&&b| b == b'\n').count();
+    let capacity = (bytes.len() / (2 * width).max(1) + 1)
+        .min(line_ends + 1)
+        .min(opts.max_rows.saturating_add(1));
+    let mut data: Vec<Vec<f64>> = (0..width).map(|_| Vec::with_capacity(capacity)).collect();
+    let mut n = 0usize;
+    let mut first_line = header_line + 1;
     while rdr.read_byte_record(&mut rec).map_err(parser_err)? {
-        let line = line_of(rec.position());
-        if rec.len() == 1 && rec.get(0).is_some_and(|c| c.is_empty()) {
-            continue; // blank line
+        if is_blank_row(&rec) {
+            continue;
         }
+        let line = line_of(rec.position());
         if rec.len() != width {
             let column = rec.len().min(width) + 1;
             return Err(at(
@@ -289,27 +296,34 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
                 },
             ));
         }
-        for (j, cell) in rec.iter().enumerate() {
-            let v = parse_number(cell, decimal_comma).map_err(|p| at(line, j + 1, p))?;
-            if j == 0 {
-                times.push(v);
-            } else {
-                data[j].push(v);
-            }
+        if n == opts.max_rows {
+            return Err(at(line, 1, CsvProblem::TooManyRows { max: opts.max_rows }));
         }
-        lines.push(line);
+        for (j, (cell, column)) in rec.iter().zip(data.iter_mut()).enumerate() {
+            let v = parse_number(cell, decimal_comma).map_err(|p| at(line, j + 1, p))?;
+            column.push(v);
+        }
+        if n == 0 {
+            first_line = line;
+        }
+        n += 1;
     }
-    let n = times.len();
+    // The line of data row `k`, found by a second pass only when an error needs it.
+    let row_line = |k: usize| data_row_line(bytes, delimiter, k).unwrap_or(header_line + 1);
+    let times: &[f64] = data.first().map_or(&[], |c| c.as_slice());
     match n {
         0 => return Err(at(header_line + 1, 1, CsvProblem::NoData)),
-        1 => return Err(at(lines[0], 1, CsvProblem::TooFewRows)),
+        1 => return Err(at(first_line, 1, CsvProblem::TooFewRows)),
         _ => {}
     }
-    for k in 1..n {
-        let (t, prev) = (times[k], times[k - 1]);
+    for (k, w) in times.windows(2).enumerate() {
+        let (prev, t) = (w.first().copied(), w.get(1).copied());
+        let (Some(prev), Some(t)) = (prev, t) else {
+            continue;
+        };
         if t < prev {
             return Err(at(
-                lines[k],
+                row_line(k + 1),
                 1,
                 CsvProblem::TimeBackwards {
                     t_s: t,
@@ -318,21 +332,23 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
             ));
         }
         if t == prev {
-            return Err(at(lines[k], 1, CsvProblem::DuplicateTime(t)));
+            return Err(at(row_line(k + 1), 1, CsvProblem::DuplicateTime(t)));
         }
     }
     // Each interval against the median interval (locates a gap where it is) ...
-    let mut intervals: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-    let mid = intervals.len() / 2;
-    let dt_med = *intervals.select_nth_unstable_by(mid, f64::total_cmp).1;
-    for k in 1..n {
-        let dev = ((times[k] - times[k - 1]) - dt_med).abs() / dt_med;
+    let dt_med = {
+        let mut intervals: Vec<f64> = times.windows(2).map(interval).collect();
+        let mid = intervals.len() / 2;
+        *intervals.select_nth_unstable_by(mid, f64::total_cmp).1
+    };
+    for (k, w) in times.windows(2).enumerate() {
+        let dev = (interval(w) - dt_med).abs() / dt_med;
         if dev > 2.0 * opts.time_tolerance {
             return Err(at(
-                lines[k],
+                row_line(k + 1),
                 1,
                 CsvProblem::NonUniform {
-                    t_s: times[k],
+                    t_s: w.get(1).copied().unwrap_or(f64::NAN),
                     dev,
                     dt_s: dt_med,
                     tol: 2.0 * opts.time_tolerance,
@@ -341,23 +357,25 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
         }
     }
     // ... then every stamp against the uniform grid (catches slow drift).
-    let t0 = times[0];
-    let dt = (times[n - 1] - t0) / (n - 1) as f64;
+    let (Some(&t0), Some(&t_last)) = (times.first(), times.last()) else {
+        return Err(at(header_line + 1, 1, CsvProblem::NoData));
+    };
+    let dt = (t_last - t0) / (n - 1) as f64;
     if !(dt.is_finite() && dt > 0.0) {
         return Err(at(
-            lines[n - 1],
+            row_line(n - 1),
             1,
             CsvProblem::Parser(format!("time span gives dt = {dt}")),
         ));
     }
-    for k in 1..n {
-        let dev = (times[k] - (t0 + k as f64 * dt)).abs() / dt;
+    for (k, &t) in times.iter().enumerate().skip(1) {
+        let dev = (t - (t0 + k as f64 * dt)).abs() / dt;
         if dev > opts.time_tolerance {
             return Err(at(
-                lines[k],
+                row_line(k),
                 1,
                 CsvProblem::NonUniform {
-                    t_s: times[k],
+                    t_s: t,
                     dev,
                     dt_s: dt,
                     tol: opts.time_tolerance,
@@ -394,6 +412,89 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
     match speed {
         Some(s) => signal.with_speed(s),
         None => Ok(signal),
+    }
+}
+
+/// The reader every pass uses: `#` comments, flexible width, trimmed cells.
+fn csv_reader(bytes: &[u8], delimiter: u8) -> ::csv::Reader<&[u8]> {
+    ::csv::ReaderBuilder::new()
+        .has_headers(false)
+        .delimiter(delimiter)
+        .comment(Some(b'#'))
+        .flexible(true)
+        .trim(::csv::Trim::All)
+        .from_reader(bytes)
+}
+
+/// A record before the header that holds only empty cells.
+fn is_blank_header(rec: &::csv::ByteRecord) -> bool {
+    rec.iter().all(|c| c.is_empty())
+}
+
+/// A blank line among the data rows.
+fn is_blank_row(rec: &::csv::ByteRecord) -> bool {
+    rec.len() == 1 && rec.get(0).is_some_and(|c| c.is_empty())
+}
+
+/// 1-based line of a parser position. `cursor` holds `(byte, line)` of the previous call,
+/// so a forward scan costs the bytes in between (a backward one rescans from the start).
+fn line_at(
+    bytes: &[u8],
+    cursor: &std::cell::Cell<(usize, u64)>,
+    pos: Option<&::csv::Position>,
+) -> u64 {
+    let Some(p) = pos else {
+        return 1;
+    };
+    let mut byte = usize::try_from(p.byte())
+        .unwrap_or(usize::MAX)
+        .min(bytes.len());
+    // A record's start may point at the line end left over from the previous one.
+    while matches!(bytes.get(byte), Some(b'\r' | b'\n')) {
+        byte += 1;
+    }
+    let (mut from, mut line) = cursor.get();
+    if byte < from {
+        (from, line) = (0, 1);
+    }
+    let between = bytes.get(from..byte).unwrap_or(&[]);
+    line += between.iter().filter(|&&b| b == b'\n').count() as u64;
+    cursor.set((byte, line));
+    line
+}
+
+/// Line of data row `k` (0-based, blank lines skipped): a second pass over the file, run
+/// only to locate an error, so the reader keeps no per-row line table.
+fn data_row_line(bytes: &[u8], delimiter: u8, k: usize) -> Option<u64> {
+    let mut rdr = csv_reader(bytes, delimiter);
+    let mut rec = ::csv::ByteRecord::new();
+    let cursor = std::cell::Cell::new((0usize, 1u64));
+    loop {
+        if !rdr.read_byte_record(&mut rec).ok()? {
+            return None;
+        }
+        if !is_blank_header(&rec) {
+            break;
+        }
+    }
+    let mut row = 0usize;
+    while rdr.read_byte_record(&mut rec).ok()? {
+        if is_blank_row(&rec) {
+            continue;
+        }
+        if row == k {
+            return Some(line_at(bytes, &cursor, rec.position()));
+        }
+        row += 1;
+    }
+    None
+}
+
+/// `w[1] − w[0]` of a two-sample window.
+fn interval(w: &[f64]) -> f64 {
+    match w {
+        [a, b] => b - a,
+        _ => f64::NAN,
     }
 }
 
@@ -494,9 +595,14 @@ fn motion_quantity(lower: &str) -> Option<(&'static str, String)> {
     if tokens.len() < 2 {
         return None;
     }
-    let prev = tokens[tokens.len() - 2];
+    let prev = *tokens.get(tokens.len() - 2)?;
     let is_len = |s: &str| matches!(s, "m" | "mm" | "um" | "µm" | "μm" | "in" | "mil" | "mils");
-    let unit = |n: usize| tokens[tokens.len() - n..].join("_");
+    let unit = |n: usize| {
+        tokens
+            .get(tokens.len().saturating_sub(n)..)
+            .unwrap_or_default()
+            .join("_")
+    };
     if last == "g" || last == "gs" {
         return Some(("acceleration", unit(1)));
     }
@@ -534,8 +640,9 @@ fn tacho_speed(values: &[f64], t0: f64, dt: f64) -> Result<(f64, f64), usize> {
     }
     let mid = 0.5 * (lo + hi);
     let mut pulses = Vec::new();
-    for k in 1..values.len() {
-        let (a, b) = (values[k - 1], values[k]);
+    for (k, w) in values.windows(2).enumerate() {
+        let &[a, b] = w else { continue };
+        let k = k + 1;
         if a < mid && b >= mid {
             let frac = (mid - a) / (b - a);
             pulses.push(t0 + (k as f64 - 1.0 + frac) * dt);

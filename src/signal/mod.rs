@@ -24,7 +24,7 @@ pub mod order;
 pub mod spectrum;
 pub mod speed;
 
-pub use self::csv::{load_csv, read_csv, save_csv, write_csv, ReadOptions};
+pub use self::csv::{load_csv, read_csv, save_csv, write_csv, ReadOptions, DEFAULT_MAX_ROWS};
 pub use motion::{
     classify_motion, zero_one_test, MotionConfig, MotionForm, MotionReport, PoincareSection,
 };
@@ -416,6 +416,12 @@ pub enum CsvProblem {
     /// A `# speed_hz =` comment with a bad value.
     #[error("bad speed comment: {0}")]
     SpeedComment(String),
+    /// More data rows than [`ReadOptions::max_rows`](crate::signal::ReadOptions::max_rows).
+    #[error("more than {max} data rows (raise the limit with --max-rows)")]
+    TooManyRows {
+        /// The limit.
+        max: usize,
+    },
     /// The CSV parser itself failed (e.g. an I/O error while reading).
     #[error("{0}")]
     Parser(String),
