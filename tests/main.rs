@@ -12,5 +12,6 @@ mod dynamics;
 mod fe;
 mod features;
 mod model;
+mod reliability;
 mod reproduce;
 mod signal;
