@@ -31,10 +31,7 @@ fn repo(rel: &str) -> PathBuf {
 
 /// A fresh directory under the system temp dir, unique per test name and process.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "rotordx-reliab-{}-{name}",
-        std::process::id()
-    ));
+    let dir = std::env::temp_dir().join(format!("rotordx-reliab-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
@@ -215,7 +212,10 @@ fn train_is_byte_identical_twice_and_across_rayon_thread_counts() {
         outs.push(std::fs::read(out).unwrap());
     }
     assert!(outs[0] == outs[1], "train differs between two runs");
-    assert!(outs[0] == outs[2], "train differs with RAYON_NUM_THREADS=1 vs 2");
+    assert!(
+        outs[0] == outs[2],
+        "train differs with RAYON_NUM_THREADS=1 vs 2"
+    );
 }
 
 // ---------------------------------------------------------------------------------------
@@ -224,7 +224,11 @@ fn train_is_byte_identical_twice_and_across_rayon_thread_counts() {
 
 /// Start `cmd`, SIGKILL it after `after`; true when it was killed (not already done).
 fn kill_after(cmd: &mut Command, after: Duration) -> bool {
-    let mut child = cmd.stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+    let mut child = cmd
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
     let start = Instant::now();
     while start.elapsed() < after {
         if child.try_wait().unwrap().is_some() {
@@ -269,7 +273,11 @@ fn generate_killed_at_random_points_resumes_to_the_uninterrupted_dataset() {
             "{name} shadows a real file"
         );
     }
-    assert_same_tree(&tree(reference_dataset()), &files, "killed+resumed vs uninterrupted");
+    assert_same_tree(
+        &tree(reference_dataset()),
+        &files,
+        "killed+resumed vs uninterrupted",
+    );
 }
 
 #[test]
@@ -402,9 +410,15 @@ fn random_valid_models_simulate_to_finite_samples_or_a_clear_error() {
         let sys = rotordx::fe::assemble(&model, rotordx::fe::LinkStiffness::Tight);
         let n = sys.m.nrows();
         let scale = sys.m.amax() * n as f64 * f64::EPSILON * 16.0;
-        assert!((&sys.m - sys.m.transpose()).amax() <= scale, "case {case}: M symmetric");
+        assert!(
+            (&sys.m - sys.m.transpose()).amax() <= scale,
+            "case {case}: M symmetric"
+        );
         assert!(sys.m.clone().cholesky().is_some(), "case {case}: M SPD");
-        assert!((&sys.g + sys.g.transpose()).amax() <= sys.g.amax() * 1e-12, "case {case}");
+        assert!(
+            (&sys.g + sys.g.transpose()).amax() <= sys.g.amax() * 1e-12,
+            "case {case}"
+        );
         finite += usize::from(
             check_run(&spec, rpm, &format!("case {case} at {rpm:.0} rev/min")).unwrap(),
         );
@@ -416,14 +430,24 @@ fn random_valid_models_simulate_to_finite_samples_or_a_clear_error() {
 #[test]
 fn parameter_edges_simulate_or_fail_clearly() {
     let looseness = |s: &mut RotorSpec, kb1_ratio: f64, delta1: f64| {
-        let p = s.pedestals.iter_mut().find(|p| p.looseness.is_some()).unwrap();
+        let p = s
+            .pedestals
+            .iter_mut()
+            .find(|p| p.looseness.is_some())
+            .unwrap();
         let ky = p.ky_n_m;
         let l = p.looseness.as_mut().unwrap();
         l.kb1_n_m = ky * kb1_ratio;
         l.delta1_m = delta1;
     };
     let mut cases: Vec<(String, RotorSpec, f64)> = Vec::new();
-    for (r, d) in [(1e-9, 1e-3), (1e-6, 1e-6), (1e-4, 1e-9), (1e-9, 1e-9), (1.0, 1e-9)] {
+    for (r, d) in [
+        (1e-9, 1e-3),
+        (1e-6, 1e-6),
+        (1e-4, 1e-9),
+        (1e-9, 1e-9),
+        (1.0, 1e-9),
+    ] {
         let mut s = ma2011();
         looseness(&mut s, r, d);
         cases.push((format!("k_b1/k_b = {r:e}, δ1 = {d:e} m"), s, 4000.0));
@@ -453,7 +477,9 @@ fn edge_parameters_that_are_invalid_are_refused_with_the_key_path() {
     let msg = s.validate().unwrap_err().to_string();
     assert!(msg.contains("pedestals[0].looseness.kb1"), "{msg}");
     let model = ma2011().validate().unwrap();
-    let msg = simulate(&model, &short_run(f64::NAN)).unwrap_err().to_string();
+    let msg = simulate(&model, &short_run(f64::NAN))
+        .unwrap_err()
+        .to_string();
     assert!(msg.contains("rev/min"), "{msg}");
 }
 
@@ -553,7 +579,10 @@ fn csv_reader_refuses_more_rows_than_max_rows_at_that_line() {
             assert_eq!((at.line, at.column), (52, 1));
             assert!(matches!(problem, CsvProblem::TooManyRows { max: 50 }));
             let msg = SignalError::Csv { at, problem }.to_string();
-            assert!(msg.contains("rows.csv") && msg.contains("--max-rows"), "{msg}");
+            assert!(
+                msg.contains("rows.csv") && msg.contains("--max-rows"),
+                "{msg}"
+            );
         }
         other => panic!("expected TooManyRows, got {other:?}"),
     }
@@ -598,9 +627,125 @@ fn diagnose_max_rows_option_gives_one_error_line() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("s.csv") && err.contains("more than 100 data rows"), "{err}");
+    assert!(
+        err.contains("s.csv") && err.contains("more than 100 data rows"),
+        "{err}"
+    );
 }
 
 // ---------------------------------------------------------------------------------------
 // Fuzz crashers (minimised inputs from fuzz/, RELIABILITY.md), kept as regressions
 // ---------------------------------------------------------------------------------------
+
+/// What a fuzz target does with one input (the same code as `fuzz/fuzz_targets/*.rs`).
+fn replay(target: &str, data: &[u8]) {
+    use rotordx::classify::{sha256_hex, ModelArtifact};
+    use rotordx::signal::LengthUnit;
+    let text = || std::str::from_utf8(data).ok();
+    match target {
+        "signal_csv" => {
+            let Some((&mode, bytes)) = data.split_first() else {
+                return;
+            };
+            let unit = match mode % 4 {
+                0 => None,
+                1 => Some(LengthUnit::Um),
+                2 => Some(LengthUnit::Mm),
+                _ => Some(LengthUnit::M),
+            };
+            let opts = ReadOptions {
+                unit,
+                ..ReadOptions::default()
+            };
+            if let Ok(s) = read_csv(bytes, "fuzz.csv", &opts) {
+                assert!(s.fs_hz().is_finite() && s.fs_hz() > 0.0);
+                for c in s.channels() {
+                    assert!(c.samples_m.iter().all(|v| v.is_finite()));
+                }
+            }
+        }
+        "rotor_toml" => {
+            if let Some(spec) = text().and_then(|t| RotorSpec::from_toml_str(t, "f.toml").ok()) {
+                let _ = spec.validate();
+            }
+        }
+        "generation_spec" => {
+            if let Some(t) = text() {
+                let _ = rotordx::dataset::GenerationSpec::from_toml_str(t, "f.toml");
+            }
+        }
+        "model_artifact" => {
+            let Some((&mode, bytes)) = data.split_first() else {
+                return;
+            };
+            if mode & 1 == 0 {
+                let _ = ModelArtifact::from_bytes(bytes, "fuzz.json");
+                return;
+            }
+            let Ok(mut v) = serde_json::from_slice::<serde_json::Value>(bytes) else {
+                return;
+            };
+            let Some(obj) = v.as_object_mut() else {
+                return;
+            };
+            obj.remove("checksum");
+            let sum = sha256_hex(&serde_json::to_vec(&v).unwrap());
+            v.as_object_mut()
+                .unwrap()
+                .insert("checksum".into(), serde_json::Value::String(sum));
+            let file = serde_json::to_vec(&v).unwrap();
+            // A panic caught inside `from_bytes` still counts: the fuzzer aborts on it.
+            let caught = std::panic::catch_unwind(|| {
+                let _ = ModelArtifact::from_bytes(&file, "fuzz.json");
+            });
+            assert!(caught.is_ok());
+        }
+        other => panic!("unknown fuzz target {other}"),
+    }
+}
+
+/// Every crasher the fuzzers found, replayed (tests/fuzz-crashers/<target>/<name>): each
+/// must now give `Ok` or `Err` without a panic anywhere, caught or not.
+#[test]
+fn fuzz_crashers_no_longer_panic() {
+    let root = repo("tests/fuzz-crashers");
+    let mut n = 0;
+    for target in std::fs::read_dir(&root).unwrap() {
+        let target = target.unwrap().path();
+        let name = target.file_name().unwrap().to_string_lossy().into_owned();
+        for f in std::fs::read_dir(&target).unwrap() {
+            let f = f.unwrap().path();
+            let data = std::fs::read(&f).unwrap();
+            let hook = PanicCounter::install();
+            replay(&name, &data);
+            assert_eq!(hook.count(), 0, "{} panicked (even if caught)", f.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 1);
+}
+
+/// Counts panics on this thread (caught ones included) while alive.
+struct PanicCounter;
+
+thread_local! {
+    static PANICS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+impl PanicCounter {
+    fn install() -> Self {
+        static HOOK: std::sync::Once = std::sync::Once::new();
+        HOOK.call_once(|| {
+            let default = std::panic::take_hook();
+            std::panic::set_hook(Box::new(move |info| {
+                PANICS.with(|p| p.set(p.get() + 1));
+                default(info);
+            }));
+        });
+        PANICS.with(|p| p.set(0));
+        PanicCounter
+    }
+    fn count(&self) -> usize {
+        PANICS.with(|p| p.get())
+    }
+}

@@ -483,7 +483,9 @@ impl Classifier for FittedModel {
                 let xd = to_dense(x)?;
                 one_hot(&to_idx(model.predict(&xd).map_err(fe)?), *n_classes)
             }
-            FittedModel::Nb { model, n_classes } => nb_posterior(model, x, *n_classes),
+            FittedModel::Nb { model, n_classes } => {
+                nb_posterior(model, x, *n_classes).map_err(&err)?
+            }
             FittedModel::Logistic { model, n_classes } => {
                 let raw = model.predict_probabilities(&x);
                 let mut p = Array2::zeros((n, *n_classes));
@@ -595,10 +597,26 @@ fn normalise_rows(p: &mut Array2<f64>) {
 }
 
 /// `log P(c|x) ∝ log π_c − ½ Σ_j [ln(2π σ²_cj) + (x_j − μ_cj)²/σ²_cj]`, normalised by
-/// log-sum-exp.
-fn nb_posterior(nb: &NaiveBayes, x: ArrayView2<f64>, n_classes: usize) -> Array2<f64> {
+/// log-sum-exp. A model whose priors, means or variances do not cover every class and
+/// feature (a damaged artifact) is an error, not a panic.
+fn nb_posterior(
+    nb: &NaiveBayes,
+    x: ArrayView2<f64>,
+    n_classes: usize,
+) -> Result<Array2<f64>, String> {
     let m = &nb.model;
     let classes = m.classes();
+    let k = classes.len();
+    let d = x.ncols();
+    if m.class_priors().len() != k
+        || m.var().len() != k
+        || m.theta().len() != k
+        || m.var().iter().chain(m.theta()).any(|v| v.len() != d)
+    {
+        return Err(format!(
+            "naive Bayes tables do not match {k} classes × {d} features"
+        ));
+    }
     let mut p = Array2::zeros((x.nrows(), n_classes));
     let mut logp = vec![0.0; classes.len()];
     for (i, row) in x.rows().into_iter().enumerate() {
@@ -613,12 +631,11 @@ fn nb_posterior(nb: &NaiveBayes, x: ArrayView2<f64>, n_classes: usize) -> Array2
         }
         let mx = logp.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let z: f64 = logp.iter().map(|l| (l - mx).exp()).sum();
-        for (ci, &l) in logp.iter().enumerate() {
-            let c = classes[ci] as usize;
-            if c < n_classes {
-                p[(i, c)] = (l - mx).exp() / z;
+        for (&c, &l) in classes.iter().zip(&logp) {
+            if let Some(slot) = p.get_mut((i, c as usize)) {
+                *slot = (l - mx).exp() / z;
             }
         }
     }
-    p
+    Ok(p)
 }
