@@ -266,18 +266,24 @@ fn generate_killed_at_random_points_resumes_to_the_uninterrupted_dataset() {
     let (temps, files): (BTreeMap<_, _>, BTreeMap<_, _>) =
         tree(&dir).into_iter().partition(|(k, _)| is_temp(k));
     // Leftover temporaries of killed runs are hidden `.NAME.tmp-PID` files: no reader
-    // opens them, so no later run can trust one; everything else equals the reference.
-    for name in temps.keys() {
-        assert!(
-            !files.contains_key(name.trim_start_matches('.')),
-            "{name} shadows a real file"
-        );
-    }
+    // opens such a name and the manifest lists none; everything else equals the reference.
+    eprintln!("{killed} kills, {} leftover temporaries", temps.len());
     assert_same_tree(
         &tree(reference_dataset()),
         &files,
         "killed+resumed vs uninterrupted",
     );
+    // A further run trusts every file and changes nothing.
+    let out = gen().output().unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stderr).into_owned() + &String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success() && text.contains("(0 generated, 24 reused)"),
+        "{text}"
+    );
+    let (_, again): (BTreeMap<_, _>, BTreeMap<_, _>) =
+        tree(&dir).into_iter().partition(|(k, _)| is_temp(k));
+    assert_same_tree(&files, &again, "a run over a complete dataset");
 }
 
 #[test]
