@@ -605,6 +605,15 @@ fn nb_posterior(
     n_classes: usize,
 ) -> Result<Array2<f64>, String> {
     let m = &nb.model;
+    // smartcore's accessors unwrap its private `Option` of fitted state, which a damaged
+    // file (a misspelt or missing key) leaves `None`; its serialised form shows which.
+    let fitted = serde_json::to_value(m)
+        .ok()
+        .and_then(|v| v.get("inner").map(|i| !i.is_null()))
+        .unwrap_or(false);
+    if !fitted {
+        return Err("naive Bayes model has no fitted state".into());
+    }
     let classes = m.classes();
     let k = classes.len();
     let d = x.ncols();
