@@ -13,5 +13,6 @@ mod fe;
 mod features;
 mod identify;
 mod model;
+mod reliability;
 mod reproduce;
 mod signal;
