@@ -519,18 +519,6 @@ impl crate::plot::Figure for ComparisonFigure {
         root.fill(&WHITE).map_err(msg)?;
         let root = root.titled(&self.title, ("sans-serif", 18)).map_err(msg)?;
         let panels = root.split_evenly((3, 1));
-        let range = |v: &[f64]| {
-            let (a, b) = v
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
-            if b > a {
-                (a - 0.05 * (b - a), b + 0.05 * (b - a))
-            } else {
-                (a - 1.0, a + 1.0)
-            }
-        };
         // Waveforms on a common time axis starting at 0.
         let shift = |t: &[f64]| {
             t.iter()
@@ -551,19 +539,8 @@ impl crate::plot::Figure for ComparisonFigure {
             .chain(&self.fitted.1)
             .copied()
             .collect();
-        let (y0, y1) = range(&all_y);
-        let mut ch = ChartBuilder::on(&panels[0])
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..t_hi, y0..y1)
-            .map_err(msg)?;
-        ch.configure_mesh()
-            .x_desc("t (s)")
-            .y_desc("y (µm)")
-            .label_style(("sans-serif", 12))
-            .draw()
-            .map_err(msg)?;
+        let (y0, y1) = crate::plot::bounds(&all_y);
+        let mut ch = crate::plot::panel(&panels[0], 0.0..t_hi, y0..y1, "t (s)", "y (µm)")?;
         ch.draw_series(LineSeries::new(
             tm.iter()
                 .copied()
@@ -598,18 +575,8 @@ impl crate::plot::Figure for ComparisonFigure {
             .map(|p| p.1)
             .fold(1e-9, f64::max)
             * 1.1;
-        let mut ch = ChartBuilder::on(&panels[1])
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..5.0, 0.0..a_hi)
-            .map_err(msg)?;
-        ch.configure_mesh()
-            .x_desc("order")
-            .y_desc("amplitude (µm)")
-            .label_style(("sans-serif", 12))
-            .draw()
-            .map_err(msg)?;
+        let mut ch =
+            crate::plot::panel(&panels[1], 0.0..5.0, 0.0..a_hi, "order", "amplitude (µm)")?;
         for (spec, color, dx) in [(&self.spectra.0, BLUE, -0.01), (&self.spectra.1, RED, 0.01)] {
             ch.draw_series(
                 spec.iter()
@@ -620,19 +587,8 @@ impl crate::plot::Figure for ComparisonFigure {
         }
         if let (Some(zm), Some(zf)) = (&self.measured.2, &self.fitted.2) {
             let all_z: Vec<f64> = zm.iter().chain(zf).copied().collect();
-            let (z0, z1) = range(&all_z);
-            let mut ch = ChartBuilder::on(&panels[2])
-                .margin(8)
-                .x_label_area_size(30)
-                .y_label_area_size(50)
-                .build_cartesian_2d(z0..z1, y0..y1)
-                .map_err(msg)?;
-            ch.configure_mesh()
-                .x_desc("z (µm)")
-                .y_desc("y (µm)")
-                .label_style(("sans-serif", 12))
-                .draw()
-                .map_err(msg)?;
+            let (z0, z1) = crate::plot::bounds(&all_z);
+            let mut ch = crate::plot::panel(&panels[2], z0..z1, y0..y1, "z (µm)", "y (µm)")?;
             ch.draw_series(LineSeries::new(
                 zm.iter().copied().zip(self.measured.1.iter().copied()),
                 BLUE,

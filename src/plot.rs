@@ -3,6 +3,7 @@
 //! build needs fontconfig). Every figure is written to a temporary file and renamed.
 
 use crate::modal::{rpm_to_rad_s, ModalReport, Whirl};
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -120,6 +121,30 @@ pub fn to_svg_string<F: Figure>(figure: &F, size: (u32, u32)) -> Result<String, 
             })?;
     }
     Ok(out)
+}
+
+/// A chart with the layout every panel here uses: margins, label areas, axis titles and
+/// 12-pt labels, drawn on `area` over `x` × `y`.
+pub fn panel<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
+    let mut ch = ChartBuilder::on(area)
+        .margin(8)
+        .x_label_area_size(32)
+        .y_label_area_size(56)
+        .build_cartesian_2d(x, y)
+        .map_err(msg)?;
+    ch.configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(msg)?;
+    Ok(ch)
 }
 
 struct CampbellFigure<'a>(&'a ModalReport);
@@ -250,18 +275,7 @@ impl Figure for ResponseFigure {
             self.t.last().copied().unwrap_or(1.0).max(1e-9),
         );
         let (ymin, ymax) = bounds(&self.y_um);
-        let mut ch = ChartBuilder::on(&panels[0])
-            .margin(8)
-            .x_label_area_size(32)
-            .y_label_area_size(56)
-            .build_cartesian_2d(t0..t1, ymin..ymax)
-            .map_err(msg)?;
-        ch.configure_mesh()
-            .x_desc("t (s)")
-            .y_desc("y (µm)")
-            .label_style(("sans-serif", 12))
-            .draw()
-            .map_err(msg)?;
+        let mut ch = panel(&panels[0], t0..t1, ymin..ymax, "t (s)", "y (µm)")?;
         ch.draw_series(LineSeries::new(
             self.t.iter().copied().zip(self.y_um.iter().copied()),
             BLUE.stroke_width(1),
@@ -287,23 +301,13 @@ impl Figure for ResponseFigure {
             .map(|p| p.1)
             .fold(1e-12, f64::max)
             * 1.1;
-        let mut ch = ChartBuilder::on(&panels[1])
-            .margin(8)
-            .x_label_area_size(32)
-            .y_label_area_size(56)
-            .build_cartesian_2d(0.0..f_hi, 0.0..a_hi)
-            .map_err(msg)?;
         let rpm = self.rpm;
-        ch.configure_mesh()
-            .x_desc(if rpm > 0.0 {
-                "frequency (Hz) [order = f / (rpm/60)]"
-            } else {
-                "frequency (Hz)"
-            })
-            .y_desc("amplitude (µm)")
-            .label_style(("sans-serif", 12))
-            .draw()
-            .map_err(msg)?;
+        let x_desc = if rpm > 0.0 {
+            "frequency (Hz) [order = f / (rpm/60)]"
+        } else {
+            "frequency (Hz)"
+        };
+        let mut ch = panel(&panels[1], 0.0..f_hi, 0.0..a_hi, x_desc, "amplitude (µm)")?;
         for &o in &self.marks {
             let f = o * fx;
             if f <= f_hi && rpm > 0.0 {
@@ -325,18 +329,7 @@ impl Figure for ResponseFigure {
         match &self.z_um {
             Some(z) => {
                 let (zmin, zmax) = bounds(z);
-                let mut ch = ChartBuilder::on(&panels[2])
-                    .margin(8)
-                    .x_label_area_size(32)
-                    .y_label_area_size(56)
-                    .build_cartesian_2d(zmin..zmax, ymin..ymax)
-                    .map_err(msg)?;
-                ch.configure_mesh()
-                    .x_desc("z (µm)")
-                    .y_desc("y (µm)")
-                    .label_style(("sans-serif", 12))
-                    .draw()
-                    .map_err(msg)?;
+                let mut ch = panel(&panels[2], zmin..zmax, ymin..ymax, "z (µm)", "y (µm)")?;
                 ch.draw_series(LineSeries::new(
                     z.iter().copied().zip(self.y_um.iter().copied()),
                     RED.stroke_width(1),
@@ -357,7 +350,8 @@ impl Figure for ResponseFigure {
     }
 }
 
-fn bounds(v: &[f64]) -> (f64, f64) {
+/// A padded (5 %) range of finite values, (−1, 1) when there are none.
+pub fn bounds(v: &[f64]) -> (f64, f64) {
     let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     if !(lo.is_finite() && hi.is_finite()) {
@@ -395,18 +389,7 @@ impl Figure for BodeFigure<'_> {
             * 1e6
             * 1.1;
         let colors = [BLUE, RED, GREEN, BLACK, MAGENTA, CYAN];
-        let mut ch = ChartBuilder::on(&panels[0])
-            .margin(8)
-            .x_label_area_size(32)
-            .y_label_area_size(56)
-            .build_cartesian_2d(x0..x1, 0.0..a_hi)
-            .map_err(msg)?;
-        ch.configure_mesh()
-            .x_desc("speed (rev/min)")
-            .y_desc("p-p (µm)")
-            .label_style(("sans-serif", 12))
-            .draw()
-            .map_err(msg)?;
+        let mut ch = panel(&panels[0], x0..x1, 0.0..a_hi, "speed (rev/min)", "p-p (µm)")?;
         for (i, p) in r.probes.iter().enumerate() {
             let c = colors[i % colors.len()];
             ch.draw_series(LineSeries::new(
@@ -423,18 +406,13 @@ impl Figure for BodeFigure<'_> {
             .label_font(("sans-serif", 12))
             .draw()
             .map_err(msg)?;
-        let mut ch = ChartBuilder::on(&panels[1])
-            .margin(8)
-            .x_label_area_size(32)
-            .y_label_area_size(56)
-            .build_cartesian_2d(x0..x1, -180.0..180.0)
-            .map_err(msg)?;
-        ch.configure_mesh()
-            .x_desc("speed (rev/min)")
-            .y_desc("phase (deg)")
-            .label_style(("sans-serif", 12))
-            .draw()
-            .map_err(msg)?;
+        let mut ch = panel(
+            &panels[1],
+            x0..x1,
+            -180.0..180.0,
+            "speed (rev/min)",
+            "phase (deg)",
+        )?;
         for (i, p) in r.probes.iter().enumerate() {
             let c = colors[i % colors.len()];
             ch.draw_series(LineSeries::new(
