@@ -238,6 +238,32 @@ impl Dataset {
         }
     }
 
+    /// The same rows with only the named feature columns, in the given order (how a
+    /// model trained on a subset is evaluated on a dataset holding every feature).
+    pub fn select_features(&self, names: &[String]) -> Result<Dataset, ClassifyError> {
+        let mut cols = Vec::with_capacity(names.len());
+        for n in names {
+            let c = self
+                .feature_names
+                .iter()
+                .position(|f| f == n)
+                .ok_or_else(|| {
+                    ds_err(
+                        "<memory>",
+                        format!(
+                            "no feature `{n}` in the dataset (feature set {})",
+                            self.feature_set_version
+                        ),
+                    )
+                })?;
+            cols.push(c);
+        }
+        let mut d = self.clone();
+        d.features = self.features.select(ndarray::Axis(1), &cols);
+        d.feature_names = names.to_vec();
+        Ok(d)
+    }
+
     /// Read a dataset directory (format in the module docs). Errors name the file and, for
     /// CSV content, the line and column.
     pub fn load(dir: &Path) -> Result<Dataset, ClassifyError> {

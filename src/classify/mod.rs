@@ -29,6 +29,7 @@
 
 mod artifact;
 mod baseline;
+mod boost;
 mod dataset;
 mod figures;
 mod metrics;
@@ -43,6 +44,7 @@ pub use artifact::{
     MAX_ARTIFACT_BYTES,
 };
 pub use baseline::{BaselineParams, BaselineRule};
+pub use boost::{GbtKind, GbtModel, GbtParams, TreeEnsemble};
 pub use dataset::{Dataset, Manifest, SEVERITIES};
 pub use figures::{ConfusionFigure, ReliabilityFigure};
 pub use metrics::{BinAccuracy, ClassMetrics, ConfusionMatrix, Metrics, ReliabilityBin, ECE_BINS};

@@ -67,11 +67,15 @@ pub enum Algorithm {
     LinfaTree,
     /// The public looseness rule.
     Baseline,
+    /// forust-ml gradient-boosted trees, ordinal (cumulative) severity.
+    Gbt,
+    /// forust-ml gradient-boosted trees, one booster per class.
+    GbtOvr,
 }
 
 impl Algorithm {
     /// Every algorithm, in comparison-table order.
-    pub const ALL: [Algorithm; 8] = [
+    pub const ALL: [Algorithm; 10] = [
         Algorithm::Rf,
         Algorithm::Knn,
         Algorithm::Tree,
@@ -80,6 +84,8 @@ impl Algorithm {
         Algorithm::Svm,
         Algorithm::LinfaTree,
         Algorithm::Baseline,
+        Algorithm::Gbt,
+        Algorithm::GbtOvr,
     ];
 
     /// The CLI name.
@@ -93,6 +99,8 @@ impl Algorithm {
             Algorithm::Svm => "svm",
             Algorithm::LinfaTree => "linfa-tree",
             Algorithm::Baseline => "baseline",
+            Algorithm::Gbt => "gbt",
+            Algorithm::GbtOvr => "gbt-ovr",
         }
     }
 }
@@ -245,6 +253,11 @@ pub enum FittedModel {
         /// The resolved rule.
         rule: BaselineRule,
     },
+    /// Gradient-boosted trees (ordinal or one-vs-rest).
+    Gbt {
+        /// The compact ensemble.
+        model: super::boost::GbtModel,
+    },
 }
 
 fn backend(algorithm: Algorithm) -> impl Fn(String) -> ClassifyError {
@@ -286,6 +299,10 @@ impl FittedModel {
             FittedModel::Svm { .. } => Algorithm::Svm,
             FittedModel::LinfaTree { .. } => Algorithm::LinfaTree,
             FittedModel::Baseline { .. } => Algorithm::Baseline,
+            FittedModel::Gbt { model } => match model.kind {
+                super::boost::GbtKind::Ordinal => Algorithm::Gbt,
+                super::boost::GbtKind::OneVsRest => Algorithm::GbtOvr,
+            },
         }
     }
 
@@ -300,6 +317,7 @@ impl FittedModel {
             | FittedModel::Svm { n_classes, .. }
             | FittedModel::LinfaTree { n_classes, .. } => *n_classes,
             FittedModel::Baseline { rule } => rule.n_classes,
+            FittedModel::Gbt { model } => model.n_classes,
         }
     }
 }
@@ -432,6 +450,24 @@ impl Classifier for FittedModel {
                     ctx.scaler,
                 )?,
             },
+            Algorithm::Gbt | Algorithm::GbtOvr => {
+                let kind = if algorithm == Algorithm::Gbt {
+                    super::boost::GbtKind::Ordinal
+                } else {
+                    super::boost::GbtKind::OneVsRest
+                };
+                FittedModel::Gbt {
+                    model: super::boost::GbtModel::fit(
+                        kind,
+                        x,
+                        y,
+                        n_classes,
+                        &super::boost::GbtParams::default(),
+                        ctx.seed,
+                    )
+                    .map_err(err)?,
+                }
+            }
         })
     }
 
@@ -520,6 +556,18 @@ impl Classifier for FittedModel {
                     .map(|r| rule.classify_row(&r.to_vec()))
                     .collect();
                 one_hot(&classes, rule.n_classes)
+            }
+            FittedModel::Gbt { model } => {
+                let mut p = Array2::zeros((n, k));
+                let mut row = Vec::with_capacity(x.ncols());
+                for (i, r) in x.rows().into_iter().enumerate() {
+                    row.clear();
+                    row.extend(r.iter().copied());
+                    for (j, v) in model.probabilities(&row).into_iter().enumerate() {
+                        p[(i, j)] = v;
+                    }
+                }
+                p
             }
         })
     }

@@ -48,6 +48,8 @@ pub struct TrainParams {
     pub holdout_fraction: f64,
     /// Feature names and classes of the baseline rule.
     pub baseline: BaselineParams,
+    /// Model inputs: `None` = every feature of the dataset.
+    pub features: Option<Vec<String>>,
 }
 
 impl Default for TrainParams {
@@ -58,6 +60,7 @@ impl Default for TrainParams {
             seed: 42,
             holdout_fraction: 0.2,
             baseline: BaselineParams::default(),
+            features: None,
         }
     }
 }
@@ -306,6 +309,14 @@ fn predict_latency_us(art: &ModelArtifact, data: &Dataset) -> Result<f64, Classi
 /// dataset, and evaluate it on a grouped hold-out (fitted on the other groups).
 pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, ClassifyError> {
     let p = params.get();
+    let selected;
+    let data = match &p.features {
+        Some(names) => {
+            selected = data.select_features(names)?;
+            &selected
+        }
+        None => data,
+    };
     let algos: Vec<Algorithm> = match p.algo {
         AlgoChoice::One(a) => vec![a],
         AlgoChoice::All => Algorithm::ALL.to_vec(),
@@ -398,6 +409,14 @@ pub fn train_dir(
 /// Evaluate an artifact on a dataset (its training set, a held-out set, or a shifted
 /// domain): the feature names must match in order and the feature-set versions agree.
 pub fn evaluate(artifact: &ModelArtifact, data: &Dataset) -> Result<Metrics, ClassifyError> {
+    // A model trained on a subset of the features reads its own columns by name.
+    let selected;
+    let data = if artifact.feature_names != data.feature_names {
+        selected = data.select_features(&artifact.feature_names)?;
+        &selected
+    } else {
+        data
+    };
     let names: Vec<&str> = data.feature_names.iter().map(|s| s.as_str()).collect();
     artifact.check_features(&names)?;
     if artifact.feature_set_version != data.feature_set_version {

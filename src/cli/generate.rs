@@ -155,6 +155,17 @@ enum DatasetCmd {
         #[arg(long, default_value = "datasets/examples")]
         out: PathBuf,
     },
+    /// Recompute every record's features from the stored `.npy` signals (current feature set).
+    Refeature {
+        /// Dataset directory.
+        dir: PathBuf,
+        /// Estimate the speed from each signal, as `diagnose` does without `--rpm`.
+        #[arg(long)]
+        estimate_speed: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
     /// Combine shard directories into one dataset (byte-identical to a single run).
     Merge {
         /// Output directory.
@@ -212,6 +223,24 @@ pub fn run_dataset(a: DatasetArgs) -> Result<(), CliError> {
         DatasetCmd::Verify { dir } => {
             let n = dataset::verify(&dir).map_err(derr)?;
             super::print(&format!("{}: {n} files verified", dir.display()));
+        }
+        DatasetCmd::Refeature {
+            dir,
+            estimate_speed,
+            threads,
+        } => {
+            let n = dataset::refeature(
+                &dir,
+                &dataset::RefeatureOptions {
+                    estimate_speed,
+                    threads,
+                },
+            )
+            .map_err(derr)?;
+            super::print(&format!(
+                "{}: features of {n} signals recomputed",
+                dir.display()
+            ));
         }
         DatasetCmd::Merge { out, shards } => {
             let m = dataset::merge(&out, &shards).map_err(derr)?;

@@ -25,6 +25,10 @@ pub struct TrainArgs {
     /// Seed of every random choice.
     #[arg(long, default_value_t = 42)]
     seed: u64,
+    /// Model inputs: `shape` (every feature but the amplitude-, DC- and phase-origin-
+    /// dependent ones, see `rotordx features --help`), `all`, or a comma-separated list.
+    #[arg(long, default_value = "shape")]
+    features: String,
     /// Feature holding A_2X/RMS, for the baseline rule.
     #[arg(long, default_value = "h2x_over_rms")]
     baseline_2x: String,
@@ -66,6 +70,11 @@ pub fn run_train(a: TrainArgs) -> Result<(), CliError> {
             h2x_feature: a.baseline_2x,
             h3x_feature: a.baseline_3x,
             ..BaselineParams::default()
+        },
+        features: match a.features.as_str() {
+            "all" => None,
+            "shape" => Some(rotordx::features::Feature::model_inputs()),
+            list => Some(list.split(',').map(|s| s.trim().to_string()).collect()),
         },
         ..TrainParams::default()
     }

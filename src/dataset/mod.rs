@@ -21,11 +21,13 @@
 
 mod examples;
 mod generate;
+mod refeature;
 mod spec;
 mod store;
 
 pub use examples::*;
 pub use generate::*;
+pub use refeature::*;
 pub use spec::*;
 pub use store::*;
 

@@ -35,9 +35,11 @@
 //! **Absent features.** Orbit features need z; for a y-only signal they are absent (NaN in
 //! [`FeatureVector::values`], `false` in [`FeatureVector::present`], `null` in JSON).
 
+mod lines;
 mod orbit;
 mod waveform;
 
+pub use lines::{line_stats, ln_gamma_q, LineStats};
 pub use orbit::{ellipse, shape, Ellipse, Shape};
 pub use waveform::{sine_trough_dwell, stats, truncation, Truncation, WaveformStats};
 
@@ -53,7 +55,7 @@ use std::fmt;
 
 /// Version of the feature set: bumped whenever a feature is added, removed, reordered or
 /// redefined. Classifier artifacts record it and refuse a mismatch.
-pub const FEATURE_SET_VERSION: u32 = 2;
+pub const FEATURE_SET_VERSION: u32 = 3;
 
 /// Errors of the feature stage.
 #[derive(Debug, thiserror::Error)]
@@ -138,6 +140,24 @@ feature_set! {
     ZeroOneK => "zero_one_k", "", "0–1 test K (Gottwald–Melbourne) of the strobed y when no period ≤ 12 fits (≈0 QP, ≈1 chaos); 0 for P-n";
     H2xOverRms => "h2x_over_rms", "", "A(2)/σ: the 2X amplitude over the RMS (the public looseness rule flags > 0.3)";
     H3xOverRms => "h3x_over_rms", "", "A(3)/σ: the 3X amplitude over the RMS";
+    NlScore => "nl_score", "", "−log₁₀ p of the line test on y: T = Σ_L P(q)/P₀ ~ Gamma(|L|, 1) on a linear machine (L = k/n ≠ 1, n ≤ 6, q ≤ 6; P₀ the floor between lines), capped at 300";
+    NlRatio => "nl_ratio", "", "√Σ_L max(P(q) − P₀, 0) / (A(1)/√2): noise-corrected non-1X content of y relative to 1X";
+    HarmonicRatio => "harmonic_ratio", "", "as nl_ratio over the integer harmonics 2X…6X only";
+    FractionalRatio => "fractional_ratio", "", "as nl_ratio over the fractional lines k/n (n ≥ 2 in lowest terms) only";
+    Family2 => "family_ratio_2", "", "as nl_ratio over the X/2 family (k/2, k odd)";
+    Family3 => "family_ratio_3", "", "as nl_ratio over the X/3 family";
+    Family4 => "family_ratio_4", "", "as nl_ratio over the X/4 family";
+    Family5 => "family_ratio_5", "", "as nl_ratio over the X/5 family";
+    Family6 => "family_ratio_6", "", "as nl_ratio over the X/6 family";
+    Ratio5x => "ratio_5x", "", "A(5)/A(1)";
+    Ratio6x => "ratio_6x", "", "A(6)/A(1)";
+    Phase2Cos => "phase2_cos", "", "cos Δ₂, Δ₂ = arg c(2) − 2 arg c(1) (origin-free; 0 when 2X is within 6 dB of the floor)";
+    Phase2Sin => "phase2_sin", "", "sin Δ₂";
+    Phase3Cos => "phase3_cos", "", "cos Δ₃, Δ₃ = arg c(3) − 3 arg c(1)";
+    Phase3Sin => "phase3_sin", "", "sin Δ₃";
+    CleanSkewness => "clean_skewness", "", "skewness E[(y−ȳ)³]/σ³ of the denoised y (noise pulls the raw one towards 0)";
+    CleanKurtosis => "clean_kurtosis", "", "excess kurtosis of the denoised y";
+    LineSnrDb => "line_snr_db", "", "10 log₁₀(P(1)/P₀): the record's 1X signal-to-floor ratio (report only; not a looseness sign)";
     OrbitSemiMajor => "orbit_semi_major_m", "m", "1X ellipse semi-major axis |F| + |B| from forward/backward phasors of y + jz";
     OrbitSemiMinor => "orbit_semi_minor_m", "m", "1X ellipse semi-minor axis ||F| − |B||";
     OrbitEllipticity => "orbit_ellipticity", "", "1X ellipse b/a ∈ [0, 1] (1 circle, 0 line)";
@@ -147,6 +167,12 @@ feature_set! {
     OrbitPcaAspect => "orbit_pca_aspect", "", "√(λ_min/λ_max) of the (y, z) covariance";
     OrbitLoops => "orbit_inner_loops", "", "sign changes of y·ż − z·ẏ (±5 % hysteresis) per revolution / 2";
     OrbitFigure8 => "orbit_figure8", "", "1 − |∮ h| / ∮ |h|, h = y·ż − z·ẏ: 0 convex orbit, 1 figure '8'";
+    NlScoreZ => "nl_score_z", "", "nl_score of z";
+    NlRatioZ => "nl_ratio_z", "", "nl_ratio of z";
+    FractionalRatioZ => "fractional_ratio_z", "", "fractional_ratio of z";
+    TruncationIndexZ => "truncation_index_z", "", "truncation index TI of the denoised z";
+    YzDistortionDb => "yz_distortion_db", "", "20 log₁₀((nl_ratio + 10⁻³)/(nl_ratio_z + 10⁻³)): vertical looseness distorts y more than z";
+    YzOneXRatio => "yz_1x_ratio", "", "A_y(1)/A_z(1): 1X amplitude ratio of the two probes";
 }
 
 impl Feature {
@@ -168,6 +194,36 @@ impl Feature {
     /// Whether the feature needs the z channel (orbit descriptors).
     pub fn requires_z(self) -> bool {
         self >= Feature::OrbitSemiMajor
+    }
+
+    /// Whether the feature depends on the vibration's absolute size, the probe's zero or
+    /// the angle origin rather than on the waveform's shape. Such features stay in the
+    /// report but are no model input: amplitude depends on unbalance and foundation, the
+    /// DC level on the probe gap, the 1X phase on the keyphasor position — not on
+    /// looseness — and a model that learns them does not carry over to another machine.
+    pub fn is_scale_dependent(self) -> bool {
+        matches!(
+            self,
+            Feature::PeakToPeak
+                | Feature::Rms
+                | Feature::MeanOffset
+                | Feature::Amp1x
+                | Feature::Phase1x
+                | Feature::OrbitSemiMajor
+                | Feature::OrbitSemiMinor
+                | Feature::OrbitArea
+                | Feature::LineSnrDb
+        )
+    }
+
+    /// The names of the model-input features: every feature that is not
+    /// [scale-dependent](Self::is_scale_dependent), in vector order.
+    pub fn model_inputs() -> Vec<String> {
+        FEATURES
+            .iter()
+            .filter(|d| !d.feature.is_scale_dependent())
+            .map(|d| d.name.to_string())
+            .collect()
     }
 
     /// The feature called `name`.
@@ -572,6 +628,25 @@ impl FeatureExtractor {
             1.0
         };
 
+        let ly = line_stats(o);
+        v[F::NlScore as usize] = ly.neg_log10_p;
+        v[F::NlRatio as usize] = ly.nonlinear_ratio;
+        v[F::HarmonicRatio as usize] = ly.harmonic_ratio;
+        v[F::FractionalRatio as usize] = ly.fractional_ratio;
+        for (i, r) in ly.family_ratio.iter().enumerate() {
+            v[F::Family2 as usize + i] = *r;
+        }
+        v[F::Ratio5x as usize] = waveform::ratio(o.amplitude(5, 1), a1);
+        v[F::Ratio6x as usize] = waveform::ratio(o.amplitude(6, 1), a1);
+        v[F::Phase2Cos as usize] = ly.phase2.0;
+        v[F::Phase2Sin as usize] = ly.phase2.1;
+        v[F::Phase3Cos as usize] = ly.phase3.0;
+        v[F::Phase3Sin as usize] = ly.phase3.1;
+        let cst = stats(&a.clean_y);
+        v[F::CleanSkewness as usize] = cst.skewness;
+        v[F::CleanKurtosis as usize] = cst.kurtosis_excess;
+        v[F::LineSnrDb as usize] = ly.one_x_db;
+
         let tr = truncation(&a.clean_y, self.cfg.trough_band);
         v[F::TruncAsymmetry as usize] = tr.asymmetry;
         v[F::TruncDwell as usize] = tr.trough_dwell;
@@ -599,6 +674,14 @@ impl FeatureExtractor {
             v[F::OrbitPcaAspect as usize] = s.pca_aspect;
             v[F::OrbitLoops as usize] = s.loops;
             v[F::OrbitFigure8 as usize] = s.figure8;
+            let lz = line_stats(oz);
+            v[F::NlScoreZ as usize] = lz.neg_log10_p;
+            v[F::NlRatioZ as usize] = lz.nonlinear_ratio;
+            v[F::FractionalRatioZ as usize] = lz.fractional_ratio;
+            v[F::TruncationIndexZ as usize] = truncation(cz, self.cfg.trough_band).index;
+            v[F::YzDistortionDb as usize] =
+                20.0 * ((ly.nonlinear_ratio + 1e-3) / (lz.nonlinear_ratio + 1e-3)).log10();
+            v[F::YzOneXRatio as usize] = waveform::ratio(a1, oz.phasor(1, 1).norm());
         }
         FeatureVector {
             values: v,

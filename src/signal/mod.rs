@@ -270,6 +270,12 @@ impl Signal {
         Ok(self)
     }
 
+    /// The same record with its speed forgotten (feature extraction then estimates it).
+    pub fn without_speed(mut self) -> Self {
+        self.speed = None;
+        self
+    }
+
     /// Sampling rate in Hz.
     pub fn fs_hz(&self) -> f64 {
         self.fs_hz

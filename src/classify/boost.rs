@@ -1,0 +1,438 @@
+//! Gradient-boosted trees (trained by forust-ml) kept as a compact, flat ensemble that
+//! predicts without the training crate and serialises small.
+//!
+//! Two ways of turning binary boosters into class probabilities over K ordered classes:
+//! ```text
+//! ordinal (cumulative):  F_k(x) → q_k = σ(F_k/T) = P(class > k),  k = 0 … K−2
+//!                        q'_k = min_{i ≤ k} q_i   (monotone)
+//!                        p_0 = 1 − q'_0,  p_k = q'_{k−1} − q'_k,  p_{K−1} = q'_{K−2}
+//! one-vs-rest:           F_k(x) → s_k = σ(F_k/T),  p_k = s_k / Σ_i s_i,   k = 0 … K−1
+//! ```
+//! σ is the logistic function and T the temperature, fitted after training on
+//! out-of-fold predictions of held-out machines ([`GbtModel::calibrate`]); T = 1 is the
+//! uncalibrated model.
+//!
+//! Trees are stored as one node table per booster: for an inner node the split feature,
+//! the threshold (x < threshold goes left, as in forust) and the child for a missing
+//! value; for a leaf its weight. Predictions equal forust's own to round-off (tested).
+
+use serde::{Deserialize, Serialize};
+
+/// Settings of the boosters (forust-ml names).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GbtParams {
+    /// Boosting rounds.
+    pub iterations: usize,
+    /// Shrinkage η.
+    pub learning_rate: f32,
+    /// Depth limit.
+    pub max_depth: usize,
+    /// L2 penalty λ on leaf weights.
+    pub l2: f32,
+    /// Minimum hessian sum per leaf.
+    pub min_leaf_weight: f32,
+    /// Histogram bins per feature.
+    pub nbins: u16,
+}
+
+impl Default for GbtParams {
+    fn default() -> Self {
+        GbtParams {
+            iterations: 250,
+            learning_rate: 0.08,
+            max_depth: 5,
+            l2: 1.0,
+            min_leaf_weight: 2.0,
+            nbins: 128,
+        }
+    }
+}
+
+/// Marks a leaf in [`TreeEnsemble::feature`].
+const LEAF: u16 = u16::MAX;
+
+/// A boosted ensemble: Σ over trees of the leaf each row reaches, plus the base score.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TreeEnsemble {
+    /// Initial score (log-odds).
+    pub base_score: f64,
+    /// Node index of each tree's root.
+    pub roots: Vec<u32>,
+    /// Split feature per node ([`u16::MAX`] for a leaf).
+    pub feature: Vec<u16>,
+    /// Threshold per inner node; weight per leaf.
+    pub value: Vec<f64>,
+    /// Left child (x < threshold).
+    pub left: Vec<u32>,
+    /// Right child.
+    pub right: Vec<u32>,
+    /// Child for a missing (NaN) value.
+    pub missing: Vec<u32>,
+}
+
+impl TreeEnsemble {
+    /// Copy a fitted forust booster into the flat form.
+    fn from_forust(b: &forust_ml::GradientBooster) -> Result<Self, String> {
+        let mut e = TreeEnsemble {
+            base_score: b.base_score,
+            roots: Vec::new(),
+            feature: Vec::new(),
+            value: Vec::new(),
+            left: Vec::new(),
+            right: Vec::new(),
+            missing: Vec::new(),
+        };
+        for tree in &b.trees {
+            let offset = e.feature.len();
+            // forust numbers nodes by `num`; map each to its position in this table.
+            let mut pos = std::collections::BTreeMap::new();
+            for (i, n) in tree.nodes.iter().enumerate() {
+                pos.insert(n.num, offset + i);
+            }
+            let at = |num: usize| -> Result<u32, String> {
+                pos.get(&num)
+                    .map(|&p| p as u32)
+                    .ok_or_else(|| format!("tree refers to missing node {num}"))
+            };
+            e.roots.push(offset as u32);
+            for n in &tree.nodes {
+                if n.is_leaf {
+                    e.feature.push(LEAF);
+                    e.value.push(f64::from(n.weight_value));
+                    e.left.push(0);
+                    e.right.push(0);
+                    e.missing.push(0);
+                } else {
+                    let f = u16::try_from(n.split_feature)
+                        .ok()
+                        .filter(|&f| f != LEAF)
+                        .ok_or("too many features for the compact form")?;
+                    e.feature.push(f);
+                    e.value.push(n.split_value);
+                    e.left.push(at(n.left_child)?);
+                    e.right.push(at(n.right_child)?);
+                    e.missing.push(at(n.missing_node)?);
+                }
+            }
+        }
+        Ok(e)
+    }
+
+    /// Raw score F(x) of one row (NaN = missing).
+    pub fn score(&self, row: &[f64]) -> f64 {
+        let mut s = self.base_score;
+        for &root in &self.roots {
+            let mut i = root as usize;
+            // Bounded walk: a damaged table cannot loop forever.
+            for _ in 0..=self.feature.len() {
+                let f = self.feature.get(i).copied().unwrap_or(LEAF);
+                let v = self.value.get(i).copied().unwrap_or(0.0);
+                if f == LEAF {
+                    s += v;
+                    break;
+                }
+                let x = row.get(f as usize).copied().unwrap_or(f64::NAN);
+                let next = if x.is_nan() {
+                    &self.missing
+                } else if x < v {
+                    &self.left
+                } else {
+                    &self.right
+                };
+                i = next.get(i).copied().unwrap_or(u32::MAX) as usize;
+            }
+        }
+        s
+    }
+
+    /// Check the table's shape (children in range, equal column lengths).
+    pub fn check(&self, n_features: usize) -> Result<(), String> {
+        let n = self.feature.len();
+        if [
+            self.value.len(),
+            self.left.len(),
+            self.right.len(),
+            self.missing.len(),
+        ]
+        .iter()
+        .any(|&l| l != n)
+        {
+            return Err("node columns of different lengths".into());
+        }
+        if self.roots.iter().any(|&r| r as usize >= n) {
+            return Err("a root outside the node table".into());
+        }
+        for i in 0..n {
+            if self.feature[i] != LEAF {
+                if self.feature[i] as usize >= n_features {
+                    return Err(format!("node {i} splits on feature {}", self.feature[i]));
+                }
+                for c in [self.left[i], self.right[i], self.missing[i]] {
+                    if c as usize >= n || c as usize == i {
+                        return Err(format!("node {i} has child {c} out of order"));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of nodes.
+    pub fn nodes(&self) -> usize {
+        self.feature.len()
+    }
+}
+
+/// How the binary boosters make class probabilities (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GbtKind {
+    /// Cumulative P(class > k) boosters.
+    Ordinal,
+    /// One booster per class.
+    OneVsRest,
+}
+
+/// A fitted gradient-boosted classifier.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GbtModel {
+    /// Probability construction.
+    pub kind: GbtKind,
+    /// Number of classes K.
+    pub n_classes: usize,
+    /// Boosters: K − 1 (ordinal) or K (one-vs-rest).
+    pub boosters: Vec<TreeEnsemble>,
+    /// Temperature T dividing every raw score (1 = uncalibrated).
+    pub temperature: f64,
+    /// The settings it was trained with.
+    pub params: GbtParams,
+}
+
+fn sigmoid(x: f64) -> f64 {
+    1.0 / (1.0 + (-x).exp())
+}
+
+impl GbtModel {
+    /// Fit on a feature table `x` (rows × cols, NaN = missing) with class labels `y` in
+    /// `0..n_classes`. Single-threaded, so the trees do not depend on the thread count.
+    pub fn fit(
+        kind: GbtKind,
+        x: ndarray::ArrayView2<f64>,
+        y: &[usize],
+        n_classes: usize,
+        params: &GbtParams,
+        seed: u64,
+    ) -> Result<Self, String> {
+        let (rows, cols) = x.dim();
+        if rows == 0 || rows != y.len() || n_classes < 2 {
+            return Err(format!(
+                "cannot fit {n_classes} classes on {rows} rows with {} labels",
+                y.len()
+            ));
+        }
+        // forust reads a column-major matrix.
+        let mut col_major = Vec::with_capacity(rows * cols);
+        for c in 0..cols {
+            col_major.extend(x.column(c).iter().copied());
+        }
+        let m = forust_ml::Matrix::new(&col_major, rows, cols);
+        let targets: Vec<Vec<f64>> = match kind {
+            GbtKind::Ordinal => (0..n_classes - 1)
+                .map(|k| y.iter().map(|&l| f64::from(u8::from(l > k))).collect())
+                .collect(),
+            GbtKind::OneVsRest => (0..n_classes)
+                .map(|k| y.iter().map(|&l| f64::from(u8::from(l == k))).collect())
+                .collect(),
+        };
+        let mut boosters = Vec::with_capacity(targets.len());
+        for (k, t) in targets.iter().enumerate() {
+            let positives = t.iter().filter(|&&v| v > 0.5).count();
+            if positives == 0 || positives == rows {
+                return Err(format!(
+                    "booster {k}: the training rows hold one class only"
+                ));
+            }
+            let mut b = forust_ml::GradientBooster::default()
+                .set_iterations(params.iterations)
+                .set_learning_rate(params.learning_rate)
+                .set_max_depth(params.max_depth)
+                .set_l2(params.l2)
+                .set_min_leaf_weight(params.min_leaf_weight)
+                .set_nbins(params.nbins)
+                .set_parallel(false)
+                .set_seed(seed.wrapping_add(k as u64));
+            b.fit_unweighted(&m, t, None).map_err(|e| e.to_string())?;
+            boosters.push(TreeEnsemble::from_forust(&b)?);
+        }
+        Ok(GbtModel {
+            kind,
+            n_classes,
+            boosters,
+            temperature: 1.0,
+            params: *params,
+        })
+    }
+
+    /// Raw scores F_k(x) of one row (before the temperature).
+    pub fn scores(&self, row: &[f64]) -> Vec<f64> {
+        self.boosters.iter().map(|b| b.score(row)).collect()
+    }
+
+    /// Class probabilities from raw scores at temperature `t`.
+    pub fn probabilities_from_scores(&self, scores: &[f64], t: f64) -> Vec<f64> {
+        let k = self.n_classes;
+        let mut p = vec![0.0; k];
+        match self.kind {
+            GbtKind::Ordinal => {
+                let mut prev = 1.0f64;
+                for (i, s) in scores.iter().enumerate().take(k - 1) {
+                    let q = sigmoid(s / t).min(prev);
+                    p[i] = prev - q;
+                    prev = q;
+                }
+                p[k - 1] = prev;
+            }
+            GbtKind::OneVsRest => {
+                for (pi, s) in p.iter_mut().zip(scores) {
+                    *pi = sigmoid(s / t);
+                }
+                let total: f64 = p.iter().sum();
+                if total > 0.0 {
+                    p.iter_mut().for_each(|v| *v /= total);
+                } else {
+                    p.iter_mut().for_each(|v| *v = 1.0 / k as f64);
+                }
+            }
+        }
+        p
+    }
+
+    /// Class probabilities of one row.
+    pub fn probabilities(&self, row: &[f64]) -> Vec<f64> {
+        self.probabilities_from_scores(&self.scores(row), self.temperature)
+    }
+
+    /// Fit the temperature T on held-out raw scores and labels by minimising the mean
+    /// negative log-likelihood over log T ∈ [ln 0.05, ln 20] (golden-section search).
+    /// Returns the NLL before (T = 1) and after.
+    pub fn calibrate(&mut self, scores: &[Vec<f64>], labels: &[usize]) -> (f64, f64) {
+        let nll = |t: f64| {
+            let s: f64 = scores
+                .iter()
+                .zip(labels)
+                .map(|(sc, &l)| {
+                    let p = self.probabilities_from_scores(sc, t);
+                    -(p.get(l).copied().unwrap_or(0.0).max(1e-12)).ln()
+                })
+                .sum();
+            s / labels.len().max(1) as f64
+        };
+        let before = nll(1.0);
+        let (mut a, mut b) = (0.05f64.ln(), 20f64.ln());
+        let g = (5f64.sqrt() - 1.0) / 2.0;
+        let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+        let (mut fc, mut fd) = (nll(c.exp()), nll(d.exp()));
+        for _ in 0..60 {
+            if fc < fd {
+                b = d;
+                d = c;
+                fd = fc;
+                c = b - g * (b - a);
+                fc = nll(c.exp());
+            } else {
+                a = c;
+                c = d;
+                fc = fd;
+                d = a + g * (b - a);
+                fd = nll(d.exp());
+            }
+        }
+        let t = (0.5 * (a + b)).exp();
+        let after = nll(t);
+        if after < before {
+            self.temperature = t;
+            (before, after)
+        } else {
+            (before, before)
+        }
+    }
+
+    /// Check every booster's table against `n_features` and the class count.
+    pub fn check(&self, n_features: usize) -> Result<(), String> {
+        let want = match self.kind {
+            GbtKind::Ordinal => self.n_classes.saturating_sub(1),
+            GbtKind::OneVsRest => self.n_classes,
+        };
+        if self.n_classes < 2 || self.boosters.len() != want {
+            return Err(format!(
+                "{} boosters for {} classes ({:?})",
+                self.boosters.len(),
+                self.n_classes,
+                self.kind
+            ));
+        }
+        if !(self.temperature.is_finite() && self.temperature > 0.0) {
+            return Err(format!("temperature {} must be > 0", self.temperature));
+        }
+        for (i, b) in self.boosters.iter().enumerate() {
+            b.check(n_features)
+                .map_err(|e| format!("booster {i}: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compact_ensemble_predicts_like_forust() {
+        // Two informative features and one with missing values.
+        let mut rng = crate::rng::Rng::new(7, 0, 0);
+        let (rows, cols) = (400, 3);
+        let mut x = ndarray::Array2::<f64>::zeros((rows, cols));
+        let mut y = Vec::with_capacity(rows);
+        for i in 0..rows {
+            let a = rng.range(-1.0, 1.0);
+            let b = rng.range(-1.0, 1.0);
+            x[(i, 0)] = a;
+            x[(i, 1)] = b;
+            x[(i, 2)] = if i % 7 == 0 { f64::NAN } else { a + b };
+            y.push(usize::from(a + 0.5 * b > 0.1));
+        }
+        let mut col_major = Vec::new();
+        for c in 0..cols {
+            col_major.extend(x.column(c).iter().copied());
+        }
+        let m = forust_ml::Matrix::new(&col_major, rows, cols);
+        let t: Vec<f64> = y.iter().map(|&l| l as f64).collect();
+        let mut b = forust_ml::GradientBooster::default()
+            .set_iterations(30)
+            .set_parallel(false);
+        b.fit_unweighted(&m, &t, None).unwrap();
+        let reference = b.predict(&m, false);
+        let e = TreeEnsemble::from_forust(&b).unwrap();
+        e.check(cols).unwrap();
+        for i in 0..rows {
+            let row: Vec<f64> = x.row(i).to_vec();
+            assert!((e.score(&row) - reference[i]).abs() < 1e-9 * (1.0 + reference[i].abs()));
+        }
+    }
+
+    #[test]
+    fn ordinal_probabilities_sum_to_one_and_stay_monotone() {
+        let m = GbtModel {
+            kind: GbtKind::Ordinal,
+            n_classes: 4,
+            boosters: vec![],
+            temperature: 1.0,
+            params: GbtParams::default(),
+        };
+        // Non-monotone raw scores (P(>1) > P(>0)) are clipped, never negative.
+        let p = m.probabilities_from_scores(&[0.0, 2.0, -1.0], 1.0);
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        assert!(p.iter().all(|&v| v >= 0.0));
+        assert_eq!(p[1], 0.0);
+    }
+}
