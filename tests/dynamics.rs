@@ -18,6 +18,7 @@ fn diag_system(m: &[f64], c: &[f64], k: &[f64]) -> System {
         f_static: DVector::zeros(n),
         loose: None,
         unbalances: vec![],
+        harmonic_loads: vec![],
         half_bandwidth: 0,
         shaft_yz: vec![],
     }

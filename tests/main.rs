@@ -11,6 +11,7 @@ mod diagnose;
 mod dynamics;
 mod fe;
 mod features;
+mod forcing;
 mod identify;
 mod model;
 mod reliability;

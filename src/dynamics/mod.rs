@@ -12,14 +12,19 @@
 //!   faster.
 //!
 //! The loose link is always implicit and exact: the step's regime is the self-consistent one.
+//! Synchronous fault forces ([`crate::fe::HarmonicLoad`], e.g. a 2X misalignment force) are
+//! added to f(t) by the reference path and enter the modal map as further exact discrete
+//! steady states at their own frequency hΩ.
 
 mod harmonic;
+mod link_stats;
 mod loose;
 mod modal_map;
 mod newmark;
 mod recorder;
 
 pub use harmonic::*;
+pub use link_stats::LinkStats;
 pub use loose::*;
 pub use modal_map::{LinearNewmark, ModalMap};
 pub use newmark::*;
@@ -292,6 +297,9 @@ pub struct Response {
     pub max_loose_y: Option<f64>,
     /// Whether the pedestal passed δ1 (reached the bolt head) in the recorded window.
     pub contact: Option<bool>,
+    /// Regime fractions and effective stiffness of the loose link over the whole revolutions
+    /// of the recorded window, if a loose link exists.
+    pub link_stats: Option<LinkStats>,
     /// Counters.
     pub stats: Stats,
     /// Solver actually used.

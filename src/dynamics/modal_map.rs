@@ -9,6 +9,8 @@
 //! X̂ = (e^{iΩdt} I − A)⁻¹ (B₀ + e^{iΩdt} B₁) F̂,   x_s = (I − A)⁻¹ (B₀ + B₁) f_s
 //! z = V⁻¹ x̃:   z_{n+1} = Λ z_n + β₀ g_n + β₁ g_{n+1},   β = V⁻¹ B e,   g = −r(y)
 //! ```
+//! A synchronous fault force of order h ≠ 1 adds its own steady state X̂_h (the same formula
+//! with e^{ihΩdt}); order-1 fault forces join the unbalance phasor F̂.
 //! The loose DOF is y_{n+1} = a + b·g_{n+1} with a known before g_{n+1} and b = Re(cᵀβ₁), so
 //! the regime solve is a scalar one ([`solve_scalar`]). Conjugate pairs are folded (one mode
 //! of each pair with weight 2), and the recurrence is carried on w_n = Λ z_n + β₀ g_n, so one
@@ -18,11 +20,12 @@
 //! A is built column by column from the same Newmark step as the reference integrator, so
 //! both paths integrate the same discrete system and agree to round-off.
 
+use super::link_stats::LinkAccumulator;
 use super::newmark::{check_finite, initial_state, link_info, Coef, LinkInfo};
 use super::{
     solve_scalar, DynamicsError, Recorder, Regime, Response, SimParams, Solver, SpeedProfile, Stats,
 };
-use crate::dynamics::harmonic::unbalance_phasor;
+use crate::dynamics::harmonic::{forcing_orders, order_phasor};
 use crate::fe::System;
 use crate::linalg::eig;
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, LU};
@@ -80,6 +83,8 @@ pub struct ModalMap {
     weights: Vec<f64>,
     kept: Vec<usize>,
     ub_full: DVector<Complex64>,
+    /// Steady states of the fault forces of order h ≠ 1: (h, full x̂_h, loose entry).
+    extra: Vec<(u32, DVector<Complex64>, Complex64)>,
     static_full: DVector<f64>,
     beta1_full: Vec<Complex64>,
     x0: DVector<f64>,
@@ -251,33 +256,42 @@ impl ModalMap {
         let b1 = vinv.clone()
             * st.step_state(&z2, &zero, &eload)
                 .map(|v| Complex64::new(v, 0.0));
-        // Unbalance discrete steady state.
-        let fh = unbalance_phasor(sys, omega);
-        let (fr, fi) = (fh.map(|z| z.re), fh.map(|z| z.im));
-        let cplx = |re: DVector<f64>, im: DVector<f64>| {
-            DVector::from_fn(re.len(), |i, _| Complex64::new(re[i], im[i]))
-        };
-        let b0f = cplx(
-            st.step_state(&z2, &fr, &zero),
-            st.step_state(&z2, &fi, &zero),
-        );
-        let b1f = cplx(
-            st.step_state(&z2, &zero, &fr),
-            st.step_state(&z2, &zero, &fi),
-        );
-        let eith = Complex64::from_polar(1.0, omega * dt);
-        let h = &vinv * (b0f + b1f * eith);
-        let mut xm = DVector::from_element(2 * n, Complex64::new(0.0, 0.0));
-        for k in 0..2 * n {
-            let den = eith - e.values[k];
-            if den.norm() < 1e-14 {
-                return Err(DynamicsError::ModalMap(
-                    "an undamped mode is exactly at 1X resonance".into(),
-                ));
+        // Unbalance (and order-h fault force) discrete steady states.
+        let steady = |order: u32| -> Result<DVector<Complex64>, DynamicsError> {
+            let fh = order_phasor(sys, omega, order);
+            let (fr, fi) = (fh.map(|z| z.re), fh.map(|z| z.im));
+            let cplx = |re: DVector<f64>, im: DVector<f64>| {
+                DVector::from_fn(re.len(), |i, _| Complex64::new(re[i], im[i]))
+            };
+            let b0f = cplx(
+                st.step_state(&z2, &fr, &zero),
+                st.step_state(&z2, &fi, &zero),
+            );
+            let b1f = cplx(
+                st.step_state(&z2, &zero, &fr),
+                st.step_state(&z2, &zero, &fi),
+            );
+            let eith = Complex64::from_polar(1.0, order as f64 * omega * dt);
+            let h = &vinv * (b0f + b1f * eith);
+            let mut xm = DVector::from_element(2 * n, Complex64::new(0.0, 0.0));
+            for k in 0..2 * n {
+                let den = eith - e.values[k];
+                if den.norm() < 1e-14 {
+                    return Err(DynamicsError::ModalMap(format!(
+                        "an undamped mode is exactly at {order}X resonance"
+                    )));
+                }
+                xm[k] = h[k] / den;
             }
-            xm[k] = h[k] / den;
+            Ok(&e.vectors * xm)
+        };
+        let ub_full = steady(1)?;
+        let mut extra = Vec::new();
+        for order in forcing_orders(sys).into_iter().filter(|&h| h != 1) {
+            let x = steady(order)?;
+            let at_loose = loose_dof.map(|d| x[d]).unwrap_or_default();
+            extra.push((order, x, at_loose));
         }
-        let ub_full = &e.vectors * xm;
         // Static part.
         let fs = sys.f_static.clone();
         let static_full = if fs.iter().any(|v| *v != 0.0) {
@@ -356,6 +370,7 @@ impl ModalMap {
             weights,
             kept,
             ub_full,
+            extra,
             static_full,
             beta1_full,
             x0,
@@ -419,6 +434,13 @@ impl ModalMap {
             .collect();
         let o_ub: Vec<Complex64> = probes.iter().map(|(_, d)| self.ub_full[*d]).collect();
         let o_st: Vec<f64> = probes.iter().map(|(_, d)| self.static_full[*d]).collect();
+        // Fault-force steady states at the probes: [order][probe].
+        let o_ex: Vec<Vec<Complex64>> = self
+            .extra
+            .iter()
+            .map(|(_, x, _)| probes.iter().map(|(_, d)| x[*d]).collect())
+            .collect();
+        let mut ex_rot = vec![Complex64::new(0.0, 0.0); self.extra.len()];
         let _ = &self.weights;
 
         let n_out = (params.duration_s * params.fs_hz).round().max(1.0) as usize;
@@ -446,6 +468,12 @@ impl ModalMap {
         let mut dot_c = re_dot(&self.cr, &self.ci, &wr, &wi);
         let mut vals = vec![0.0; np];
         let mut max_y = f64::NEG_INFINITY;
+        let mut link_acc = LinkAccumulator::new(
+            dt,
+            params.settle_s,
+            (n_out.saturating_sub(1)) as f64 / params.fs_hz,
+            params.steps_per_rev,
+        );
         if rec.wants(0) {
             for p in 0..np {
                 vals[p] = self.x0_probe(probes[p].1);
@@ -457,10 +485,17 @@ impl ModalMap {
             let t1 = (step + 1) as f64 * dt;
             let (s1, c1) = (w * t1).sin_cos();
             let forcing = |p: Complex64| p.re * c1 - p.im * s1;
+            // e^{ihΩt} of each fault-force order (Re(x̂ e^{ihΩt}) = x̂.re·cos − x̂.im·sin).
+            for (k, (order, _, _)) in self.extra.iter().enumerate() {
+                ex_rot[k] = Complex64::from_polar(1.0, *order as f64 * w * t1);
+            }
             // Predicted loose displacement without g_{n+1}, then the exact regime solve.
             let y = match self.link {
                 Some(l) => {
-                    let a = dot_c + forcing(self.ub_loose) + self.static_loose;
+                    let mut a = dot_c + forcing(self.ub_loose) + self.static_loose;
+                    for (k, (_, _, xl)) in self.extra.iter().enumerate() {
+                        a += (xl * ex_rot[k]).re;
+                    }
                     let sol = solve_scalar(&l.law, l.k_ref, a, self.b1_loose, regime);
                     stats.iterations += sol.iterations as usize;
                     if sol.regime != regime {
@@ -485,6 +520,15 @@ impl ModalMap {
                 for p in 0..np {
                     let s = re_dot(&or[p], &oi[p], &wr, &wi);
                     vals[p] = s + o_b1[p] * g + forcing(o_ub[p]) + o_st[p];
+                    for (k, ox) in o_ex.iter().enumerate() {
+                        vals[p] += (ox[p] * ex_rot[k]).re;
+                    }
+                }
+                if let Some(l) = &self.link {
+                    if link_acc.wants(step + 1) {
+                        // The force the step used: F = k_ref·y − g (g is the remainder).
+                        link_acc.push(&l.law, y, l.k_ref * y - g);
+                    }
                 }
                 rec.push(step + 1, &vals);
                 if t1 >= params.settle_s {
@@ -525,6 +569,7 @@ impl ModalMap {
             rpm,
             max_loose_y: self.link.map(|_| max_y),
             contact: self.link.map(|l| max_y > l.law.delta1),
+            link_stats: self.link.and_then(|_| link_acc.finish()),
             stats,
             solver: Solver::Modal,
         })

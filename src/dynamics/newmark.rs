@@ -14,6 +14,7 @@
 //! # References
 //! Newmark (1959), J. Eng. Mech. Div. ASCE 85; Bathe, *Finite Element Procedures* §9.2.4.
 
+use super::link_stats::LinkAccumulator;
 use super::{
     invalid, DynamicsError, InitialState, LoosePedestal, Recorder, Regime, Response, SimParams,
     Solver, SpeedProfile, Stats,
@@ -202,6 +203,7 @@ pub fn run_reference(
     let mut d = &sys.c + &sys.g * omega0;
     let mut f = DVector::zeros(n);
     sys.unbalance_force(theta0, omega0, alpha0, &mut f);
+    sys.add_harmonic_force(theta0, &mut f);
     f += &f_s;
     let mut regime = link
         .map(|l| l.law.regime(q[l.dof]))
@@ -234,6 +236,12 @@ pub fn run_reference(
     let mut q_new = DVector::zeros(n);
     let mut vals = vec![0.0; probes.len()];
     let mut max_y = f64::NEG_INFINITY;
+    let mut acc = LinkAccumulator::new(
+        dt,
+        params.settle_s,
+        (n_out.saturating_sub(1)) as f64 / params.fs_hz,
+        params.steps_per_rev,
+    );
     if rec.wants(0) {
         for (k, (_, dof)) in probes.iter().enumerate() {
             vals[k] = q[*dof];
@@ -249,6 +257,7 @@ pub fn run_reference(
             cache = [None, None, None];
         }
         sys.unbalance_force(theta, omega, alpha, &mut f);
+        sys.add_harmonic_force(theta, &mut f);
         f += &f_s;
         // rhs = f + M(a0 q + a2 v + a3 a) + D(a1 q + a4 v + a5 a)
         rhs.copy_from(&f);
@@ -266,6 +275,7 @@ pub fn run_reference(
         let mut r = regime;
         let mut visited = [false; 3];
         let mut iters = 0;
+        let mut mu_step = 0.0;
         loop {
             iters += 1;
             visited[r as usize] = true;
@@ -309,6 +319,7 @@ pub fn run_reference(
                     let mu = (yb - y) / z[l.dof];
                     q_new.axpy(mu, z, 1.0);
                     q_new[l.dof] = yb;
+                    mu_step = mu;
                     stats.boundary_steps += 1;
                 }
                 break;
@@ -333,6 +344,13 @@ pub fn run_reference(
         let y = link.map(|l| q[l.dof]).unwrap_or(0.0);
         check_finite(step + 1, t1, y, &q)?;
         stats.steps += 1;
+        if let Some(l) = &link {
+            if acc.wants(step + 1) {
+                // The force the step used: regime branch minus the boundary load μ.
+                let (k, f0) = l.law.branch(r);
+                acc.push(&l.law, y, k * y + f0 - mu_step);
+            }
+        }
         if rec.wants(step + 1) {
             for (k, (_, dof)) in probes.iter().enumerate() {
                 vals[k] = q[*dof];
@@ -358,6 +376,7 @@ pub fn run_reference(
         rpm: rpm0,
         max_loose_y: link.map(|_| max_y),
         contact: link.map(|l| max_y > l.law.delta1),
+        link_stats: link.and_then(|_| acc.finish()),
         stats,
         solver: Solver::Reference,
     })

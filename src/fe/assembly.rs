@@ -47,6 +47,29 @@ pub struct UnbalanceLoad {
     pub phase: f64,
 }
 
+/// A rotating force of constant magnitude synchronous with the shaft (a fault force on the
+/// right-hand side, e.g. misalignment at 2X or a shaft bow at 1X), in global DOFs:
+///
+/// ```text
+/// f_y = A cos(hθ + φ),   f_z = A sin(hθ + φ)      (θ = shaft angle, h = order)
+/// phasor at frequency hΩ:  F_y = A e^{iφ},  F_z = −i A e^{iφ}   (f = Re(F e^{ihΩt}))
+/// ```
+/// Order 0 is a constant (static) force `(A cos φ, A sin φ)`. Unlike the unbalance, the
+/// magnitude does not grow with Ω² and has no Ω̇ term.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HarmonicLoad {
+    /// y DOF.
+    pub y: usize,
+    /// z DOF.
+    pub z: usize,
+    /// Order h (multiple of the shaft speed); 0 = static.
+    pub order: u32,
+    /// Amplitude A (N).
+    pub amplitude: f64,
+    /// Phase φ (rad) relative to the shaft angle.
+    pub phase: f64,
+}
+
 /// Assembled linear system `M q̈ + (C + Ω G) q̇ + K q = f(t)`, dense.
 #[derive(Debug, Clone)]
 pub struct System {
@@ -64,6 +87,8 @@ pub struct System {
     pub loose: Option<LooseLink>,
     /// Unbalances.
     pub unbalances: Vec<UnbalanceLoad>,
+    /// Synchronous fault forces (empty from [`assemble`]; added by the caller).
+    pub harmonic_loads: Vec<HarmonicLoad>,
     /// Half-bandwidth of M, C, G, K.
     pub half_bandwidth: usize,
     /// `(y, z)` global indices of every shaft node, in axial order.
@@ -240,6 +265,7 @@ pub fn assemble(model: &Model, link: LinkStiffness) -> System {
         f_static,
         loose,
         unbalances,
+        harmonic_loads: Vec::new(),
         half_bandwidth,
         shaft_yz: (0..d.n_nodes())
             .map(|i| (d.node(i, Dir::Y), d.node(i, Dir::Z)))
@@ -297,6 +323,17 @@ impl System {
                     })
                 })
                 .collect(),
+            harmonic_loads: self
+                .harmonic_loads
+                .iter()
+                .filter_map(|h| {
+                    Some(HarmonicLoad {
+                        y: new_index(h.y)?,
+                        z: new_index(h.z)?,
+                        ..*h
+                    })
+                })
+                .collect(),
             shaft_yz: self
                 .shaft_yz
                 .iter()
@@ -338,6 +375,16 @@ impl System {
             let (s, c) = (theta + u.phase).sin_cos();
             out[u.y] += u.mr * (omega * omega * c + omega_dot * s);
             out[u.z] += u.mr * (omega * omega * s - omega_dot * c);
+        }
+    }
+
+    /// Add the synchronous fault forces at angle θ to `out`: `f_y += A cos(hθ+φ)`,
+    /// `f_z += A sin(hθ+φ)` (see [`HarmonicLoad`]).
+    pub fn add_harmonic_force(&self, theta: f64, out: &mut DVector<f64>) {
+        for h in &self.harmonic_loads {
+            let (s, c) = (h.order as f64 * theta + h.phase).sin_cos();
+            out[h.y] += h.amplitude * c;
+            out[h.z] += h.amplitude * s;
         }
     }
 
