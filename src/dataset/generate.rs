@@ -1,7 +1,7 @@
 //! Planning and simulating one signal, and the parallel, resumable, shardable driver.
 
 use super::{DatasetError, GenerationSpec, Severity};
-use crate::dynamics::{simulate, LooseOverrides, SimParams, SpeedProfile};
+use crate::dynamics::{LooseOverrides, SimParams, SpeedProfile};
 use crate::features::{FeatureConfig, FeatureExtractor};
 use crate::model::{presets, RotorSpec};
 use crate::rng::Rng;
@@ -43,6 +43,9 @@ pub struct SignalPlan {
     pub runout: [f64; 3],
     /// Vertical channel only.
     pub y_only: bool,
+    /// Confounders drawn for this signal (absent when the spec has none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub confounders: Option<super::ConfounderPlan>,
 }
 
 /// Draw the plan of signal `id`.
@@ -124,6 +127,7 @@ pub fn plan(spec: &GenerationSpec, id: usize) -> SignalPlan {
         dc_bias_m,
         runout,
         y_only,
+        confounders: super::confound::plan(spec, id, group),
     }
 }
 
@@ -208,6 +212,13 @@ pub struct SignalRecord {
     pub fs_hz: f64,
     /// Samples per channel.
     pub samples: usize,
+    /// What the simulator knows of the loose link (regime fractions, k_eq).
+    #[serde(default = "absent_physics")]
+    pub physics: super::PhysicsLabels,
+}
+
+fn absent_physics() -> super::PhysicsLabels {
+    super::PhysicsLabels::ABSENT
 }
 
 mod nan_vec {
@@ -295,27 +306,45 @@ pub fn generate_from_plan(
         probes: vec!["n6y".into(), "n6z".into()],
         ..SimParams::default()
     };
-    let r = simulate(&model, &params).map_err(|e| DatasetError::Simulation { id, source: e })?;
+    let r = super::confound::simulate_plan(&model, &params, &p, spec)?;
+    let n_out = (params.duration_s * params.fs_hz).round().max(1.0) as usize;
+    let physics = r
+        .link_stats
+        .map(|s| super::PhysicsLabels::new(&s, p.kb_n_m))
+        .unwrap_or(super::PhysicsLabels::ABSENT);
+    let (contact, max_loose_y, fs, t0) = (r.contact, r.max_loose_y, r.fs_hz, r.t0);
+    // The recorded (time-warped when the speed wanders) noise-free channels.
+    let channels = super::confound::clean_channels(r.channels, fs, n_out, &p);
     let feat_err = |e: String| DatasetError::Features { id, message: e };
-    let clean = to_signal(&r.channels, r.fs_hz, p.rpm).map_err(feat_err)?;
+    let clean = to_signal(&channels, fs, p.rpm).map_err(feat_err)?;
     let clean_fv = extractor
         .extract(&clean)
         .map_err(|e| feat_err(e.to_string()))?;
-    let measured = measure(spec, &p, &r.channels, r.fs_hz);
-    let sig = to_signal(&measured, r.fs_hz, p.rpm).map_err(feat_err)?;
+    let mut measured = measure(spec, &p, &channels, fs);
+    super::confound::add_measurement(spec, &p, &mut measured, &channels, fs, t0);
+    let sig = to_signal(&measured, fs, p.rpm).map_err(feat_err)?;
     let fv = extractor
         .extract(&sig)
         .map_err(|e| feat_err(e.to_string()))?;
+    let pp = |c: &[f64]| {
+        let max = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let min = c.iter().copied().fold(f64::INFINITY, f64::min);
+        max - min
+    };
+    let samples = channels.first().map(Vec::len).unwrap_or(0);
+    // The keyphasor trace (V) travels as a last column; the store names it `keyphasor_V`.
+    measured.extend(super::confound::keyphasor(&p, samples, fs, t0));
     Ok((
         SignalRecord {
-            contact: r.contact.unwrap_or(false),
+            contact: contact.unwrap_or(false),
             motion_form: clean_fv.motion_form().to_string(),
-            max_yb_um: r.max_loose_y.unwrap_or(f64::NAN) * 1e6,
-            pp_um: r.peak_to_peak(0) * 1e6,
+            max_yb_um: max_loose_y.unwrap_or(f64::NAN) * 1e6,
+            pp_um: channels.first().map(|c| pp(c)).unwrap_or(f64::NAN) * 1e6,
             features: fv.values().to_vec(),
             signal_sha256: String::new(),
-            fs_hz: r.fs_hz,
-            samples: r.len(),
+            fs_hz: fs,
+            samples,
+            physics,
             plan: p,
         },
         measured,

@@ -19,11 +19,13 @@
 //! killed run leaves nothing that a later run trusts but is truncated, and `generate` on an
 //! existing directory verifies what is there and produces only what is missing.
 
+mod confound;
 mod examples;
 mod generate;
 mod spec;
 mod store;
 
+pub use confound::{ConfounderPlan, ConfounderSpec, PhysicsLabels};
 pub use examples::*;
 pub use generate::*;
 pub use spec::*;

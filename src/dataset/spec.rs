@@ -46,7 +46,7 @@ impl Dist {
         }
     }
 
-    fn check(&self, key: &str, lo: f64, hi: f64) -> Result<(), String> {
+    pub(crate) fn check(&self, key: &str, lo: f64, hi: f64) -> Result<(), String> {
         let (a, b) = self.bounds();
         if !(a.is_finite() && b.is_finite()) || a > b {
             return Err(format!(
@@ -179,6 +179,10 @@ pub struct GenerationSpec {
     pub variation: VariationSpec,
     /// Measurement realism.
     pub measurement: MeasurementSpec,
+    /// Confounders (2X, bow, probe runout, wander, coloured noise, …); all off by default,
+    /// and then not written back (old specs keep their bytes).
+    #[serde(default, skip_serializing_if = "super::ConfounderSpec::is_off")]
+    pub confounders: super::ConfounderSpec,
 }
 
 impl GenerationSpec {
@@ -312,6 +316,6 @@ impl GenerationSpec {
                 m.y_only_fraction
             ));
         }
-        Ok(())
+        self.confounders.validate(m.fs_hz)
     }
 }

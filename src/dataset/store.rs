@@ -102,19 +102,27 @@ pub fn npy_bytes(channels: &[Vec<f64>]) -> Vec<u8> {
     out
 }
 
-fn csv_bytes(channels: &[Vec<f64>], fs: f64) -> Vec<u8> {
+/// CSV `t_s,y_um[,z_um][,keyphasor_V]`: with `keyphasor`, the last channel is the
+/// once-per-rev trace in volts (the signal reader's tacho convention).
+fn csv_bytes(channels: &[Vec<f64>], fs: f64, keyphasor: bool) -> Vec<u8> {
     use std::fmt::Write;
-    let mut s = String::from(if channels.len() > 1 {
-        "t_s,y_um,z_um\n"
+    let n_disp = channels.len().saturating_sub(keyphasor as usize);
+    let mut s = String::from(if n_disp > 1 {
+        "t_s,y_um,z_um"
     } else {
-        "t_s,y_um\n"
+        "t_s,y_um"
     });
+    s.push_str(if keyphasor { ",keyphasor_V\n" } else { "\n" });
     let rows = channels.first().map(Vec::len).unwrap_or(0);
     for j in 0..rows {
         let _ = write!(s, "{:.9}", j as f64 / fs);
-        for c in channels {
+        for (k, c) in channels.iter().enumerate() {
             let v = c.get(j).copied().unwrap_or(f64::NAN);
-            let _ = write!(s, ",{:.6}", v * 1e6);
+            if k < n_disp {
+                let _ = write!(s, ",{:.6}", v * 1e6);
+            } else {
+                let _ = write!(s, ",{v:.1}");
+            }
         }
         s.push('\n');
     }
@@ -220,7 +228,11 @@ pub fn generate(
                 if let Some(name) = signal_name(id, opts.signals) {
                     let bytes = match opts.signals {
                         SignalFormat::Npy => npy_bytes(&channels),
-                        _ => csv_bytes(&channels, rec.fs_hz),
+                        _ => csv_bytes(
+                            &channels,
+                            rec.fs_hz,
+                            rec.plan.confounders.as_ref().is_some_and(|c| c.keyphasor),
+                        ),
                     };
                     rec.signal_sha256 = sha256_hex(&bytes);
                     write_atomic(&dir.join(name), &bytes)?;
@@ -299,10 +311,19 @@ pub fn finalize(
         .iter()
         .map(|d| d.name.to_string())
         .collect();
-    let mut labels = String::from("id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only\n");
-    let mut params = String::from(
-        "id,fs_hz,samples,unbalance_scale,unbalance_phase_rad,gain_y,gain_z,dc_bias_y_um,dc_bias_z_um,runout_um,runout_hz,disc_mass_factor,bearing_k_factor,bearing_c_factor,pedestal_mass_factor,pp_um,max_yb_um\n",
+    let confounded = !spec.confounders.is_off();
+    let mut labels = format!(
+        "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only,{}\n",
+        super::confound::LABEL_COLUMNS
     );
+    let mut params = String::from(
+        "id,fs_hz,samples,unbalance_scale,unbalance_phase_rad,gain_y,gain_z,dc_bias_y_um,dc_bias_z_um,runout_um,runout_hz,disc_mass_factor,bearing_k_factor,bearing_c_factor,pedestal_mass_factor,pp_um,max_yb_um",
+    );
+    if confounded {
+        params.push(',');
+        params.push_str(super::confound::PARAMS_COLUMNS);
+    }
+    params.push('\n');
     let mut features = String::from("id");
     for n in &names {
         features.push(',');
@@ -325,7 +346,7 @@ pub fn finalize(
         *counts.entry(p.severity.name().to_string()).or_default() += 1;
         let _ = writeln!(
             labels,
-            "{id},{},{},{},{},{},{},{},{},{},{},{}",
+            "{id},{},{},{},{},{},{},{},{},{},{},{},{}",
             p.group,
             p.severity.name(),
             rec.contact,
@@ -336,9 +357,10 @@ pub fn finalize(
             fmt_f(p.cbl_ns_m),
             fmt_f(p.rpm),
             fmt_f(p.snr_db),
-            p.y_only
+            p.y_only,
+            super::confound::labels_row(&rec.physics, p.confounders.as_ref(), fmt_f)
         );
-        let _ = writeln!(
+        let _ = write!(
             params,
             "{id},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             fmt_f(rec.fs_hz),
@@ -358,6 +380,16 @@ pub fn finalize(
             fmt_f(rec.pp_um),
             fmt_f(rec.max_yb_um)
         );
+        if confounded {
+            params.push(',');
+            match &p.confounders {
+                Some(c) => params.push_str(&super::confound::params_row(c, fmt_f)),
+                None => params.push_str(
+                    &vec!["NaN"; super::confound::PARAMS_COLUMNS.split(',').count()].join(","),
+                ),
+            }
+        }
+        params.push('\n');
         let _ = write!(features, "{id}");
         for v in &rec.features {
             features.push(',');
