@@ -107,7 +107,11 @@ fn labels_and_npy_are_readable_without_rotordx() {
     generate(&spec, &opts(&a, &text, (0, 1), None), &|_, _| {}).unwrap();
     let labels = std::fs::read_to_string(a.join("labels.csv")).unwrap();
     let header = labels.lines().next().unwrap();
-    assert_eq!(header, "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only");
+    // The 12 classic columns first (readers check them in order), then the physics labels.
+    assert!(
+        header.starts_with("id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only,soft_fraction,"),
+        "{header}"
+    );
     for line in labels.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
         let ratio: f64 = f[5].parse().unwrap();

@@ -6,6 +6,7 @@
 mod classify;
 mod cli;
 mod common;
+mod confound;
 mod dataset;
 mod diagnose;
 mod dynamics;

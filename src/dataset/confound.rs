@@ -466,7 +466,7 @@ fn shaped_noise(
     for (k, b) in spec.iter_mut().enumerate() {
         let f = k as f64 * fs / n as f64;
         let a = if k == 0 { 0.0 } else { shape(f) };
-        let im = if k + 1 == bins && n % 2 == 0 {
+        let im = if k + 1 == bins && n.is_multiple_of(2) {
             0.0
         } else {
             rng.normal()
