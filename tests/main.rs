@@ -6,11 +6,13 @@
 mod classify;
 mod cli;
 mod common;
+mod confound;
 mod dataset;
 mod diagnose;
 mod dynamics;
 mod fe;
 mod features;
+mod forcing;
 mod identify;
 mod model;
 mod reliability;
