@@ -1,16 +1,37 @@
 //! Built-in rotor presets, compiled into the binary from `models/rotors/*.toml`.
+//!
+//! `ma2011` is the paper's rotor; the others are the rotor families that generation specs
+//! draw machines from (`[[rotor.family]]`, see `datasets/README.md`). Each file's README
+//! line in `models/rotors/README.md` says what it represents and lists its critical speeds.
 
 use super::{Model, ModelError, RotorSpec};
 
-/// Names of the available presets.
-pub const NAMES: &[&str] = &["ma2011"];
+/// Names of the available presets, `ma2011` first.
+pub const NAMES: &[&str] = &[
+    "ma2011",
+    "flexible_long",
+    "stiff_short",
+    "overhung_fan",
+    "two_disc",
+    "soft_foundation",
+];
 
 const MA2011: &str = include_str!("../../models/rotors/ma2011.toml");
+const FLEXIBLE_LONG: &str = include_str!("../../models/rotors/flexible_long.toml");
+const STIFF_SHORT: &str = include_str!("../../models/rotors/stiff_short.toml");
+const OVERHUNG_FAN: &str = include_str!("../../models/rotors/overhung_fan.toml");
+const TWO_DISC: &str = include_str!("../../models/rotors/two_disc.toml");
+const SOFT_FOUNDATION: &str = include_str!("../../models/rotors/soft_foundation.toml");
 
 /// The TOML text of a preset.
 pub fn text(name: &str) -> Result<&'static str, ModelError> {
     match name {
         "ma2011" => Ok(MA2011),
+        "flexible_long" => Ok(FLEXIBLE_LONG),
+        "stiff_short" => Ok(STIFF_SHORT),
+        "overhung_fan" => Ok(OVERHUNG_FAN),
+        "two_disc" => Ok(TWO_DISC),
+        "soft_foundation" => Ok(SOFT_FOUNDATION),
         other => Err(ModelError::UnknownPreset(other.to_string())),
     }
 }
