@@ -142,7 +142,7 @@ pub fn write_examples(dir: &std::path::Path) -> Result<Vec<String>, DatasetError
     let base = presets::spec("ma2011")?;
     let mut written = Vec::new();
     for (i, ex) in EXAMPLES.iter().enumerate() {
-        let mut p = plan(&spec, 0);
+        let mut p = plan(&spec, &[super::Family::single("ma2011", base.clone())], 0)?;
         p.id = i;
         p.kb1_ratio = ex.kb1_ratio;
         p.severity = ex.severity;

@@ -1,6 +1,6 @@
 //! Planning and simulating one signal, and the parallel, resumable, shardable driver.
 
-use super::{DatasetError, GenerationSpec, Severity};
+use super::{DatasetError, Dist, GenerationSpec, Severity, UnbalanceLocation};
 use crate::dynamics::{simulate, LooseOverrides, SimParams, SpeedProfile};
 use crate::features::{FeatureConfig, FeatureExtractor};
 use crate::model::{presets, RotorSpec};
@@ -43,11 +43,108 @@ pub struct SignalPlan {
     pub runout: [f64; 3],
     /// Vertical channel only.
     pub y_only: bool,
+    /// Rotor family label; absent for a single-rotor spec (the label is then the spec's
+    /// preset name or model file stem, see [`family_label`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub family: Option<String>,
+    /// The machine's drawn values; absent when the spec uses neither `[[rotor.family]]` nor
+    /// `[variation.each]` (then `variation` alone describes the machine, as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub machine: Option<MachineDraw>,
+    /// 1-based node carrying the whole unbalance (`operation.unbalance_location = "disc"`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unbalance_node: Option<usize>,
 }
 
-/// Draw the plan of signal `id`.
-pub fn plan(spec: &GenerationSpec, id: usize) -> SignalPlan {
+/// The drawn machine, in absolute SI values (common `[variation]` factors and per-item
+/// `[variation.each]` factors already multiplied in), items in rotor-file order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MachineDraw {
+    /// Index of the family in `rotor.family` (0 for a single rotor).
+    pub family_index: usize,
+    /// Disc masses (kg).
+    pub disc_mass_kg: Vec<f64>,
+    /// Disc polar inertias I_p (kg·m²).
+    pub disc_ip_kg_m2: Vec<f64>,
+    /// Disc diametral inertias I_d (kg·m²).
+    pub disc_id_kg_m2: Vec<f64>,
+    /// Factor on each shaft segment's outer and inner diameter.
+    pub shaft_diameter_factor: Vec<f64>,
+    /// Each bearing's `[k_yy, k_zz]` (N/m).
+    pub bearing_k_n_m: Vec<[f64; 2]>,
+    /// Each bearing's `[c_yy, c_zz]` (N·s/m).
+    pub bearing_c_ns_m: Vec<[f64; 2]>,
+    /// Pedestal masses (kg).
+    pub pedestal_mass_kg: Vec<f64>,
+    /// Each pedestal's foundation `[k_y, k_z]` (N/m); the loose pedestal's k_y is k_b.
+    pub foundation_k_n_m: Vec<[f64; 2]>,
+    /// Gravity along −y (m/s²), 0 = off.
+    pub gravity_m_s2: f64,
+}
+
+/// A rotor family resolved for generation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Family {
+    /// Label written to `labels.csv`.
+    pub label: String,
+    /// Relative weight.
+    pub weight: f64,
+    /// The base rotor (validated once when resolved).
+    pub rotor: RotorSpec,
+    /// k_b distribution replacing `fault.kb_n_m`.
+    pub kb_n_m: Option<Dist>,
+    /// Gravity override (m/s²).
+    pub gravity_m_s2: Option<f64>,
+}
+
+impl Family {
+    /// A single-rotor family (weight 1, no overrides).
+    pub fn single(label: &str, rotor: RotorSpec) -> Self {
+        Self {
+            label: label.to_string(),
+            weight: 1.0,
+            rotor,
+            kb_n_m: None,
+            gravity_m_s2: None,
+        }
+    }
+}
+
+/// Seed streams of [`plan`] (1–4 are the original machine, fault, measurement and noise
+/// streams); new draws get their own streams so the old ones keep their sequences.
+const STREAM_FAMILY: u64 = 20;
+const STREAM_EACH: u64 = 21;
+const STREAM_UNBALANCE_DISC: u64 = 22;
+
+/// The family label of a plan (see [`SignalPlan::family`]).
+pub fn family_label(spec: &GenerationSpec, p: &SignalPlan) -> String {
+    p.family
+        .clone()
+        .unwrap_or_else(|| spec.rotor.single_label())
+}
+
+/// Draw the plan of signal `id` for the resolved `families` of the spec ([`families`]).
+///
+/// Streams (seed, index, stream): machine (group, 1), family choice (group, 20), per-item
+/// variation (group, 21), fault and operation (id, 2), unbalance disc (id, 22),
+/// measurement (id, 3). An unset option draws nothing, so old specs give old plans.
+pub fn plan(
+    spec: &GenerationSpec,
+    families: &[Family],
+    id: usize,
+) -> Result<SignalPlan, DatasetError> {
     let group = (id / spec.variation.runs_per_machine) as u64;
+    let multi = !spec.rotor.family.is_empty();
+    let family_index = if multi {
+        pick_family(families, &mut Rng::new(spec.seed, group, STREAM_FAMILY))
+    } else {
+        0
+    };
+    let fam = families.get(family_index).ok_or_else(|| {
+        DatasetError::Spec(format!(
+            "signal {id}: family {family_index} not resolved (families() first)"
+        ))
+    })?;
     let mut mr = Rng::new(spec.seed, group, 1);
     let v = &spec.variation;
     let vary = |r: &mut Rng, h: f64| 1.0 + r.range(-h, h);
@@ -84,7 +181,7 @@ pub fn plan(spec: &GenerationSpec, id: usize) -> SignalPlan {
     };
     let f = &spec.fault;
     let o = &spec.operation;
-    let kb_n_m = f.kb_n_m.sample(&mut r);
+    let kb_n_m = fam.kb_n_m.unwrap_or(f.kb_n_m).sample(&mut r);
     let delta1_m = f.delta1_m.sample(&mut r);
     let cbl_ns_m = f.cbl_ns_m.sample(&mut r);
     let rpm = o.rpm.sample(&mut r);
@@ -107,7 +204,28 @@ pub fn plan(spec: &GenerationSpec, id: usize) -> SignalPlan {
         q.range(0.0, std::f64::consts::TAU),
     ];
     let y_only = q.chance(m.y_only_fraction);
-    SignalPlan {
+    let machine = (multi || spec.variation.each.is_some()).then(|| {
+        draw_machine(
+            spec,
+            fam,
+            family_index,
+            &variation,
+            kb_n_m,
+            &mut Rng::new(spec.seed, group, STREAM_EACH),
+        )
+    });
+    let unbalance_node = match spec.operation.unbalance_location {
+        UnbalanceLocation::File => None,
+        UnbalanceLocation::Disc if fam.rotor.discs.is_empty() => None,
+        UnbalanceLocation::Disc => {
+            let mut u = Rng::new(spec.seed, id as u64, STREAM_UNBALANCE_DISC);
+            fam.rotor
+                .discs
+                .get(u.below(fam.rotor.discs.len()))
+                .map(|d| d.node)
+        }
+    };
+    Ok(SignalPlan {
         id,
         group,
         severity,
@@ -124,12 +242,87 @@ pub fn plan(spec: &GenerationSpec, id: usize) -> SignalPlan {
         dc_bias_m,
         runout,
         y_only,
+        family: multi.then(|| fam.label.clone()),
+        machine,
+        unbalance_node,
+    })
+}
+
+/// Family k with probability weight_k / Σ weight (one uniform draw).
+fn pick_family(families: &[Family], r: &mut Rng) -> usize {
+    let total: f64 = families.iter().map(|f| f.weight).sum();
+    let u = r.uniform() * total;
+    let mut acc = 0.0;
+    for (k, f) in families.iter().enumerate() {
+        acc += f.weight;
+        if u < acc {
+            return k;
+        }
+    }
+    families.len().saturating_sub(1)
+}
+
+/// The per-item draws of one machine, in a fixed order: discs (mass, inertia), shaft
+/// segments, bearings (k_yy, k_zz, c_yy, c_zz), pedestals (mass, k_y, k_z). `common` are the
+/// `[variation]` factors (disc mass, bearing k, bearing c, pedestal mass).
+fn draw_machine(
+    spec: &GenerationSpec,
+    fam: &Family,
+    family_index: usize,
+    common: &[f64; 4],
+    kb_n_m: f64,
+    r: &mut Rng,
+) -> MachineDraw {
+    let e = spec.variation.each.unwrap_or_default();
+    let mut vary = |h: f64| 1.0 + r.range(-h, h);
+    let s = &fam.rotor;
+    let (mut disc_mass_kg, mut disc_ip_kg_m2, mut disc_id_kg_m2) = (vec![], vec![], vec![]);
+    for d in &s.discs {
+        let fm = common[0] * vary(e.disc_mass);
+        let fi = fm * vary(e.disc_inertia);
+        disc_mass_kg.push(d.mass_kg * fm);
+        disc_ip_kg_m2.push(d.polar_inertia_kg_m2 * fi);
+        disc_id_kg_m2.push(d.diametral_inertia_kg_m2 * fi);
+    }
+    let shaft_diameter_factor = s.shaft.iter().map(|_| vary(e.shaft_diameter)).collect();
+    let (mut bearing_k_n_m, mut bearing_c_ns_m) = (vec![], vec![]);
+    for b in &s.bearings {
+        let ky = b.kyy_n_m * common[1] * vary(e.bearing_stiffness);
+        let kz = b.kzz_n_m * common[1] * vary(e.bearing_stiffness);
+        let cy = b.cyy_ns_m * common[2] * vary(e.bearing_damping);
+        let cz = b.czz_ns_m * common[2] * vary(e.bearing_damping);
+        bearing_k_n_m.push([ky, kz]);
+        bearing_c_ns_m.push([cy, cz]);
+    }
+    let (mut pedestal_mass_kg, mut foundation_k_n_m) = (vec![], vec![]);
+    for p in &s.pedestals {
+        pedestal_mass_kg.push(p.mass_kg * common[3] * vary(e.pedestal_mass));
+        let ky = p.ky_n_m * vary(e.foundation_stiffness);
+        let kz = p.kz_n_m * vary(e.foundation_stiffness);
+        // The loose link's k_b is the fault parameter (drawn above, applied last).
+        let ky = if p.looseness.is_some() { kb_n_m } else { ky };
+        foundation_k_n_m.push([ky, kz]);
+    }
+    MachineDraw {
+        family_index,
+        disc_mass_kg,
+        disc_ip_kg_m2,
+        disc_id_kg_m2,
+        shaft_diameter_factor,
+        bearing_k_n_m,
+        bearing_c_ns_m,
+        pedestal_mass_kg,
+        foundation_k_n_m,
+        gravity_m_s2: fam.gravity_m_s2.or(s.gravity_m_s2).unwrap_or(0.0),
     }
 }
 
-/// The base rotor of a spec (`dir` resolves a relative model path).
-pub fn base_rotor(spec: &GenerationSpec, dir: &std::path::Path) -> Result<RotorSpec, DatasetError> {
-    match (&spec.rotor.preset, &spec.rotor.model) {
+fn load_rotor(
+    preset: &Option<String>,
+    model: &Option<String>,
+    dir: &std::path::Path,
+) -> Result<RotorSpec, DatasetError> {
+    match (preset, model) {
         (Some(p), _) => Ok(presets::spec(p)?),
         (None, Some(m)) => Ok(RotorSpec::load(&dir.join(m))?),
         (None, None) => Err(DatasetError::Spec(
@@ -138,9 +331,135 @@ pub fn base_rotor(spec: &GenerationSpec, dir: &std::path::Path) -> Result<RotorS
     }
 }
 
+/// The rotor families of a spec, loaded and validated (`dir` resolves relative model paths).
+/// A single `preset`/`model` is one family of weight 1. A `[[rotor.family]]` rotor must keep
+/// the diagnosis convention: the loose pedestal first (`pedestals[0]` with a
+/// `[pedestals.looseness]` table) and probes `n6y`, `n6z` on its journal.
+pub fn families(spec: &GenerationSpec, dir: &std::path::Path) -> Result<Vec<Family>, DatasetError> {
+    let r = &spec.rotor;
+    if r.family.is_empty() {
+        let rotor = load_rotor(&r.preset, &r.model, dir)?;
+        rotor.validate()?;
+        return Ok(vec![Family::single(&r.single_label(), rotor)]);
+    }
+    r.family
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            let rotor = load_rotor(&f.preset, &f.model, dir)?;
+            rotor.validate()?;
+            let bad = |what: &str| {
+                DatasetError::Spec(format!("rotor.family[{i}] (`{}`): {what}", f.label()))
+            };
+            if !rotor
+                .pedestals
+                .first()
+                .is_some_and(|p| p.looseness.is_some())
+            {
+                return Err(bad(
+                    "pedestals[0] must be the loose pedestal (with a [pedestals.looseness] table)",
+                ));
+            }
+            for probe in ["n6y", "n6z"] {
+                if !rotor.probes.iter().any(|p| p.name == probe) {
+                    return Err(bad(&format!(
+                        "needs a probe named `{probe}` on the loose pedestal's bearing journal"
+                    )));
+                }
+            }
+            Ok(Family {
+                label: f.label(),
+                weight: f.weight,
+                rotor,
+                kb_n_m: f.kb_n_m,
+                gravity_m_s2: f.gravity_m_s2,
+            })
+        })
+        .collect()
+}
+
 /// The rotor of a plan: base rotor with the machine variation and the fault applied.
 pub fn plan_rotor(base: &RotorSpec, p: &SignalPlan) -> Result<RotorSpec, DatasetError> {
     let mut s = base.clone();
+    if let Some(m) = &p.machine {
+        apply_machine(&mut s, m, p);
+    } else {
+        apply_common(&mut s, p);
+    }
+    for u in &mut s.unbalances {
+        u.mr_kg_m *= p.unbalance_scale;
+        u.phase_rad += p.unbalance_phase_rad;
+    }
+    if let Some(node) = p.unbalance_node {
+        // The file's total m·r on one disc, at the first unbalance's phase.
+        let mr: f64 = s.unbalances.iter().map(|u| u.mr_kg_m).sum();
+        let phase_rad = s
+            .unbalances
+            .first()
+            .map_or(p.unbalance_phase_rad, |u| u.phase_rad);
+        s.unbalances = vec![crate::model::UnbalanceSpec {
+            node,
+            mr_kg_m: mr,
+            phase_rad,
+        }];
+    }
+    LooseOverrides {
+        kb: Some(p.kb_n_m),
+        kb1_ratio: Some(p.kb1_ratio),
+        delta1: Some(p.delta1_m),
+        cbl: Some(p.cbl_ns_m),
+        ..Default::default()
+    }
+    .apply(&mut s)
+    .map_err(|e| DatasetError::Simulation {
+        id: p.id,
+        source: e,
+    })?;
+    Ok(s)
+}
+
+/// The drawn machine's absolute values (items beyond the draw's lists keep the file's).
+fn apply_machine(s: &mut RotorSpec, m: &MachineDraw, p: &SignalPlan) {
+    for (i, d) in s.discs.iter_mut().enumerate() {
+        d.mass_kg = m.disc_mass_kg.get(i).copied().unwrap_or(d.mass_kg);
+        d.polar_inertia_kg_m2 = m
+            .disc_ip_kg_m2
+            .get(i)
+            .copied()
+            .unwrap_or(d.polar_inertia_kg_m2);
+        d.diametral_inertia_kg_m2 = m
+            .disc_id_kg_m2
+            .get(i)
+            .copied()
+            .unwrap_or(d.diametral_inertia_kg_m2);
+    }
+    for (seg, f) in s.shaft.iter_mut().zip(&m.shaft_diameter_factor) {
+        seg.outer_diameter_m *= f;
+        seg.inner_diameter_m *= f;
+    }
+    for (i, b) in s.bearings.iter_mut().enumerate() {
+        if let Some([ky, kz]) = m.bearing_k_n_m.get(i) {
+            (b.kyy_n_m, b.kzz_n_m) = (*ky, *kz);
+        }
+        if let Some([cy, cz]) = m.bearing_c_ns_m.get(i) {
+            (b.cyy_ns_m, b.czz_ns_m) = (*cy, *cz);
+        }
+        b.kyz_n_m *= p.variation[1];
+        b.kzy_n_m *= p.variation[1];
+        b.cyz_ns_m *= p.variation[2];
+        b.czy_ns_m *= p.variation[2];
+    }
+    for (i, ped) in s.pedestals.iter_mut().enumerate() {
+        ped.mass_kg = m.pedestal_mass_kg.get(i).copied().unwrap_or(ped.mass_kg);
+        if let Some([ky, kz]) = m.foundation_k_n_m.get(i) {
+            (ped.ky_n_m, ped.kz_n_m) = (*ky, *kz);
+        }
+    }
+    s.gravity_m_s2 = (m.gravity_m_s2 > 0.0).then_some(m.gravity_m_s2);
+}
+
+/// The common `[variation]` factors only (plans without a [`MachineDraw`]).
+fn apply_common(s: &mut RotorSpec, p: &SignalPlan) {
     for d in &mut s.discs {
         d.mass_kg *= p.variation[0];
         d.polar_inertia_kg_m2 *= p.variation[0];
@@ -167,23 +486,6 @@ pub fn plan_rotor(base: &RotorSpec, p: &SignalPlan) -> Result<RotorSpec, Dataset
     for ped in &mut s.pedestals {
         ped.mass_kg *= p.variation[3];
     }
-    for u in &mut s.unbalances {
-        u.mr_kg_m *= p.unbalance_scale;
-        u.phase_rad += p.unbalance_phase_rad;
-    }
-    LooseOverrides {
-        kb: Some(p.kb_n_m),
-        kb1_ratio: Some(p.kb1_ratio),
-        delta1: Some(p.delta1_m),
-        cbl: Some(p.cbl_ns_m),
-        ..Default::default()
-    }
-    .apply(&mut s)
-    .map_err(|e| DatasetError::Simulation {
-        id: p.id,
-        source: e,
-    })?;
-    Ok(s)
 }
 
 /// One generated signal: labels, parameters, features and the measured samples.
@@ -268,11 +570,17 @@ pub fn to_signal(channels: &[Vec<f64>], fs: f64, rpm: f64) -> Result<Signal, Str
 /// Simulate, measure and extract one signal. Returns the record and the measured channels.
 pub fn generate_one(
     spec: &GenerationSpec,
-    base: &RotorSpec,
+    families: &[Family],
     id: usize,
     extractor: &mut FeatureExtractor,
 ) -> Result<(SignalRecord, Vec<Vec<f64>>), DatasetError> {
-    generate_from_plan(spec, base, plan(spec, id), extractor)
+    let p = plan(spec, families, id)?;
+    let k = p.machine.as_ref().map_or(0, |m| m.family_index);
+    let base = families
+        .get(k)
+        .map(|f| &f.rotor)
+        .ok_or_else(|| DatasetError::Spec(format!("signal {id}: family {k} not resolved")))?;
+    generate_from_plan(spec, base, p, extractor)
 }
 
 /// Simulate, measure and extract a given plan (the measurement settings come from `spec`).

@@ -63,7 +63,7 @@ impl Dist {
     }
 }
 
-/// Which rotor the dataset varies.
+/// Which rotor(s) the dataset varies: one `preset` or `model`, or a list of families.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RotorSource {
@@ -73,6 +73,62 @@ pub struct RotorSource {
     /// Rotor file path (relative to the spec file).
     #[serde(default)]
     pub model: Option<String>,
+    /// Rotor families (`[[rotor.family]]`), drawn per machine with their weights; empty =
+    /// the single `preset`/`model` (written only when given, so old specs keep their bytes).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub family: Vec<FamilySpec>,
+}
+
+/// One rotor family of a multi-family spec.
+///
+/// A machine (group) picks family k with probability `weight_k / Σ weight`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FamilySpec {
+    /// Preset name (exactly one of `preset` and `model`); also the family label.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub preset: Option<String>,
+    /// Rotor file path relative to the spec; the label is the file stem.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<String>,
+    /// Relative weight (> 0).
+    pub weight: f64,
+    /// k_b of the loose pedestal for this family (N/m), replacing `fault.kb_n_m`: a stiff
+    /// plinth and a steel frame do not share one range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kb_n_m: Option<Dist>,
+    /// Gravity along −y (m/s²) for this family, replacing the rotor file's (0 = off). The
+    /// weight preloads the pedestals into the stiff (y < 0) side of the loose link.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity_m_s2: Option<f64>,
+}
+
+impl FamilySpec {
+    /// The family label written to `labels.csv`: the preset name or the model file stem.
+    pub fn label(&self) -> String {
+        match (&self.preset, &self.model) {
+            (Some(p), _) => p.clone(),
+            (None, Some(m)) => std::path::Path::new(m)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| m.clone()),
+            (None, None) => String::new(),
+        }
+    }
+}
+
+impl RotorSource {
+    /// The family label of a single-rotor source (preset name or model file stem).
+    pub fn single_label(&self) -> String {
+        FamilySpec {
+            preset: self.preset.clone(),
+            model: self.model.clone(),
+            weight: 1.0,
+            kb_n_m: None,
+            gravity_m_s2: None,
+        }
+        .label()
+    }
 }
 
 /// Relative weights of the severity classes when sampling k_b1/k_b.
@@ -115,6 +171,28 @@ pub struct OperationSpec {
     pub unbalance_scale: Dist,
     /// Unbalance phase (rad).
     pub unbalance_phase_rad: Dist,
+    /// Which disc carries the unbalance (default `file`: the rotor file's unbalances).
+    #[serde(default, skip_serializing_if = "UnbalanceLocation::is_file")]
+    pub unbalance_location: UnbalanceLocation,
+}
+
+/// Axial location of the unbalance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UnbalanceLocation {
+    /// The rotor file's unbalances, as written.
+    #[default]
+    File,
+    /// Per signal, the file's total m·r (times `unbalance_scale`) sits on one disc drawn
+    /// uniformly among the rotor's discs, at the first unbalance's phase.
+    Disc,
+}
+
+impl UnbalanceLocation {
+    /// True for the default.
+    pub fn is_file(&self) -> bool {
+        *self == Self::File
+    }
 }
 
 /// Machine-to-machine variation: each a ± relative half-range, uniform.
@@ -131,6 +209,45 @@ pub struct VariationSpec {
     pub pedestal_mass: f64,
     /// Runs (fault states) per simulated machine: they share a `group`.
     pub runs_per_machine: usize,
+    /// Per-item independent variation on top of the common factors above
+    /// (`[variation.each]`); absent = none (today's behaviour and bytes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub each: Option<EachVariation>,
+}
+
+/// Per-item machine variation: every value a ± relative half-range, one uniform draw per
+/// item (and per coefficient), multiplied on the common factor of `[variation]`:
+///
+/// ```text
+/// m_disc,i = m_file,i · f_disc · (1 + U(±disc_mass)),   I_i likewise · (1 + U(±disc_inertia))
+/// k_yy,j  = k_file · f_k · (1 + U(±bearing_stiffness)),  k_zz,j with its own draw; c alike
+/// ```
+/// Missing keys are 0 (no variation).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EachVariation {
+    /// Each disc's mass (its inertias follow).
+    #[serde(default)]
+    pub disc_mass: f64,
+    /// Each disc's I_p and I_d (one draw per disc: radius of gyration), on top of the mass.
+    #[serde(default)]
+    pub disc_inertia: f64,
+    /// Each shaft segment's outer and inner diameter.
+    #[serde(default)]
+    pub shaft_diameter: f64,
+    /// Each bearing's k_yy and k_zz, drawn separately (k_yz, k_zy keep the common factor).
+    #[serde(default)]
+    pub bearing_stiffness: f64,
+    /// Each bearing's c_yy and c_zz, drawn separately.
+    #[serde(default)]
+    pub bearing_damping: f64,
+    /// Each pedestal's mass.
+    #[serde(default)]
+    pub pedestal_mass: f64,
+    /// Each pedestal's foundation stiffness, y and z drawn separately; the loose pedestal's
+    /// vertical k_b is the fault parameter (`fault.kb_n_m`) and is not varied here.
+    #[serde(default)]
+    pub foundation_stiffness: f64,
 }
 
 /// Measurement realism.
@@ -216,9 +333,7 @@ impl GenerationSpec {
                 self.signals
             ));
         }
-        if self.rotor.preset.is_some() == self.rotor.model.is_some() {
-            return Err("rotor must give exactly one of `preset` and `model`".into());
-        }
+        self.validate_rotor()?;
         let f = &self.fault;
         let w = f.severity_weights;
         for (k, v) in [
@@ -262,6 +377,21 @@ impl GenerationSpec {
         }
         if v.runs_per_machine == 0 {
             return Err("variation.runs_per_machine must be ≥ 1".into());
+        }
+        if let Some(e) = &v.each {
+            for (k, x) in [
+                ("disc_mass", e.disc_mass),
+                ("disc_inertia", e.disc_inertia),
+                ("shaft_diameter", e.shaft_diameter),
+                ("bearing_stiffness", e.bearing_stiffness),
+                ("bearing_damping", e.bearing_damping),
+                ("pedestal_mass", e.pedestal_mass),
+                ("foundation_stiffness", e.foundation_stiffness),
+            ] {
+                if !(x.is_finite() && (0.0..0.9).contains(&x)) {
+                    return Err(format!("variation.each.{k} must be in [0, 0.9), got {x}"));
+                }
+            }
         }
         let m = &self.measurement;
         if !(m.fs_hz.is_finite() && m.fs_hz >= 100.0 && m.fs_hz <= 1e6) {
@@ -311,6 +441,54 @@ impl GenerationSpec {
                 "measurement.y_only_fraction must be in [0, 1], got {}",
                 m.y_only_fraction
             ));
+        }
+        Ok(())
+    }
+
+    /// `[rotor]`: exactly one of `preset`, `model` and a non-empty `[[rotor.family]]` list.
+    fn validate_rotor(&self) -> Result<(), String> {
+        let r = &self.rotor;
+        let given = usize::from(r.preset.is_some())
+            + usize::from(r.model.is_some())
+            + usize::from(!r.family.is_empty());
+        if given != 1 {
+            return Err(
+                "rotor must give exactly one of `preset`, `model` and `[[rotor.family]]`".into(),
+            );
+        }
+        let mut labels = std::collections::BTreeSet::new();
+        for (i, f) in r.family.iter().enumerate() {
+            let key = format!("rotor.family[{i}]");
+            if f.preset.is_some() == f.model.is_some() {
+                return Err(format!(
+                    "{key} must give exactly one of `preset` and `model`"
+                ));
+            }
+            if !(f.weight.is_finite() && f.weight > 0.0) {
+                return Err(format!("{key}.weight must be > 0, got {}", f.weight));
+            }
+            let label = f.label();
+            // The label is a CSV field of labels.csv.
+            if label.is_empty()
+                || !label
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '-' | '.'))
+            {
+                return Err(format!(
+                    "{key}: family label `{label}` (preset name or model file stem) must be ASCII letters, digits, `_`, `-` or `.`"
+                ));
+            }
+            if !labels.insert(label.clone()) {
+                return Err(format!("{key}: family `{label}` is listed twice"));
+            }
+            if let Some(kb) = &f.kb_n_m {
+                kb.check(&format!("{key}.kb_n_m"), 1e3, 1e12)?;
+            }
+            if let Some(g) = f.gravity_m_s2 {
+                if !(g.is_finite() && (0.0..=100.0).contains(&g)) {
+                    return Err(format!("{key}.gravity_m_s2 must be in [0, 100], got {g}"));
+                }
+            }
         }
         Ok(())
     }

@@ -5,8 +5,8 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use super::{
-    base_rotor, dataset_extractor, generate_one, DatasetError, GenerationSpec, Severity,
-    SignalRecord,
+    dataset_extractor, families, family_label, generate_one, DatasetError, GenerationSpec,
+    Severity, SignalRecord, UnbalanceLocation,
 };
 use crate::io::write_atomic;
 use serde::{Deserialize, Serialize};
@@ -199,8 +199,7 @@ pub fn generate(
         &dir.join("signals_format.txt"),
         format!("{:?}\n", opts.signals).to_lowercase().as_bytes(),
     )?;
-    let base = base_rotor(spec, &opts.spec_dir)?;
-    base.validate()?;
+    let fams = families(spec, &opts.spec_dir)?;
     let ids: Vec<usize> = (0..spec.signals).filter(|i| i % sn == si).collect();
     let todo: Vec<usize> = ids
         .iter()
@@ -216,7 +215,7 @@ pub fn generate(
                 // A fresh extractor per signal: features must not depend on which signals a
                 // thread processed before (byte-identical output for any thread count).
                 let mut ex = dataset_extractor()?;
-                let (mut rec, channels) = generate_one(spec, &base, id, &mut ex)?;
+                let (mut rec, channels) = generate_one(spec, &fams, id, &mut ex)?;
                 if let Some(name) = signal_name(id, opts.signals) {
                     let bytes = match opts.signals {
                         SignalFormat::Npy => npy_bytes(&channels),
@@ -299,10 +298,25 @@ pub fn finalize(
         .iter()
         .map(|d| d.name.to_string())
         .collect();
-    let mut labels = String::from("id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only\n");
+    let mut records = Vec::with_capacity(spec.signals);
+    for id in 0..spec.signals {
+        let rec = read_trusted(dir, id, signals).ok_or_else(|| {
+            DatasetError::Corrupt(format!(
+                "signal {id} is missing or fails its checksum in {} (run generate again to complete it)",
+                dir.display()
+            ))
+        })?;
+        records.push(rec);
+    }
+    let machine_cols = MachineColumns::of(spec, &records);
+    let mut labels = String::from("id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only,family\n");
     let mut params = String::from(
-        "id,fs_hz,samples,unbalance_scale,unbalance_phase_rad,gain_y,gain_z,dc_bias_y_um,dc_bias_z_um,runout_um,runout_hz,disc_mass_factor,bearing_k_factor,bearing_c_factor,pedestal_mass_factor,pp_um,max_yb_um\n",
+        "id,fs_hz,samples,unbalance_scale,unbalance_phase_rad,gain_y,gain_z,dc_bias_y_um,dc_bias_z_um,runout_um,runout_hz,disc_mass_factor,bearing_k_factor,bearing_c_factor,pedestal_mass_factor,pp_um,max_yb_um",
     );
+    if let Some(mc) = &machine_cols {
+        params.push_str(&mc.header());
+    }
+    params.push('\n');
     let mut features = String::from("id");
     for n in &names {
         features.push(',');
@@ -314,18 +328,12 @@ pub fn finalize(
         .map(|s| (s.name().to_string(), 0))
         .collect();
     let mut checksums = BTreeMap::new();
-    for id in 0..spec.signals {
-        let rec = read_trusted(dir, id, signals).ok_or_else(|| {
-            DatasetError::Corrupt(format!(
-                "signal {id} is missing or fails its checksum in {} (run generate again to complete it)",
-                dir.display()
-            ))
-        })?;
+    for (id, rec) in records.iter().enumerate() {
         let p = &rec.plan;
         *counts.entry(p.severity.name().to_string()).or_default() += 1;
         let _ = writeln!(
             labels,
-            "{id},{},{},{},{},{},{},{},{},{},{},{}",
+            "{id},{},{},{},{},{},{},{},{},{},{},{},{}",
             p.group,
             p.severity.name(),
             rec.contact,
@@ -336,9 +344,10 @@ pub fn finalize(
             fmt_f(p.cbl_ns_m),
             fmt_f(p.rpm),
             fmt_f(p.snr_db),
-            p.y_only
+            p.y_only,
+            family_label(spec, p)
         );
-        let _ = writeln!(
+        let _ = write!(
             params,
             "{id},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             fmt_f(rec.fs_hz),
@@ -358,6 +367,10 @@ pub fn finalize(
             fmt_f(rec.pp_um),
             fmt_f(rec.max_yb_um)
         );
+        if let Some(mc) = &machine_cols {
+            params.push_str(&mc.row(p));
+        }
+        params.push('\n');
         let _ = write!(features, "{id}");
         for v in &rec.features {
             features.push(',');
@@ -397,6 +410,116 @@ pub fn finalize(
         .map_err(|e| io_err(&dir.join("manifest.json"), e))?;
     write_atomic(&dir.join("manifest.json"), json.as_bytes())?;
     Ok(manifest)
+}
+
+/// The machine columns of `params.csv`, present when the spec draws machines per item or
+/// from several families (or moves the unbalance): one column per item up to the largest
+/// count over the dataset's families; a family with fewer items leaves the cell empty.
+struct MachineColumns {
+    discs: usize,
+    segments: usize,
+    bearings: usize,
+    pedestals: usize,
+    unbalance_node: bool,
+}
+
+impl MachineColumns {
+    fn of(spec: &GenerationSpec, records: &[SignalRecord]) -> Option<Self> {
+        let unbalance_node = spec.operation.unbalance_location == UnbalanceLocation::Disc;
+        let machines: Vec<_> = records
+            .iter()
+            .filter_map(|r| r.plan.machine.as_ref())
+            .collect();
+        if machines.is_empty() && !unbalance_node {
+            return None;
+        }
+        let max = |f: &dyn Fn(&super::MachineDraw) -> usize| {
+            machines.iter().map(|m| f(m)).max().unwrap_or(0)
+        };
+        Some(Self {
+            discs: max(&|m| m.disc_mass_kg.len()),
+            segments: max(&|m| m.shaft_diameter_factor.len()),
+            bearings: max(&|m| m.bearing_k_n_m.len()),
+            pedestals: max(&|m| m.pedestal_mass_kg.len()),
+            unbalance_node,
+        })
+    }
+
+    fn header(&self) -> String {
+        let mut h = String::new();
+        if self.unbalance_node {
+            h.push_str(",unbalance_node");
+        }
+        h.push_str(",gravity_m_s2");
+        for i in 1..=self.discs {
+            h.push_str(&format!(
+                ",disc{i}_mass_kg,disc{i}_ip_kg_m2,disc{i}_id_kg_m2"
+            ));
+        }
+        for i in 1..=self.segments {
+            h.push_str(&format!(",shaft{i}_diameter_factor"));
+        }
+        for i in 1..=self.bearings {
+            h.push_str(&format!(
+                ",bearing{i}_kyy_n_m,bearing{i}_kzz_n_m,bearing{i}_cyy_ns_m,bearing{i}_czz_ns_m"
+            ));
+        }
+        for i in 1..=self.pedestals {
+            h.push_str(&format!(
+                ",pedestal{i}_mass_kg,pedestal{i}_ky_n_m,pedestal{i}_kz_n_m"
+            ));
+        }
+        h
+    }
+
+    fn row(&self, p: &super::SignalPlan) -> String {
+        fn cells(out: &mut String, n: usize, v: &[f64], width: usize) {
+            for i in 0..n * width {
+                out.push(',');
+                if let Some(x) = v.get(i) {
+                    out.push_str(&fmt_f(*x));
+                }
+            }
+        }
+        let mut s = String::new();
+        if self.unbalance_node {
+            s.push(',');
+            if let Some(n) = p.unbalance_node {
+                s.push_str(&n.to_string());
+            }
+        }
+        let Some(m) = &p.machine else {
+            // Unbalance moved but no machine draw: the machine columns stay empty.
+            let width = 1 + 3 * self.discs + self.segments + 4 * self.bearings + 3 * self.pedestals;
+            s.push_str(&",".repeat(width));
+            return s;
+        };
+        s.push(',');
+        s.push_str(&fmt_f(m.gravity_m_s2));
+        let discs: Vec<f64> = (0..m.disc_mass_kg.len())
+            .flat_map(|i| {
+                [&m.disc_mass_kg, &m.disc_ip_kg_m2, &m.disc_id_kg_m2]
+                    .map(|v| v.get(i).copied().unwrap_or(f64::NAN))
+            })
+            .collect();
+        cells(&mut s, self.discs, &discs, 3);
+        cells(&mut s, self.segments, &m.shaft_diameter_factor, 1);
+        let bearings: Vec<f64> = m
+            .bearing_k_n_m
+            .iter()
+            .zip(&m.bearing_c_ns_m)
+            .flat_map(|(k, c)| [k[0], k[1], c[0], c[1]])
+            .collect();
+        cells(&mut s, self.bearings, &bearings, 4);
+        let pedestals: Vec<f64> = m
+            .pedestal_mass_kg
+            .iter()
+            .zip(&m.foundation_k_n_m)
+            .flat_map(|(mass, k)| [*mass, k[0], k[1]])
+            .collect();
+        cells(&mut s, self.pedestals, &pedestals, 3);
+        s
+    }
 }
 
 /// Read a dataset's manifest.
@@ -489,6 +612,8 @@ pub struct DatasetInfo {
     pub motion_forms: BTreeMap<String, usize>,
     /// Signals with contact.
     pub contact: usize,
+    /// Signals per rotor family.
+    pub families: BTreeMap<String, usize>,
     /// Ranges of the parameters: name → (min, max).
     pub ranges: BTreeMap<String, (f64, f64)>,
 }
@@ -497,12 +622,16 @@ pub struct DatasetInfo {
 pub fn info(dir: &Path) -> Result<DatasetInfo, DatasetError> {
     let m = read_manifest(dir)?;
     let mut motion_forms = BTreeMap::new();
+    let mut families = BTreeMap::new();
     let mut ranges: BTreeMap<String, (f64, f64)> = BTreeMap::new();
     let mut contact = 0;
     for id in 0..m.spec.signals {
         let rec = read_trusted(dir, id, m.signals_format)
             .ok_or_else(|| DatasetError::Corrupt(format!("signal {id} missing or corrupt")))?;
         *motion_forms.entry(rec.motion_form.clone()).or_insert(0) += 1;
+        *families
+            .entry(family_label(&m.spec, &rec.plan))
+            .or_insert(0) += 1;
         contact += rec.contact as usize;
         let p = &rec.plan;
         for (k, v) in [
@@ -527,6 +656,7 @@ pub fn info(dir: &Path) -> Result<DatasetInfo, DatasetError> {
         counts: m.counts,
         motion_forms,
         contact,
+        families,
         ranges,
     })
 }
