@@ -5,12 +5,22 @@ use rotordx::dataset::*;
 use std::path::{Path, PathBuf};
 
 fn tiny() -> (GenerationSpec, String) {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/datasets/specs/tiny.toml"
-    ))
+    spec_file("tiny.toml")
+}
+
+/// Every rotor family, per-item variation, unbalance on a random disc.
+fn tiny_families() -> (GenerationSpec, String) {
+    spec_file("tiny_families.toml")
+}
+
+fn spec_file(name: &str) -> (GenerationSpec, String) {
+    let text = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("datasets/specs")
+            .join(name),
+    )
     .unwrap();
-    let mut spec = GenerationSpec::from_toml_str(&text, "tiny.toml").unwrap();
+    let mut spec = GenerationSpec::from_toml_str(&text, name).unwrap();
     spec.signals = 12;
     (spec, text)
 }
@@ -54,7 +64,18 @@ fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
 
 #[test]
 fn same_bytes_with_one_and_two_threads_and_after_sharding() {
-    let (spec, text) = tiny();
+    threads_and_shards(tiny(), "single");
+}
+
+#[test]
+fn multi_family_same_bytes_with_one_and_two_threads_and_after_sharding() {
+    let (spec, text) = tiny_families();
+    assert!(spec.rotor.family.len() >= 5);
+    threads_and_shards((spec, text), "families");
+}
+
+fn threads_and_shards((spec, text): (GenerationSpec, String), tag: &str) {
+    let tmpdir = |name: &str| tmpdir(&format!("{tag}-{name}"));
     let a = tmpdir("t1");
     let b = tmpdir("t2");
     let s = generate(&spec, &opts(&a, &text, (0, 1), Some(1)), &|_, _| {}).unwrap();
@@ -79,8 +100,16 @@ fn same_bytes_with_one_and_two_threads_and_after_sharding() {
 
 #[test]
 fn resume_regenerates_only_what_is_missing_or_damaged_and_verify_catches_tampering() {
-    let (spec, text) = tiny();
-    let a = tmpdir("resume");
+    resume(tiny(), "resume");
+}
+
+#[test]
+fn multi_family_resume_regenerates_only_what_is_missing_or_damaged() {
+    resume(tiny_families(), "resume-families");
+}
+
+fn resume((spec, text): (GenerationSpec, String), tag: &str) {
+    let a = tmpdir(tag);
     generate(&spec, &opts(&a, &text, (0, 1), None), &|_, _| {}).unwrap();
     let before = tree(&a);
     // A truncated signal (as a kill mid-write would leave without the rename) and a lost record.
@@ -107,7 +136,7 @@ fn labels_and_npy_are_readable_without_rotordx() {
     generate(&spec, &opts(&a, &text, (0, 1), None), &|_, _| {}).unwrap();
     let labels = std::fs::read_to_string(a.join("labels.csv")).unwrap();
     let header = labels.lines().next().unwrap();
-    assert_eq!(header, "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only");
+    assert_eq!(header, "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only,family");
     for line in labels.lines().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
         let ratio: f64 = f[5].parse().unwrap();
@@ -119,7 +148,17 @@ fn labels_and_npy_are_readable_without_rotordx() {
         let group: usize = f[1].parse().unwrap();
         let id: usize = f[0].parse().unwrap();
         assert_eq!(group, id / spec.variation.runs_per_machine);
+        assert_eq!(
+            f[12], "ma2011",
+            "a single-preset spec's family is the preset"
+        );
     }
+    // Old specs keep their record format: no family or machine keys.
+    let rec = std::fs::read_to_string(a.join("records/000000.json")).unwrap();
+    assert!(
+        !rec.contains("\"family\"") && !rec.contains("\"machine\""),
+        "{rec}"
+    );
     // NPY format 1.0: magic, header length, 64-byte aligned data, shape (rows, cols).
     let npy = std::fs::read(a.join("signals/000000.npy")).unwrap();
     assert_eq!(&npy[..8], b"\x93NUMPY\x01\x00");
@@ -153,4 +192,190 @@ fn bad_specs_are_rejected_with_the_key() {
         e.to_string().contains("x.toml") && e.to_string().contains("foo"),
         "{e}"
     );
+}
+
+/// The drawn machine is what gets simulated and what params.csv reports; the draws are
+/// independent per item and coefficient, follow the family's k_b range, and stay in their
+/// ± ranges (reference: the rotor files and the spec's ranges).
+#[test]
+fn multi_family_plans_record_the_machine_and_the_simulated_rotor_uses_it() {
+    use rotordx::model::presets;
+    let (mut spec, _) = tiny_families();
+    spec.signals = 240;
+    // Gravity for one family only.
+    spec.rotor.family[5].gravity_m_s2 = Some(9.81);
+    let fams = families(&spec, Path::new(".")).unwrap();
+    let each = spec.variation.each.unwrap();
+    let within = |x: f64, file: f64, h: f64| x >= file * (1.0 - h) && x <= file * (1.0 + h);
+    let mut seen = std::collections::BTreeSet::new();
+    let (mut k_pairs, mut k_equal) = (0, 0);
+    for id in 0..spec.signals {
+        let p = plan(&spec, &fams, id).unwrap();
+        let m = p.machine.clone().unwrap();
+        let fam = &fams[m.family_index];
+        assert_eq!(p.family.as_deref(), Some(fam.label.as_str()));
+        seen.insert(fam.label.clone());
+        // A machine is the same in all its runs.
+        if id % 2 == 1 {
+            assert_eq!(plan(&spec, &fams, id - 1).unwrap().machine.unwrap(), m);
+        }
+        let file = presets::spec(&fam.label).unwrap();
+        let (kb_lo, kb_hi) = fam.kb_n_m.unwrap_or(spec.fault.kb_n_m).bounds();
+        assert!(p.kb_n_m >= kb_lo && p.kb_n_m <= kb_hi, "{}: k_b", fam.label);
+        for (i, d) in file.discs.iter().enumerate() {
+            assert!(within(m.disc_mass_kg[i], d.mass_kg, each.disc_mass));
+            let hi = (1.0 + each.disc_mass) * (1.0 + each.disc_inertia);
+            let r = m.disc_ip_kg_m2[i] / d.polar_inertia_kg_m2;
+            assert!(r >= (1.0 - each.disc_mass) * (1.0 - each.disc_inertia) && r <= hi);
+        }
+        for (i, b) in file.bearings.iter().enumerate() {
+            let [ky, kz] = m.bearing_k_n_m[i];
+            assert!(within(ky, b.kyy_n_m, each.bearing_stiffness));
+            assert!(within(kz, b.kzz_n_m, each.bearing_stiffness));
+            if b.kyy_n_m > 0.0 {
+                k_pairs += 1;
+                k_equal += usize::from((ky / b.kyy_n_m - kz / b.kzz_n_m).abs() < 1e-12);
+            }
+        }
+        assert_eq!(
+            m.foundation_k_n_m[0][0], p.kb_n_m,
+            "loose pedestal: k_y = k_b"
+        );
+        assert!(within(
+            m.foundation_k_n_m[1][1],
+            file.pedestals[1].kz_n_m,
+            each.foundation_stiffness
+        ));
+        let node = p.unbalance_node.unwrap();
+        assert!(
+            file.discs.iter().any(|d| d.node == node),
+            "unbalance on a disc"
+        );
+        assert_eq!(
+            m.gravity_m_s2,
+            if fam.label == "soft_foundation" {
+                9.81
+            } else {
+                0.0
+            }
+        );
+        // The simulated rotor carries exactly these values.
+        let r = plan_rotor(&fam.rotor, &p).unwrap();
+        for (i, d) in r.discs.iter().enumerate() {
+            assert_eq!(d.mass_kg, m.disc_mass_kg[i]);
+            assert_eq!(d.diametral_inertia_kg_m2, m.disc_id_kg_m2[i]);
+        }
+        for (i, b) in r.bearings.iter().enumerate() {
+            assert_eq!([b.kyy_n_m, b.kzz_n_m], m.bearing_k_n_m[i]);
+            assert_eq!([b.cyy_ns_m, b.czz_ns_m], m.bearing_c_ns_m[i]);
+        }
+        for (i, s) in r.shaft.iter().enumerate() {
+            let f = m.shaft_diameter_factor[i];
+            assert!((1.0 - each.shaft_diameter..=1.0 + each.shaft_diameter).contains(&f));
+            assert_eq!(s.outer_diameter_m, file.shaft[i].outer_diameter_m * f);
+        }
+        assert_eq!(r.pedestals[0].ky_n_m, p.kb_n_m);
+        assert_eq!(r.pedestals[1].mass_kg, m.pedestal_mass_kg[1]);
+        assert_eq!(r.unbalances.len(), 1);
+        assert_eq!(r.unbalances[0].node, node);
+        let total: f64 = file.unbalances.iter().map(|u| u.mr_kg_m).sum();
+        assert!((r.unbalances[0].mr_kg_m - total * p.unbalance_scale).abs() < 1e-12 * total);
+        assert_eq!(r.gravity_m_s2.unwrap_or(0.0), m.gravity_m_s2);
+    }
+    assert_eq!(
+        seen.len(),
+        fams.len(),
+        "every family drawn in 120 machines: {seen:?}"
+    );
+    assert_eq!(
+        k_equal, 0,
+        "k_yy and k_zz drawn independently ({k_pairs} pairs)"
+    );
+}
+
+/// labels.csv names the family of every signal; params.csv holds the machine columns.
+#[test]
+fn multi_family_csvs_carry_family_and_machine_columns() {
+    let (spec, text) = tiny_families();
+    let a = tmpdir("families-csv");
+    generate(&spec, &opts(&a, &text, (0, 1), Some(2)), &|_, _| {}).unwrap();
+    let labels = std::fs::read_to_string(a.join("labels.csv")).unwrap();
+    let params = std::fs::read_to_string(a.join("params.csv")).unwrap();
+    let ph: Vec<&str> = params.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| ph.iter().position(|c| *c == n).unwrap();
+    let fams = families(&spec, Path::new(".")).unwrap();
+    for (l, pr) in labels.lines().skip(1).zip(params.lines().skip(1)) {
+        let l: Vec<&str> = l.split(',').collect();
+        let pr: Vec<&str> = pr.split(',').collect();
+        assert_eq!(pr.len(), ph.len());
+        let id: usize = l[0].parse().unwrap();
+        let fam = fams.iter().find(|f| f.label == l[12]).unwrap();
+        let rec: SignalRecord = serde_json::from_str(
+            &std::fs::read_to_string(a.join(format!("records/{id:06}.json"))).unwrap(),
+        )
+        .unwrap();
+        let m = rec.plan.machine.unwrap();
+        assert_eq!(fams[m.family_index].label, fam.label);
+        assert_eq!(
+            pr[col("pedestal1_ky_n_m")],
+            l[6],
+            "loose pedestal k_y is k_b"
+        );
+        assert_eq!(
+            pr[col("bearing2_kzz_n_m")],
+            format!("{}", m.bearing_k_n_m[1][1])
+        );
+        // A family with fewer discs leaves the extra cells empty.
+        let n = fam.rotor.discs.len();
+        assert!(!pr[col(&format!("disc{n}_mass_kg"))].is_empty());
+        if let Some(c) = ph
+            .iter()
+            .position(|c| *c == format!("disc{}_mass_kg", n + 1))
+        {
+            assert!(pr[c].is_empty());
+        }
+    }
+}
+
+#[test]
+fn bad_family_specs_are_rejected_with_the_key() {
+    let (_, text) = tiny_families();
+    let bad = |from: &str, to: &str| {
+        assert!(text.contains(from), "{from}");
+        GenerationSpec::from_toml_str(&text.replacen(from, to, 1), "f.toml")
+            .unwrap_err()
+            .to_string()
+    };
+    let e = bad("[fault]", "[rotor]\npreset = \"ma2011\"\n\n[fault]");
+    assert!(e.contains("f.toml") && e.contains("exactly one of"), "{e}");
+    let e = bad("preset = \"flexible_long\"", "preset = \"ma2011\"");
+    assert!(e.contains("rotor.family[1]") && e.contains("twice"), "{e}");
+    let e = bad("weight = 1.0", "weight = 0.0");
+    assert!(e.contains("rotor.family[0].weight"), "{e}");
+    let e = bad("disc_inertia = 0.10", "disc_inertia = 1.5");
+    assert!(e.contains("variation.each.disc_inertia"), "{e}");
+    let e = bad("disc_inertia = 0.10", "disc_inertia = 0.10\nradius = 0.1");
+    assert!(e.contains("radius"), "{e}");
+    let e = bad(
+        "unbalance_location = \"disc\"",
+        "unbalance_location = \"shaft\"",
+    );
+    assert!(
+        e.contains("unbalance_location") || e.contains("shaft"),
+        "{e}"
+    );
+    // A family rotor that breaks the diagnosis convention is refused when resolved.
+    let dir = tmpdir("bad-family");
+    std::fs::create_dir_all(&dir).unwrap();
+    let rotor = rotordx::model::presets::text("two_disc")
+        .unwrap()
+        .replace("name = \"n6y\"", "name = \"left_y\"");
+    std::fs::write(dir.join("no_probe.toml"), rotor).unwrap();
+    let spec = GenerationSpec::from_toml_str(
+        &text.replacen("preset = \"two_disc\"", "model = \"no_probe.toml\"", 1),
+        "f.toml",
+    )
+    .unwrap();
+    let e = families(&spec, &dir).unwrap_err().to_string();
+    assert!(e.contains("rotor.family[4]") && e.contains("n6y"), "{e}");
 }

@@ -9,6 +9,7 @@ mod common;
 mod dataset;
 mod diagnose;
 mod dynamics;
+mod families;
 mod fe;
 mod features;
 mod identify;
