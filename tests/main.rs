@@ -10,6 +10,7 @@ mod confound;
 mod dataset;
 mod diagnose;
 mod dynamics;
+mod families;
 mod fe;
 mod features;
 mod forcing;

@@ -17,6 +17,16 @@
 //! A path ending in `.gz` is written gzip-compressed (level 9, no file name, mtime 0, so
 //! still byte-reproducible); `from_bytes` recognises the gzip magic `1f 8b` and inflates
 //! first (at most [`MAX_ARTIFACT_BYTES`]). The checksum is over the uncompressed JSON.
+//!
+//! ## Compact binary form (`.rdxm`)
+//! ```text
+//! file = "RDXMODL\x01" ‖ payload ‖ SHA-256(payload)      (32 raw bytes at the end)
+//! payload = postcard encoding of the artifact, "checksum" (of the JSON form) included
+//! ```
+//! Loading checks the magic and the trailing digest, then decodes: no JSON, no
+//! canonicalisation, so a 0.5 MB boosted model loads in about a millisecond. The JSON
+//! form stays available for inspection (`rotordx train --out model.json`), and both
+//! forms carry the same `checksum`.
 
 // File and option data reach this module: no panicking shortcuts (RELIABILITY.md).
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
@@ -133,6 +143,9 @@ fn canonical(value: &serde_json::Value, origin: &str) -> Result<Vec<u8>, Classif
     serde_json::to_vec(value).map_err(|e| art_err(origin, format!("cannot serialise: {e}")))
 }
 
+/// Magic bytes of the binary form.
+const BINARY_MAGIC: &[u8; 8] = b"RDXMODL\x01";
+
 /// Gunzip `bytes` if they are gzip (bounded by [`MAX_ARTIFACT_BYTES`]); `None` for plain JSON.
 fn inflate(bytes: &[u8], origin: &str) -> Result<Option<Vec<u8>>, ClassifyError> {
     if !bytes.starts_with(&[0x1f, 0x8b]) {
@@ -199,8 +212,56 @@ impl ModelArtifact {
         Ok(bytes)
     }
 
-    /// Write the artifact atomically (gzip-compressed if `path` ends in `.gz`).
+    /// The compact binary form (module docs).
+    pub fn to_binary(&self) -> Result<Vec<u8>, ClassifyError> {
+        use sha2::{Digest, Sha256};
+        let payload = postcard::to_stdvec(self)
+            .map_err(|e| art_err("<memory>", format!("cannot encode: {e}")))?;
+        let mut out = Vec::with_capacity(BINARY_MAGIC.len() + payload.len() + 32);
+        out.extend_from_slice(BINARY_MAGIC);
+        out.extend_from_slice(&payload);
+        out.extend_from_slice(&Sha256::digest(&payload));
+        Ok(out)
+    }
+
+    /// Decode and verify the binary form (magic, digest, format version, shapes, smoke
+    /// prediction).
+    pub fn from_binary(bytes: &[u8], origin: &str) -> Result<Self, ClassifyError> {
+        use sha2::{Digest, Sha256};
+        let body = bytes
+            .strip_prefix(BINARY_MAGIC.as_slice())
+            .ok_or_else(|| art_err(origin, "not a rotordx binary model"))?;
+        if body.len() < 32 {
+            return Err(art_err(origin, "truncated binary model"));
+        }
+        let (payload, digest) = body.split_at(body.len() - 32);
+        if Sha256::digest(payload).as_slice() != digest {
+            return Err(art_err(
+                origin,
+                "digest mismatch: the file was modified or damaged",
+            ));
+        }
+        let a: ModelArtifact = postcard::from_bytes(payload)
+            .map_err(|e| art_err(origin, format!("unexpected content: {e}")))?;
+        if a.format_version != ARTIFACT_FORMAT_VERSION {
+            return Err(art_err(
+                origin,
+                format!("format_version {} is not supported", a.format_version),
+            ));
+        }
+        a.validate(origin)?;
+        Ok(a)
+    }
+
+    /// Write the artifact atomically: binary if `path` ends in `.rdxm`, gzip-compressed
+    /// JSON if it ends in `.gz`, JSON otherwise.
     pub fn save(&self, path: &Path) -> Result<(), ClassifyError> {
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("rdxm"))
+        {
+            return Ok(crate::io::write_atomic(path, &self.to_binary()?)?);
+        }
         let bytes = self.to_bytes()?;
         let gz = path
             .extension()
@@ -235,6 +296,9 @@ impl ModelArtifact {
     /// Parse and verify artifact bytes: JSON, format version, checksum, shapes, and one
     /// smoke prediction (so a model that would fail at `predict` fails here instead).
     pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Self, ClassifyError> {
+        if bytes.starts_with(BINARY_MAGIC) {
+            return Self::from_binary(bytes, origin);
+        }
         let inflated = inflate(bytes, origin)?;
         let bytes = inflated.as_deref().unwrap_or(bytes);
         let mut v: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| {
@@ -285,6 +349,9 @@ impl ModelArtifact {
     /// Skips the canonical re-serialisation of the checksum (≈4× the parse time) but still
     /// checks the format version, the shapes and a smoke prediction.
     pub fn from_trusted_bytes(bytes: &[u8], origin: &str) -> Result<Self, ClassifyError> {
+        if bytes.starts_with(BINARY_MAGIC) {
+            return Self::from_binary(bytes, origin);
+        }
         let inflated = inflate(bytes, origin)?;
         let bytes = inflated.as_deref().unwrap_or(bytes);
         let a: ModelArtifact = serde_json::from_slice(bytes)
@@ -326,6 +393,11 @@ impl ModelArtifact {
                     self.model.algorithm()
                 ),
             ));
+        }
+        if let FittedModel::Gbt { model } = &self.model {
+            model
+                .check(m)
+                .map_err(|e| art_err(origin, format!("boosted trees: {e}")))?;
         }
         let zero = Array2::<f64>::zeros((1, m));
         let smoke = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {

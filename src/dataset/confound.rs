@@ -88,6 +88,9 @@ pub struct ConfounderSpec {
     pub line_harmonics: usize,
     /// ADC step q (µm) (default 0 = off).
     pub quantisation_um: Dist,
+    /// Fraction of machines that carry confounders at all (default 1); the others are
+    /// measured clean, so a training set holds both (drawn per machine on stream 7).
+    pub machine_fraction: f64,
 }
 
 impl Default for ConfounderSpec {
@@ -113,6 +116,7 @@ impl Default for ConfounderSpec {
             line_hz: vec![50.0, 60.0],
             line_harmonics: 3,
             quantisation_um: Dist::Fixed(0.0),
+            machine_fraction: 1.0,
         }
     }
 }
@@ -133,6 +137,12 @@ impl ConfounderSpec {
         self.slow_roll_2x_um
             .check("confounders.slow_roll_2x_um", 0.0, 1000.0)?;
         self.glitch_um.check("confounders.glitch_um", 0.0, 1000.0)?;
+        if !(0.0..=1.0).contains(&self.machine_fraction) {
+            return Err(format!(
+                "confounders.machine_fraction must be in [0, 1], got {}",
+                self.machine_fraction
+            ));
+        }
         self.speed_wander
             .check("confounders.speed_wander", 0.0, 0.1)?;
         self.speed_wander_hz
@@ -259,6 +269,25 @@ pub fn plan(spec: &GenerationSpec, id: usize, group: u64) -> Option<ConfounderPl
         .unwrap_or(50.0);
     let line_phase_rad = (0..c.line_harmonics).map(|_| r.range(0.0, TAU)).collect();
     let quantisation_m = c.quantisation_um.sample(&mut r) * 1e-6;
+    if c.machine_fraction < 1.0 && !Rng::new(spec.seed, group, 7).chance(c.machine_fraction) {
+        return Some(ConfounderPlan {
+            misalignment_2x: 0.0,
+            misalignment_phase_rad,
+            bow_m: 0.0,
+            bow_phase_rad,
+            slow_roll_1x: [0.0, slow_roll_1x[1]],
+            slow_roll_2x: [0.0, slow_roll_2x[1]],
+            glitch: [0.0, glitch[1], glitch[2]],
+            speed_wander: [0.0, speed_wander[1], speed_wander[2]],
+            keyphasor: c.keyphasor,
+            pink_snr_db: None,
+            band_snr_db: None,
+            band_hz: c.band_hz,
+            line: [0.0, line_hz],
+            line_phase_rad,
+            quantisation_m: 0.0,
+        });
+    }
     Some(ConfounderPlan {
         misalignment_2x,
         misalignment_phase_rad,
