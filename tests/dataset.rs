@@ -215,9 +215,12 @@ fn multi_family_plans_record_the_machine_and_the_simulated_rotor_uses_it() {
         let fam = &fams[m.family_index];
         assert_eq!(p.family.as_deref(), Some(fam.label.as_str()));
         seen.insert(fam.label.clone());
-        // A machine is the same in all its runs.
+        // A machine is the same in all its runs, but for the loose link's k_b (per run).
         if id % 2 == 1 {
-            assert_eq!(plan(&spec, &fams, id - 1).unwrap().machine.unwrap(), m);
+            let mut prev = plan(&spec, &fams, id - 1).unwrap().machine.unwrap();
+            assert_ne!(prev.foundation_k_n_m[0][0], m.foundation_k_n_m[0][0]);
+            prev.foundation_k_n_m[0][0] = m.foundation_k_n_m[0][0];
+            assert_eq!(prev, m);
         }
         let file = presets::spec(&fam.label).unwrap();
         let (kb_lo, kb_hi) = fam.kb_n_m.unwrap_or(spec.fault.kb_n_m).bounds();

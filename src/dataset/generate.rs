@@ -76,7 +76,8 @@ pub struct MachineDraw {
     pub bearing_c_ns_m: Vec<[f64; 2]>,
     /// Pedestal masses (kg).
     pub pedestal_mass_kg: Vec<f64>,
-    /// Each pedestal's foundation `[k_y, k_z]` (N/m); the loose pedestal's k_y is k_b.
+    /// Each pedestal's foundation `[k_y, k_z]` (N/m); the loose pedestal's k_y is k_b, drawn
+    /// per signal (the rest of the draw is the same in all runs of a machine).
     pub foundation_k_n_m: Vec<[f64; 2]>,
     /// Gravity along −y (m/s²), 0 = off.
     pub gravity_m_s2: f64,

@@ -10,7 +10,7 @@
 //! spec.toml            the effective generation spec (after command-line overrides)
 //! records/NNNNNN.json  one per signal: labels, parameters, features, signal checksum
 //! signals/NNNNNN.npy   float64 [samples, channels] in metres (y, then z unless y-only)
-//! labels.csv           id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only
+//! labels.csv           id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only,family
 //! params.csv           id,fs_hz,record_s,unbalance_scale,unbalance_phase_rad,gain,dc_bias_um,runout_um,…
 //! features.csv         id,<feature names in extractor order> (NaN = absent, e.g. orbit on y-only)
 //! manifest.json        spec, seed, versions, counts, SHA-256 of every file — written last
