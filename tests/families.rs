@@ -165,7 +165,7 @@ fn lowest_root(f: impl Fn(f64) -> f64, w0: f64, dw: f64) -> f64 {
 
 /// Reference (a): the exact frequency equation above. The FE model adds shear and rotary
 /// inertia (Timoshenko) and, when spinning, the shaft's own gyroscopic moments; for a span of
-/// 30 diameters these shift the first frequency by well under 1 %.
+/// 30 diameters these lower the first frequency by about 0.1 % (measured: 14.731 vs 14.748 Hz).
 #[test]
 fn flexible_long_first_mode_matches_the_beam_closed_form() {
     let (spec, model) = family("flexible_long");
@@ -239,12 +239,12 @@ fn flexible_long_first_mode_matches_the_beam_closed_form() {
     let f = undamped_natural_frequencies(&sys).unwrap();
     // y and z give the same first frequency (isotropic).
     assert!(
-        rel(f[0], exact_hz) < 5e-3,
+        rel(f[0], exact_hz) < 3e-3,
         "FE {} Hz vs exact {exact_hz} Hz",
         f[0]
     );
     assert!(
-        rel(f[1], exact_hz) < 5e-3,
+        rel(f[1], exact_hz) < 3e-3,
         "FE {} Hz vs exact {exact_hz} Hz",
         f[1]
     );
@@ -254,7 +254,7 @@ fn flexible_long_first_mode_matches_the_beam_closed_form() {
         "flexible_long: exact {exact_hz:.4} Hz = {exact_rpm:.1} rev/min; FE {:.4}, {:.4} Hz; 1X forward {crit:.1} rev/min",
         f[0], f[1]
     );
-    assert!(rel(crit, exact_rpm) < 1e-2, "{crit} vs {exact_rpm} rev/min");
+    assert!(rel(crit, exact_rpm) < 3e-3, "{crit} vs {exact_rpm} rev/min");
     // The property that defines the family: the first critical lies below the range.
     assert!(crit < RPM_RANGE.0, "{crit}");
 }
