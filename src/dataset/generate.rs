@@ -352,10 +352,10 @@ pub fn families(spec: &GenerationSpec, dir: &std::path::Path) -> Result<Vec<Fami
             let bad = |what: &str| {
                 DatasetError::Spec(format!("rotor.family[{i}] (`{}`): {what}", f.label()))
             };
-            if !rotor
+            if rotor
                 .pedestals
                 .first()
-                .is_some_and(|p| p.looseness.is_some())
+                .is_none_or(|p| p.looseness.is_none())
             {
                 return Err(bad(
                     "pedestals[0] must be the loose pedestal (with a [pedestals.looseness] table)",
