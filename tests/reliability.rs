@@ -203,6 +203,31 @@ fn generate_is_byte_identical_with_one_and_two_threads() {
 }
 
 #[test]
+fn multi_family_generate_is_byte_identical_with_one_and_two_threads() {
+    let dir = scratch("generate-families-threads");
+    let run = |name: &str, threads: &str| {
+        let out = dir.join(name);
+        run_ok(
+            bin()
+                .arg("generate")
+                .arg(repo("datasets/specs/tiny_families.toml"))
+                .args(["--count", "8", "--threads", threads, "--out"])
+                .arg(&out),
+        );
+        tree(&out)
+    };
+    let one = run("one", "1");
+    let labels = String::from_utf8(one["labels.csv"].clone()).unwrap();
+    let families: std::collections::BTreeSet<&str> = labels
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap())
+        .collect();
+    assert!(families.len() >= 2, "{families:?}");
+    assert_same_tree(&one, &run("two", "2"), "multi-family --threads 1 vs 2");
+}
+
+#[test]
 fn train_is_byte_identical_twice_and_across_rayon_thread_counts() {
     let dir = scratch("train-threads");
     let mut outs = Vec::new();
