@@ -72,6 +72,12 @@ pub struct Dataset {
     pub snr_db: Vec<f64>,
     /// Shaft speed per row (rev/min; `NaN` = unknown).
     pub rpm: Vec<f64>,
+    /// Rotor family per row (`labels.csv` column `family`; empty when absent), for
+    /// leave-one-family-out evaluation.
+    pub families: Vec<String>,
+    /// Effective stiffness loss 1 − k_eq/k_b of the loose link per row (`labels.csv`
+    /// column `stiffness_loss`; NaN when absent).
+    pub stiffness_loss: Vec<f64>,
     /// Feature-set version from the manifest.
     pub feature_set_version: u32,
     /// SHA-256 of `manifest.json` (`sha256:<hex>`), or a caller-chosen tag in memory.
@@ -157,9 +163,29 @@ impl Dataset {
             groups,
             snr_db: vec![f64::INFINITY; n],
             rpm: vec![f64::NAN; n],
+            families: vec![String::new(); n],
+            stiffness_loss: vec![f64::NAN; n],
             feature_set_version: 0,
             manifest_checksum: "memory".into(),
         })
+    }
+
+    /// Set the per-row rotor family. Fails on a length mismatch.
+    pub fn with_families(mut self, families: Vec<String>) -> Result<Self, ClassifyError> {
+        self.check_len("families", families.len())?;
+        self.families = families;
+        Ok(self)
+    }
+
+    /// The distinct families, sorted (empty names skipped).
+    pub fn family_names(&self) -> Vec<String> {
+        self.families
+            .iter()
+            .filter(|f| !f.is_empty())
+            .cloned()
+            .collect::<std::collections::BTreeSet<_>>()
+            .into_iter()
+            .collect()
     }
 
     /// Set the per-row SNR (dB). Fails on a length mismatch.
@@ -233,6 +259,8 @@ impl Dataset {
             groups: idx.iter().map(|&i| self.groups[i]).collect(),
             snr_db: pick(&self.snr_db),
             rpm: pick(&self.rpm),
+            families: idx.iter().map(|&i| self.families[i].clone()).collect(),
+            stiffness_loss: pick(&self.stiffness_loss),
             feature_set_version: self.feature_set_version,
             manifest_checksum: self.manifest_checksum.clone(),
         }
@@ -309,6 +337,8 @@ impl Dataset {
         let mut groups = Vec::with_capacity(n);
         let mut snr = Vec::with_capacity(n);
         let mut rpm = Vec::with_capacity(n);
+        let mut families = Vec::with_capacity(n);
+        let mut stiffness_loss = Vec::with_capacity(n);
         for (id, line) in &ids {
             let Some(l) = labels.get(id) else {
                 return Err(ClassifyError::Parse {
@@ -322,6 +352,8 @@ impl Dataset {
             groups.push(l.group);
             snr.push(l.snr_db);
             rpm.push(l.rpm);
+            families.push(l.family.clone());
+            stiffness_loss.push(l.stiffness_loss);
         }
         if labels.len() != n {
             let known: std::collections::BTreeSet<&str> =
@@ -349,6 +381,8 @@ impl Dataset {
             groups,
             snr_db: snr,
             rpm,
+            families,
+            stiffness_loss,
             feature_set_version: manifest.feature_set_version,
             manifest_checksum: sha256_hex(&manifest_bytes),
         })
@@ -490,6 +524,8 @@ fn parse_features(
 }
 
 struct LabelRow {
+    family: String,
+    stiffness_loss: f64,
     group: u64,
     severity: usize,
     rpm: f64,
@@ -519,11 +555,18 @@ fn parse_labels(bytes: &[u8], path: &str) -> Result<BTreeMap<String, LabelRow>, 
             ));
         }
     }
+    // Optional columns, found by name (datasets of older rotordx versions lack them).
+    let family_col = header.iter().position(|h| h == "family");
+    let loss_col = header.iter().position(|h| h == "stiffness_loss");
     let mut out = BTreeMap::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| csv_error(path, e))?;
         let line = rec.position().map(|p| p.line()).unwrap_or(0);
         let field = |j: usize| rec.get(j).unwrap_or("");
+        let family = family_col.map(|j| field(j).to_string()).unwrap_or_default();
+        let stiffness_loss = loss_col
+            .and_then(|j| parse_f64(field(j)))
+            .unwrap_or(f64::NAN);
         let id = field(0).to_string();
         let group = field(1).parse::<u64>().map_err(|_| {
             perr(
@@ -565,6 +608,8 @@ fn parse_labels(bytes: &[u8], path: &str) -> Result<BTreeMap<String, LabelRow>, 
             .insert(
                 id.clone(),
                 LabelRow {
+                    family,
+                    stiffness_loss,
                     group,
                     severity,
                     rpm,

@@ -139,8 +139,44 @@ pub struct TrainReport {
     pub artifact: ModelArtifact,
     /// The kept algorithm on the grouped hold-out (fit on the rest).
     pub holdout: Metrics,
+    /// Leave-one-family-out: per held-out rotor family, the kept algorithm fitted on the
+    /// other families (empty for a single-family dataset).
+    pub lofo: Vec<FamilyScore>,
+    /// Temperature calibration of a boosted model on out-of-fold scores: (T, NLL before,
+    /// NLL after); `None` for other algorithms.
+    pub calibration: Option<(f64, f64, f64)>,
     /// Where the artifact was written, if it was.
     pub out: Option<PathBuf>,
+}
+
+/// One held-out family of the leave-one-family-out evaluation.
+#[derive(Debug, Clone)]
+pub struct FamilyScore {
+    /// The family held out.
+    pub family: String,
+    /// Metrics of the model fitted without it.
+    pub metrics: Metrics,
+    /// Loose-vs-tight balanced accuracy (class 0 against the rest).
+    pub loose_balanced_accuracy: f64,
+    /// Fraction of tight signals called loose.
+    pub false_alarm_rate: f64,
+}
+
+/// Loose-vs-tight view of a confusion matrix whose class 0 is `tight`:
+/// (balanced accuracy, false-alarm rate) with
+/// `specificity = C₀₀ / Σ_j C₀ⱼ`, `sensitivity = Σ_{i>0} Σ_{j>0} Cᵢⱼ / Σ_{i>0} Σ_j Cᵢⱼ`.
+pub fn loose_vs_tight(m: &Metrics) -> (f64, f64) {
+    let c = &m.confusion.counts;
+    let row = |i: usize| c.get(i).map_or(0, |r| r.iter().sum::<u64>());
+    let tight = row(0);
+    let spec = c.first().and_then(|r| r.first()).copied().unwrap_or(0) as f64 / tight.max(1) as f64;
+    let (mut pos, mut hit) = (0u64, 0u64);
+    for (i, r) in c.iter().enumerate().skip(1) {
+        pos += row(i);
+        hit += r.iter().skip(1).sum::<u64>();
+    }
+    let sens = hit as f64 / pos.max(1) as f64;
+    (0.5 * (spec + sens), 1.0 - spec)
 }
 
 impl std::fmt::Display for TrainReport {
@@ -173,8 +209,54 @@ impl std::fmt::Display for TrainReport {
             self.artifact.provenance.cv.as_ref().map_or(0, |c| c.folds),
             self.artifact.provenance.seed
         )?;
+        if let Some((t, before, after)) = self.calibration {
+            writeln!(
+                f,
+                "temperature calibration on out-of-fold scores of held-out machines: T = {t:.3}, NLL {before:.4} → {after:.4}"
+            )?;
+        }
         writeln!(f, "\ngrouped hold-out of the kept algorithm:")?;
         write!(f, "{}", self.holdout.to_text())?;
+        let (b, fa) = loose_vs_tight(&self.holdout);
+        writeln!(
+            f,
+            "loose vs tight: balanced accuracy {b:.4}, false alarms {:.1} %",
+            100.0 * fa
+        )?;
+        if !self.lofo.is_empty() {
+            writeln!(
+                f,
+                "\nleave-one-family-out (fit on the other families, test on the one held out):"
+            )?;
+            writeln!(
+                f,
+                "{:<18} {:>7} {:>9} {:>8} {:>11} {:>13}",
+                "family", "signals", "bal.acc", "ECE", "loose bal.", "false alarm"
+            )?;
+            for s in &self.lofo {
+                writeln!(
+                    f,
+                    "{:<18} {:>7} {:>9.4} {:>8.4} {:>11.4} {:>12.1} %",
+                    s.family,
+                    s.metrics.n,
+                    s.metrics.balanced_accuracy,
+                    s.metrics.ece,
+                    s.loose_balanced_accuracy,
+                    100.0 * s.false_alarm_rate
+                )?;
+            }
+            let n = self.lofo.len() as f64;
+            writeln!(
+                f,
+                "{:<18} {:>7} {:>9.4} {:>8.4} {:>11.4} {:>12.1} %",
+                "mean",
+                "",
+                self.lofo.iter().map(|s| s.metrics.balanced_accuracy).sum::<f64>() / n,
+                self.lofo.iter().map(|s| s.metrics.ece).sum::<f64>() / n,
+                self.lofo.iter().map(|s| s.loose_balanced_accuracy).sum::<f64>() / n,
+                100.0 * self.lofo.iter().map(|s| s.false_alarm_rate).sum::<f64>() / n
+            )?;
+        }
         if let Some(p) = &self.out {
             writeln!(f, "\nwrote {}", p.display())?;
         }
@@ -260,6 +342,20 @@ pub fn cross_validate(
     data: &Dataset,
     params: &ValidTrainParams,
 ) -> Result<(CvSummary, f64), ClassifyError> {
+    cross_validate_oof(algorithm, data, params).map(|(cv, fit_s, _)| (cv, fit_s))
+}
+
+/// Out-of-fold raw booster scores and labels (rows of held-out machines).
+type OofScores = (Vec<Vec<f64>>, Vec<usize>);
+
+/// [`cross_validate`], also returning the out-of-fold raw scores of a boosted model (for
+/// its temperature calibration on machines it did not see).
+fn cross_validate_oof(
+    algorithm: Algorithm,
+    data: &Dataset,
+    params: &ValidTrainParams,
+) -> Result<(CvSummary, f64, OofScores), ClassifyError> {
+    let mut oof: OofScores = (Vec::new(), Vec::new());
     let p = params.get();
     let folds = grouped_stratified_kfold(
         &data.labels,
@@ -275,6 +371,13 @@ pub fn cross_validate(
         let t0 = Instant::now();
         let art = fit_artifact(algorithm, &train, p.seed, &p.baseline, None)?;
         fit_s += t0.elapsed().as_secs_f64();
+        if let FittedModel::Gbt { model } = &art.model {
+            let z = art.scaler.transform(test.features.view());
+            for (r, &l) in z.rows().into_iter().zip(&test.labels) {
+                oof.0.push(model.scores(&r.to_vec()));
+                oof.1.push(l);
+            }
+        }
         let m = evaluate(&art, &test)?;
         bal.push(m.balanced_accuracy);
         f1.push(m.macro_f1);
@@ -292,6 +395,7 @@ pub fn cross_validate(
             ece_mean: mean_std(&ece).0,
         },
         fit_s / folds.len().max(1) as f64,
+        oof,
     ))
 }
 
@@ -323,7 +427,7 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
     };
     let mut scores = Vec::new();
     let mut skipped = Vec::new();
-    let mut best: Option<(f64, ModelArtifact)> = None;
+    let mut best: Option<(f64, ModelArtifact, Option<(f64, f64, f64)>)> = None;
     for &a in &algos {
         if a == Algorithm::Baseline && p.algo == AlgoChoice::All {
             let has = |n: &str| data.feature_names.iter().any(|f| f == n);
@@ -340,11 +444,11 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
         }
         // With `all`, one backend failing (e.g. a fold without some class) skips that
         // algorithm instead of aborting the comparison; input errors still abort.
-        let run = cross_validate(a, data, params).and_then(|(cv, fit_s)| {
+        let run = cross_validate_oof(a, data, params).and_then(|(cv, fit_s, oof)| {
             let art = fit_artifact(a, data, p.seed, &p.baseline, Some(cv.clone()))?;
-            Ok((cv, fit_s, art))
+            Ok((cv, fit_s, calibrated(art, &oof)?))
         });
-        let (cv, fit_s, art) = match run {
+        let (cv, fit_s, (art, cal)) = match run {
             Ok(r) => r,
             Err(e @ ClassifyError::Backend { .. }) if p.algo == AlgoChoice::All => {
                 skipped.push((a, e.to_string()));
@@ -362,11 +466,11 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
             predict_us,
             model_bytes,
         });
-        if best.as_ref().is_none_or(|(s, _)| score > *s) {
-            best = Some((score, art));
+        if best.as_ref().is_none_or(|(s, _, _)| score > *s) {
+            best = Some((score, art, cal));
         }
     }
-    let Some((_, artifact)) = best else {
+    let Some((_, artifact, calibration)) = best else {
         return Err(ClassifyError::Params("no algorithm could run".into()));
     };
     let ho = grouped_holdout(
@@ -383,14 +487,118 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
         &p.baseline,
         None,
     )?;
+    let ho_model = match calibration {
+        Some((t, _, _)) => with_temperature(ho_model, t)?,
+        None => ho_model,
+    };
     let holdout = evaluate(&ho_model, &data.subset(&ho.test))?;
+    let mut lofo = Vec::new();
+    let families = data.family_names();
+    if families.len() >= 2 {
+        for fam in &families {
+            let (test, train): (Vec<usize>, Vec<usize>) =
+                (0..data.len()).partition(|&i| data.families[i] == *fam);
+            let m = fit_artifact(
+                artifact.algorithm,
+                &data.subset(&train),
+                p.seed,
+                &p.baseline,
+                None,
+            )?;
+            let m = match calibration {
+                Some((t, _, _)) => with_temperature(m, t)?,
+                None => m,
+            };
+            let metrics = evaluate(&m, &data.subset(&test))?;
+            let (loose_balanced_accuracy, false_alarm_rate) = loose_vs_tight(&metrics);
+            lofo.push(FamilyScore {
+                family: fam.clone(),
+                metrics,
+                loose_balanced_accuracy,
+                false_alarm_rate,
+            });
+        }
+    }
     Ok(TrainReport {
         scores,
         skipped,
         artifact,
         holdout,
+        lofo,
+        calibration,
         out: None,
     })
+}
+
+/// Calibrate a boosted artifact's temperature on out-of-fold scores (other algorithms
+/// pass through). Returns the artifact (checksum recomputed) and (T, NLL before, after).
+fn calibrated(
+    art: ModelArtifact,
+    oof: &OofScores,
+) -> Result<(ModelArtifact, Option<(f64, f64, f64)>), ClassifyError> {
+    let ModelArtifact {
+        feature_set_version,
+        feature_names,
+        label_names,
+        scaler,
+        model,
+        provenance,
+        ..
+    } = art;
+    match model {
+        FittedModel::Gbt { mut model } if !oof.1.is_empty() => {
+            let (before, after) = model.calibrate(&oof.0, &oof.1);
+            let t = model.temperature;
+            let art = ModelArtifact::new(
+                feature_set_version,
+                feature_names,
+                label_names,
+                scaler,
+                FittedModel::Gbt { model },
+                provenance,
+            )?;
+            Ok((art, Some((t, before, after))))
+        }
+        model => Ok((
+            ModelArtifact::new(
+                feature_set_version,
+                feature_names,
+                label_names,
+                scaler,
+                model,
+                provenance,
+            )?,
+            None,
+        )),
+    }
+}
+
+/// The artifact with a boosted model's temperature set to `t`.
+fn with_temperature(art: ModelArtifact, t: f64) -> Result<ModelArtifact, ClassifyError> {
+    let ModelArtifact {
+        feature_set_version,
+        feature_names,
+        label_names,
+        scaler,
+        model,
+        provenance,
+        ..
+    } = art;
+    let model = match model {
+        FittedModel::Gbt { mut model } => {
+            model.temperature = t;
+            FittedModel::Gbt { model }
+        }
+        m => m,
+    };
+    ModelArtifact::new(
+        feature_set_version,
+        feature_names,
+        label_names,
+        scaler,
+        model,
+        provenance,
+    )
 }
 
 /// Load a dataset directory, [`train`], and write the kept artifact to `out`.

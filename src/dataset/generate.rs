@@ -79,7 +79,8 @@ pub struct MachineDraw {
     pub bearing_c_ns_m: Vec<[f64; 2]>,
     /// Pedestal masses (kg).
     pub pedestal_mass_kg: Vec<f64>,
-    /// Each pedestal's foundation `[k_y, k_z]` (N/m); the loose pedestal's k_y is k_b.
+    /// Each pedestal's foundation `[k_y, k_z]` (N/m); the loose pedestal's k_y is k_b, drawn
+    /// per signal (the rest of the draw is the same in all runs of a machine).
     pub foundation_k_n_m: Vec<[f64; 2]>,
     /// Gravity along −y (m/s²), 0 = off.
     pub gravity_m_s2: f64,
@@ -355,10 +356,10 @@ pub fn families(spec: &GenerationSpec, dir: &std::path::Path) -> Result<Vec<Fami
             let bad = |what: &str| {
                 DatasetError::Spec(format!("rotor.family[{i}] (`{}`): {what}", f.label()))
             };
-            if !rotor
+            if rotor
                 .pedestals
                 .first()
-                .is_some_and(|p| p.looseness.is_some())
+                .is_none_or(|p| p.looseness.is_none())
             {
                 return Err(bad(
                     "pedestals[0] must be the loose pedestal (with a [pedestals.looseness] table)",
