@@ -179,13 +179,52 @@ pub struct Zone {
     pub limits_um: [f64; 3],
 }
 
+/// −log₁₀ p above which the non-1X lines are called significant (p < 0.001: on a linear
+/// machine with white measurement noise, one record in a thousand exceeds it).
+pub const NONLINEARITY_SIGNIFICANT: f64 = 3.0;
+
+/// The training-free nonlinearity test of the record (see [`crate::features`], module
+/// `lines`): a linear rotor under unbalance answers at 1X only.
+#[derive(Debug, Clone, Serialize)]
+pub struct Nonlinearity {
+    /// −log₁₀ p of the line test on y (capped at 300).
+    pub score: f64,
+    /// −log₁₀ p on z, when z exists.
+    pub score_z: Option<f64>,
+    /// Whether the non-1X lines of y or z are significant (score ≥ 3).
+    pub significant: bool,
+    /// Noise-corrected non-1X content of y relative to 1X.
+    pub nl_ratio: f64,
+    /// … of which the integer harmonics 2X–6X.
+    pub harmonic_ratio: f64,
+    /// … of which the fractional (sub-harmonic) lines.
+    pub fractional_ratio: f64,
+}
+
+/// The maintenance action of a severity class.
+pub fn action_of(severity: &str) -> &'static str {
+    match severity {
+        "tight" => "none: no looseness indicated",
+        "slight" => "monitor: trend the vibration, check the bolt torque at the next routine stop",
+        "moderate" => "plan: retighten the pedestal bolts at the next planned stop",
+        "severe" => "act: retighten now and inspect the foundation and bolts",
+        _ => "unknown",
+    }
+}
+
 /// The diagnosis.
 #[derive(Debug, Clone, Serialize)]
 pub struct DiagnosisReport {
     /// Most probable severity class.
     pub severity: String,
+    /// The maintenance action of that class.
+    pub action: String,
     /// Class probabilities.
     pub probabilities: BTreeMap<String, f64>,
+    /// P(loose) = 1 − P(tight).
+    pub loose_probability: f64,
+    /// The training-free nonlinearity test.
+    pub nonlinearity: Nonlinearity,
     /// Motion form.
     pub motion_form: String,
     /// Speed (rev/min).
@@ -231,31 +270,41 @@ pub fn zone_of(pp_um: f64, rpm: f64) -> Zone {
 /// Looseness indicators: (feature, message template with `{v}`), larger = looser.
 const INDICATORS: &[(&str, &str)] = &[
     (
-        "sub_ratio_2",
+        "nl_ratio",
+        "non-1X lines at {v} of 1X (noise-corrected; a linear rotor shows none)",
+    ),
+    (
+        "family_ratio_2",
         "X/2 family at {v} of 1X: subharmonic of order 2",
     ),
     (
-        "sub_ratio_3",
+        "family_ratio_3",
         "X/3 family at {v} of 1X: subharmonic of order 3",
     ),
     (
-        "sub_ratio_4",
+        "family_ratio_4",
         "X/4 family at {v} of 1X: subharmonic of order 4",
     ),
     (
-        "sub_ratio_5",
+        "family_ratio_5",
         "X/5 family at {v} of 1X: subharmonic of order 5",
     ),
     (
-        "sub_ratio_6",
+        "family_ratio_6",
         "X/6 family at {v} of 1X: subharmonic of order 6",
+    ),
+    (
+        "harmonic_ratio",
+        "harmonics 2X–6X at {v} of 1X (noise-corrected)",
     ),
     (
         "truncation_index",
         "waveform truncated near troughs, index {v}",
     ),
-    ("mean_offset_rel", "mean lifted by {v} of p-p"),
-    ("ratio_2x", "2X at {v} of 1X"),
+    (
+        "yz_distortion_db",
+        "vertical waveform {v} dB more distorted than horizontal",
+    ),
     ("ratio_3x", "3X at {v} of 1X"),
     ("orbit_inner_loops", "orbit: inner loops {v} per revolution"),
     ("orbit_figure8", "orbit '8'-shape indicator {v}"),
@@ -264,7 +313,6 @@ const INDICATORS: &[(&str, &str)] = &[
         "spectral entropy {v} (lines spread over many orders)",
     ),
     ("zero_one_k", "0–1 test K = {v} (chaotic above 0.5)"),
-    ("kurtosis_excess", "excess kurtosis {v}"),
 ];
 
 /// Diagnose a signal with a model and the training data's reference ranges.
@@ -450,8 +498,35 @@ fn report(
     if !outside.is_empty() {
         warnings.push(format!("out of the training range: {}", outside.join(", ")));
     }
+    let get = |n: &str| fv.by_name(n).flatten();
+    let score = get("nl_score").unwrap_or(0.0);
+    let score_z = get("nl_score_z");
+    let nonlinearity = Nonlinearity {
+        score,
+        score_z,
+        significant: score.max(score_z.unwrap_or(0.0)) >= NONLINEARITY_SIGNIFICANT,
+        nl_ratio: get("nl_ratio").unwrap_or(0.0),
+        harmonic_ratio: get("harmonic_ratio").unwrap_or(0.0),
+        fractional_ratio: get("fractional_ratio").unwrap_or(0.0),
+    };
+    let p_tight = probs
+        .iter()
+        .find(|(c, _)| c == "tight")
+        .map_or(0.0, |(_, p)| *p);
+    let loose_probability = 1.0 - p_tight;
+    if severity != "tight" && !nonlinearity.significant {
+        warnings.push(
+            "no significant non-1X line: the looseness call rests on the 1X and orbit shape only \
+             (a pedestal floating in its clearance is linear); confirm with a baseline record or \
+             a pedestal-to-foundation measurement"
+                .into(),
+        );
+    }
     Ok(DiagnosisReport {
+        action: action_of(&severity).to_string(),
         severity,
+        loose_probability,
+        nonlinearity,
         probabilities: probs.into_iter().collect(),
         motion_form: fv.motion_form().to_string(),
         rpm,
@@ -504,6 +579,23 @@ impl DiagnosisReport {
             })
             .collect();
         let _ = writeln!(s, "probabilities: {}", probs.join(", "));
+        let _ = writeln!(
+            s,
+            "loose: {:.0} %; action: {}",
+            self.loose_probability * 100.0,
+            self.action
+        );
+        let nl = &self.nonlinearity;
+        let _ = writeln!(
+            s,
+            "nonlinearity test (training-free): {} — non-1X lines {:.3} of 1X (harmonics {:.3}, sub-harmonics {:.3}), −log10 p = {:.1}{}",
+            if nl.significant { "SIGNIFICANT" } else { "not significant" },
+            nl.nl_ratio,
+            nl.harmonic_ratio,
+            nl.fractional_ratio,
+            nl.score,
+            nl.score_z.map_or(String::new(), |z| format!(" (z: {z:.1})"))
+        );
         let _ = writeln!(s, "motion form: {}", self.motion_form);
         let src = match self.rpm_confidence {
             Some(c) => format!("estimated from the spectrum, confidence {c:.2}"),
@@ -697,9 +789,10 @@ impl SeverityModel for crate::classify::ModelArtifact {
 }
 
 /// The bytes of the shipped default model, embedded in the binary.
-pub const DEFAULT_MODEL_BYTES: &[u8] = include_bytes!("../models/classifiers/default.json.gz");
+pub const DEFAULT_MODEL_BYTES: &[u8] = include_bytes!("../models/classifiers/default.rdxm");
 
-/// The shipped default model (`models/classifiers/default.json.gz`), embedded in the binary.
+/// The shipped default model (`models/classifiers/default.rdxm`, the compact binary form),
+/// embedded in the binary.
 pub fn default_model() -> Result<crate::classify::ModelArtifact, DiagnoseError> {
     let m = crate::classify::ModelArtifact::from_trusted_bytes(
         DEFAULT_MODEL_BYTES,
@@ -729,6 +822,13 @@ pub fn check_model(m: &crate::classify::ModelArtifact) -> Result<(), DiagnoseErr
             crate::features::FEATURE_SET_VERSION
         )));
     }
-    m.check_features(&names)
-        .map_err(|e| DiagnoseError::Model(e.to_string()))
+    // A model may use a subset of the features (the shape features), in any order; every
+    // one it names must be one this extractor computes.
+    if let Some(missing) = m.feature_names.iter().find(|n| !names.contains(&n.as_str())) {
+        return Err(DiagnoseError::Model(format!(
+            "model expects feature `{missing}`, which feature set {} does not have",
+            crate::features::FEATURE_SET_VERSION
+        )));
+    }
+    Ok(())
 }
