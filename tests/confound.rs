@@ -512,10 +512,62 @@ fn bad_confounders_are_rejected_with_the_key() {
             .unwrap_err()
             .to_string()
     };
-    assert!(bad("band_hz = [2000.0, 100.0]").contains("confounders.band_hz"));
+    assert!(bad("band_snr_db = 20.0\nband_hz = [2000.0, 100.0]").contains("confounders.band_hz"));
+    // Off options are not checked against fs: a default band above fs/2 is fine.
+    assert!(GenerationSpec::from_toml_str(
+        &BASE
+            .replace("fs_hz = 5120.0", "fs_hz = 1000.0")
+            .replace("rpm = 4000.0", "rpm = 200.0")
+            .replace("steps_per_rev = 256", "steps_per_rev = 1024"),
+        "t"
+    )
+    .is_ok());
     assert!(bad("misalignment_2x = -1.0").contains("confounders.misalignment_2x"));
     assert!(bad("speed_wander = 0.5").contains("confounders.speed_wander"));
-    assert!(bad("line_hz = [5000.0]").contains("confounders.line_hz"));
+    assert!(bad("line_pickup_um = 0.1\nline_hz = [5000.0]").contains("confounders.line_hz"));
     assert!(bad("coupling_node = 0").contains("confounders.coupling_node"));
     assert!(bad("wobble = 1.0").contains("wobble"));
+}
+
+/// Static limit of the bow: at 150 rev/min (dynamic amplification ≈ (Ω/ω₁)² ≈ 0.3 % of the first
+/// critical near 3000 rev/min) with no unbalance,
+/// the bow force k_s·b at the probe node (6) deflects it by b, so the 1X amplitude of the
+/// noise-free response there is b vertically and F_b·(K⁻¹)_zz horizontally (1 %) (a machine
+/// with k_b1 = k_b).
+#[test]
+fn bow_at_slow_roll_deflects_its_node_by_the_bow() {
+    let text = BASE
+        .replace("rpm = 4000.0", "rpm = 150.0")
+        .replace("unbalance_scale = 1.0", "unbalance_scale = 0.0")
+        .replace("steps_per_rev = 256", "steps_per_rev = 4096")
+        .replace("fs_hz = 5120.0", "fs_hz = 1000.0")
+        .replace("record_s = 1.0", "record_s = 6.0");
+    let s = GenerationSpec::from_toml_str(
+        &format!("{text}\n[confounders]\nbow_um = 5.0\nbow_node = 6\n"),
+        "bow",
+    )
+    .unwrap();
+    let base = base_rotor(&s, Path::new(".")).unwrap();
+    let mut ex = dataset_extractor().unwrap();
+    // A machine with k_b1 = k_b: k_s is defined on the tight (linear) system.
+    let id = (0..40).find(|&i| plan(&s, i).kb1_ratio == 1.0).unwrap();
+    let (rec, ch) = generate_one(&s, &base, id, &mut ex).unwrap();
+    let c = rec.plan.confounders.as_ref().unwrap();
+    assert!(c.forces_n[1] > 0.0 && c.forces_n[0] == 0.0);
+    // z follows the support anisotropy: F_b·(K⁻¹)_zz from a dense inverse of the tight K.
+    let model = plan_rotor(&base, &rec.plan).unwrap().validate().unwrap();
+    let sys = rotordx::fe::assemble(&model, rotordx::fe::LinkStiffness::Tight);
+    let kinv = sys.k.clone().try_inverse().unwrap();
+    let (y6, z6) = sys.shaft_yz[5];
+    let want = [5e-6, c.forces_n[1] * kinv[(z6, z6)]];
+    assert!((c.forces_n[1] * kinv[(y6, y6)] / 5e-6 - 1.0).abs() < 1e-9);
+    for (k, x) in ch.iter().enumerate() {
+        let a = fit(x, rec.fs_hz, &[150.0 / 60.0])[0].0;
+        let e = (a / want[k] - 1.0).abs();
+        eprintln!(
+            "bow probe {k}: 1X {a:e} m vs static {:e}, error {e:.2e}",
+            want[k]
+        );
+        assert!(e < 0.01, "probe {k}: {a:e}");
+    }
 }

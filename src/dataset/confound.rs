@@ -8,7 +8,8 @@
 //! misalignment  F₂ = r₂·Σ m r Ω²  at the coupling node, rotating at 2X, phase φ₂  (HarmonicLoad)
 //! bow           F₁ = k_s·b       at the bow node, rotating at 1X, phase φ_b
 //!               k_s = 1 / (K⁻¹)_yy at that node (tight system): the force that deflects the
-//!               node statically by b, so the slow-roll (Ω → 0) response there is the bow b
+//!               node statically by b vertically, so the slow-roll (Ω → 0) response there is
+//!               the bow b (horizontally F₁·(K⁻¹)_zz: the supports' anisotropy)
 //! ```
 //! Measurement (added to the probe signal after the existing gain, bias, slow drift and white
 //! noise of `[measurement]`, which are reused and unchanged):
@@ -162,8 +163,12 @@ impl ConfounderSpec {
                 "confounders.glitch_width_deg must be in (0, 90], got {w}"
             ));
         }
+        // Band and mains frequencies only matter (and are only checked) when their option is
+        // on: a default must never refuse a spec (e.g. one sampled below 4 kHz).
         let [lo, hi] = self.band_hz;
-        if !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi && hi <= 0.5 * fs_hz) {
+        if self.band_snr_db.is_some()
+            && !(lo.is_finite() && hi.is_finite() && lo >= 0.0 && lo < hi && hi <= 0.5 * fs_hz)
+        {
             return Err(format!(
                 "confounders.band_hz must satisfy 0 ≤ lo < hi ≤ fs/2 = {}, got [{lo}, {hi}]",
                 0.5 * fs_hz
@@ -178,7 +183,8 @@ impl ConfounderSpec {
                 self.line_harmonics
             ));
         }
-        for f in &self.line_hz {
+        let pickup = self.line_pickup_um.bounds().1 > 0.0;
+        for f in self.line_hz.iter().filter(|_| pickup) {
             if !(f.is_finite() && *f > 0.0 && *f < 0.5 * fs_hz) {
                 return Err(format!(
                     "confounders.line_hz entries must be in (0, fs/2 = {}), got {f}",
@@ -223,6 +229,10 @@ pub struct ConfounderPlan {
     pub line_phase_rad: Vec<f64>,
     /// ADC step (m), 0 = off.
     pub quantisation_m: f64,
+    /// The simulated force amplitudes (N): 2X misalignment F₂ and bow F_b (filled in by the
+    /// simulation, which knows the rotor).
+    #[serde(default)]
+    pub forces_n: [f64; 2],
 }
 
 /// Draw the confounders of signal `id` of machine `group` (None when the spec has none).
@@ -275,6 +285,7 @@ pub fn plan(spec: &GenerationSpec, id: usize, group: u64) -> Option<ConfounderPl
         line: [line_um * 1e-6, line_hz],
         line_phase_rad,
         quantisation_m,
+        forces_n: [0.0; 2],
     })
 }
 
@@ -311,31 +322,30 @@ fn err(id: usize, key: &str, msg: String) -> DatasetError {
 }
 
 /// Simulate a plan: plain [`simulate`] without confounders; otherwise with the 2X and bow
-/// forces on the assembled system and the record lengthened by the warp margin.
+/// forces on the assembled system (their amplitudes are written to `forces_n`) and the record
+/// lengthened by the warp margin.
 pub fn simulate_plan(
     model: &Model,
     params: &SimParams,
-    p: &SignalPlan,
+    p: &mut SignalPlan,
     spec: &GenerationSpec,
 ) -> Result<Response, DatasetError> {
-    let sim_err = |e| DatasetError::Simulation {
-        id: p.id,
-        source: e,
-    };
-    let Some(c) = &p.confounders else {
+    let (id, rpm) = (p.id, p.rpm);
+    let sim_err = |e| DatasetError::Simulation { id, source: e };
+    let Some(c) = p.confounders.as_mut() else {
         return simulate(model, params).map_err(sim_err);
     };
     let mut params = params.clone();
     params.duration_s += 2.0 * c.margin_s(params.fs_hz);
     let params = params.validate().map_err(sim_err)?;
     let mut sys = assemble(model, LinkStiffness::Tight);
-    let omega = crate::modal::rpm_to_rad_s(p.rpm);
+    let omega = crate::modal::rpm_to_rad_s(rpm);
     let node_dofs = |key: &str, node: usize| -> Result<(usize, usize), DatasetError> {
         node.checked_sub(1)
             .and_then(|i| sys.shaft_yz.get(i).copied())
             .ok_or_else(|| {
                 err(
-                    p.id,
+                    id,
                     key,
                     format!(
                         "node {node} is not a shaft node (1..={})",
@@ -347,11 +357,12 @@ pub fn simulate_plan(
     if c.misalignment_2x > 0.0 {
         let (y, z) = node_dofs("coupling_node", spec.confounders.coupling_node)?;
         let f_ub: f64 = model.unbalances.iter().map(|u| u.mr.abs()).sum::<f64>() * omega * omega;
+        c.forces_n[0] = c.misalignment_2x * f_ub;
         sys.harmonic_loads.push(HarmonicLoad {
             y,
             z,
             order: 2,
-            amplitude: c.misalignment_2x * f_ub,
+            amplitude: c.forces_n[0],
             phase: c.misalignment_phase_rad,
         });
     }
@@ -361,7 +372,7 @@ pub fn simulate_plan(
                 .unbalances
                 .first()
                 .map(|u| u.node + 1)
-                .ok_or_else(|| err(p.id, "bow_node", "0 needs an unbalance in the rotor".into()))?,
+                .ok_or_else(|| err(id, "bow_node", "0 needs an unbalance in the rotor".into()))?,
             n => n,
         };
         let (y, z) = node_dofs("bow_node", node)?;
@@ -376,12 +387,13 @@ pub fn simulate_plan(
             .solve(&e)
             .and_then(|x| x.get(y).copied())
             .filter(|f| f.is_finite() && *f > 0.0)
-            .ok_or_else(|| err(p.id, "bow_um", "the stiffness matrix is singular".into()))?;
+            .ok_or_else(|| err(id, "bow_um", "the stiffness matrix is singular".into()))?;
+        c.forces_n[1] = c.bow_m / flex;
         sys.harmonic_loads.push(HarmonicLoad {
             y,
             z,
             order: 1,
-            amplitude: c.bow_m / flex,
+            amplitude: c.forces_n[1],
             phase: c.bow_phase_rad,
         });
     }
@@ -636,7 +648,7 @@ mod nan_f64 {
 }
 
 /// The `params.csv` columns of the confounders (appended when the spec has any).
-pub const PARAMS_COLUMNS: &str = "misalignment_2x,misalignment_phase_rad,bow_um,bow_phase_rad,slow_roll_1x_um,slow_roll_1x_phase_rad,slow_roll_2x_um,slow_roll_2x_phase_rad,glitch_um,glitch_angle_rad,glitch_width_rad,speed_wander,speed_wander_hz,keyphasor,pink_snr_db,band_snr_db,band_lo_hz,band_hi_hz,line_pickup_um,line_hz,quantisation_um";
+pub const PARAMS_COLUMNS: &str = "misalignment_2x,misalignment_phase_rad,misalignment_force_n,bow_um,bow_phase_rad,bow_force_n,slow_roll_1x_um,slow_roll_1x_phase_rad,slow_roll_2x_um,slow_roll_2x_phase_rad,glitch_um,glitch_angle_rad,glitch_width_rad,speed_wander,speed_wander_hz,keyphasor,pink_snr_db,band_snr_db,band_lo_hz,band_hi_hz,line_pickup_um,line_hz,quantisation_um";
 
 /// The `params.csv` values of a plan's confounders, in [`PARAMS_COLUMNS`] order.
 pub fn params_row(c: &ConfounderPlan, fmt: impl Fn(f64) -> String) -> String {
@@ -644,8 +656,10 @@ pub fn params_row(c: &ConfounderPlan, fmt: impl Fn(f64) -> String) -> String {
     [
         fmt(c.misalignment_2x),
         fmt(c.misalignment_phase_rad),
+        fmt(c.forces_n[0]),
         fmt(c.bow_m * 1e6),
         fmt(c.bow_phase_rad),
+        fmt(c.forces_n[1]),
         fmt(c.slow_roll_1x[0] * 1e6),
         fmt(c.slow_roll_1x[1]),
         fmt(c.slow_roll_2x[0] * 1e6),

@@ -290,7 +290,7 @@ pub fn generate_one(
 pub fn generate_from_plan(
     spec: &GenerationSpec,
     base: &RotorSpec,
-    p: SignalPlan,
+    mut p: SignalPlan,
     extractor: &mut FeatureExtractor,
 ) -> Result<(SignalRecord, Vec<Vec<f64>>), DatasetError> {
     let id = p.id;
@@ -306,7 +306,7 @@ pub fn generate_from_plan(
         probes: vec!["n6y".into(), "n6z".into()],
         ..SimParams::default()
     };
-    let r = super::confound::simulate_plan(&model, &params, &p, spec)?;
+    let r = super::confound::simulate_plan(&model, &params, &mut p, spec)?;
     let n_out = (params.duration_s * params.fs_hz).round().max(1.0) as usize;
     let physics = r
         .link_stats
