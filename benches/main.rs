@@ -60,6 +60,23 @@ fn integration(c: &mut Criterion) {
     g.bench_function("modal map (time loop only)", |b| {
         b.iter(|| map.run(black_box(&probes), &p).expect("run"))
     });
+    // The same run with a 2X misalignment-like force at the coupling (0.3·m r Ω²): one more
+    // exact discrete steady state, one sin/cos and a complex product per step and output.
+    let mut sys2 = sys.clone();
+    let (y, z) = sys2.shaft_yz[0];
+    let omega = 4000.0 * std::f64::consts::PI / 30.0;
+    let f_ub: f64 = sys2.unbalances.iter().map(|u| u.mr).sum::<f64>() * omega * omega;
+    sys2.harmonic_loads.push(rotordx::fe::HarmonicLoad {
+        y,
+        z,
+        order: 2,
+        amplitude: 0.3 * f_ub,
+        phase: 0.0,
+    });
+    let map2 = rotordx::dynamics::ModalMap::new(&sys2, &p).expect("map");
+    g.bench_function("modal map with a 2X force (time loop only)", |b| {
+        b.iter(|| map2.run(black_box(&probes), &p).expect("run"))
+    });
     g.bench_function("modal map (setup only)", |b| {
         b.iter(|| rotordx::dynamics::ModalMap::new(black_box(&sys), &p).expect("map"))
     });
