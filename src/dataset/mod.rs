@@ -17,6 +17,10 @@
 //! features.csv         id,<feature names in extractor order> (NaN = absent, e.g. orbit on y-only)
 //! manifest.json        spec, seed, versions, counts, SHA-256 of every file — written last
 //! ```
+//! A `[confounders]` table (2X misalignment, bow, probe runout, speed wander, coloured noise,
+//! pickup, quantisation; all off by default) is drawn and applied by `confound`, which also
+//! turns the simulator's loose-link statistics into the physics labels.
+//!
 //! A file is written to a temporary name and renamed, a record only after its signal: a
 //! killed run leaves nothing that a later run trusts but is truncated, and `generate` on an
 //! existing directory verifies what is there and produces only what is missing.

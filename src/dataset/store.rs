@@ -545,6 +545,8 @@ pub fn info(dir: &Path) -> Result<DatasetInfo, DatasetError> {
             ("rpm", p.rpm),
             ("snr_db", p.snr_db),
             ("pp_um", rec.pp_um),
+            ("soft_fraction", rec.physics.soft_fraction),
+            ("kb_eq_ratio", rec.physics.kb_eq_ratio),
         ] {
             let e = ranges
                 .entry(k.to_string())
