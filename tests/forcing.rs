@@ -55,6 +55,7 @@ fn two_x_force_line_matches_frequency_domain_response() {
     let probes = resolve_probes(&m, &[]).unwrap();
     // 50 Hz: 128 samples per revolution, 10 whole revolutions after 40 revolutions of settling.
     let fs = 6400.0;
+    let mut runs = Vec::new();
     for solver in [Solver::Modal, Solver::Reference] {
         let p = SimParams {
             speed: SpeedProfile::Constant(rpm),
@@ -89,6 +90,20 @@ fn two_x_force_line_matches_frequency_domain_response() {
             assert!(e1 < 0.02, "{solver:?} {name}: 1X error {e1:.2e}");
             eprintln!("{solver:?} {name}: 2X rel. error {e2:.2e}, 1X {e1:.2e}");
         }
+        runs.push(r);
+    }
+    // Both paths integrate the same discrete map from the same state: equal to round-off.
+    for (a, b) in runs[0].channels.iter().zip(&runs[1].channels) {
+        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = a
+            .iter()
+            .zip(b)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+        eprintln!("modal vs reference: {:.1e} of the amplitude", worst / scale);
+        assert!(
+            worst < 1e-9 * scale,
+            "modal vs reference: {worst:e} of {scale:e}"
+        );
     }
 }
 

@@ -308,7 +308,10 @@ impl ModalMap {
         // Initial modal state.
         let (q0, v0) = initial_state(sys, params)?;
         let x0 = stack(&q0, &v0, dt);
-        let xt = &x0 - ub_full.map(|z| z.re) - &static_full;
+        let mut xt = &x0 - ub_full.map(|z| z.re) - &static_full;
+        for (_, x, _) in &extra {
+            xt -= x.map(|z| z.re);
+        }
         let z0 = &vinv * xt.map(|v| Complex64::new(v, 0.0));
         let y0 = loose_dof.map(|d| x0[d]).unwrap_or(0.0);
 
@@ -485,9 +488,9 @@ impl ModalMap {
             let t1 = (step + 1) as f64 * dt;
             let (s1, c1) = (w * t1).sin_cos();
             let forcing = |p: Complex64| p.re * c1 - p.im * s1;
-            // e^{ihΩt} of each fault-force order (Re(x̂ e^{ihΩt}) = x̂.re·cos − x̂.im·sin).
+            // e^{ihΩt} = (e^{iΩt})^h of each fault-force order: products, no extra sin/cos.
             for (k, (order, _, _)) in self.extra.iter().enumerate() {
-                ex_rot[k] = Complex64::from_polar(1.0, *order as f64 * w * t1);
+                ex_rot[k] = Complex64::new(c1, s1).powu(*order);
             }
             // Predicted loose displacement without g_{n+1}, then the exact regime solve.
             let y = match self.link {
