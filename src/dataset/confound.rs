@@ -296,6 +296,7 @@ pub fn plan(spec: &GenerationSpec, id: usize, group: u64) -> Option<ConfounderPl
             line: [0.0, line_hz],
             line_phase_rad,
             quantisation_m: 0.0,
+            forces_n: [0.0; 2],
         });
     }
     Some(ConfounderPlan {
