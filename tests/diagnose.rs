@@ -98,6 +98,40 @@ fn examples_are_diagnosed_with_their_class() {
         .any(|w| w.as_str().unwrap().contains("no horizontal channel")));
 }
 
+/// Reference: the speeds the examples were simulated at (`dataset::examples::EXAMPLES`).
+/// Without `--rpm`, the `# speed_hz` line or the tacho column, the speed read from the
+/// spectrum is within 0.1 % — the P-5 logger record included, whose X/5 line is twice its
+/// 1X (it was read as 1000 rev/min before the two-channel family search).
+#[test]
+fn example_speeds_are_estimated_without_rpm() {
+    for ex in rotordx::dataset::EXAMPLES {
+        let text = std::fs::read_to_string(example(ex.file)).unwrap();
+        let stripped: String = text
+            .split_inclusive('\n')
+            .filter(|l| !l.contains("speed_hz"))
+            .map(|l| match l.find(",tacho_V") {
+                Some(_) => l.replacen(",tacho_V", "", 1),
+                None if ex.file.contains("tacho") && !l.starts_with('#') => {
+                    let cut = l.rfind(',').unwrap();
+                    format!("{}\n", &l[..cut])
+                }
+                None => l.to_string(),
+            })
+            .collect();
+        let path = tmp(&format!("nospeed_{}", ex.file));
+        std::fs::write(&path, stripped).unwrap();
+        let v = diagnose_json(&[path.to_str().unwrap()]);
+        let rpm = v["rpm"].as_f64().unwrap();
+        assert_eq!(v["rpm_source"], "estimated", "{}", ex.file);
+        assert!(
+            (rpm / ex.rpm - 1.0).abs() < 1e-3,
+            "{}: estimated {rpm} rev/min, true {}",
+            ex.file,
+            ex.rpm
+        );
+    }
+}
+
 #[test]
 fn html_report_and_plot_are_written() {
     let html = tmp("r.html");

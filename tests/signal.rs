@@ -13,7 +13,7 @@ use num_complex::Complex64;
 use proptest::prelude::*;
 use rotordx::signal::*;
 use std::f64::consts::{PI, TAU};
-use synth::{add_noise, line, sig_y, synth, Rng};
+use synth::{add_noise, line, sig_y, synth, Line, Rng};
 
 // ---------------------------------------------------------------- spectra (reference a)
 
@@ -299,6 +299,123 @@ fn speed_estimate_is_not_fooled_by_a_strong_half_or_third_order_line() {
                 "{name} noisy={noisy}: {e:?}"
             );
             assert!(e.explained_fraction > 0.9, "{name}: {e:?}");
+        }
+    }
+}
+
+/// Lines of a period-`n` looseness response (n = 1 … 6) or, for `n = 0`, a quasi-periodic
+/// one, shaped on the `ma2011` simulations (reproduce cases of Tables 2–4, 7; see the
+/// module docs of `signal::speed`): the vertical channel carries the subharmonic family
+/// `j·X/n` with the lowest tooth `sub` × the 1X line and decaying teeth, weak fractional
+/// lines above 1X and weak 2X, 3X; the horizontal channel is the linear unbalance response,
+/// a clean 1X (≈ 0.1 – 0.5 of the vertical 1X) with lines 100× weaker.
+fn family(n: usize, sub: f64, rng: &mut Rng) -> (Vec<Line>, Vec<Line>) {
+    let mut ph = || TAU * rng.uniform();
+    let mut y = vec![
+        line(1.0, 1.0, 1.0, ph()),
+        line(2.0, 1.0, 0.1, ph()),
+        line(3.0, 1.0, 0.05, ph()),
+    ];
+    let mut z = vec![line(1.0, 1.0, 0.3, ph()), line(2.0, 1.0, 0.003, ph())];
+    if n == 0 {
+        // Quasi-periodic: an incommensurate tone f1 = (√2 − 1)·X and its combinations.
+        let r = std::f64::consts::SQRT_2 - 1.0;
+        for (k, a) in [(r, 0.3), (1.0 - r, 0.15), (1.0 + r, 0.15), (2.0 * r, 0.05)] {
+            y.push(line(k, 1.0, a, ph()));
+            z.push(line(k, 1.0, 0.003, ph()));
+        }
+    }
+    for j in 1..3 * n {
+        if j % n == 0 {
+            continue;
+        }
+        let a = if j < n {
+            sub * 0.4f64.powi(j as i32 - 1)
+        } else {
+            0.15 * 0.5f64.powi((j - n - 1) as i32)
+        };
+        y.push(line(j as f64, n as f64, a, ph()));
+        z.push(line(j as f64, n as f64, 0.002, ph()));
+    }
+    (y, z)
+}
+
+/// Reference: the speed the synthetic signal was built at (closed form). Without a given
+/// speed the estimate is within 0.1 % for P-1 … P-6 and QP records, at 20–30 dB SNR,
+/// fs 5.12 – 25.6 kHz, 1500 – 7000 rev/min, a subharmonic tooth up to 3× the 1X line,
+/// on two channels and on the vertical channel alone.
+#[test]
+fn speed_estimate_finds_the_speed_of_every_motion_form_without_rpm() {
+    let fss = [5120.0, 10_240.0, 12_800.0, 25_600.0];
+    let rpms = [1500.0, 2600.0, 4000.0, 5300.0, 7000.0];
+    let mut rng = Rng(2024);
+    let mut worst = [0.0f64; 7];
+    let mut cases = 0;
+    for (fi, n) in [1usize, 2, 3, 4, 5, 6, 0].into_iter().enumerate() {
+        for (i, rpm) in rpms.into_iter().enumerate() {
+            let fs = fss[(i + fi) % fss.len()];
+            let snr = if (i + fi) % 2 == 0 { 20.0 } else { 30.0 };
+            let sub = [0.5, 1.0, 2.0, 3.0, 1.5][i];
+            let speed = rpm / 60.0;
+            let (ly, lz) = family(n, sub, &mut rng);
+            let len = (2.0 * fs) as usize;
+            let mut y = synth(fs, speed, len, &ly);
+            let mut z = synth(fs, speed, len, &lz);
+            add_noise(&mut y, snr, 11 + i as u64);
+            add_noise(&mut z, snr, 97 + i as u64);
+            let mut planner = SpectrumPlanner::new();
+            for chans in [vec![&y[..], &z[..]], vec![&y[..]]] {
+                let e = estimate_speed(&mut planner, &chans, fs, &SpeedSearch::default()).unwrap();
+                let err = (e.speed_hz / speed - 1.0).abs();
+                worst[fi] = worst[fi].max(err);
+                cases += 1;
+                assert!(
+                    err < 1e-3,
+                    "P-{n} (0 = QP) at {rpm} rev/min, fs {fs}, {snr} dB, {} channel(s): {e:?}, true {speed} Hz",
+                    chans.len()
+                );
+            }
+        }
+    }
+    eprintln!("speed estimate: {cases} records, worst relative error P-1..P-6, QP: {worst:?}");
+}
+
+/// Reference: the simulation's own speed. Simulated `ma2011` responses of the paper's
+/// P-2, P-3 (k_b1/k_b = 0.0055, 4000 rev/min) and P-5 cases, sampled at 10.24 kHz: the
+/// estimate without a given speed is within 0.1 % on (y, z) and on y alone.
+#[test]
+fn speed_estimate_finds_the_speed_of_simulated_subharmonic_responses() {
+    use rotordx::dynamics::{simulate, SimParams, SpeedProfile};
+    use rotordx::reproduce::{case_spec, cases, Reading, ReproduceParams};
+    let p = ReproduceParams::default();
+    let mut planner = SpectrumPlanner::new();
+    for c in cases(Reading::default())
+        .into_iter()
+        .filter(|c| c.table == 2 && c.paper_form != "P-1")
+    {
+        let model = case_spec(&c, &p).unwrap().validate().unwrap();
+        let rev = 60.0 / c.rpm;
+        let fs = 10_240.0;
+        let sp = SimParams {
+            speed: SpeedProfile::Constant(c.rpm),
+            steps_per_rev: 256,
+            settle_s: 600.0 * rev,
+            duration_s: 1.5,
+            fs_hz: fs,
+            probes: vec!["n6y".into(), "n6z".into()],
+            ..SimParams::default()
+        };
+        let r = simulate(&model, &sp).unwrap();
+        let xs: Vec<&[f64]> = r.channels.iter().map(|c| &c[..]).collect();
+        for chans in [&xs[..], &xs[..1]] {
+            let e = estimate_speed(&mut planner, chans, fs, &SpeedSearch::default()).unwrap();
+            assert!(
+                (e.speed_hz * 60.0 / c.rpm - 1.0).abs() < 1e-3,
+                "{} ({}), {} channel(s): {e:?}",
+                c.case,
+                c.paper_form,
+                chans.len()
+            );
         }
     }
 }

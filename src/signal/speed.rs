@@ -1,33 +1,49 @@
-//! Rotor speed from a tacho pulse train or from the spectrum (harmonic-comb search).
+//! Rotor speed from a tacho pulse train or from the spectrum (harmonic-family search).
 //!
-//! # Comb search ([`estimate_speed`])
+//! # Family search ([`estimate_speed`])
 //! 1. Hann spectrum of each channel (mean removed); power summed over channels.
 //! 2. Lines: local maxima at bins ≥ 3 that are ≥ 20 dB above the median bin power and
 //!    ≥ 1 % of the largest line's amplitude (at most 32, largest first); frequency refined
 //!    by the Hann amplitude-ratio interpolation `δ = ±(2α − 1)/(α + 1)`, `α` the ratio of
 //!    the larger neighbour to the peak bin (exact for an isolated tone).
-//! 3. Every line frequency f in the search range is a candidate speed. Its score is
+//! 3. Every line frequency f in the search range is a candidate speed, scored by
 //!    ```text
-//!    E(f)     = Σ_{lines at k·f/n, n ≤ 6} A_i² / Σ_lines A_i²     (comb-explained energy)
-//!    a(f)     = A(f) / A_max                                      (its own 1X line)
-//!    score(f) = E(f) · min(1, a(f)/ρ)                              ρ = min_line_ratio = 0.5
+//!    E(f)   = Σ_{lines at k·f/n, n ≤ 6} A_i² / Σ_lines A_i²      (family-explained energy)
+//!    a(f)   = (Π_c A_c(f)/A_c,max)^(1/C)                          (own strength, C channels)
+//!    D(f)   = A(f) / max{A_i : f < f_i ≤ 2f}                      (octave dominance)
+//!    q(f)   = 1            if a ≥ ρ  or  (a ≥ ρ_sub and D ≥ c)
+//!           = a/ρ          otherwise                              ρ = 0.5, ρ_sub = 0.2, c = 4
+//!    score  = E(f) · q(f)
 //!    ```
-//!    The comb includes the subharmonic teeth k·f/n, so a candidate at X explains a strong
-//!    X/2 or X/3 line; a candidate at X/2 explains everything too, which is why, among the
+//!    A_c(f)/A_c,max is the line's amplitude in channel c over that channel's strongest line.
+//!    The family k·f/n contains the subharmonic teeth, so a candidate at X explains strong
+//!    X/2 … X/6 lines; a candidate at X/n explains everything too, which is why, among the
 //!    candidates scoring within 5 % of the best, the **highest** frequency is chosen.
-//! 4. The chosen speed is refined by weighted least squares over its explained lines:
+//! 4. The chosen speed is refined by weighted least squares over its explained lines,
+//!    twice, the second time with a tight tolerance (½ bin + 0.05 %):
 //!    `f = Σ w_i r_i f_i / Σ w_i r_i²`, `r_i = k_i/n_i`, `w_i = A_i²`.
 //!
-//! **Prior and its limit.** A spectrum alone cannot tell a P-2 response at speed X from a
-//! P-1 response at X/2 whose 2X is strong. The estimator assumes the true 1X line is at
-//! least ρ = 0.5 of the largest line; a subharmonic up to 2× the 1X line is therefore
-//! recognised as a subharmonic, while a P-1 signal whose 2X exceeds half its 1X would be
-//! read at 2X. Give the speed (`--rpm`, a tacho column) when this may fail; the
-//! confidence tells how ambiguous the reading was.
+//! **Why these cues.** A spectrum of one channel cannot tell a P-2 response at speed X from
+//! a P-1 response at X/2 whose 2X is strong: both are lines at j·X/2. Two physical cues
+//! decide:
+//! - *The 1X is in every direction.* The unbalance force rotates, so 1X appears in both the
+//!   vertical and the horizontal channel, while the looseness subharmonics are confined to
+//!   the loose (vertical) direction: in the `ma2011` simulations the horizontal channel
+//!   carries its 1X 50–500× above any X/n line. The geometric mean over channels in `a(f)`
+//!   uses this whenever two channels are given.
+//! - *The 1X stands above the octave above it.* A subharmonic resonance puts a strong X/n
+//!   line below 1X, but the fractional lines between X and 2X stay weak (≤ 0.25 of 1X in
+//!   the simulations, while 1X may be as low as 0.33 of the X/2 line); `D ≥ c` with
+//!   `a ≥ ρ_sub` accepts such a 1X on one channel.
+//!
+//! **Limit.** On one channel, a P-1 record whose 2X exceeds ρ = ½ of its 1X, or exceeds
+//! ρ_sub = 0.2 of it while standing c = 4× above every line between 2X and 4X, is read at
+//! 2X. Give the speed (`--rpm`, a tacho column) or the second channel when this may happen;
+//! the confidence tells how ambiguous the reading was.
 //!
 //! **Confidence** = `score · (1 − ½·min(1, s_alt/score))`, `s_alt` the best score of a
-//! candidate not at the chosen frequency: 1 for a clean unambiguous comb, ≈ 0.5 when an
-//! X/2 reading was equally plausible.
+//! candidate not at the chosen frequency: 1 for a clean unambiguous family, ≈ 0.5 when an
+//! X/2 reading was equally plausible (typical of one-channel records with subharmonics).
 
 use super::{SignalError, SpectrumPlanner, Window};
 use serde::{Deserialize, Serialize};
@@ -42,6 +58,10 @@ pub struct SpeedSearch {
     pub max_hz: f64,
     /// ρ: the 1X line must be at least this fraction of the largest line to score fully.
     pub min_line_ratio: f64,
+    /// ρ_sub: a weaker 1X (down to this fraction) scores fully if it dominates its octave.
+    pub sub_line_ratio: f64,
+    /// c: the octave dominance `D(f)` that lets a 1X between ρ_sub and ρ score fully.
+    pub dominance: f64,
 }
 
 impl Default for SpeedSearch {
@@ -50,6 +70,8 @@ impl Default for SpeedSearch {
             min_hz: 1.0,
             max_hz: 2000.0,
             min_line_ratio: 0.5,
+            sub_line_ratio: 0.2,
+            dominance: 4.0,
         }
     }
 }
@@ -61,7 +83,7 @@ pub struct SpeedEstimate {
     pub speed_hz: f64,
     /// Confidence ∈ [0, 1] (module docs).
     pub confidence: f64,
-    /// E(f): fraction of line energy on the comb k·f/n, n ≤ 6.
+    /// E(f): fraction of line energy on the family k·f/n, n ≤ 6.
     pub explained_fraction: f64,
     /// Number of spectral lines found.
     pub lines: usize,
@@ -95,31 +117,40 @@ struct Line {
     a2: f64,
 }
 
-/// Estimate the rotor speed of displacement channels sampled at `fs_hz` by a harmonic-comb
-/// search (module docs).
+/// Largest subharmonic denominator n of the family k·f/n.
+const MAX_DENOMINATOR: usize = 6;
+
+/// Estimate the rotor speed of displacement channels sampled at `fs_hz` by a
+/// harmonic-family search (module docs).
 pub fn estimate_speed(
     planner: &mut SpectrumPlanner,
     channels: &[&[f64]],
     fs_hz: f64,
     search: &SpeedSearch,
 ) -> Result<SpeedEstimate, SignalError> {
-    if !(search.min_hz > 0.0 && search.max_hz > search.min_hz && search.min_line_ratio > 0.0) {
+    if !(search.min_hz > 0.0
+        && search.max_hz > search.min_hz
+        && search.min_line_ratio > 0.0
+        && search.sub_line_ratio > 0.0
+        && search.dominance > 0.0)
+    {
         return Err(SignalError::Invalid(format!(
-            "speed search needs 0 < min_hz < max_hz and min_line_ratio > 0, got {search:?}"
+            "speed search needs 0 < min_hz < max_hz and min_line_ratio, sub_line_ratio, dominance > 0, got {search:?}"
         )));
     }
-    let mut power: Vec<f64> = Vec::new();
+    let mut per_channel: Vec<Vec<f64>> = Vec::with_capacity(channels.len());
     let mut df = 0.0;
     for x in channels {
         let mean = x.iter().sum::<f64>() / x.len().max(1) as f64;
         let centred: Vec<f64> = x.iter().map(|v| v - mean).collect();
         let s = planner.amplitude_spectrum(&centred, fs_hz, Window::Hann)?;
         df = s.df_hz;
-        if power.is_empty() {
-            power = vec![0.0; s.amplitudes.len()];
-        }
-        for (p, a) in power.iter_mut().zip(&s.amplitudes) {
-            *p += a * a;
+        per_channel.push(s.amplitudes.iter().map(|a| a * a).collect());
+    }
+    let mut power = vec![0.0; per_channel.first().map_or(0, Vec::len)];
+    for pc in &per_channel {
+        for (p, q) in power.iter_mut().zip(pc) {
+            *p += q;
         }
     }
     if power.len() < 8 {
@@ -163,16 +194,55 @@ pub fn estimate_speed(
     lines.sort_by(|a, b| b.a2.total_cmp(&a.a2));
     lines.truncate(32);
     let total: f64 = lines.iter().map(|l| l.a2).sum();
-    let amax = lines.first().map(|l| l.a2.sqrt()).unwrap_or(0.0);
     let max_hz = search
         .max_hz
         .min(fs_hz / super::order::MIN_SAMPLES_PER_REV as f64);
     let tol = |f: f64| 0.75 * df + 0.002 * f;
 
-    // (k, n) of line `l` on the comb of candidate `fc`, if explained.
-    let comb = |fc: f64, l: &Line| -> Option<(usize, usize)> {
+    // Power of channel c at a line: the peak of the three bins around it.
+    let at = |pc: &[f64], f: f64| -> f64 {
+        let k = (f / df).round() as usize;
+        pc.get(k.saturating_sub(1)..(k + 2).min(pc.len()))
+            .map_or(0.0, |w| w.iter().cloned().fold(0.0, f64::max))
+    };
+    let channel_max: Vec<f64> = per_channel
+        .iter()
+        .map(|pc| lines.iter().map(|l| at(pc, l.f)).fold(0.0, f64::max))
+        .collect();
+    // a(f): geometric mean over channels of the line's amplitude relative to the channel's
+    // strongest line (module docs).
+    let strength = |f: f64| -> f64 {
+        let log_sum: f64 = per_channel
+            .iter()
+            .zip(&channel_max)
+            .map(|(pc, &m)| {
+                if m > 0.0 {
+                    0.5 * (at(pc, f) / m).max(1e-300).ln()
+                } else {
+                    0.0
+                }
+            })
+            .sum();
+        (log_sum / per_channel.len().max(1) as f64).exp()
+    };
+    // D(f): the line over the strongest line in (f, 2f].
+    let dominance = |l: &Line| -> f64 {
+        let above = lines
+            .iter()
+            .filter(|o| o.f > l.f + tol(l.f) && o.f <= 2.0 * l.f + tol(2.0 * l.f))
+            .map(|o| o.a2)
+            .fold(0.0, f64::max);
+        if above > 0.0 {
+            (l.a2 / above).sqrt()
+        } else {
+            f64::INFINITY
+        }
+    };
+
+    // (k, n) of line `l` on the family of candidate `fc`, if explained within `tl`.
+    let comb = |fc: f64, l: &Line, tl: f64| -> Option<(usize, usize)> {
         let mut best: Option<(usize, usize, f64)> = None;
-        for n in 1..=6usize {
+        for n in 1..=MAX_DENOMINATOR {
             if fc / (n as f64) < 3.0 * df {
                 break;
             }
@@ -181,26 +251,34 @@ pub fn estimate_speed(
                 continue;
             }
             let err = (l.f - k * fc / n as f64).abs();
-            if err <= tol(l.f) && best.is_none_or(|b| err < b.2 - 1e-12 * fc) {
+            if err <= tl && best.is_none_or(|b| err < b.2 - 1e-12 * fc) {
                 best = Some((k as usize, n, err));
             }
         }
         best.map(|b| (b.0, b.1))
     };
-    let score = |fc: f64, own: f64| -> (f64, f64) {
+    let score = |l: &Line| -> (f64, f64) {
         let explained: f64 = lines
             .iter()
-            .filter(|l| comb(fc, l).is_some())
-            .map(|l| l.a2)
+            .filter(|o| comb(l.f, o, tol(o.f)).is_some())
+            .map(|o| o.a2)
             .sum();
         let e = explained / total;
-        (e * (own.sqrt() / amax / search.min_line_ratio).min(1.0), e)
+        let a = strength(l.f);
+        let q = if a >= search.min_line_ratio
+            || (a >= search.sub_line_ratio && dominance(l) >= search.dominance)
+        {
+            1.0
+        } else {
+            (a / search.min_line_ratio).min(1.0)
+        };
+        (e * q, e)
     };
     let mut cands: Vec<(f64, f64, f64)> = lines
         .iter()
         .filter(|l| l.f >= search.min_hz && l.f <= max_hz)
         .map(|l| {
-            let (s, e) = score(l.f, l.a2);
+            let (s, e) = score(l);
             (l.f, s, e)
         })
         .collect();
@@ -226,21 +304,27 @@ pub fn estimate_speed(
         0.0
     };
 
-    // Weighted least-squares refinement over the explained lines.
-    let (mut num, mut den) = (0.0, 0.0);
-    for l in &lines {
-        if let Some((k, n)) = comb(f0, l) {
-            let r = k as f64 / n as f64;
-            num += l.a2 * r * l.f;
-            den += l.a2 * r * r;
+    // Weighted least-squares refinement over the explained lines: once with the search
+    // tolerance, then with a tight one so that near-coincident lines of another family
+    // (quasi-periodic records) do not pull the estimate.
+    let refine = |f: f64, tl: &dyn Fn(f64) -> f64| -> f64 {
+        let (mut num, mut den) = (0.0, 0.0);
+        for l in &lines {
+            if let Some((k, n)) = comb(f, l, tl(l.f)) {
+                let r = k as f64 / n as f64;
+                num += l.a2 * r * l.f;
+                den += l.a2 * r * r;
+            }
         }
-    }
-    let refined = if den > 0.0 { num / den } else { f0 };
-    let speed_hz = if (refined - f0).abs() <= tol(f0) {
-        refined
-    } else {
-        f0
+        let g = if den > 0.0 { num / den } else { f };
+        if (g - f).abs() <= tol(f) {
+            g
+        } else {
+            f
+        }
     };
+    let f1 = refine(f0, &tol);
+    let speed_hz = refine(f1, &|f: f64| 0.5 * df + 5e-4 * f);
     Ok(SpeedEstimate {
         speed_hz,
         confidence: confidence.clamp(0.0, 1.0),
