@@ -377,7 +377,7 @@ fn report(
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .map(|p| p.0.clone())
         .unwrap_or_default();
-    let rpm = fv.speed.speed_hz * 60.0;
+    let rpm = fv.speed.rpm();
     let (rpm_source, rpm_confidence) = match fv.speed.source {
         SpeedSource::Given => ("given".to_string(), None),
         SpeedSource::Tacho => ("tacho".to_string(), None),

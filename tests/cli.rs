@@ -75,6 +75,8 @@ fn simulate_writes_csv_and_plot_atomically() {
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["probes"][0]["pp_um"].as_f64().unwrap() > 0.0);
+    // The given speed, exactly (the modal map once printed 3999.9999999999995).
+    assert_eq!(v["rpm"].as_f64(), Some(4000.0));
     // No temporary files left behind.
     let leftovers: Vec<_> = std::fs::read_dir(csv.parent().unwrap())
         .unwrap()

@@ -247,6 +247,31 @@ fn bad_inputs_exit_2_with_the_location() {
     );
 }
 
+/// A record with only a horizontal channel is refused (exit 2, the columns found and the
+/// `--y` option named) instead of being diagnosed as if z were vertical; `--y z` accepts it.
+#[test]
+fn horizontal_only_records_need_y() {
+    let text = std::fs::read_to_string(example("tight.csv")).unwrap();
+    for (name, keep) in [("z_only.csv", "z_um"), ("n6z_only.csv", "n6z_um")] {
+        let z_only: String = text
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                let z = if f[2] == "n6z_um" { keep } else { f[2] };
+                format!("{},{z}\n", f[0])
+            })
+            .collect();
+        let p = tmp(name);
+        std::fs::write(&p, &z_only).unwrap();
+        expect_exit_2(&p, &["--rpm", "4000"], keep);
+        expect_exit_2(&p, &["--rpm", "4000"], "--y");
+        let ch = keep.trim_end_matches("_um");
+        let v = diagnose_json(&[p.to_str().unwrap(), "--rpm", "4000", "--y", ch]);
+        assert_eq!(v["rpm"].as_f64(), Some(4000.0), "the given speed, exactly");
+    }
+}
+
 #[test]
 fn gigantic_values_are_refused() {
     let p = tmp("huge.csv");

@@ -420,6 +420,26 @@ fn speed_estimate_finds_the_speed_of_simulated_subharmonic_responses() {
     }
 }
 
+proptest! {
+    /// Reference: the decimal the speed was given as. A speed given in rev/min with up to
+    /// 9 significant digits reads back exactly after the Hz conversion.
+    #[test]
+    fn rpm_reads_back_as_given(units in 1u64..3_000_000_000u64, scale in 0i32..6) {
+        let rpm = units as f64 / 10f64.powi(scale);
+        prop_assert_eq!(hz_to_rpm(rpm / 60.0), rpm);
+        prop_assert_eq!(RotorSpeed::given_rpm(rpm).rpm(), rpm);
+    }
+}
+
+#[test]
+fn rpm_of_4000_is_4000() {
+    // 4000/60·60 is not 4000 in binary floating point; the reading must be.
+    assert_ne!(4000.0 / 60.0 * 60.0, 4000.0);
+    assert_eq!(RotorSpeed::given_rpm(4000.0).rpm(), 4000.0);
+    assert!(is_horizontal_name("z") && is_horizontal_name("n6z") && is_horizontal_name("brg_l_Z"));
+    assert!(!is_horizontal_name("y") && !is_horizontal_name("n6y") && !is_horizontal_name("xyz"));
+}
+
 #[test]
 fn speed_estimate_fails_cleanly_on_silence() {
     let mut planner = SpectrumPlanner::new();

@@ -66,8 +66,29 @@ impl SignalArgs {
                 .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", path.display())))?,
             None => bytes,
         };
-        rotordx::signal::read_csv(&bytes, &path.display().to_string(), &opts)
-            .map_err(CliError::input)
+        let signal = rotordx::signal::read_csv(&bytes, &path.display().to_string(), &opts)
+            .map_err(CliError::input)?;
+        // Without --y the vertical channel is `y`, else the first one; a horizontal one
+        // there would be diagnosed as vertical with no error, so refuse it.
+        if self.y.is_none() {
+            let chans = signal.channels();
+            let pick = chans.iter().position(|c| c.name == "y").unwrap_or(0);
+            if let Some(c) = chans.get(pick) {
+                if rotordx::signal::is_horizontal_name(&c.name) {
+                    let found: Vec<String> = chans
+                        .iter()
+                        .map(|c| format!("{}_{}", c.name, c.unit))
+                        .collect();
+                    return Err(CliError::input(anyhow::anyhow!(
+                        "{}: no vertical displacement column (found {}; `{}` is horizontal): name the vertical column with --y <name>",
+                        path.display(),
+                        found.join(", "),
+                        c.name
+                    )));
+                }
+            }
+        }
+        Ok(signal)
     }
 
     /// Diagnosis parameters.
@@ -306,7 +327,7 @@ pub fn run_features(a: FeaturesArgs) -> Result<(), CliError> {
         let m: std::collections::BTreeMap<&str, Option<f64>> = fv.iter().collect();
         let v = serde_json::json!({
             "feature_set_version": fv.version(),
-            "rpm": fv.speed.speed_hz * 60.0,
+            "rpm": fv.speed.rpm(),
             "rpm_source": fv.speed.source.to_string(),
             "motion_form": fv.motion_form().to_string(),
             "features": m,
@@ -315,7 +336,7 @@ pub fn run_features(a: FeaturesArgs) -> Result<(), CliError> {
     } else {
         let mut s = format!(
             "speed {:.1} rev/min ({}), {} revolutions, motion form {}\n",
-            fv.speed.speed_hz * 60.0,
+            fv.speed.rpm(),
             fv.speed.source,
             fv.revolutions,
             fv.motion_form()

@@ -135,7 +135,7 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         .map_err(ierr)?;
         pb.finish_and_clear();
         if let Some(path) = &a.plot {
-            let rpm = fv.speed.speed_hz * 60.0;
+            let rpm = fv.speed.rpm();
             let fit = identify::simulate_fit(&spec, rpm, r.kb1_ratio, r.delta1_m, get("cbl_ns_m"))
                 .map_err(ierr)?;
             plot_comparison(&signal, &fv, &fit, rpm, path)?;
@@ -150,12 +150,12 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         None
     };
     if a.json {
-        let v = serde_json::json!({ "rpm": fv.speed.speed_hz * 60.0, "stage1": est, "stage2": refined });
+        let v = serde_json::json!({ "rpm": fv.speed.rpm(), "stage1": est, "stage2": refined });
         super::print(&serde_json::to_string_pretty(&v).map_err(|e| CliError::Internal(e.into()))?);
     } else {
         let mut s = format!(
             "speed {:.0} rev/min ({})\nstage 1 (random forests, 90 % conformal intervals):\n",
-            fv.speed.speed_hz * 60.0,
+            fv.speed.rpm(),
             fv.speed.source
         );
         for e in &est {

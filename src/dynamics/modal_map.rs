@@ -516,7 +516,11 @@ impl ModalMap {
             }
             dot_c = acc.iter().sum();
         }
-        let rpm = crate::modal::rad_s_to_rpm(self.omega);
+        // The given value, not rad_s_to_rpm(Ω) (which reads 4000 back as 3999.9999999999995).
+        let rpm = match params.speed {
+            super::SpeedProfile::Constant(r) => r,
+            super::SpeedProfile::Ramp { from, .. } => from,
+        };
         Ok(Response {
             t0: params.settle_s,
             fs_hz: params.fs_hz,

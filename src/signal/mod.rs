@@ -155,10 +155,46 @@ impl RotorSpeed {
         std::f64::consts::TAU * self.speed_hz
     }
 
-    /// Speed in rev/min.
+    /// Speed in rev/min: [`hz_to_rpm`] of `speed_hz` (a given `--rpm 4000` reads back 4000).
     pub fn rpm(&self) -> f64 {
-        self.speed_hz * 60.0
+        hz_to_rpm(self.speed_hz)
     }
+}
+
+/// Whether a channel name reads as a horizontal displacement: `z`, or a name ending in `z`
+/// after `_`, `-`, `.` or a digit (`n6z`, `brg_l_z`), case-insensitive.
+pub fn is_horizontal_name(name: &str) -> bool {
+    let lower = name.to_ascii_lowercase();
+    match lower.strip_suffix('z') {
+        Some("") => true,
+        Some(rest) => {
+            rest.ends_with(['_', '-', '.']) || rest.ends_with(|c: char| c.is_ascii_digit())
+        }
+        None => false,
+    }
+}
+
+/// Rev/min of a speed in Hz, as the shortest decimal that converts back exactly.
+///
+/// ```text
+/// rpm = the r with the fewest significant digits (≤ 17) such that r / 60 == speed_hz,
+///       else speed_hz · 60
+/// ```
+/// `speed_hz · 60` alone turns a given 4000 rev/min (stored as 4000/60 Hz) into
+/// 3999.9999999999995 or 4000.0000000000005; the shortest round-tripping decimal is the
+/// value the user gave whenever they gave one with ≤ 16 digits.
+pub fn hz_to_rpm(speed_hz: f64) -> f64 {
+    let r = speed_hz * 60.0;
+    if !r.is_finite() || r == 0.0 {
+        return r;
+    }
+    for digits in 1..=17usize {
+        let c: f64 = format!("{r:.*e}", digits - 1).parse().unwrap_or(r);
+        if c / 60.0 == speed_hz {
+            return c;
+        }
+    }
+    r
 }
 
 /// One named displacement channel, samples in metres.
