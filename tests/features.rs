@@ -635,6 +635,61 @@ fn extractor_reuses_plans_and_gives_identical_results() {
     assert_eq!(v.get(Feature::OrbitArea), None);
 }
 
+/// Reference: a fresh extractor per signal. One extractor reused across signals of
+/// different lengths, rates, speeds, channel counts and motion forms gives the same bits
+/// for every feature (buffers and FFT plans carry no state from one signal to the next).
+#[test]
+fn reused_extractor_is_bit_identical_to_fresh_ones() {
+    let mut rng = synth::Rng(77);
+    let mut signals = Vec::new();
+    for (i, (fs, rpm, revs, two, n)) in [
+        (5_120.0, 4000.0, 60.0, true, 3.0),
+        (10_240.0, 3000.0, 64.0, true, 2.0),
+        (6_400.0, 5200.0, 80.0, false, 1.0),
+        (5_120.0, 4000.0, 70.0, true, 5.0),
+        (25_600.0, 6500.0, 61.0, true, 1.0),
+        (10_000.0, 1800.0, 40.0, false, 4.0),
+        (5_120.0, 4000.0, 60.0, true, 3.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let f = rpm / 60.0;
+        let len = (revs * fs / f) as usize;
+        let lines = [
+            line(1.0, 1.0, 1e-5, rng.uniform()),
+            line(1.0, n, 1.3e-5, rng.uniform()),
+            line(2.0, n, 4e-6, rng.uniform()),
+            line(2.0, 1.0, 1e-6, rng.uniform()),
+        ];
+        let mut y = synth(fs, f, len, &lines);
+        add_noise(&mut y, 25.0, i as u64);
+        let s = if two {
+            let mut z = synth(fs, f, len, &[line(1.0, 1.0, 3e-6, 0.4)]);
+            add_noise(&mut z, 25.0, 100 + i as u64);
+            sig_yz(fs, y, z)
+        } else {
+            sig_y(fs, y)
+        };
+        // Every other signal has its speed estimated (the estimator's buffers too).
+        signals.push(if i % 2 == 0 { given(s, f) } else { s });
+    }
+    let mut reused = FeatureExtractor::new(FeatureConfig::default()).unwrap();
+    for (i, s) in signals.iter().enumerate() {
+        let fresh = FeatureExtractor::new(FeatureConfig::default())
+            .unwrap()
+            .extract(s)
+            .unwrap();
+        let again = reused.extract(s).unwrap();
+        let bits = |v: &FeatureVector| v.values().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&fresh), bits(&again), "signal {i}");
+        assert_eq!(
+            fresh.speed.speed_hz.to_bits(),
+            again.speed.speed_hz.to_bits()
+        );
+    }
+}
+
 #[test]
 fn config_deserialises_with_defaults_and_rejects_unknown_keys() {
     let c: FeatureConfig =

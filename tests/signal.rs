@@ -440,6 +440,29 @@ fn rpm_of_4000_is_4000() {
     assert!(!is_horizontal_name("y") && !is_horizontal_name("n6y") && !is_horizontal_name("xyz"));
 }
 
+/// Reference: a new planner. A planner that has planned other lengths first (3456, the
+/// inverse too) gives the same bits for length 4608 — RustFFT's shared planner did not.
+#[test]
+fn planner_history_does_not_change_a_spectrum() {
+    let x: Vec<f64> = (0..4608)
+        .map(|i| ((i * 7919 % 1000) as f64 * 1e-3).sin())
+        .collect();
+    let w: Vec<f64> = (0..3456).map(|i| (i as f64 * 0.1).cos()).collect();
+    let bits = |v: &[Complex64]| {
+        v.iter()
+            .flat_map(|c| [c.re.to_bits(), c.im.to_bits()])
+            .collect::<Vec<_>>()
+    };
+    let mut fresh = Vec::new();
+    SpectrumPlanner::new().forward_into(&x, &mut fresh);
+    let mut used = SpectrumPlanner::new();
+    let (mut tmp, mut back, mut again) = (Vec::new(), Vec::new(), Vec::new());
+    used.forward_into(&w, &mut tmp);
+    used.inverse_into(&mut tmp, w.len(), &mut back);
+    used.forward_into(&x, &mut again);
+    assert_eq!(bits(&fresh), bits(&again));
+}
+
 #[test]
 fn speed_estimate_fails_cleanly_on_silence() {
     let mut planner = SpectrumPlanner::new();

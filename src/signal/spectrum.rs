@@ -116,8 +116,13 @@ struct WindowCache {
 ///
 /// Plans are cached per length (a short `Vec`, so behaviour is deterministic); the
 /// scratch and input buffers grow to the largest length seen and are then reused.
+///
+/// Each plan comes from its own fresh `RealFftPlanner`: RustFFT's planner builds a length's
+/// algorithm from the sub-FFTs it has already cached, so in a shared planner the plan (and
+/// the result's last bits) for length 4608 depended on whether 3456 had been planned before
+/// (2266 of 2305 bins differed). Fresh planners make a spectrum a function of its input
+/// alone, so a reused planner gives the same bytes as a new one.
 pub struct SpectrumPlanner {
-    planner: RealFftPlanner<f64>,
     forward: Vec<(usize, Arc<dyn RealToComplex<f64>>)>,
     inverse: Vec<(usize, Arc<dyn ComplexToReal<f64>>)>,
     windows: Vec<WindowCache>,
@@ -151,7 +156,6 @@ impl SpectrumPlanner {
     /// An empty planner.
     pub fn new() -> Self {
         SpectrumPlanner {
-            planner: RealFftPlanner::new(),
             forward: Vec::new(),
             inverse: Vec::new(),
             windows: Vec::new(),
@@ -165,7 +169,7 @@ impl SpectrumPlanner {
         if let Some((_, p)) = self.forward.iter().find(|(m, _)| *m == n) {
             return Arc::clone(p);
         }
-        let p = self.planner.plan_fft_forward(n);
+        let p = RealFftPlanner::<f64>::new().plan_fft_forward(n);
         self.forward.push((n, Arc::clone(&p)));
         p
     }
@@ -174,7 +178,7 @@ impl SpectrumPlanner {
         if let Some((_, p)) = self.inverse.iter().find(|(m, _)| *m == n) {
             return Arc::clone(p);
         }
-        let p = self.planner.plan_fft_inverse(n);
+        let p = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
         self.inverse.push((n, Arc::clone(&p)));
         p
     }
