@@ -1,6 +1,7 @@
 //! The single bench binary: `cargo bench`. Hot paths of each stage.
 
 mod features;
+mod speed;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rotordx::dynamics::{simulate, LooseOverrides, SimParams, Solver};
@@ -133,6 +134,7 @@ criterion_group!(
     foundation,
     integration,
     classify,
-    features::benches
+    features::benches,
+    speed::benches
 );
 criterion_main!(benches);

@@ -178,6 +178,17 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
     let mut speed_comment: Option<f64> = None;
     let mut found_content = false;
     for (i, raw) in bytes.split(|&b| b == b'\n').enumerate() {
+        // Past the header, a line whose first non-blank byte is ASCII and not `#` is data:
+        // skip it without the UTF-8 conversion (the same answer as `str::trim` gives, as
+        // Unicode blanks start with a byte ≥ 0x80).
+        if found_content
+            && raw
+                .trim_ascii_start()
+                .first()
+                .is_some_and(|&b| b < 0x80 && b != b'#')
+        {
+            continue;
+        }
         let line_no = i as u64 + 1;
         let text = String::from_utf8_lossy(raw);
         let t = text.trim();
@@ -227,7 +238,7 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
         }
         header_line = line_of(rec.position());
         for (j, cell) in rec.iter().enumerate() {
-            let cell = String::from_utf8_lossy(cell).to_string();
+            let cell = String::from_utf8_lossy(cell.trim_ascii()).to_string();
             let col =
                 classify_header(&cell, j, opts.unit).map_err(|p| at(header_line, j + 1, p))?;
             columns.push(col);
@@ -284,11 +295,13 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
         if is_blank_row(&rec) {
             continue;
         }
-        let line = line_of(rec.position());
+        // Lines are counted only when needed (an error, the first row): the count is a
+        // scan of the bytes in between.
+        let line = || line_of(rec.position());
         if rec.len() != width {
             let column = rec.len().min(width) + 1;
             return Err(at(
-                line,
+                line(),
                 column,
                 CsvProblem::FieldCount {
                     expected: width,
@@ -297,14 +310,18 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
             ));
         }
         if n == opts.max_rows {
-            return Err(at(line, 1, CsvProblem::TooManyRows { max: opts.max_rows }));
+            return Err(at(
+                line(),
+                1,
+                CsvProblem::TooManyRows { max: opts.max_rows },
+            ));
         }
         for (j, (cell, column)) in rec.iter().zip(data.iter_mut()).enumerate() {
-            let v = parse_number(cell, decimal_comma).map_err(|p| at(line, j + 1, p))?;
+            let v = parse_number(cell, decimal_comma).map_err(|p| at(line(), j + 1, p))?;
             column.push(v);
         }
         if n == 0 {
-            first_line = line;
+            first_line = line();
         }
         n += 1;
     }
@@ -422,18 +439,19 @@ fn csv_reader(bytes: &[u8], delimiter: u8) -> ::csv::Reader<&[u8]> {
         .delimiter(delimiter)
         .comment(Some(b'#'))
         .flexible(true)
-        .trim(::csv::Trim::All)
+        // No `Trim::All`: it rebuilds (allocates) every record; cells are trimmed where
+        // they are read (header names, `parse_number`, the blank-line checks).
         .from_reader(bytes)
 }
 
 /// A record before the header that holds only empty cells.
 fn is_blank_header(rec: &::csv::ByteRecord) -> bool {
-    rec.iter().all(|c| c.is_empty())
+    rec.iter().all(|c| c.trim_ascii().is_empty())
 }
 
 /// A blank line among the data rows.
 fn is_blank_row(rec: &::csv::ByteRecord) -> bool {
-    rec.len() == 1 && rec.get(0).is_some_and(|c| c.is_empty())
+    rec.len() == 1 && rec.get(0).is_some_and(|c| c.trim_ascii().is_empty())
 }
 
 /// 1-based line of a parser position. `cursor` holds `(byte, line)` of the previous call,
@@ -509,7 +527,85 @@ fn parse_speed_comment(comment: &str) -> Option<Result<f64, String>> {
     })
 }
 
+/// Exact powers of ten 10⁰ … 10²² (the largest exactly representable in f64).
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// Fast path of [`parse_number`] for plain decimals `[+-]d*[.d*][(e|E)[+-]d+]` (`,` as the
+/// point when `decimal_comma`), ASCII blanks around. Clinger's exact case: with the
+/// significant digits as an integer `w ≤ 2⁵³` and `|e| ≤ 22`, `w·10^e` (or `w/10^−e`) is one
+/// correctly rounded IEEE operation on exact operands, i.e. the same bits as `str::parse`.
+/// Anything else (more digits, large exponents, `inf`, junk) returns `None` for the
+/// general parser.
+fn fast_decimal(cell: &[u8], decimal_comma: bool) -> Option<f64> {
+    let s = cell.trim_ascii();
+    let (neg, body) = match s.split_first() {
+        Some((b'-', r)) => (true, r),
+        Some((b'+', r)) => (false, r),
+        _ => (false, s),
+    };
+    let (mut w, mut sig, mut exp, mut any, mut point) = (0u64, 0u32, 0i32, false, false);
+    let mut rest = body;
+    while let Some((&c, r)) = rest.split_first() {
+        match c {
+            b'0'..=b'9' => {
+                if w != 0 || c != b'0' {
+                    sig += 1;
+                    if sig > 19 {
+                        return None;
+                    }
+                }
+                w = w * 10 + u64::from(c - b'0');
+                if point {
+                    exp -= 1;
+                }
+                any = true;
+            }
+            b'.' if !point => point = true,
+            b',' if decimal_comma && !point => point = true,
+            b'e' | b'E' => break,
+            _ => return None,
+        }
+        rest = r;
+    }
+    if !any {
+        return None;
+    }
+    if let Some((_, r)) = rest.split_first() {
+        let (eneg, digits) = match r.split_first() {
+            Some((b'-', d)) => (true, d),
+            Some((b'+', d)) => (false, d),
+            _ => (false, r),
+        };
+        if digits.is_empty() || digits.len() > 4 || !digits.iter().all(u8::is_ascii_digit) {
+            return None;
+        }
+        let e = digits
+            .iter()
+            .fold(0i32, |acc, &d| acc * 10 + i32::from(d - b'0'));
+        exp += if eneg { -e } else { e };
+    }
+    let v = if w == 0 {
+        0.0
+    } else if w <= 1 << 53 {
+        let p = POW10.get(exp.unsigned_abs() as usize)?;
+        if exp >= 0 {
+            w as f64 * p
+        } else {
+            w as f64 / p
+        }
+    } else {
+        return None;
+    };
+    Some(if neg { -v } else { v })
+}
+
 fn parse_number(cell: &[u8], decimal_comma: bool) -> Result<f64, CsvProblem> {
+    if let Some(v) = fast_decimal(cell, decimal_comma) {
+        return Ok(v);
+    }
     let text = String::from_utf8_lossy(cell);
     let text = text.trim();
     let owned;
@@ -649,4 +745,87 @@ fn tacho_speed(values: &[f64], t0: f64, dt: f64) -> Result<(f64, f64), usize> {
         }
     }
     speed_from_pulses(&pulses).ok_or(pulses.len())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing)]
+mod tests {
+    //! Reference: `str::parse::<f64>` (an independent, correctly rounded parser), on the
+    //! same text with the decimal comma replaced by a point.
+    use super::{fast_decimal, parse_number};
+    use proptest::prelude::*;
+
+    fn std_parse(s: &str) -> Option<f64> {
+        s.trim().replace(',', ".").parse::<f64>().ok()
+    }
+
+    fn check(s: &str, comma: bool) {
+        let got = parse_number(s.as_bytes(), comma).ok();
+        let want = std_parse(s).filter(|v| v.is_finite());
+        let want = if !comma && s.contains(',') {
+            None
+        } else {
+            want
+        };
+        assert_eq!(
+            got.map(f64::to_bits),
+            want.map(f64::to_bits),
+            "`{s}` comma={comma}"
+        );
+    }
+
+    proptest! {
+        #[test]
+        fn fast_parser_equals_std_on_formatted_numbers(
+            v in prop::num::f64::NORMAL | prop::num::f64::SUBNORMAL | prop::num::f64::ZERO,
+            digits in 0usize..18,
+            form in 0u8..4,
+            comma in any::<bool>(),
+            pad in any::<bool>(),
+        ) {
+            let mut s = match form {
+                0 => format!("{v:.digits$}"),
+                1 => format!("{v:.digits$e}"),
+                2 => format!("{v}"),
+                _ => format!("{:.digits$}", v / 1e300 * 1e-5),
+            };
+            if comma {
+                s = s.replace('.', ",");
+            }
+            if pad {
+                s = format!("  {s}\t");
+            }
+            check(&s, comma);
+        }
+
+        #[test]
+        fn fast_parser_equals_std_on_short_decimals(
+            int in 0u64..10_000_000, frac in 0u64..100_000_000, fd in 0usize..9,
+            neg in any::<bool>(), exp in -30i32..30, with_exp in any::<bool>(), comma in any::<bool>(),
+        ) {
+            let sep = if comma { ',' } else { '.' };
+            let f = format!("{frac:0>9}");
+            let mut s = format!("{}{int}{sep}{}", if neg { "-" } else { "" }, &f[..fd]);
+            if with_exp {
+                s.push_str(&format!("e{exp}"));
+            }
+            check(&s, comma);
+        }
+
+        #[test]
+        fn parse_number_never_disagrees_with_std_on_junk(s in "[-+0-9.,eE ]{0,12}", comma in any::<bool>()) {
+            check(&s, comma);
+        }
+    }
+
+    #[test]
+    fn fast_path_declines_what_it_cannot_do_exactly() {
+        assert_eq!(fast_decimal(b"12345678901234567890", false), None);
+        assert_eq!(fast_decimal(b"1e23", false), None);
+        assert_eq!(fast_decimal(b"inf", false), None);
+        assert_eq!(fast_decimal(b"1,5", false), None);
+        assert_eq!(fast_decimal(b"1,5", true), Some(1.5));
+        assert_eq!(fast_decimal(b" -0.0012978 ", false), Some(-0.0012978));
+        assert!(parse_number(b"1e400", false).is_err());
+    }
 }
