@@ -12,6 +12,7 @@ mod dynamics;
 mod fe;
 mod features;
 mod identify;
+mod linalg;
 mod model;
 mod reliability;
 mod reproduce;
