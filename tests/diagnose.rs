@@ -98,6 +98,40 @@ fn examples_are_diagnosed_with_their_class() {
         .any(|w| w.as_str().unwrap().contains("no horizontal channel")));
 }
 
+/// Reference: the speeds the examples were simulated at (`dataset::examples::EXAMPLES`).
+/// Without `--rpm`, the `# speed_hz` line or the tacho column, the speed read from the
+/// spectrum is within 0.1 % — the P-5 logger record included, whose X/5 line is twice its
+/// 1X (it was read as 1000 rev/min before the two-channel family search).
+#[test]
+fn example_speeds_are_estimated_without_rpm() {
+    for ex in rotordx::dataset::EXAMPLES {
+        let text = std::fs::read_to_string(example(ex.file)).unwrap();
+        let stripped: String = text
+            .split_inclusive('\n')
+            .filter(|l| !l.contains("speed_hz"))
+            .map(|l| match l.find(",tacho_V") {
+                Some(_) => l.replacen(",tacho_V", "", 1),
+                None if ex.file.contains("tacho") && !l.starts_with('#') => {
+                    let cut = l.rfind(',').unwrap();
+                    format!("{}\n", &l[..cut])
+                }
+                None => l.to_string(),
+            })
+            .collect();
+        let path = tmp(&format!("nospeed_{}", ex.file));
+        std::fs::write(&path, stripped).unwrap();
+        let v = diagnose_json(&[path.to_str().unwrap()]);
+        let rpm = v["rpm"].as_f64().unwrap();
+        assert_eq!(v["rpm_source"], "estimated", "{}", ex.file);
+        assert!(
+            (rpm / ex.rpm - 1.0).abs() < 1e-3,
+            "{}: estimated {rpm} rev/min, true {}",
+            ex.file,
+            ex.rpm
+        );
+    }
+}
+
 #[test]
 fn html_report_and_plot_are_written() {
     let html = tmp("r.html");
@@ -211,6 +245,31 @@ fn bad_inputs_exit_2_with_the_location() {
         "all-zero signal: {}",
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// A record with only a horizontal channel is refused (exit 2, the columns found and the
+/// `--y` option named) instead of being diagnosed as if z were vertical; `--y z` accepts it.
+#[test]
+fn horizontal_only_records_need_y() {
+    let text = std::fs::read_to_string(example("tight.csv")).unwrap();
+    for (name, keep) in [("z_only.csv", "z_um"), ("n6z_only.csv", "n6z_um")] {
+        let z_only: String = text
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                let z = if f[2] == "n6z_um" { keep } else { f[2] };
+                format!("{},{z}\n", f[0])
+            })
+            .collect();
+        let p = tmp(name);
+        std::fs::write(&p, &z_only).unwrap();
+        expect_exit_2(&p, &["--rpm", "4000"], keep);
+        expect_exit_2(&p, &["--rpm", "4000"], "--y");
+        let ch = keep.trim_end_matches("_um");
+        let v = diagnose_json(&[p.to_str().unwrap(), "--rpm", "4000", "--y", ch]);
+        assert_eq!(v["rpm"].as_f64(), Some(4000.0), "the given speed, exactly");
+    }
 }
 
 #[test]

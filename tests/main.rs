@@ -15,6 +15,7 @@ mod fe;
 mod features;
 mod forcing;
 mod identify;
+mod linalg;
 mod model;
 mod reliability;
 mod reproduce;
