@@ -824,7 +824,11 @@ pub fn check_model(m: &crate::classify::ModelArtifact) -> Result<(), DiagnoseErr
     }
     // A model may use a subset of the features (the shape features), in any order; every
     // one it names must be one this extractor computes.
-    if let Some(missing) = m.feature_names.iter().find(|n| !names.contains(&n.as_str())) {
+    if let Some(missing) = m
+        .feature_names
+        .iter()
+        .find(|n| !names.contains(&n.as_str()))
+    {
         return Err(DiagnoseError::Model(format!(
             "model expects feature `{missing}`, which feature set {} does not have",
             crate::features::FEATURE_SET_VERSION

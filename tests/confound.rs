@@ -58,7 +58,7 @@ fn spec(confounders: &str) -> GenerationSpec {
 fn pair(confounders: &str, id: usize) -> (SignalRecord, Vec<Vec<f64>>, Vec<Vec<f64>>) {
     let on = spec(confounders);
     let off = spec("");
-    let base = base_rotor(&on, Path::new(".")).unwrap();
+    let base = families(&on, Path::new(".")).unwrap();
     let mut ex = dataset_extractor().unwrap();
     let (rec, a) = generate_one(&on, &base, id, &mut ex).unwrap();
     let (_, b) = generate_one(&off, &base, id, &mut ex).unwrap();
@@ -547,15 +547,20 @@ fn bow_at_slow_roll_deflects_its_node_by_the_bow() {
         "bow",
     )
     .unwrap();
-    let base = base_rotor(&s, Path::new(".")).unwrap();
+    let base = families(&s, Path::new(".")).unwrap();
     let mut ex = dataset_extractor().unwrap();
     // A machine with k_b1 = k_b: k_s is defined on the tight (linear) system.
-    let id = (0..40).find(|&i| plan(&s, i).kb1_ratio == 1.0).unwrap();
+    let id = (0..40)
+        .find(|&i| plan(&s, &base, i).unwrap().kb1_ratio == 1.0)
+        .unwrap();
     let (rec, ch) = generate_one(&s, &base, id, &mut ex).unwrap();
     let c = rec.plan.confounders.as_ref().unwrap();
     assert!(c.forces_n[1] > 0.0 && c.forces_n[0] == 0.0);
     // z follows the support anisotropy: F_b·(K⁻¹)_zz from a dense inverse of the tight K.
-    let model = plan_rotor(&base, &rec.plan).unwrap().validate().unwrap();
+    let model = plan_rotor(&base[0].rotor, &rec.plan)
+        .unwrap()
+        .validate()
+        .unwrap();
     let sys = rotordx::fe::assemble(&model, rotordx::fe::LinkStiffness::Tight);
     let kinv = sys.k.clone().try_inverse().unwrap();
     let (y6, z6) = sys.shaft_yz[5];

@@ -36,9 +36,9 @@ fn close(a: f64, b: f64, tol: f64, what: &str) {
 
 #[test]
 fn feature_list_is_named_ordered_and_documented() {
-    assert_eq!(FEATURE_SET_VERSION, 2);
+    assert_eq!(FEATURE_SET_VERSION, 3);
     let defs = definitions();
-    assert_eq!(defs.len(), 37);
+    assert_eq!(defs.len(), 61);
     for (i, d) in defs.iter().enumerate() {
         assert_eq!(d.feature.index(), i);
         assert_eq!(Feature::from_name(d.name), Some(d.feature));
@@ -99,7 +99,13 @@ fn sine_has_the_analytic_statistics() {
     for d in definitions().iter().filter(|d| d.feature.requires_z()) {
         assert_eq!(v.get(d.feature), None, "{}", d.name);
     }
-    assert_eq!(v.present().iter().filter(|p| !**p).count(), 9);
+    assert_eq!(
+        v.present().iter().filter(|p| !**p).count(),
+        definitions()
+            .iter()
+            .filter(|d| d.feature.requires_z())
+            .count()
+    );
     assert!(v.to_string().contains("absent"));
 }
 
@@ -524,7 +530,7 @@ fn json_and_text_forms() {
     let y = synth(fs, f, 6_400 * 2, &[line(1.0, 1.0, 1e-5, 0.0)]);
     let v = fx(&given(sig_y(fs, y), f));
     let json = serde_json::to_string(&v).unwrap();
-    assert!(json.contains("\"feature_set_version\":2"), "{json}");
+    assert!(json.contains("\"feature_set_version\":3"), "{json}");
     assert!(json.contains("\"orbit_figure8\":null"), "{json}");
     assert!(json.contains("\"motion\":{\"form\":\"P-1\""), "{json}");
     let names: Vec<&str> = definitions().iter().map(|d| d.name).collect();

@@ -218,10 +218,17 @@ fn multi_family_generate_is_byte_identical_with_one_and_two_threads() {
     };
     let one = run("one", "1");
     let labels = String::from_utf8(one["labels.csv"].clone()).unwrap();
+    let col = labels
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|h| h == "family")
+        .unwrap();
     let families: std::collections::BTreeSet<&str> = labels
         .lines()
         .skip(1)
-        .map(|l| l.rsplit(',').next().unwrap())
+        .map(|l| l.split(',').nth(col).unwrap())
         .collect();
     assert!(families.len() >= 2, "{families:?}");
     assert_same_tree(&one, &run("two", "2"), "multi-family --threads 1 vs 2");

@@ -56,8 +56,9 @@ pub use rng::SplitMix64;
 pub use scaler::Scaler;
 pub use split::{grouped_holdout, grouped_stratified_kfold, Fold};
 pub use train::{
-    cross_validate, evaluate, loose_vs_tight, evaluate_dir, fit_artifact, train, train_dir, AlgoChoice, AlgoScore,
-    CvSummary, EvaluateParams, EvaluationReport, FamilyScore, TrainParams, TrainReport, ValidTrainParams,
+    cross_validate, evaluate, evaluate_dir, fit_artifact, loose_vs_tight, train, train_dir,
+    AlgoChoice, AlgoScore, CvSummary, EvaluateParams, EvaluationReport, FamilyScore, TrainParams,
+    TrainReport, ValidTrainParams,
 };
 
 /// Everything that can go wrong in the classifier stage.

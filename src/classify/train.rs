@@ -251,9 +251,17 @@ impl std::fmt::Display for TrainReport {
                 "{:<18} {:>7} {:>9.4} {:>8.4} {:>11.4} {:>12.1} %",
                 "mean",
                 "",
-                self.lofo.iter().map(|s| s.metrics.balanced_accuracy).sum::<f64>() / n,
+                self.lofo
+                    .iter()
+                    .map(|s| s.metrics.balanced_accuracy)
+                    .sum::<f64>()
+                    / n,
                 self.lofo.iter().map(|s| s.metrics.ece).sum::<f64>() / n,
-                self.lofo.iter().map(|s| s.loose_balanced_accuracy).sum::<f64>() / n,
+                self.lofo
+                    .iter()
+                    .map(|s| s.loose_balanced_accuracy)
+                    .sum::<f64>()
+                    / n,
                 100.0 * self.lofo.iter().map(|s| s.false_alarm_rate).sum::<f64>() / n
             )?;
         }
@@ -415,11 +423,13 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
     let p = params.get();
     let selected;
     let data = match &p.features {
-        Some(names) => {
+        // A dataset that holds none of the listed features (e.g. a table of other
+        // features) is used whole.
+        Some(names) if names.iter().any(|n| data.feature_names.contains(n)) => {
             selected = data.select_features(names)?;
             &selected
         }
-        None => data,
+        _ => data,
     };
     let algos: Vec<Algorithm> = match p.algo {
         AlgoChoice::One(a) => vec![a],
@@ -620,8 +630,18 @@ pub fn evaluate(artifact: &ModelArtifact, data: &Dataset) -> Result<Metrics, Cla
     // A model trained on a subset of the features reads its own columns by name.
     let selected;
     let data = if artifact.feature_names != data.feature_names {
-        selected = data.select_features(&artifact.feature_names)?;
-        &selected
+        match data.select_features(&artifact.feature_names) {
+            Ok(d) => {
+                selected = d;
+                &selected
+            }
+            // Name both lists: the mismatch error says what differs.
+            Err(_) => {
+                let names: Vec<&str> = data.feature_names.iter().map(|s| s.as_str()).collect();
+                artifact.check_features(&names)?;
+                data
+            }
+        }
     } else {
         data
     };
