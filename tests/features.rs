@@ -48,7 +48,9 @@ fn feature_list_is_named_ordered_and_documented() {
             "duplicate {}",
             d.name
         );
-        assert_eq!(d.feature.requires_z(), d.name.starts_with("orbit_"));
+        let z_name =
+            d.name.starts_with("orbit_") || d.name.starts_with("yz_") || d.name.ends_with("_z");
+        assert_eq!(d.feature.requires_z(), z_name, "{}", d.name);
     }
     assert_eq!(defs[0].name, "pp_m");
     assert_eq!(Feature::TruncationIndex.name(), "truncation_index");
@@ -550,7 +552,7 @@ fn json_and_text_forms() {
             "{a} vs {b}"
         );
     }
-    let bad = json.replace("\"feature_set_version\":2", "\"feature_set_version\":99");
+    let bad = json.replace("\"feature_set_version\":3", "\"feature_set_version\":99");
     assert!(serde_json::from_str::<FeatureVector>(&bad).is_err());
     let bad = json.replace("\"pp_m\"", "\"peak\"");
     assert!(serde_json::from_str::<FeatureVector>(&bad).is_err());

@@ -48,7 +48,8 @@ pub struct TrainParams {
     pub holdout_fraction: f64,
     /// Feature names and classes of the baseline rule.
     pub baseline: BaselineParams,
-    /// Model inputs: `None` = every feature of the dataset.
+    /// Model inputs: `None` = every feature of the dataset; listed names the dataset lacks
+    /// are skipped (none present: every feature).
     pub features: Option<Vec<String>>,
 }
 
@@ -421,15 +422,24 @@ fn predict_latency_us(art: &ModelArtifact, data: &Dataset) -> Result<f64, Classi
 /// dataset, and evaluate it on a grouped hold-out (fitted on the other groups).
 pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, ClassifyError> {
     let p = params.get();
+    // Listed features the dataset lacks are skipped; a dataset holding none of them (a
+    // table of other features) is used whole.
     let selected;
     let data = match &p.features {
-        // A dataset that holds none of the listed features (e.g. a table of other
-        // features) is used whole.
-        Some(names) if names.iter().any(|n| data.feature_names.contains(n)) => {
-            selected = data.select_features(names)?;
-            &selected
+        Some(names) => {
+            let present: Vec<String> = names
+                .iter()
+                .filter(|n| data.feature_names.contains(n))
+                .cloned()
+                .collect();
+            if present.is_empty() {
+                data
+            } else {
+                selected = data.select_features(&present)?;
+                &selected
+            }
         }
-        _ => data,
+        None => data,
     };
     let algos: Vec<Algorithm> = match p.algo {
         AlgoChoice::One(a) => vec![a],
