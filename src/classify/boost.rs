@@ -414,9 +414,9 @@ mod tests {
         let reference = b.predict(&m, false);
         let e = TreeEnsemble::from_forust(&b).unwrap();
         e.check(cols).unwrap();
-        for i in 0..rows {
+        for (i, r) in reference.iter().enumerate() {
             let row: Vec<f64> = x.row(i).to_vec();
-            assert!((e.score(&row) - reference[i]).abs() < 1e-9 * (1.0 + reference[i].abs()));
+            assert!((e.score(&row) - r).abs() < 1e-9 * (1.0 + r.abs()));
         }
     }
 

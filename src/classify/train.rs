@@ -354,6 +354,9 @@ pub fn cross_validate(
     cross_validate_oof(algorithm, data, params).map(|(cv, fit_s, _)| (cv, fit_s))
 }
 
+/// Temperature calibration result: (T, NLL before, NLL after).
+type Calibration = (f64, f64, f64);
+
 /// Out-of-fold raw booster scores and labels (rows of held-out machines).
 type OofScores = (Vec<Vec<f64>>, Vec<usize>);
 
@@ -447,7 +450,7 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
     };
     let mut scores = Vec::new();
     let mut skipped = Vec::new();
-    let mut best: Option<(f64, ModelArtifact, Option<(f64, f64, f64)>)> = None;
+    let mut best: Option<(f64, ModelArtifact, Option<Calibration>)> = None;
     for &a in &algos {
         if a == Algorithm::Baseline && p.algo == AlgoChoice::All {
             let has = |n: &str| data.feature_names.iter().any(|f| f == n);
@@ -555,7 +558,7 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
 fn calibrated(
     art: ModelArtifact,
     oof: &OofScores,
-) -> Result<(ModelArtifact, Option<(f64, f64, f64)>), ClassifyError> {
+) -> Result<(ModelArtifact, Option<Calibration>), ClassifyError> {
     let ModelArtifact {
         feature_set_version,
         feature_names,

@@ -71,7 +71,7 @@ fn gcd(a: usize, b: usize) -> usize {
 /// log of the regularised upper incomplete gamma Q(n, x) for integer n ≥ 1, x ≥ 0:
 /// `Q(n, x) = e^{−x} Σ_{i<n} xⁱ/i!`, summed in log space so large x does not underflow.
 pub fn ln_gamma_q(n: usize, x: f64) -> f64 {
-    if !(x > 0.0) {
+    if x.is_nan() || x <= 0.0 {
         return 0.0;
     }
     let lx = x.ln();
