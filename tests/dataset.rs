@@ -386,3 +386,38 @@ fn bad_family_specs_are_rejected_with_the_key() {
     let e = families(&spec, &dir).unwrap_err().to_string();
     assert!(e.contains("rotor.family[4]") && e.contains("n6y"), "{e}");
 }
+
+#[test]
+fn npy_round_trips_and_damage_is_refused() {
+    let ch = vec![
+        vec![1.5e-6, -2.0e-6, 3.25e-6],
+        vec![0.0, f64::MIN_POSITIVE, -7.0],
+    ];
+    let bytes = npy_bytes(&ch);
+    assert_eq!(parse_npy(&bytes).unwrap(), ch);
+    assert!(parse_npy(&bytes[..bytes.len() - 3]).is_err());
+    assert!(parse_npy(&bytes[..9]).is_err());
+    assert!(parse_npy(b"not numpy at all").is_err());
+}
+
+/// Refeaturing from the stored signals reproduces the generator's own feature table (the
+/// features were computed from the same samples when the signals were written).
+#[test]
+fn refeature_reproduces_the_generated_features() {
+    let (spec, text) = tiny();
+    let a = tmpdir("refeature");
+    generate(&spec, &opts(&a, &text, (0, 1), Some(1)), &|_, _| {}).unwrap();
+    let before = std::fs::read(a.join("features.csv")).unwrap();
+    let n = refeature(&a, &RefeatureOptions::default()).unwrap();
+    assert_eq!(n, spec.signals);
+    assert_eq!(std::fs::read(a.join("features.csv")).unwrap(), before);
+    verify(&a).unwrap();
+    let bad = RefeatureOptions {
+        threads: Some(0),
+        ..Default::default()
+    };
+    assert!(refeature(&a, &bad)
+        .unwrap_err()
+        .to_string()
+        .contains("--threads"));
+}

@@ -243,12 +243,6 @@ impl ModelArtifact {
         }
         let a: ModelArtifact = postcard::from_bytes(payload)
             .map_err(|e| art_err(origin, format!("unexpected content: {e}")))?;
-        if a.format_version != ARTIFACT_FORMAT_VERSION {
-            return Err(art_err(
-                origin,
-                format!("format_version {} is not supported", a.format_version),
-            ));
-        }
         a.validate(origin)?;
         Ok(a)
     }
@@ -356,17 +350,32 @@ impl ModelArtifact {
         let bytes = inflated.as_deref().unwrap_or(bytes);
         let a: ModelArtifact = serde_json::from_slice(bytes)
             .map_err(|e| art_err(origin, format!("unexpected content: {e}")))?;
-        if a.format_version != ARTIFACT_FORMAT_VERSION {
-            return Err(art_err(
-                origin,
-                format!("format_version {} is not supported", a.format_version),
-            ));
-        }
         a.validate(origin)?;
         Ok(a)
     }
 
+    /// The same artifact with its model replaced by `f(model)`, checksum recomputed.
+    pub fn map_model(
+        self,
+        f: impl FnOnce(FittedModel) -> FittedModel,
+    ) -> Result<Self, ClassifyError> {
+        ModelArtifact::new(
+            self.feature_set_version,
+            self.feature_names,
+            self.label_names,
+            self.scaler,
+            f(self.model),
+            self.provenance,
+        )
+    }
+
     fn validate(&self, origin: &str) -> Result<(), ClassifyError> {
+        if self.format_version != ARTIFACT_FORMAT_VERSION {
+            return Err(art_err(
+                origin,
+                format!("format_version {} is not supported", self.format_version),
+            ));
+        }
         let m = self.feature_names.len();
         if self.scaler.len() != m || self.scaler.std.len() != m {
             return Err(art_err(

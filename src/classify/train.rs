@@ -554,74 +554,32 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
 }
 
 /// Calibrate a boosted artifact's temperature on out-of-fold scores (other algorithms
-/// pass through). Returns the artifact (checksum recomputed) and (T, NLL before, after).
+/// pass through). Returns the artifact and (T, NLL before, NLL after).
 fn calibrated(
     art: ModelArtifact,
     oof: &OofScores,
 ) -> Result<(ModelArtifact, Option<Calibration>), ClassifyError> {
-    let ModelArtifact {
-        feature_set_version,
-        feature_names,
-        label_names,
-        scaler,
-        model,
-        provenance,
-        ..
-    } = art;
-    match model {
+    let mut cal = None;
+    let art = art.map_model(|model| match model {
         FittedModel::Gbt { mut model } if !oof.1.is_empty() => {
             let (before, after) = model.calibrate(&oof.0, &oof.1);
-            let t = model.temperature;
-            let art = ModelArtifact::new(
-                feature_set_version,
-                feature_names,
-                label_names,
-                scaler,
-                FittedModel::Gbt { model },
-                provenance,
-            )?;
-            Ok((art, Some((t, before, after))))
+            cal = Some((model.temperature, before, after));
+            FittedModel::Gbt { model }
         }
-        model => Ok((
-            ModelArtifact::new(
-                feature_set_version,
-                feature_names,
-                label_names,
-                scaler,
-                model,
-                provenance,
-            )?,
-            None,
-        )),
-    }
+        m => m,
+    })?;
+    Ok((art, cal))
 }
 
 /// The artifact with a boosted model's temperature set to `t`.
 fn with_temperature(art: ModelArtifact, t: f64) -> Result<ModelArtifact, ClassifyError> {
-    let ModelArtifact {
-        feature_set_version,
-        feature_names,
-        label_names,
-        scaler,
-        model,
-        provenance,
-        ..
-    } = art;
-    let model = match model {
+    art.map_model(|model| match model {
         FittedModel::Gbt { mut model } => {
             model.temperature = t;
             FittedModel::Gbt { model }
         }
         m => m,
-    };
-    ModelArtifact::new(
-        feature_set_version,
-        feature_names,
-        label_names,
-        scaler,
-        model,
-        provenance,
-    )
+    })
 }
 
 /// Load a dataset directory, [`train`], and write the kept artifact to `out`.

@@ -5,7 +5,10 @@
 //! features are extracted again with the current feature set, and the record is rewritten
 //! (temporary file, then rename); the assembled CSVs and the manifest are rebuilt last.
 
-use super::{finalize, read_manifest, sha256_hex, to_signal, DatasetError, SignalRecord};
+use super::store::{check_threads, on_threads};
+use super::{
+    finalize, parse_npy, read_manifest, sha256_hex, to_signal, DatasetError, SignalRecord,
+};
 use crate::features::{FeatureConfig, FeatureExtractor};
 use crate::io::write_atomic;
 use std::path::Path;
@@ -20,57 +23,11 @@ pub struct RefeatureOptions {
     pub threads: Option<usize>,
 }
 
-/// Parse `.npy` bytes written by [`super::npy_bytes`] (little-endian f64, C order,
-/// shape `[rows, cols]`) into column vectors.
-pub fn parse_npy(bytes: &[u8]) -> Result<Vec<Vec<f64>>, String> {
-    if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
-        return Err("not an .npy file".into());
-    }
-    let hlen = u16::from_le_bytes([bytes[8], bytes[9]]) as usize;
-    let header = bytes
-        .get(10..10 + hlen)
-        .and_then(|h| std::str::from_utf8(h).ok())
-        .ok_or("truncated .npy header")?;
-    if !header.contains("'<f8'") || header.contains("'fortran_order': True") {
-        return Err(format!("unsupported .npy header {header}"));
-    }
-    let shape = header
-        .split("'shape': (")
-        .nth(1)
-        .and_then(|s| s.split(')').next())
-        .ok_or("no shape in .npy header")?;
-    let dims: Vec<usize> = shape
-        .split(',')
-        .filter(|s| !s.trim().is_empty())
-        .map(|s| s.trim().parse::<usize>())
-        .collect::<Result<_, _>>()
-        .map_err(|e| format!("bad .npy shape `{shape}`: {e}"))?;
-    let (rows, cols) = match dims[..] {
-        [r, c] => (r, c),
-        [r] => (r, 1),
-        _ => return Err(format!("bad .npy shape `{shape}`")),
-    };
-    let data = &bytes[10 + hlen..];
-    if data.len() != rows * cols * 8 {
-        return Err(format!(
-            ".npy holds {} bytes of data, shape ({rows}, {cols}) needs {}",
-            data.len(),
-            rows * cols * 8
-        ));
-    }
-    let mut out = vec![Vec::with_capacity(rows); cols];
-    for (i, chunk) in data.chunks_exact(8).enumerate() {
-        let mut b = [0u8; 8];
-        b.copy_from_slice(chunk);
-        out[i % cols].push(f64::from_le_bytes(b));
-    }
-    Ok(out)
-}
-
 /// Recompute every record's features in `dir` and rebuild the CSVs and the manifest.
 /// Returns the number of records.
 pub fn refeature(dir: &Path, opts: &RefeatureOptions) -> Result<usize, DatasetError> {
     use rayon::prelude::*;
+    check_threads(opts.threads)?;
     let manifest = read_manifest(dir)?;
     if manifest.signals_format != super::SignalFormat::Npy {
         return Err(DatasetError::Invalid(format!(
@@ -119,14 +76,7 @@ pub fn refeature(dir: &Path, opts: &RefeatureOptions) -> Result<usize, DatasetEr
             Ok(())
         })
     };
-    match opts.threads {
-        Some(t) => rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build()
-            .map_err(|e| DatasetError::Invalid(e.to_string()))?
-            .install(work)?,
-        None => work()?,
-    }
+    on_threads(opts.threads, work)?;
     finalize(dir, &manifest.spec, manifest.signals_format)?;
     Ok(n)
 }

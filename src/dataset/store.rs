@@ -102,6 +102,59 @@ pub fn npy_bytes(channels: &[Vec<f64>]) -> Vec<u8> {
     out
 }
 
+/// Parse `.npy` bytes written by [`npy_bytes`] (little-endian f64, C order,
+/// shape `[rows, cols]`) into column vectors.
+pub fn parse_npy(bytes: &[u8]) -> Result<Vec<Vec<f64>>, String> {
+    let (magic, hl) = match (bytes.get(..6), bytes.get(8..10)) {
+        (Some(m), Some(&[lo, hi])) => (m, u16::from_le_bytes([lo, hi]) as usize),
+        _ => return Err("not an .npy file".into()),
+    };
+    if magic != b"\x93NUMPY" {
+        return Err("not an .npy file".into());
+    }
+    let header = bytes
+        .get(10..10 + hl)
+        .and_then(|h| std::str::from_utf8(h).ok())
+        .ok_or("truncated .npy header")?;
+    if !header.contains("'<f8'") || header.contains("'fortran_order': True") {
+        return Err(format!("unsupported .npy header {header}"));
+    }
+    let shape = header
+        .split("'shape': (")
+        .nth(1)
+        .and_then(|s| s.split(')').next())
+        .ok_or("no shape in .npy header")?;
+    let dims: Vec<usize> = shape
+        .split(',')
+        .filter(|s| !s.trim().is_empty())
+        .map(|s| s.trim().parse::<usize>())
+        .collect::<Result<_, _>>()
+        .map_err(|e| format!("bad .npy shape `{shape}`: {e}"))?;
+    let (rows, cols) = match dims[..] {
+        [r, c] if c > 0 => (r, c),
+        [r] => (r, 1),
+        _ => return Err(format!("bad .npy shape `{shape}`")),
+    };
+    let data = bytes.get(10 + hl..).unwrap_or_default();
+    let need = rows.checked_mul(cols).and_then(|n| n.checked_mul(8));
+    if need != Some(data.len()) {
+        return Err(format!(
+            ".npy holds {} bytes of data, shape ({rows}, {cols}) needs {}",
+            data.len(),
+            need.map_or("more".to_string(), |n| n.to_string())
+        ));
+    }
+    let mut out = vec![Vec::with_capacity(rows); cols];
+    for (chunk, col) in data.chunks_exact(8).zip((0..cols).cycle()) {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(chunk);
+        if let Some(c) = out.get_mut(col) {
+            c.push(f64::from_le_bytes(b));
+        }
+    }
+    Ok(out)
+}
+
 /// CSV `t_s,y_um[,z_um][,keyphasor_V]`: with `keyphasor`, the last channel is the
 /// once-per-rev trace in volts (the signal reader's tacho convention).
 fn csv_bytes(channels: &[Vec<f64>], fs: f64, keyphasor: bool) -> Vec<u8> {
@@ -164,6 +217,31 @@ fn read_trusted(dir: &Path, id: usize, f: SignalFormat) -> Option<SignalRecord> 
     }
 }
 
+/// Check a `--threads` value: `None` (all cores) or 1..=1024.
+pub(crate) fn check_threads(threads: Option<usize>) -> Result<(), DatasetError> {
+    match threads {
+        Some(t) if t == 0 || t > 1024 => Err(DatasetError::Invalid(format!(
+            "--threads must be in 1..=1024, got {t}"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// Run `work` on a pool of `threads` workers (`None`: rayon's global pool, all cores).
+pub(crate) fn on_threads<T: Send>(
+    threads: Option<usize>,
+    work: impl FnOnce() -> Result<T, DatasetError> + Send,
+) -> Result<T, DatasetError> {
+    match threads {
+        Some(t) => rayon::ThreadPoolBuilder::new()
+            .num_threads(t)
+            .build()
+            .map_err(|e| DatasetError::Invalid(e.to_string()))?
+            .install(work),
+        None => work(),
+    }
+}
+
 /// Generate (or resume) a dataset or one shard of it; `progress(done, total)`.
 pub fn generate(
     spec: &GenerationSpec,
@@ -178,13 +256,7 @@ pub fn generate(
             "--shard must be i/N with 0 ≤ i < N, got {si}/{sn}"
         )));
     }
-    if let Some(t) = opts.threads {
-        if t == 0 || t > 1024 {
-            return Err(DatasetError::Invalid(format!(
-                "--threads must be in 1..=1024, got {t}"
-            )));
-        }
-    }
+    check_threads(opts.threads)?;
     let start = std::time::Instant::now();
     let dir = &opts.out;
     for sub in ["records", "signals"] {
@@ -244,14 +316,7 @@ pub fn generate(
             })
             .try_reduce(|| 0.0, |a, b| Ok(a + b))
     };
-    let signal_s = match opts.threads {
-        Some(t) => rayon::ThreadPoolBuilder::new()
-            .num_threads(t)
-            .build()
-            .map_err(|e| DatasetError::Invalid(e.to_string()))?
-            .install(work)?,
-        None => work()?,
-    };
+    let signal_s = on_threads(opts.threads, work)?;
     let finalized = if sn == 1 {
         finalize(dir, spec, opts.signals)?;
         true
