@@ -10,6 +10,7 @@
 //! Shaft-vibration zones follow ISO 7919-3 (industrial machines, relative shaft
 //! displacement S_pp in µm, n in rev/min): A/B = 4800/√n, B/C = 9000/√n, C/D = 13200/√n.
 
+use crate::classify::{gate_probabilities, RobustEvidence, ROBUST_EVIDENCE_SCORE};
 use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
 use crate::signal::{Signal, SpeedSource};
 use serde::{Deserialize, Serialize};
@@ -199,6 +200,10 @@ pub struct Nonlinearity {
     pub harmonic_ratio: f64,
     /// … of which the fractional (sub-harmonic) lines.
     pub fractional_ratio: f64,
+    /// The confounder-proof subsets of the test (fractional lines, 3X…6X) and whether
+    /// they give evidence of a nonlinearity: without it the looseness odds are gated
+    /// ([`crate::classify::gate_probabilities`]).
+    pub robust: RobustEvidence,
 }
 
 /// The maintenance action of a severity class.
@@ -221,8 +226,10 @@ pub struct DiagnosisReport {
     pub action: String,
     /// Class probabilities.
     pub probabilities: BTreeMap<String, f64>,
-    /// P(loose) = 1 − P(tight).
+    /// P(loose) = 1 − P(tight), behind the evidence gate.
     pub loose_probability: f64,
+    /// P(loose) of the model alone, before the evidence gate.
+    pub model_loose_probability: f64,
     /// The training-free nonlinearity test.
     pub nonlinearity: Nonlinearity,
     /// Motion form.
@@ -419,7 +426,21 @@ fn report(
         .iter()
         .map(|n| fv.by_name(n).flatten().unwrap_or(f64::NAN))
         .collect();
-    let probs = model.probabilities(&values).map_err(DiagnoseError::Model)?;
+    let mut probs = model.probabilities(&values).map_err(DiagnoseError::Model)?;
+    // The physics evidence gate: no confounder-proof nonlinearity → loose odds × λ.
+    let robust = RobustEvidence::from_features(|n| fv.by_name(n).flatten());
+    let model_loose_probability = 1.0
+        - probs
+            .iter()
+            .find(|(c, _)| c == "tight")
+            .map_or(0.0, |(_, p)| *p);
+    if let Some(tight) = probs.iter().position(|(c, _)| c == "tight") {
+        let mut p: Vec<f64> = probs.iter().map(|(_, p)| *p).collect();
+        gate_probabilities(&mut p, tight, &robust);
+        for ((_, q), v) in probs.iter_mut().zip(p) {
+            *q = v;
+        }
+    }
     let severity = probs
         .iter()
         .max_by(|a, b| a.1.total_cmp(&b.1))
@@ -508,24 +529,33 @@ fn report(
         nl_ratio: get("nl_ratio").unwrap_or(0.0),
         harmonic_ratio: get("harmonic_ratio").unwrap_or(0.0),
         fractional_ratio: get("fractional_ratio").unwrap_or(0.0),
+        robust,
     };
     let p_tight = probs
         .iter()
         .find(|(c, _)| c == "tight")
         .map_or(0.0, |(_, p)| *p);
     let loose_probability = 1.0 - p_tight;
-    if severity != "tight" && !nonlinearity.significant {
+    if severity != "tight" && !nonlinearity.robust.present {
         warnings.push(
-            "no significant non-1X line: the looseness call rests on the 1X and orbit shape only \
-             (a pedestal floating in its clearance is linear); confirm with a baseline record or \
-             a pedestal-to-foundation measurement"
+            "no fractional or 3X–6X line: the looseness call rests on the 1X, 2X and orbit shape \
+             only (a pedestal floating in its clearance is linear); confirm with a baseline record \
+             or a pedestal-to-foundation measurement"
                 .into(),
         );
+    } else if severity == "tight" && !nonlinearity.robust.present && model_loose_probability > 0.5 {
+        warnings.push(format!(
+            "a linear record: no fractional or 3X–6X line, so the looseness odds were lowered \
+             (model alone: P(loose) {:.0} %); a pedestal floating in its clearance also responds linearly — \
+             compare with a baseline record of this machine when it was tight",
+            model_loose_probability * 100.0
+        ));
     }
     Ok(DiagnosisReport {
         action: action_of(&severity).to_string(),
         severity,
         loose_probability,
+        model_loose_probability,
         nonlinearity,
         probabilities: probs.into_iter().collect(),
         motion_form: fv.motion_form().to_string(),
@@ -595,6 +625,14 @@ impl DiagnosisReport {
             nl.fractional_ratio,
             nl.score,
             nl.score_z.map_or(String::new(), |z| format!(" (z: {z:.1})"))
+        );
+        let _ = writeln!(
+            s,
+            "confounder-proof lines (fractional k/n; 3X–6X): {} — −log10 p = {:.1}; {:.1} (evidence at ≥ {:.0})",
+            if nl.robust.present { "EVIDENCE" } else { "none" },
+            nl.robust.fractional_score,
+            nl.robust.upper_harmonic_score,
+            ROBUST_EVIDENCE_SCORE
         );
         let _ = writeln!(s, "motion form: {}", self.motion_form);
         let src = match self.rpm_confidence {

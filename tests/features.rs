@@ -36,9 +36,9 @@ fn close(a: f64, b: f64, tol: f64, what: &str) {
 
 #[test]
 fn feature_list_is_named_ordered_and_documented() {
-    assert_eq!(FEATURE_SET_VERSION, 3);
+    assert_eq!(FEATURE_SET_VERSION, 4);
     let defs = definitions();
-    assert_eq!(defs.len(), 61);
+    assert_eq!(defs.len(), 65);
     for (i, d) in defs.iter().enumerate() {
         assert_eq!(d.feature.index(), i);
         assert_eq!(Feature::from_name(d.name), Some(d.feature));
@@ -532,7 +532,7 @@ fn json_and_text_forms() {
     let y = synth(fs, f, 6_400 * 2, &[line(1.0, 1.0, 1e-5, 0.0)]);
     let v = fx(&given(sig_y(fs, y), f));
     let json = serde_json::to_string(&v).unwrap();
-    assert!(json.contains("\"feature_set_version\":3"), "{json}");
+    assert!(json.contains("\"feature_set_version\":4"), "{json}");
     assert!(json.contains("\"orbit_figure8\":null"), "{json}");
     assert!(json.contains("\"motion\":{\"form\":\"P-1\""), "{json}");
     let names: Vec<&str> = definitions().iter().map(|d| d.name).collect();
@@ -552,7 +552,7 @@ fn json_and_text_forms() {
             "{a} vs {b}"
         );
     }
-    let bad = json.replace("\"feature_set_version\":3", "\"feature_set_version\":99");
+    let bad = json.replace("\"feature_set_version\":4", "\"feature_set_version\":99");
     assert!(serde_json::from_str::<FeatureVector>(&bad).is_err());
     let bad = json.replace("\"pp_m\"", "\"peak\"");
     assert!(serde_json::from_str::<FeatureVector>(&bad).is_err());
@@ -707,4 +707,69 @@ fn config_deserialises_with_defaults_and_rejects_unknown_keys() {
     assert_eq!(c.motion.max_period, 12);
     assert!(c.validate().is_ok());
     assert!(serde_json::from_str::<FeatureConfig>(r#"{"speed_rpm": 3000}"#).is_err());
+}
+
+/// The line test's false-alarm rate on linear signals is what its null distribution says,
+/// and the confounder-proof subsets ignore 2X forcing while still seeing real
+/// nonlinearity. Reference: under H₀ the score exceeds 3 with probability 10⁻³, so on 60
+/// noisy 1X-only records at most a few may (P(≥ 3 of 60) < 10⁻⁴ for a calibrated test).
+#[test]
+fn line_test_subsets_are_calibrated_and_blind_to_a_2x_force() {
+    let (fs, f) = (5_120.0, 4000.0 / 60.0);
+    let n = 10_240;
+    let mut exceed = [0usize; 3];
+    for seed in 0..60u64 {
+        let mut y = synth(fs, f, n, &[line(1.0, 1.0, 10.0, 0.3)]);
+        add_noise(&mut y, 20.0, seed);
+        let v = fx(&given(sig_y(fs, y), f));
+        for (i, feat) in [
+            Feature::NlScore,
+            Feature::NlFracScore,
+            Feature::NlUpperScore,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            exceed[i] += usize::from(get(&v, feat) >= 3.0);
+        }
+    }
+    assert!(
+        exceed.iter().all(|&e| e <= 2),
+        "linear records over 3: {exceed:?}"
+    );
+
+    // A strong 2X line (misalignment force or 2X runout) on a linear rotor.
+    let mut y = synth(
+        fs,
+        f,
+        n,
+        &[line(1.0, 1.0, 10.0, 0.3), line(2.0, 1.0, 3.0, 1.1)],
+    );
+    add_noise(&mut y, 20.0, 99);
+    let v = fx(&given(sig_y(fs, y), f));
+    assert!(get(&v, Feature::NlScore) > 50.0, "the full test sees 2X");
+    assert!(get(&v, Feature::NlFracScore) < 3.0, "no fractional line");
+    assert!(get(&v, Feature::NlUpperScore) < 3.0, "no 3X…6X");
+
+    // A half-wave truncated sine (contact nonlinearity): upper harmonics present.
+    let mut y: Vec<f64> = synth(fs, f, n, &[line(1.0, 1.0, 10.0, 0.3)])
+        .into_iter()
+        .map(|v| v.max(-5.0))
+        .collect();
+    add_noise(&mut y, 20.0, 7);
+    let v = fx(&given(sig_y(fs, y), f));
+    assert!(get(&v, Feature::NlUpperScore) > 20.0);
+    assert!(get(&v, Feature::NlFracScore) < 3.0);
+
+    // An X/2 line (period-2 motion).
+    let mut y = synth(
+        fs,
+        f,
+        n,
+        &[line(1.0, 1.0, 10.0, 0.3), line(1.0, 2.0, 1.0, 0.0)],
+    );
+    add_noise(&mut y, 20.0, 8);
+    let v = fx(&given(sig_y(fs, y), f));
+    assert!(get(&v, Feature::NlFracScore) > 20.0);
+    assert!(get(&v, Feature::NlUpperScore) < 3.0);
 }

@@ -78,6 +78,12 @@ pub struct Dataset {
     /// Effective stiffness loss 1 − k_eq/k_b of the loose link per row (`labels.csv`
     /// column `stiffness_loss`; NaN when absent).
     pub stiffness_loss: Vec<f64>,
+    /// k_b1/k_b per row (`labels.csv` column `kb1_ratio`; NaN when absent): 1 marks a
+    /// healthy machine, on which any looseness call is a false alarm.
+    pub kb1_ratio: Vec<f64>,
+    /// Whether the row carries a drawn confounder (2X force, bow, probe runout or speed
+    /// wander: `labels.csv` columns of those names > 0; false when absent).
+    pub confounded: Vec<bool>,
     /// Feature-set version from the manifest.
     pub feature_set_version: u32,
     /// SHA-256 of `manifest.json` (`sha256:<hex>`), or a caller-chosen tag in memory.
@@ -165,6 +171,8 @@ impl Dataset {
             rpm: vec![f64::NAN; n],
             families: vec![String::new(); n],
             stiffness_loss: vec![f64::NAN; n],
+            kb1_ratio: vec![f64::NAN; n],
+            confounded: vec![false; n],
             feature_set_version: 0,
             manifest_checksum: "memory".into(),
         })
@@ -261,6 +269,8 @@ impl Dataset {
             rpm: pick(&self.rpm),
             families: idx.iter().map(|&i| self.families[i].clone()).collect(),
             stiffness_loss: pick(&self.stiffness_loss),
+            kb1_ratio: pick(&self.kb1_ratio),
+            confounded: idx.iter().map(|&i| self.confounded[i]).collect(),
             feature_set_version: self.feature_set_version,
             manifest_checksum: self.manifest_checksum.clone(),
         }
@@ -339,6 +349,8 @@ impl Dataset {
         let mut rpm = Vec::with_capacity(n);
         let mut families = Vec::with_capacity(n);
         let mut stiffness_loss = Vec::with_capacity(n);
+        let mut kb1_ratio = Vec::with_capacity(n);
+        let mut confounded = Vec::with_capacity(n);
         for (id, line) in &ids {
             let Some(l) = labels.get(id) else {
                 return Err(ClassifyError::Parse {
@@ -354,6 +366,8 @@ impl Dataset {
             rpm.push(l.rpm);
             families.push(l.family.clone());
             stiffness_loss.push(l.stiffness_loss);
+            kb1_ratio.push(l.kb1_ratio);
+            confounded.push(l.confounded);
         }
         if labels.len() != n {
             let known: std::collections::BTreeSet<&str> =
@@ -383,6 +397,8 @@ impl Dataset {
             rpm,
             families,
             stiffness_loss,
+            kb1_ratio,
+            confounded,
             feature_set_version: manifest.feature_set_version,
             manifest_checksum: sha256_hex(&manifest_bytes),
         })
@@ -526,6 +542,8 @@ fn parse_features(
 struct LabelRow {
     family: String,
     stiffness_loss: f64,
+    kb1_ratio: f64,
+    confounded: bool,
     group: u64,
     severity: usize,
     rpm: f64,
@@ -558,6 +576,15 @@ fn parse_labels(bytes: &[u8], path: &str) -> Result<BTreeMap<String, LabelRow>, 
     // Optional columns, found by name (datasets of older rotordx versions lack them).
     let family_col = header.iter().position(|h| h == "family");
     let loss_col = header.iter().position(|h| h == "stiffness_loss");
+    let confounder_cols: Vec<usize> = [
+        "misalignment_2x",
+        "bow_um",
+        "probe_runout_um",
+        "speed_wander",
+    ]
+    .iter()
+    .filter_map(|c| header.iter().position(|h| h == *c))
+    .collect();
     let mut out = BTreeMap::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| csv_error(path, e))?;
@@ -602,6 +629,10 @@ fn parse_labels(bytes: &[u8], path: &str) -> Result<BTreeMap<String, LabelRow>, 
                 )
             })
         };
+        let kb1_ratio = num(5)?;
+        let confounded = confounder_cols
+            .iter()
+            .any(|&j| parse_f64(field(j)).is_some_and(|v| v > 0.0));
         let rpm = num(9)?;
         let snr_db = num(10)?;
         if out
@@ -610,6 +641,8 @@ fn parse_labels(bytes: &[u8], path: &str) -> Result<BTreeMap<String, LabelRow>, 
                 LabelRow {
                     family,
                     stiffness_loss,
+                    kb1_ratio,
+                    confounded,
                     group,
                     severity,
                     rpm,

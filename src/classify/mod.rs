@@ -31,6 +31,7 @@ mod artifact;
 mod baseline;
 mod boost;
 mod dataset;
+mod evidence;
 mod figures;
 mod metrics;
 mod models;
@@ -46,6 +47,10 @@ pub use artifact::{
 pub use baseline::{BaselineParams, BaselineRule};
 pub use boost::{GbtKind, GbtModel, GbtParams, TreeEnsemble};
 pub use dataset::{Dataset, Manifest, SEVERITIES};
+pub use evidence::{
+    gate_probabilities, DetectionScore, RobustEvidence, EVIDENCE_FEATURES, NO_EVIDENCE_ODDS,
+    ROBUST_EVIDENCE_SCORE,
+};
 pub use figures::{ConfusionFigure, ReliabilityFigure};
 pub use metrics::{BinAccuracy, ClassMetrics, ConfusionMatrix, Metrics, ReliabilityBin, ECE_BINS};
 pub use models::{
@@ -56,9 +61,9 @@ pub use rng::SplitMix64;
 pub use scaler::Scaler;
 pub use split::{grouped_holdout, grouped_stratified_kfold, Fold};
 pub use train::{
-    cross_validate, evaluate, evaluate_dir, fit_artifact, loose_vs_tight, train, train_dir,
-    AlgoChoice, AlgoScore, CvSummary, EvaluateParams, EvaluationReport, FamilyScore, TrainParams,
-    TrainReport, ValidTrainParams,
+    cross_validate, evaluate, evaluate_detection, evaluate_dir, fit_artifact, loose_vs_tight,
+    train, train_dir, AlgoChoice, AlgoScore, CvSummary, EvaluateParams, EvaluationReport,
+    FamilyScore, TrainParams, TrainReport, ValidTrainParams,
 };
 
 /// Everything that can go wrong in the classifier stage.

@@ -641,6 +641,72 @@ pub fn evaluate(artifact: &ModelArtifact, data: &Dataset) -> Result<Metrics, Cla
     ))
 }
 
+/// The detection view of [`evaluate`]: the model alone, the model behind the physics
+/// evidence gate ([`gate_probabilities`](super::gate_probabilities)), and the line tests
+/// alone, scored on healthy (k_b1 = k_b) and loose (k_b1/k_b < 0.5) machines. `None` when
+/// the dataset lacks the evidence features or the k_b1/k_b labels.
+pub fn evaluate_detection(
+    artifact: &ModelArtifact,
+    data: &Dataset,
+) -> Result<Option<(Metrics, Vec<super::DetectionScore>)>, ClassifyError> {
+    use super::{gate_probabilities, DetectionScore, RobustEvidence};
+    let col = |n: &str| data.feature_names.iter().position(|f| f == n);
+    if col(super::EVIDENCE_FEATURES[0]).is_none() || data.kb1_ratio.iter().all(|v| v.is_nan()) {
+        return Ok(None);
+    }
+    let model_data = data.select_features(&artifact.feature_names)?;
+    let mut proba = artifact.predict_proba(model_data.features.view())?;
+    let tight = artifact
+        .label_names
+        .iter()
+        .position(|l| l == "tight")
+        .unwrap_or(0);
+    let loose_call = |row: ndarray::ArrayView1<f64>| super::argmax(row.iter()) != tight;
+    let n = data.labels.len();
+    let model_alone: Vec<bool> = (0..n).map(|i| loose_call(proba.row(i))).collect();
+    let mut robust = Vec::with_capacity(n);
+    for i in 0..n {
+        let ev = RobustEvidence::from_features(|name| col(name).map(|j| data.features[[i, j]]));
+        robust.push(ev.present);
+        let mut row: Vec<f64> = proba.row(i).to_vec();
+        gate_probabilities(&mut row, tight, &ev);
+        for (j, p) in row.into_iter().enumerate() {
+            proba[[i, j]] = p;
+        }
+    }
+    let gated: Vec<bool> = (0..n).map(|i| loose_call(proba.row(i))).collect();
+    let metrics = Metrics::compute(
+        &data.labels,
+        proba.view(),
+        &data.label_names,
+        &data.snr_db,
+        &data.rpm,
+    );
+    let (k, c) = (&data.kb1_ratio, &data.confounded);
+    let mut scores = vec![
+        DetectionScore::compute("model alone", &model_alone, k, c),
+        DetectionScore::compute("model + evidence gate", &gated, k, c),
+        DetectionScore::compute("robust line tests alone", &robust, k, c),
+    ];
+    let full_test = |name: &str| col(name).map(|j| data.features.column(j).to_owned());
+    if let Some(y) = full_test("nl_score") {
+        let z = full_test("nl_score_z");
+        let called: Vec<bool> = (0..n)
+            .map(|i| {
+                let zi = z.as_ref().map_or(f64::NAN, |z| z[i]);
+                y[i].max(if zi.is_nan() { 0.0 } else { zi }) >= 3.0
+            })
+            .collect();
+        scores.push(DetectionScore::compute(
+            "full line test alone",
+            &called,
+            k,
+            c,
+        ));
+    }
+    Ok(Some((metrics, scores)))
+}
+
 /// What `rotordx evaluate` needs.
 #[derive(Debug, Clone)]
 pub struct EvaluateParams {
@@ -659,6 +725,9 @@ pub struct EvaluationReport {
     pub algorithm: Algorithm,
     /// The metrics.
     pub metrics: Metrics,
+    /// The metrics behind the evidence gate and the detection table, when the dataset
+    /// has the evidence features and k_b1/k_b labels ([`evaluate_detection`]).
+    pub detection: Option<(Metrics, Vec<super::DetectionScore>)>,
     /// Files written.
     pub written: Vec<PathBuf>,
 }
@@ -667,6 +736,24 @@ impl std::fmt::Display for EvaluationReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(f, "model: {}", self.algorithm)?;
         write!(f, "{}", self.metrics.to_text())?;
+        if let Some((gated, scores)) = &self.detection {
+            let (lt, fa) = loose_vs_tight(gated);
+            writeln!(
+                f,
+                "\nbehind the evidence gate: balanced accuracy {:.4}, loose vs tight {lt:.4}, false alarms {:.1} %, ECE {:.4}",
+                gated.balanced_accuracy,
+                fa * 100.0,
+                gated.ece
+            )?;
+            writeln!(
+                f,
+                "\ndetection (healthy = k_b1/k_b = 1, loose = k_b1/k_b < 0.5, severe < 0.01):"
+            )?;
+            writeln!(f, "{}", super::DetectionScore::header())?;
+            for sc in scores {
+                writeln!(f, "{}", sc.row())?;
+            }
+        }
         for p in &self.written {
             writeln!(f, "wrote {}", p.display())?;
         }
@@ -679,6 +766,7 @@ pub fn evaluate_dir(params: &EvaluateParams) -> Result<EvaluationReport, Classif
     let artifact = ModelArtifact::load(&params.model)?;
     let data = Dataset::load(&params.dataset)?;
     let metrics = evaluate(&artifact, &data)?;
+    let detection = evaluate_detection(&artifact, &data)?;
     let mut written = Vec::new();
     if let Some(dir) = &params.report {
         std::fs::create_dir_all(dir).map_err(|source| {
@@ -721,6 +809,7 @@ pub fn evaluate_dir(params: &EvaluateParams) -> Result<EvaluationReport, Classif
     Ok(EvaluationReport {
         algorithm: artifact.algorithm,
         metrics,
+        detection,
         written,
     })
 }

@@ -20,6 +20,13 @@
 //! sub-harmonic families); `−log₁₀ p` is the calibrated "is anything beyond 1X here" score
 //! (false-alarm probability p on a linear machine with white measurement noise).
 //!
+//! The same test restricted to two subsets of L gives scores that the common confounders
+//! of a tight machine cannot raise: the *fractional* lines (n ≥ 2 in lowest terms; no
+//! synchronous source — unbalance, a 2X misalignment force, bow, probe runout — makes
+//! them) and the *upper harmonics* 3X…6X (a linear rotor under a 1X and a 2X force, with
+//! 1X/2X runout, has none). Each subset S gives `T_S ~ Gamma(|S|, 1)` under H₀ and its own
+//! `−log₁₀ p_S`.
+//!
 //! Harmonic phases are taken relative to 1X, `Δ_k = arg c(k) − k·arg c(1)`, which does not
 //! depend on the angle origin (keyphasor or none): a trough-truncated waveform fixes Δ₂
 //! and Δ₃, whereas a 2X force of independent origin (misalignment) does not.
@@ -42,6 +49,10 @@ pub struct LineStats {
     pub statistic: f64,
     /// −log₁₀ p of the test (capped at 300).
     pub neg_log10_p: f64,
+    /// −log₁₀ p of the test over the fractional lines only (n ≥ 2 in lowest terms).
+    pub fractional_neg_log10_p: f64,
+    /// −log₁₀ p of the test over the upper harmonics 3X…6X only.
+    pub upper_harmonic_neg_log10_p: f64,
     /// NL: all non-1X lines, relative to 1X.
     pub nonlinear_ratio: f64,
     /// Integer harmonics 2X…6X only, relative to 1X.
@@ -158,6 +169,8 @@ pub fn line_stats(o: &OrderSpectrum) -> LineStats {
     let floor1 = if r < len { local_floor(r, 1) } else { 0.0 };
     let mut family = [0.0f64; 5];
     let (mut t, mut bins) = (0.0, 0usize);
+    let (mut t_frac, mut bins_frac) = (0.0, 0usize);
+    let (mut t_upper, mut bins_upper) = (0.0, 0usize);
     let (mut harm, mut frac, mut peak) = (0.0, 0.0, 0.0f64);
     let mut floors = Vec::with_capacity(lines_at.len());
     let mut floor_at_2 = 0.0;
@@ -177,6 +190,13 @@ pub fn line_stats(o: &OrderSpectrum) -> LineStats {
             t += p / f;
             bins += nb;
             peak = peak.max(p / (nb as f64 * f));
+            if n > 1 {
+                t_frac += p / f;
+                bins_frac += nb;
+            } else if j >= 3 * r {
+                t_upper += p / f;
+                bins_upper += nb;
+            }
         }
         if n == 1 {
             harm += excess;
@@ -188,11 +208,14 @@ pub fn line_stats(o: &OrderSpectrum) -> LineStats {
     floors.sort_by(f64::total_cmp);
     let floor = floors.get(floors.len() / 2).copied().unwrap_or(0.0);
     let rel = |e: f64| if p1 > 0.0 { (e / p1).sqrt() } else { 0.0 };
-    let neg_log10_p = if bins > 0 {
-        (-ln_gamma_q(bins, t) / std::f64::consts::LN_10).min(300.0)
-    } else {
-        0.0
+    let score = |bins: usize, t: f64| {
+        if bins > 0 {
+            (-ln_gamma_q(bins, t) / std::f64::consts::LN_10).min(300.0)
+        } else {
+            0.0
+        }
     };
+    let neg_log10_p = score(bins, t);
     let db = |x: f64| {
         if x > 0.0 && x.is_finite() {
             (10.0 * x.log10()).clamp(-50.0, 200.0)
@@ -215,6 +238,8 @@ pub fn line_stats(o: &OrderSpectrum) -> LineStats {
         lines: lines_at.len(),
         statistic: t,
         neg_log10_p,
+        fractional_neg_log10_p: score(bins_frac, t_frac),
+        upper_harmonic_neg_log10_p: score(bins_upper, t_upper),
         nonlinear_ratio: rel(harm + frac),
         harmonic_ratio: rel(harm),
         fractional_ratio: rel(frac),

@@ -55,7 +55,7 @@ use std::fmt;
 
 /// Version of the feature set: bumped whenever a feature is added, removed, reordered or
 /// redefined. Classifier artifacts record it and refuse a mismatch.
-pub const FEATURE_SET_VERSION: u32 = 3;
+pub const FEATURE_SET_VERSION: u32 = 4;
 
 /// Errors of the feature stage.
 #[derive(Debug, thiserror::Error)]
@@ -157,6 +157,8 @@ feature_set! {
     Phase3Sin => "phase3_sin", "", "sin Δ₃";
     CleanSkewness => "clean_skewness", "", "skewness E[(y−ȳ)³]/σ³ of the denoised y (noise pulls the raw one towards 0)";
     CleanKurtosis => "clean_kurtosis", "", "excess kurtosis of the denoised y";
+    NlFracScore => "nl_frac_score", "", "−log₁₀ p of the line test on y over the fractional lines k/n (n ≥ 2) only: no synchronous force or probe runout makes them";
+    NlUpperScore => "nl_upper_score", "", "−log₁₀ p of the line test on y over the upper harmonics 3X…6X only: a 2X force or 1X/2X runout on a linear rotor makes none";
     LineSnrDb => "line_snr_db", "", "10 log₁₀(P(1)/P₀): the record's 1X signal-to-floor ratio (report only; not a looseness sign)";
     OrbitSemiMajor => "orbit_semi_major_m", "m", "1X ellipse semi-major axis |F| + |B| from forward/backward phasors of y + jz";
     OrbitSemiMinor => "orbit_semi_minor_m", "m", "1X ellipse semi-minor axis ||F| − |B||";
@@ -173,6 +175,8 @@ feature_set! {
     TruncationIndexZ => "truncation_index_z", "", "truncation index TI of the denoised z";
     YzDistortionDb => "yz_distortion_db", "", "20 log₁₀((nl_ratio + 10⁻³)/(nl_ratio_z + 10⁻³)): vertical looseness distorts y more than z";
     YzOneXRatio => "yz_1x_ratio", "", "A_y(1)/A_z(1): 1X amplitude ratio of the two probes";
+    NlFracScoreZ => "nl_frac_score_z", "", "nl_frac_score of z";
+    NlUpperScoreZ => "nl_upper_score_z", "", "nl_upper_score of z";
 }
 
 impl Feature {
@@ -646,6 +650,8 @@ impl FeatureExtractor {
         v[F::CleanSkewness as usize] = cst.skewness;
         v[F::CleanKurtosis as usize] = cst.kurtosis_excess;
         v[F::LineSnrDb as usize] = ly.one_x_db;
+        v[F::NlFracScore as usize] = ly.fractional_neg_log10_p;
+        v[F::NlUpperScore as usize] = ly.upper_harmonic_neg_log10_p;
 
         let tr = truncation(&a.clean_y, self.cfg.trough_band);
         v[F::TruncAsymmetry as usize] = tr.asymmetry;
@@ -682,6 +688,8 @@ impl FeatureExtractor {
             v[F::YzDistortionDb as usize] =
                 20.0 * ((ly.nonlinear_ratio + 1e-3) / (lz.nonlinear_ratio + 1e-3)).log10();
             v[F::YzOneXRatio as usize] = waveform::ratio(a1, oz.phasor(1, 1).norm());
+            v[F::NlFracScoreZ as usize] = lz.fractional_neg_log10_p;
+            v[F::NlUpperScoreZ as usize] = lz.upper_harmonic_neg_log10_p;
         }
         FeatureVector {
             values: v,

@@ -1,0 +1,202 @@
+//! The physics evidence gate: a learned model may call a machine loose only on a
+//! nonlinearity that the common confounders of a tight machine cannot make, unless it is
+//! very sure.
+//!
+//! Why: a model trained on some rotor families learns family-specific cues (1X orbit
+//! shape, y/z ratios) besides the nonlinearity itself, and on a machine it has never seen
+//! those cues fire on healthy machines. The training-free line test does not depend on
+//! the family; restricted to the *fractional* lines k/n (n ≥ 2) and the *upper harmonics*
+//! 3X…6X it is also blind to 2X forcing (misalignment), bow and 1X/2X probe runout (see
+//! [`crate::features`], module `lines`). When neither subset is significant, the model's
+//! odds of looseness are multiplied by a fixed factor:
+//! ```text
+//! E      = max(S_frac,y, S_frac,z, S_upper,y, S_upper,z) ≥ 5      (−log₁₀ p of each subset)
+//! odds'  = odds(loose) · λ   when E is false,  λ = 1/19           (P = 0.95 → 0.5)
+//! P'(c)  = P(c) · λ / (P(tight) + λ·(1 − P(tight)))   for every loose class c
+//! ```
+//! λ is a conservative prior, not a fitted likelihood ratio: it was chosen on held-out
+//! rotor families (leave-one-family-out on the training families and the `overhung_fan`
+//! family, see `reports/detection/`), where it removes the false alarms on clean healthy
+//! machines while a floating pedestal (linear, no lines) still reads loose when the model
+//! is near certain.
+
+/// −log₁₀ p a confounder-proof line subset must reach to count as evidence of a
+/// nonlinearity (p < 10⁻⁵ per subset and channel).
+pub const ROBUST_EVIDENCE_SCORE: f64 = 5.0;
+
+/// Odds factor λ on P(loose) when there is no robust evidence.
+pub const NO_EVIDENCE_ODDS: f64 = 1.0 / 19.0;
+
+/// The features the gate reads (any may be absent, e.g. z on a y-only record).
+pub const EVIDENCE_FEATURES: [&str; 4] = [
+    "nl_frac_score",
+    "nl_upper_score",
+    "nl_frac_score_z",
+    "nl_upper_score_z",
+];
+
+/// The confounder-proof line scores of one record.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RobustEvidence {
+    /// Largest −log₁₀ p of the fractional-line test over y and z.
+    pub fractional_score: f64,
+    /// Largest −log₁₀ p of the 3X…6X test over y and z.
+    pub upper_harmonic_score: f64,
+    /// Whether either reaches [`ROBUST_EVIDENCE_SCORE`].
+    pub present: bool,
+}
+
+impl RobustEvidence {
+    /// From feature values looked up by name (absent or NaN values count as 0).
+    pub fn from_features(get: impl Fn(&str) -> Option<f64>) -> Self {
+        let score = |n: &str| get(n).filter(|v| v.is_finite()).unwrap_or(0.0);
+        let fractional_score = score(EVIDENCE_FEATURES[0]).max(score(EVIDENCE_FEATURES[2]));
+        let upper_harmonic_score = score(EVIDENCE_FEATURES[1]).max(score(EVIDENCE_FEATURES[3]));
+        RobustEvidence {
+            fractional_score,
+            upper_harmonic_score,
+            present: fractional_score.max(upper_harmonic_score) >= ROBUST_EVIDENCE_SCORE,
+        }
+    }
+}
+
+/// Apply the gate to one row of class probabilities (`tight` at `tight_index`, the rest
+/// loose classes): unchanged with evidence, loose odds × λ without. The row stays a
+/// distribution (sums to its former sum).
+pub fn gate_probabilities(probs: &mut [f64], tight_index: usize, evidence: &RobustEvidence) {
+    if evidence.present || tight_index >= probs.len() {
+        return;
+    }
+    let total: f64 = probs.iter().sum();
+    let p_tight = probs[tight_index];
+    let denom = p_tight + NO_EVIDENCE_ODDS * (total - p_tight);
+    if denom <= 0.0 || !denom.is_finite() {
+        return;
+    }
+    for (i, p) in probs.iter_mut().enumerate() {
+        let w = if i == tight_index {
+            1.0
+        } else {
+            NO_EVIDENCE_ODDS
+        };
+        *p = *p * w * total / denom;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gate_multiplies_the_loose_odds_by_lambda_without_evidence() {
+        let none = RobustEvidence::from_features(|_| None);
+        assert!(!none.present);
+        let mut p = [0.05, 0.25, 0.30, 0.40];
+        gate_probabilities(&mut p, 0, &none);
+        let odds = (1.0 - p[0]) / p[0];
+        assert!(
+            (odds - 19.0 * NO_EVIDENCE_ODDS).abs() < 1e-12,
+            "0.95 → 0.5: {odds}"
+        );
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        // The loose classes keep their proportions.
+        assert!((p[3] / p[1] - 0.40 / 0.25).abs() < 1e-12);
+
+        let strong = RobustEvidence::from_features(|n| (n == "nl_upper_score_z").then_some(5.0));
+        assert!(strong.present);
+        let mut q = [0.05, 0.25, 0.30, 0.40];
+        gate_probabilities(&mut q, 0, &strong);
+        assert_eq!(q, [0.05, 0.25, 0.30, 0.40]);
+    }
+}
+
+/// How a detector does on machines whose true k_b1/k_b is known.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct DetectionScore {
+    /// Which detector.
+    pub detector: String,
+    /// Balanced accuracy of loose (k_b1/k_b < 0.5) against healthy (k_b1 = k_b).
+    pub balanced_accuracy: f64,
+    /// Share of healthy machines (k_b1 = k_b) called loose, without confounders.
+    pub false_alarms_clean: f64,
+    /// The same on healthy machines with a confounder (2X force, bow, runout, wander).
+    pub false_alarms_confounded: f64,
+    /// Healthy machines without / with confounders.
+    pub healthy: (usize, usize),
+    /// Share of loose machines (k_b1/k_b < 0.5) called loose.
+    pub recall_loose: f64,
+    /// Share of severe machines (k_b1/k_b < 0.01) called loose.
+    pub recall_severe: f64,
+}
+
+impl DetectionScore {
+    /// Score the loose calls `called[i]` against `kb1_ratio[i]` and `confounded[i]`
+    /// (rows with 0.5 ≤ k_b1/k_b < 1 take part in neither side).
+    pub fn compute(
+        detector: &str,
+        called: &[bool],
+        kb1_ratio: &[f64],
+        confounded: &[bool],
+    ) -> Self {
+        let share = |pick: &dyn Fn(usize) -> bool| {
+            let (mut n, mut hit) = (0usize, 0usize);
+            for (i, &c) in called.iter().enumerate() {
+                if pick(i) {
+                    n += 1;
+                    hit += usize::from(c);
+                }
+            }
+            (
+                if n > 0 {
+                    hit as f64 / n as f64
+                } else {
+                    f64::NAN
+                },
+                n,
+            )
+        };
+        let healthy = |i: usize| kb1_ratio[i] == 1.0;
+        let (fa_clean, n_clean) = share(&|i| healthy(i) && !confounded[i]);
+        let (fa_conf, n_conf) = share(&|i| healthy(i) && confounded[i]);
+        let (fa_all, _) = share(&healthy);
+        let (recall_loose, _) = share(&|i| kb1_ratio[i] < 0.5);
+        let (recall_severe, _) = share(&|i| kb1_ratio[i] < 0.01);
+        DetectionScore {
+            detector: detector.to_string(),
+            balanced_accuracy: 0.5 * (1.0 - fa_all + recall_loose),
+            false_alarms_clean: fa_clean,
+            false_alarms_confounded: fa_conf,
+            healthy: (n_clean, n_conf),
+            recall_loose,
+            recall_severe,
+        }
+    }
+
+    /// The header of [`Self::row`].
+    pub fn header() -> String {
+        format!(
+            "{:<26} {:>8} {:>16} {:>16} {:>8} {:>8}",
+            "detector", "bal.acc", "FA clean (n)", "FA confd. (n)", "loose", "severe"
+        )
+    }
+
+    /// One table row (percentages).
+    pub fn row(&self) -> String {
+        let pct = |v: f64| {
+            if v.is_nan() {
+                "–".to_string()
+            } else {
+                format!("{:.1} %", 100.0 * v)
+            }
+        };
+        format!(
+            "{:<26} {:>8.3} {:>16} {:>16} {:>8} {:>8}",
+            self.detector,
+            self.balanced_accuracy,
+            format!("{} ({})", pct(self.false_alarms_clean), self.healthy.0),
+            format!("{} ({})", pct(self.false_alarms_confounded), self.healthy.1),
+            pct(self.recall_loose),
+            pct(self.recall_severe)
+        )
+    }
+}
