@@ -232,6 +232,8 @@ pub struct DiagnosisReport {
     pub model_loose_probability: f64,
     /// The training-free nonlinearity test.
     pub nonlinearity: Nonlinearity,
+    /// The comparison with a baseline record, when one was given.
+    pub baseline: Option<crate::monitor::BaselineComparison>,
     /// Motion form.
     pub motion_form: String,
     /// Speed (rev/min).
@@ -344,7 +346,47 @@ pub fn diagnose(
     let fv = ex
         .extract(&signal)
         .map_err(|e| DiagnoseError::Input(e.to_string()))?;
-    report(&signal, &fv, model, ranges)
+    report(&signal, &fv, model, ranges, None)
+}
+
+/// [`diagnose`] against a baseline record of the same machine when it was tight, at the
+/// same speed ([`crate::monitor`]): a changed 1X response or new lines count as evidence
+/// for the looseness gate, so a pedestal floating in its clearance (a linear record)
+/// is no longer waved through as tight. The baseline's speed comes from its own tacho or
+/// spectrum unless `params.rpm` is given (then both records are taken at that speed).
+pub fn diagnose_with_baseline(
+    signal: &Signal,
+    baseline: &Signal,
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+    params: &DiagnoseParams,
+) -> Result<DiagnosisReport, DiagnoseError> {
+    let cfg = FeatureConfig {
+        y_channel: params.y.clone(),
+        z_channel: params.z.clone(),
+        speed_hz: params.rpm.map(|r| r / 60.0),
+        ..FeatureConfig::default()
+    };
+    let mut ex = FeatureExtractor::new(cfg).map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    let cut = |s: &Signal| match params.last_revs {
+        Some(n) => last_revolutions(s, n, params.rpm),
+        None => Ok(s.clone()),
+    };
+    let (signal, baseline) = (cut(signal)?, cut(baseline)?);
+    check_signal(&signal, params.y.as_deref())?;
+    check_signal(&baseline, params.y.as_deref())?;
+    let fv = ex
+        .extract(&signal)
+        .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    let fb = ex
+        .extract(&baseline)
+        .map_err(|e| DiagnoseError::Input(format!("baseline: {e}")))?;
+    let cmp = crate::monitor::compare(
+        |n| fv.by_name(n).flatten(),
+        |n| fb.by_name(n).flatten(),
+        (Some(fv.speed.rpm()), Some(fb.speed.rpm())),
+    );
+    report(&signal, &fv, model, ranges, Some(cmp))
 }
 
 /// Refuse a constant (e.g. all-zero) or absurd (> 10 cm) displacement record.
@@ -420,6 +462,7 @@ fn report(
     fv: &FeatureVector,
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
+    baseline: Option<crate::monitor::BaselineComparison>,
 ) -> Result<DiagnosisReport, DiagnoseError> {
     let names = model.feature_names();
     let values: Vec<f64> = names
@@ -429,6 +472,11 @@ fn report(
     let mut probs = model.probabilities(&values).map_err(DiagnoseError::Model)?;
     // The physics evidence gate: no confounder-proof nonlinearity → loose odds × λ.
     let robust = RobustEvidence::from_features(|n| fv.by_name(n).flatten());
+    // A baseline that shows a change is evidence too.
+    let gate_evidence = RobustEvidence {
+        present: robust.present || baseline.as_ref().is_some_and(|b| b.changed),
+        ..robust
+    };
     let model_loose_probability = 1.0
         - probs
             .iter()
@@ -436,7 +484,7 @@ fn report(
             .map_or(0.0, |(_, p)| *p);
     if let Some(tight) = probs.iter().position(|(c, _)| c == "tight") {
         let mut p: Vec<f64> = probs.iter().map(|(_, p)| *p).collect();
-        gate_probabilities(&mut p, tight, &robust);
+        gate_probabilities(&mut p, tight, &gate_evidence);
         for ((_, q), v) in probs.iter_mut().zip(p) {
             *q = v;
         }
@@ -536,7 +584,13 @@ fn report(
         .find(|(c, _)| c == "tight")
         .map_or(0.0, |(_, p)| *p);
     let loose_probability = 1.0 - p_tight;
-    if severity != "tight" && !nonlinearity.robust.present {
+    if let Some(b) = baseline.as_ref().filter(|b| !b.comparable) {
+        warnings.push(format!(
+            "the baseline was recorded at {:.0} rev/min: too far from this record's speed for a 1X comparison (only new lines count)",
+            b.baseline_rpm.unwrap_or(f64::NAN)
+        ));
+    }
+    if severity != "tight" && !gate_evidence.present {
         warnings.push(
             "no fractional or 3X–6X line: the looseness call rests on the 1X, 2X and orbit shape \
              only (a pedestal floating in its clearance is linear); confirm with a baseline record \
@@ -557,6 +611,7 @@ fn report(
         loose_probability,
         model_loose_probability,
         nonlinearity,
+        baseline,
         probabilities: probs.into_iter().collect(),
         motion_form: fv.motion_form().to_string(),
         rpm,
@@ -634,6 +689,18 @@ impl DiagnosisReport {
             nl.robust.upper_harmonic_score,
             ROBUST_EVIDENCE_SCORE
         );
+        if let Some(b) = &self.baseline {
+            let _ = writeln!(
+                s,
+                "baseline comparison: {}{}",
+                if b.changed {
+                    "CHANGED — "
+                } else {
+                    "unchanged"
+                },
+                b.findings.join("; ")
+            );
+        }
         let _ = writeln!(s, "motion form: {}", self.motion_form);
         let src = match self.rpm_confidence {
             Some(c) => format!("estimated from the spectrum, confidence {c:.2}"),

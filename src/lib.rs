@@ -8,7 +8,8 @@
 //! System + Forces{Unbalance, LoosePedestal} ─Newmark→ Response (probe channels only)
 //! Response | signal.csv ─→ Signal ─extract→ FeatureVector (named, ordered, versioned)
 //! [FeatureVector + Labels]* ─→ Dataset ─train→ ModelArtifact (models/classifiers/)
-//! ModelArtifact + FeatureVector ─diagnose→ DiagnosisReport (text | JSON | plots)
+//! ModelArtifact + FeatureVector (+ baseline FeatureVector ─monitor→ BaselineComparison)
+//!   ─diagnose→ DiagnosisReport (text | JSON | plots)
 //! ```
 //!
 //! Units are SI inside (m, s, N, rad/s); the CLI speaks rev/min and µm.
@@ -39,6 +40,9 @@ pub mod dataset;
 
 /// Severity classifiers (linfa, smartcore), evaluation, model artifacts.
 pub mod classify;
+
+/// Condition monitoring: what changed since a baseline record of the same machine.
+pub mod monitor;
 
 /// Diagnosis of a measured signal.
 pub mod diagnose;

@@ -421,3 +421,60 @@ fn refeature_reproduces_the_generated_features() {
         .to_string()
         .contains("--threads"));
 }
+
+/// Baseline pairs: the runs of a machine share everything a condition monitor keeps equal
+/// (speed, unbalance, k_b, δ1, c_bl, SNR, probes) and differ in k_b1 only; the first run
+/// of each machine is healthy (k_b1 = k_b exactly).
+#[test]
+fn baseline_pairs_share_the_operation_and_start_healthy() {
+    let (mut spec, _) = spec_file("baseline_pairs.toml");
+    spec.signals = 40;
+    let fams = families(&spec, Path::new(".")).unwrap();
+    let runs = spec.variation.runs_per_machine;
+    let mut kb1_differs = 0;
+    for id in 0..spec.signals {
+        let p = plan(&spec, &fams, id).unwrap();
+        let b = plan(&spec, &fams, id - id % runs).unwrap();
+        if id % runs == 0 {
+            assert_eq!(p.kb1_ratio, 1.0, "signal {id} is a baseline");
+            continue;
+        }
+        assert_eq!(p.group, b.group);
+        assert_eq!(
+            (
+                p.kb_n_m,
+                p.delta1_m,
+                p.cbl_ns_m,
+                p.rpm,
+                p.unbalance_scale,
+                p.unbalance_phase_rad
+            ),
+            (
+                b.kb_n_m,
+                b.delta1_m,
+                b.cbl_ns_m,
+                b.rpm,
+                b.unbalance_scale,
+                b.unbalance_phase_rad
+            )
+        );
+        assert_eq!(
+            (p.snr_db, p.gain, p.runout, p.y_only),
+            (b.snr_db, b.gain, b.runout, b.y_only)
+        );
+        assert_eq!(p.unbalance_node, b.unbalance_node);
+        assert_eq!(p.machine, b.machine);
+        kb1_differs += usize::from(p.kb1_ratio != 1.0);
+    }
+    assert!(
+        kb1_differs >= 20,
+        "most non-baseline runs are loose: {kb1_differs}"
+    );
+    // Without the option the runs draw their own operation.
+    spec.variation.baseline_pairs = false;
+    let (a, b) = (
+        plan(&spec, &fams, 1).unwrap(),
+        plan(&spec, &fams, 2).unwrap(),
+    );
+    assert_ne!(a.rpm, b.rpm);
+}

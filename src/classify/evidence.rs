@@ -11,21 +11,21 @@
 //! odds of looseness are multiplied by a fixed factor:
 //! ```text
 //! E      = max(S_frac,y, S_frac,z, S_upper,y, S_upper,z) ≥ 5      (−log₁₀ p of each subset)
-//! odds'  = odds(loose) · λ   when E is false,  λ = 1/19           (P = 0.95 → 0.5)
+//! odds'  = odds(loose) · λ   when E is false,  λ = 1/9            (P = 0.9 → 0.5)
 //! P'(c)  = P(c) · λ / (P(tight) + λ·(1 − P(tight)))   for every loose class c
 //! ```
-//! λ is a conservative prior, not a fitted likelihood ratio: it was chosen on held-out
-//! rotor families (leave-one-family-out on the training families and the `overhung_fan`
-//! family, see `reports/detection/`), where it removes the false alarms on clean healthy
-//! machines while a floating pedestal (linear, no lines) still reads loose when the model
-//! is near certain.
+//! λ is a conservative prior, not a fitted likelihood ratio. It was chosen on the pooled
+//! leave-one-family-out predictions of the training families (`rotordx train` prints the
+//! table for λ = 1/4, 1/9, 1/19, 1/49), never on the held-out `overhung_fan` family: it
+//! removes the false alarms on clean healthy machines while a floating pedestal (linear,
+//! no lines) still reads loose when the model is near certain.
 
 /// −log₁₀ p a confounder-proof line subset must reach to count as evidence of a
 /// nonlinearity (p < 10⁻⁵ per subset and channel).
 pub const ROBUST_EVIDENCE_SCORE: f64 = 5.0;
 
-/// Odds factor λ on P(loose) when there is no robust evidence.
-pub const NO_EVIDENCE_ODDS: f64 = 1.0 / 19.0;
+/// Odds factor λ on P(loose) when there is no robust evidence (P(loose) = 0.9 → 0.5).
+pub const NO_EVIDENCE_ODDS: f64 = 1.0 / 9.0;
 
 /// The features the gate reads (any may be absent, e.g. z on a y-only record).
 pub const EVIDENCE_FEATURES: [&str; 4] = [
@@ -64,21 +64,27 @@ impl RobustEvidence {
 /// loose classes): unchanged with evidence, loose odds × λ without. The row stays a
 /// distribution (sums to its former sum).
 pub fn gate_probabilities(probs: &mut [f64], tight_index: usize, evidence: &RobustEvidence) {
+    gate_probabilities_with(probs, tight_index, evidence, NO_EVIDENCE_ODDS);
+}
+
+/// [`gate_probabilities`] with another odds factor λ (for the λ study).
+pub fn gate_probabilities_with(
+    probs: &mut [f64],
+    tight_index: usize,
+    evidence: &RobustEvidence,
+    lambda: f64,
+) {
     if evidence.present || tight_index >= probs.len() {
         return;
     }
     let total: f64 = probs.iter().sum();
     let p_tight = probs[tight_index];
-    let denom = p_tight + NO_EVIDENCE_ODDS * (total - p_tight);
+    let denom = p_tight + lambda * (total - p_tight);
     if denom <= 0.0 || !denom.is_finite() {
         return;
     }
     for (i, p) in probs.iter_mut().enumerate() {
-        let w = if i == tight_index {
-            1.0
-        } else {
-            NO_EVIDENCE_ODDS
-        };
+        let w = if i == tight_index { 1.0 } else { lambda };
         *p = *p * w * total / denom;
     }
 }
@@ -96,7 +102,7 @@ mod tests {
         let odds = (1.0 - p[0]) / p[0];
         assert!(
             (odds - 19.0 * NO_EVIDENCE_ODDS).abs() < 1e-12,
-            "0.95 → 0.5: {odds}"
+            "odds 19 → 19 λ: {odds}"
         );
         assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         // The loose classes keep their proportions.
@@ -175,7 +181,7 @@ impl DetectionScore {
     /// The header of [`Self::row`].
     pub fn header() -> String {
         format!(
-            "{:<26} {:>8} {:>16} {:>16} {:>8} {:>8}",
+            "{:<32} {:>8} {:>16} {:>16} {:>8} {:>8}",
             "detector", "bal.acc", "FA clean (n)", "FA confd. (n)", "loose", "severe"
         )
     }
@@ -190,7 +196,7 @@ impl DetectionScore {
             }
         };
         format!(
-            "{:<26} {:>8.3} {:>16} {:>16} {:>8} {:>8}",
+            "{:<32} {:>8.3} {:>16} {:>16} {:>8} {:>8}",
             self.detector,
             self.balanced_accuracy,
             format!("{} ({})", pct(self.false_alarms_clean), self.healthy.0),

@@ -143,6 +143,9 @@ pub struct TrainReport {
     /// Leave-one-family-out: per held-out rotor family, the kept algorithm fitted on the
     /// other families (empty for a single-family dataset).
     pub lofo: Vec<FamilyScore>,
+    /// The detection view ([`evaluate_detection`]) of the pooled leave-one-family-out
+    /// predictions: the metrics behind the shipped gate and the detector table.
+    pub lofo_detection: Option<(Metrics, Vec<super::DetectionScore>)>,
     /// Temperature calibration of a boosted model on out-of-fold scores: (T, NLL before,
     /// NLL after); `None` for other algorithms.
     pub calibration: Option<(f64, f64, f64)>,
@@ -265,6 +268,9 @@ impl std::fmt::Display for TrainReport {
                     / n,
                 100.0 * self.lofo.iter().map(|s| s.false_alarm_rate).sum::<f64>() / n
             )?;
+        }
+        if let Some((gated, scores)) = &self.lofo_detection {
+            write_detection(f, "leave-one-family-out, pooled", gated, scores)?;
         }
         if let Some(p) = &self.out {
             writeln!(f, "\nwrote {}", p.display())?;
@@ -516,8 +522,10 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
     };
     let holdout = evaluate(&ho_model, &data.subset(&ho.test))?;
     let mut lofo = Vec::new();
+    let mut lofo_detection = None;
     let families = data.family_names();
     if families.len() >= 2 {
+        let mut pooled = ndarray::Array2::<f64>::zeros((data.len(), data.n_classes()));
         for fam in &families {
             let (test, train): (Vec<usize>, Vec<usize>) =
                 (0..data.len()).partition(|&i| data.families[i] == *fam);
@@ -532,7 +540,13 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
                 Some((t, _, _)) => with_temperature(m, t)?,
                 None => m,
             };
-            let metrics = evaluate(&m, &data.subset(&test))?;
+            let test_data = data.subset(&test);
+            let metrics = evaluate(&m, &test_data)?;
+            let proba =
+                m.predict_proba(test_data.select_features(&m.feature_names)?.features.view())?;
+            for (r, &i) in test.iter().enumerate() {
+                pooled.row_mut(i).assign(&proba.row(r));
+            }
             let (loose_balanced_accuracy, false_alarm_rate) = loose_vs_tight(&metrics);
             lofo.push(FamilyScore {
                 family: fam.clone(),
@@ -541,6 +555,9 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
                 false_alarm_rate,
             });
         }
+        if has_detection_labels(data) {
+            lofo_detection = Some(detection_from_proba(pooled, &artifact.label_names, data));
+        }
     }
     Ok(TrainReport {
         scores,
@@ -548,6 +565,7 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
         artifact,
         holdout,
         lofo,
+        lofo_detection,
         calibration,
         out: None,
     })
@@ -649,45 +667,79 @@ pub fn evaluate_detection(
     artifact: &ModelArtifact,
     data: &Dataset,
 ) -> Result<Option<(Metrics, Vec<super::DetectionScore>)>, ClassifyError> {
-    use super::{gate_probabilities, DetectionScore, RobustEvidence};
-    let col = |n: &str| data.feature_names.iter().position(|f| f == n);
-    if col(super::EVIDENCE_FEATURES[0]).is_none() || data.kb1_ratio.iter().all(|v| v.is_nan()) {
+    if !has_detection_labels(data) {
         return Ok(None);
     }
     let model_data = data.select_features(&artifact.feature_names)?;
-    let mut proba = artifact.predict_proba(model_data.features.view())?;
-    let tight = artifact
-        .label_names
+    let proba = artifact.predict_proba(model_data.features.view())?;
+    Ok(Some(detection_from_proba(
+        proba,
+        &artifact.label_names,
+        data,
+    )))
+}
+
+/// The odds factors λ of the detection table (the shipped one is
+/// [`NO_EVIDENCE_ODDS`](super::NO_EVIDENCE_ODDS) = 1/9).
+const GATE_STUDY: [(f64, &str); 4] = [
+    (1.0 / 4.0, "1/4"),
+    (1.0 / 9.0, "1/9"),
+    (1.0 / 19.0, "1/19"),
+    (1.0 / 49.0, "1/49"),
+];
+
+fn has_detection_labels(data: &Dataset) -> bool {
+    data.feature_names
         .iter()
-        .position(|l| l == "tight")
-        .unwrap_or(0);
-    let loose_call = |row: ndarray::ArrayView1<f64>| super::argmax(row.iter()) != tight;
+        .any(|f| f == super::EVIDENCE_FEATURES[0])
+        && data.kb1_ratio.iter().any(|v| v.is_finite())
+}
+
+/// Gate model probabilities row by row and score every detector (see
+/// [`evaluate_detection`]); returns the metrics of the shipped gate and the table.
+fn detection_from_proba(
+    mut proba: ndarray::Array2<f64>,
+    label_names: &[String],
+    data: &Dataset,
+) -> (Metrics, Vec<super::DetectionScore>) {
+    use super::{gate_probabilities_with, DetectionScore, RobustEvidence, NO_EVIDENCE_ODDS};
+    let col = |n: &str| data.feature_names.iter().position(|f| f == n);
+    let tight = label_names.iter().position(|l| l == "tight").unwrap_or(0);
+    let loose_call = |row: &[f64]| super::argmax(row.iter()) != tight;
     let n = data.labels.len();
-    let model_alone: Vec<bool> = (0..n).map(|i| loose_call(proba.row(i))).collect();
-    let mut robust = Vec::with_capacity(n);
-    for i in 0..n {
-        let ev = RobustEvidence::from_features(|name| col(name).map(|j| data.features[[i, j]]));
-        robust.push(ev.present);
-        let mut row: Vec<f64> = proba.row(i).to_vec();
-        gate_probabilities(&mut row, tight, &ev);
-        for (j, p) in row.into_iter().enumerate() {
-            proba[[i, j]] = p;
-        }
-    }
-    let gated: Vec<bool> = (0..n).map(|i| loose_call(proba.row(i))).collect();
-    let metrics = Metrics::compute(
-        &data.labels,
-        proba.view(),
-        &data.label_names,
-        &data.snr_db,
-        &data.rpm,
-    );
     let (k, c) = (&data.kb1_ratio, &data.confounded);
-    let mut scores = vec![
-        DetectionScore::compute("model alone", &model_alone, k, c),
-        DetectionScore::compute("model + evidence gate", &gated, k, c),
-        DetectionScore::compute("robust line tests alone", &robust, k, c),
-    ];
+    let evidence: Vec<RobustEvidence> = (0..n)
+        .map(|i| RobustEvidence::from_features(|name| col(name).map(|j| data.features[[i, j]])))
+        .collect();
+    let model_alone: Vec<bool> = (0..n).map(|i| loose_call(&proba.row(i).to_vec())).collect();
+    let mut scores = vec![DetectionScore::compute("model alone", &model_alone, k, c)];
+    for (lambda, name) in GATE_STUDY {
+        let called: Vec<bool> = (0..n)
+            .map(|i| {
+                let mut row = proba.row(i).to_vec();
+                gate_probabilities_with(&mut row, tight, &evidence[i], lambda);
+                loose_call(&row)
+            })
+            .collect();
+        let shipped = if lambda == NO_EVIDENCE_ODDS {
+            " (shipped)"
+        } else {
+            ""
+        };
+        scores.push(DetectionScore::compute(
+            &format!("model + gate λ = {name}{shipped}"),
+            &called,
+            k,
+            c,
+        ));
+    }
+    let robust: Vec<bool> = evidence.iter().map(|e| e.present).collect();
+    scores.push(DetectionScore::compute(
+        "robust line tests alone",
+        &robust,
+        k,
+        c,
+    ));
     let full_test = |name: &str| col(name).map(|j| data.features.column(j).to_owned());
     if let Some(y) = full_test("nl_score") {
         let z = full_test("nl_score_z");
@@ -704,7 +756,46 @@ pub fn evaluate_detection(
             c,
         ));
     }
-    Ok(Some((metrics, scores)))
+    for i in 0..n {
+        let mut row = proba.row(i).to_vec();
+        gate_probabilities_with(&mut row, tight, &evidence[i], NO_EVIDENCE_ODDS);
+        for (j, p) in row.into_iter().enumerate() {
+            proba[[i, j]] = p;
+        }
+    }
+    let metrics = Metrics::compute(
+        &data.labels,
+        proba.view(),
+        &data.label_names,
+        &data.snr_db,
+        &data.rpm,
+    );
+    (metrics, scores)
+}
+
+fn write_detection(
+    f: &mut std::fmt::Formatter<'_>,
+    what: &str,
+    gated: &Metrics,
+    scores: &[super::DetectionScore],
+) -> std::fmt::Result {
+    let (lt, fa) = loose_vs_tight(gated);
+    writeln!(
+        f,
+        "\nbehind the evidence gate ({what}): balanced accuracy {:.4}, loose vs tight {lt:.4}, false alarms {:.1} %, ECE {:.4}",
+        gated.balanced_accuracy,
+        fa * 100.0,
+        gated.ece
+    )?;
+    writeln!(
+        f,
+        "detection ({what}; healthy = k_b1/k_b = 1, loose = k_b1/k_b < 0.5, severe < 0.01):"
+    )?;
+    writeln!(f, "{}", super::DetectionScore::header())?;
+    for sc in scores {
+        writeln!(f, "{}", sc.row())?;
+    }
+    Ok(())
 }
 
 /// What `rotordx evaluate` needs.

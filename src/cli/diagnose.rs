@@ -34,6 +34,11 @@ pub struct SignalArgs {
 impl SignalArgs {
     /// Read the signal (adding a time column first when `--fs` is given).
     pub fn load(&self) -> Result<Signal, CliError> {
+        self.load_from(&self.signal)
+    }
+
+    /// Read another file with the same options (a baseline record).
+    pub fn load_from(&self, path: &std::path::Path) -> Result<Signal, CliError> {
         if let Some(r) = self.rpm {
             if !(r.is_finite() && (100.0..=30000.0).contains(&r)) {
                 return Err(CliError::input(anyhow::anyhow!(
@@ -52,7 +57,6 @@ impl SignalArgs {
             max_rows: self.max_rows,
             ..ReadOptions::default()
         };
-        let path = &self.signal;
         if path.is_dir() {
             return Err(CliError::input(anyhow::anyhow!(
                 "{} is a directory, not a signal file",
@@ -153,6 +157,10 @@ pub struct DiagnoseArgs {
     /// Analyse consecutive windows of this length (s) and report each.
     #[arg(long)]
     windows: Option<f64>,
+    /// Baseline record of the same machine when it was tight, at the same speed (same
+    /// columns and options): a changed 1X response or new lines count as evidence.
+    #[arg(long, conflicts_with = "windows")]
+    baseline: Option<PathBuf>,
     /// JSON output.
     #[arg(long)]
     json: bool,
@@ -205,7 +213,14 @@ pub fn run(
     if let Some(w) = a.windows {
         return run_windows(&signal, w, model, ranges, &params, a.json);
     }
-    let report = diagnose::diagnose(&signal, model, ranges, &params).map_err(derr)?;
+    let report = match &a.baseline {
+        Some(b) => {
+            let base = a.input.load_from(b)?;
+            diagnose::diagnose_with_baseline(&signal, &base, model, ranges, &params)
+                .map_err(derr)?
+        }
+        None => diagnose::diagnose(&signal, model, ranges, &params).map_err(derr)?,
+    };
     if let Some(p) = &a.plot {
         let fig = diagnose::figure(&signal, &report).map_err(derr)?;
         rotordx::plot::response_figure(&fig, p).map_err(CliError::input)?;

@@ -49,6 +49,10 @@ pub struct EvaluateArgs {
     /// Directory for confusion.svg, reliability.svg, metrics.json and metrics.txt.
     #[arg(long)]
     report: Option<PathBuf>,
+    /// The dataset holds baseline pairs (`variation.baseline_pairs`): also score the
+    /// diagnosis against each machine's healthy first run (`diagnose --baseline`).
+    #[arg(long)]
+    pairs: bool,
 }
 
 impl From<ClassifyError> for CliError {
@@ -86,10 +90,25 @@ pub fn run_train(a: TrainArgs) -> Result<(), CliError> {
 
 pub fn run_evaluate(a: EvaluateArgs) -> Result<(), CliError> {
     let report = classify::evaluate_dir(&EvaluateParams {
-        model: a.model,
-        dataset: a.dataset,
+        model: a.model.clone(),
+        dataset: a.dataset.clone(),
         report: a.report,
     })?;
     super::print(&report.to_string());
+    if a.pairs {
+        let artifact = classify::ModelArtifact::load(&a.model)?;
+        let data = classify::Dataset::load(&a.dataset)?;
+        let scores = rotordx::monitor::pair_study(&artifact, &data)?;
+        let mut out = String::from(
+            "\nbaseline pairs (each machine's first run is its healthy baseline; the others scored):\n",
+        );
+        out.push_str(&classify::DetectionScore::header());
+        out.push('\n');
+        for s in &scores {
+            out.push_str(&s.row());
+            out.push('\n');
+        }
+        super::print(&out);
+    }
     Ok(())
 }

@@ -119,6 +119,9 @@ impl Family {
 const STREAM_FAMILY: u64 = 20;
 const STREAM_EACH: u64 = 21;
 const STREAM_UNBALANCE_DISC: u64 = 22;
+/// Shared operation / measurement streams of a machine's baseline pairs.
+const STREAM_PAIR_OPERATION: u64 = 23;
+const STREAM_PAIR_MEASUREMENT: u64 = 24;
 
 /// The family label of a plan (see [`SignalPlan::family`]).
 pub fn family_label(spec: &GenerationSpec, p: &SignalPlan) -> String {
@@ -159,6 +162,8 @@ pub fn plan(
         vary(&mut mr, v.pedestal_mass),
     ];
     let mut r = Rng::new(spec.seed, id as u64, 2);
+    let pairs = spec.variation.baseline_pairs;
+    let baseline_run = pairs && id % spec.variation.runs_per_machine == 0;
     let w = spec.fault.severity_weights;
     let total = w.tight + w.slight + w.moderate + w.severe;
     let u = r.uniform() * total;
@@ -171,7 +176,13 @@ pub fn plan(
     } else {
         Severity::Severe
     };
+    let severity = if baseline_run {
+        Severity::Tight
+    } else {
+        severity
+    };
     let kb1_ratio = match severity {
+        Severity::Tight if baseline_run => 1.0,
         Severity::Tight => {
             if r.chance(0.5) {
                 1.0
@@ -185,14 +196,21 @@ pub fn plan(
     };
     let f = &spec.fault;
     let o = &spec.operation;
-    let kb_n_m = fam.kb_n_m.unwrap_or(f.kb_n_m).sample(&mut r);
-    let delta1_m = f.delta1_m.sample(&mut r);
-    let cbl_ns_m = f.cbl_ns_m.sample(&mut r);
-    let rpm = o.rpm.sample(&mut r);
-    let unbalance_scale = o.unbalance_scale.sample(&mut r);
-    let unbalance_phase_rad = o.unbalance_phase_rad.sample(&mut r);
+    // Baseline pairs draw what the runs share from the machine's streams.
+    let mut shared = Rng::new(spec.seed, group, STREAM_PAIR_OPERATION);
+    let r = if pairs { &mut shared } else { &mut r };
+    let kb_n_m = fam.kb_n_m.unwrap_or(f.kb_n_m).sample(r);
+    let delta1_m = f.delta1_m.sample(r);
+    let cbl_ns_m = f.cbl_ns_m.sample(r);
+    let rpm = o.rpm.sample(r);
+    let unbalance_scale = o.unbalance_scale.sample(r);
+    let unbalance_phase_rad = o.unbalance_phase_rad.sample(r);
     let m = &spec.measurement;
-    let mut q = Rng::new(spec.seed, id as u64, 3);
+    let mut q = if pairs {
+        Rng::new(spec.seed, group, STREAM_PAIR_MEASUREMENT)
+    } else {
+        Rng::new(spec.seed, id as u64, 3)
+    };
     let snr_db = m.snr_db.sample(&mut q);
     let gain = [
         1.0 + q.range(-m.gain_error, m.gain_error),
@@ -222,7 +240,8 @@ pub fn plan(
         UnbalanceLocation::File => None,
         UnbalanceLocation::Disc if fam.rotor.discs.is_empty() => None,
         UnbalanceLocation::Disc => {
-            let mut u = Rng::new(spec.seed, id as u64, STREAM_UNBALANCE_DISC);
+            let stream_index = if pairs { group } else { id as u64 };
+            let mut u = Rng::new(spec.seed, stream_index, STREAM_UNBALANCE_DISC);
             fam.rotor
                 .discs
                 .get(u.below(fam.rotor.discs.len()))

@@ -213,6 +213,12 @@ pub struct VariationSpec {
     /// (`[variation.each]`); absent = none (today's behaviour and bytes).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub each: Option<EachVariation>,
+    /// Baseline pairs: the runs of a machine share their operation and measurement draws
+    /// (k_b, δ1, c_bl, speed, unbalance, SNR, gains, runout) and only k_b1 differs; the
+    /// first run of each machine is healthy (k_b1 = k_b), the record a condition monitor
+    /// keeps as its baseline. Default false (independent runs, today's bytes).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub baseline_pairs: bool,
 }
 
 /// Per-item machine variation: every value a ± relative half-range, one uniform draw per
