@@ -5,11 +5,10 @@
 //! (b) invariants: grouped splits, checksums, determinism, round trips;
 //! (c) the real binary on temp dirs (train → evaluate, bad input ⇒ exit 2 with file:line).
 
+use crate::common::{bin, scratch, Rng};
 use ndarray::Array2;
 use rotordx::classify::*;
-use rotordx::rng::Rng;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 const LEARNED: [Algorithm; 7] = [
     Algorithm::Rf,
@@ -360,10 +359,7 @@ fn scaler_imputes_absent_features_with_the_training_mean() {
 // ---------------------------------------------------------------- on-disk datasets & CLI
 
 fn tmp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rotordx-classify-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    scratch("classify", name)
 }
 
 /// Write `data` in the generator's on-disk format.
@@ -398,10 +394,6 @@ fn write_dataset(dir: &Path, data: &Dataset) {
         "checksums": {},
     });
     std::fs::write(dir.join("manifest.json"), manifest.to_string()).unwrap();
-}
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotordx"))
 }
 
 #[test]

@@ -1,16 +1,10 @@
 //! The real binary on temp dirs: exit codes, messages and output files.
 
+use crate::common::{bin, tmp_file};
 use std::path::PathBuf;
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotordx"))
-}
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rotordx-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    tmp_file("cli", name)
 }
 
 #[test]

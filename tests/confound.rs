@@ -4,6 +4,7 @@
 //! (a) the link law (k_eq = k_b exactly when k_b1 = k_b); byte equality of independent runs
 //! (options off, threads, shards + merge).
 
+use crate::common::{dataset_tree, fresh_path, gen_opts};
 use nalgebra::{DMatrix, DVector};
 use rotordx::dataset::*;
 use std::f64::consts::PI;
@@ -299,39 +300,15 @@ fn speed_wander_is_tracked_by_the_keyphasor() {
 }
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rotordx-conf-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    fresh_path("conf", name)
 }
 
 fn opts(out: &Path, text: &str, shard: (usize, usize), threads: Option<usize>) -> GenerateOptions {
-    GenerateOptions {
-        out: out.to_path_buf(),
-        signals: SignalFormat::Csv,
-        shard,
-        threads,
-        spec_dir: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("datasets/specs"),
-        spec_text: text.to_string(),
-    }
+    gen_opts(out, text, shard, threads, SignalFormat::Csv)
 }
 
 fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    for sub in ["", "records", "signals"] {
-        let mut names: Vec<_> = std::fs::read_dir(dir.join(sub))
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .filter(|e| e.path().is_file())
-            .collect();
-        names.sort_by_key(|e| e.file_name());
-        for e in names {
-            out.push((
-                format!("{sub}/{}", e.file_name().to_string_lossy()),
-                std::fs::read(e.path()).unwrap(),
-            ));
-        }
-    }
-    out
+    dataset_tree(dir)
 }
 
 fn shipped(name: &str, signals: usize) -> GenerationSpec {

@@ -1,6 +1,7 @@
 //! Dataset generation: determinism across thread counts, shards + merge = single run,
 //! resume after damage, verification (reference: byte equality of independent runs).
 
+use crate::common::{dataset_tree, fresh_path, gen_opts};
 use rotordx::dataset::*;
 use std::path::{Path, PathBuf};
 
@@ -26,40 +27,15 @@ fn spec_file(name: &str) -> (GenerationSpec, String) {
 }
 
 fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rotordx-ds-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    fresh_path("ds", name)
 }
 
 fn opts(out: &Path, text: &str, shard: (usize, usize), threads: Option<usize>) -> GenerateOptions {
-    GenerateOptions {
-        out: out.to_path_buf(),
-        signals: SignalFormat::Npy,
-        shard,
-        threads,
-        spec_dir: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("datasets/specs"),
-        spec_text: text.to_string(),
-    }
+    gen_opts(out, text, shard, threads, SignalFormat::Npy)
 }
 
 fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    let mut out = Vec::new();
-    for sub in ["", "records", "signals"] {
-        let d = dir.join(sub);
-        let mut names: Vec<_> = std::fs::read_dir(&d)
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .filter(|e| e.path().is_file())
-            .collect();
-        names.sort_by_key(|e| e.file_name());
-        for e in names {
-            out.push((
-                format!("{sub}/{}", e.file_name().to_string_lossy()),
-                std::fs::read(e.path()).unwrap(),
-            ));
-        }
-    }
-    out
+    dataset_tree(dir)
 }
 
 #[test]

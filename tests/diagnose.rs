@@ -1,21 +1,11 @@
 //! `rotordx diagnose` end to end on the shipped examples and on bad input (exit codes,
 //! located messages, no panics, nothing half-written).
 
+use crate::common::{bin, example, tmp_file};
 use std::path::PathBuf;
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotordx"))
-}
-
-fn example(name: &str) -> String {
-    format!("{}/datasets/examples/{name}", env!("CARGO_MANIFEST_DIR"))
-}
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rotordx-diag-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    tmp_file("diag", name)
 }
 
 fn diagnose_json(args: &[&str]) -> serde_json::Value {

@@ -262,7 +262,7 @@ fn calibration_hits_target_critical_speed() {
 /// Property test (seeded): random valid rotors give M SPD, K and C symmetric, G skew.
 #[test]
 fn random_models_satisfy_matrix_invariants() {
-    let mut rng = rotordx::rng::Rng::from_seed(0x5EED_0001);
+    let mut rng = Rng::from_seed(0x5EED_0001);
     for case in 0..40 {
         let n_el = 2 + (rng.next_u64() % 10) as usize;
         let mut spec = uniform_shaft(

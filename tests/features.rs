@@ -6,16 +6,10 @@
 //! the motion forms of synthetic P-n, QP and chaotic signals are known by construction.
 //! No golden masters.
 
-// The helpers are included by path (not `crate::signal::synth`) so that this file also
-// compiles as its own test target when Cargo auto-discovers `tests/*.rs`.
-#[allow(clippy::duplicate_mod)]
-#[path = "signal/synth.rs"]
-mod synth;
-
+use crate::common::synth::{add_noise, line, sig_y, sig_yz, synth, Line};
 use rotordx::features::*;
 use rotordx::signal::{MotionForm, RotorSpeed, Signal, SpeedSource};
 use std::f64::consts::{FRAC_PI_2, PI, SQRT_2, TAU};
-use synth::{add_noise, line, sig_y, sig_yz, synth, Line};
 
 fn given(s: Signal, speed: f64) -> Signal {
     s.with_speed(RotorSpeed::given_hz(speed)).unwrap()
@@ -648,7 +642,7 @@ fn extractor_reuses_plans_and_gives_identical_results() {
 /// for every feature (buffers and FFT plans carry no state from one signal to the next).
 #[test]
 fn reused_extractor_is_bit_identical_to_fresh_ones() {
-    let mut rng = synth::Rng(77);
+    let mut rng = crate::common::Rng::from_seed(77);
     let mut signals = Vec::new();
     for (i, (fs, rpm, revs, two, n)) in [
         (5_120.0, 4000.0, 60.0, true, 3.0),

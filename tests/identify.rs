@@ -1,16 +1,32 @@
-//! Inverse identification (reference: the simulator's known parameters).
+//! Inverse identification (reference: the simulator's known parameters, and what of them
+//! the physics makes identifiable).
 
-use std::process::Command;
+use crate::common::{bin, example};
+use rotordx::identify::simulate_fit;
+use rotordx::model::presets;
 
-fn example(name: &str) -> String {
-    format!("{}/datasets/examples/{name}", env!("CARGO_MANIFEST_DIR"))
-}
+/// The moderate example was generated on the `ma2011` preset at 4000 rev/min with
+/// k_b1/k_b = 0.025, δ1 = 1 mm, c_bl = 2000 N·s/m (`rotordx::dataset::examples`).
+const TRUE_RATIO: f64 = 0.025;
+const TRUE_DELTA1_M: f64 = 1e-3;
+const TRUE_CBL: f64 = 2000.0;
+const RPM: f64 = 4000.0;
 
-/// Stage 1 on the moderate example (k_b1/k_b = 0.025, δ1 = 1 mm): the 90 % interval of
-/// k_b1/k_b contains the truth; stage 2 lowers the feature residual.
+/// Stage 1 on the moderate example: the 90 % interval of k_b1/k_b contains the truth.
+///
+/// Stage 2 against the true parameters, to the extent they are identifiable:
+/// - k_b1/k_b: along Ma et al. (2011) Table 2 (4000 rev/min, k_b = 4e7 N/m, δ1 = 1 mm) the
+///   motion is P-1 at k_b1/k_b = 0.05, P-2 at 0.025 and P-3 at 0.0055. The fit reproduces
+///   the measured sub-harmonic ratios (the features of a P-2 motion), so it must lie inside
+///   the P-2 window bracketed by its neighbours: 0.0055 < k_b1/k_b < 0.05.
+/// - δ1: with δ1 = 1 mm the pedestal never reaches the clearance (the paper's y_b ≤ δ1
+///   regime, checked here on the true parameters), and then the force law, hence the
+///   response, does not depend on δ1 at all: every δ1 above the pedestal's excursion is an
+///   equally good fit. The identifiable statement is that the fitted model stays out of
+///   contact as the truth does, i.e. δ1 exceeds the fitted run's peak pedestal displacement.
 #[test]
-fn identify_example_interval_covers_truth_and_refinement_improves_the_fit() {
-    let out = Command::new(env!("CARGO_BIN_EXE_rotordx"))
+fn identify_example_interval_covers_truth_and_refinement_finds_the_identifiable_truth() {
+    let out = bin()
         .args([
             "identify",
             &example("moderate.csv"),
@@ -27,13 +43,16 @@ fn identify_example_interval_covers_truth_and_refinement_improves_the_fit() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    let kb1 = v["stage1"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|e| e["name"] == "kb1_ratio")
-        .unwrap()
-        .clone();
+    let stage1 = |name: &str| {
+        v["stage1"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|e| e["name"] == name)
+            .unwrap()
+            .clone()
+    };
+    let kb1 = stage1("kb1_ratio");
     let (lo, hi) = (
         kb1["interval90"][0].as_f64().unwrap(),
         kb1["interval90"][1].as_f64().unwrap(),
@@ -43,13 +62,36 @@ fn identify_example_interval_covers_truth_and_refinement_improves_the_fit() {
         "interval [{lo}, {hi}] misses 0.025"
     );
     let s2 = &v["stage2"];
-    assert!(s2["residual"].as_f64().unwrap() <= s2["residual_start"].as_f64().unwrap());
     assert!(s2["evaluations"].as_u64().unwrap() > 3);
+    let ratio = s2["kb1_ratio"].as_f64().unwrap();
+    let delta1 = s2["delta1_m"].as_f64().unwrap();
+    assert!(
+        0.0055 < ratio && ratio < 0.05,
+        "fitted k_b1/k_b {ratio} outside the P-2 window (0.0055, 0.05) around the true {TRUE_RATIO}"
+    );
+
+    let base = presets::spec("ma2011").unwrap();
+    let truth = simulate_fit(&base, RPM, TRUE_RATIO, TRUE_DELTA1_M, TRUE_CBL).unwrap();
+    assert_eq!(
+        truth.contact,
+        Some(false),
+        "the true run reaches δ1 (peak {:?} m): δ1 would be identifiable",
+        truth.max_loose_y
+    );
+    // Stage 2 simulates with stage 1's c_bl estimate.
+    let cbl_fit = stage1("cbl_ns_m")["value"].as_f64().unwrap();
+    let fit = simulate_fit(&base, RPM, ratio, delta1, cbl_fit).unwrap();
+    let peak = fit.max_loose_y.unwrap();
+    assert!(
+        fit.contact == Some(false) && delta1 > peak,
+        "fitted δ1 = {delta1} m is reached (peak pedestal displacement {peak} m): \
+         the fit is in another regime than the truth"
+    );
 }
 
 #[test]
 fn identify_rejects_a_bad_budget() {
-    let out = Command::new(env!("CARGO_BIN_EXE_rotordx"))
+    let out = bin()
         .args(["identify", &example("moderate.csv"), "--budget=-1"])
         .output()
         .unwrap();

@@ -10,7 +10,7 @@ use num_complex::Complex64;
 use rotordx::linalg::eig;
 
 fn random(n: usize, seed: u64) -> DMatrix<f64> {
-    let mut rng = rotordx::classify::SplitMix64::from_seed(seed);
+    let mut rng = crate::common::Rng::from_seed(seed);
     DMatrix::from_fn(n, n, |_, _| {
         (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     })

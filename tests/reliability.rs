@@ -7,9 +7,9 @@
 //! Kinds of reference: (a) an independent method — an uninterrupted run is the reference
 //! for a killed-and-resumed one, one thread the reference for two; no golden files.
 
+use crate::common::{bin, repo, Rng};
 use rotordx::dynamics::{simulate, DynamicsError, SimParams, SpeedProfile};
 use rotordx::model::{presets, RotorSpec};
-use rotordx::rng::Rng;
 use rotordx::signal::{read_csv, CsvProblem, ReadOptions, SignalError};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -21,20 +21,9 @@ use std::time::{Duration, Instant};
 // CLI harness
 // ---------------------------------------------------------------------------------------
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotordx"))
-}
-
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
 /// A fresh directory under the system temp dir, unique per test name and process.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rotordx-reliab-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    crate::common::scratch("reliab", name)
 }
 
 fn run_ok(cmd: &mut Command) {

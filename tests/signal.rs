@@ -5,15 +5,12 @@
 //! phases of synthetic k/n·X lines, the logistic map at r = 4 (chaotic, Lyapunov ln 2).
 //! No golden masters.
 
-#[allow(clippy::duplicate_mod)]
-#[path = "signal/synth.rs"]
-pub mod synth;
-
+use crate::common::synth::{add_noise, line, sig_y, synth, Line};
+use crate::common::Rng;
 use num_complex::Complex64;
 use proptest::prelude::*;
 use rotordx::signal::*;
 use std::f64::consts::{PI, TAU};
-use synth::{add_noise, line, sig_y, synth, Line, Rng};
 
 // ---------------------------------------------------------------- spectra (reference a)
 
@@ -49,7 +46,7 @@ fn window_ref(win: Window, n: usize) -> Vec<f64> {
 #[test]
 fn amplitude_spectrum_matches_naive_dft_for_all_windows_and_lengths() {
     let mut planner = SpectrumPlanner::new();
-    let mut rng = Rng(7);
+    let mut rng = Rng::from_seed(7);
     for &n in &[64usize, 100, 127, 250] {
         let x: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
         for win in [Window::Rectangular, Window::Hann, Window::FlatTop] {
@@ -102,7 +99,7 @@ fn tone_of_amplitude_a_reads_a_with_every_window() {
 #[test]
 fn parseval_holds_for_the_rectangular_spectrum() {
     let mut planner = SpectrumPlanner::new();
-    let mut rng = Rng(11);
+    let mut rng = Rng::from_seed(11);
     for &n in &[256usize, 301] {
         let x: Vec<f64> = (0..n).map(|_| rng.normal() + 0.3).collect();
         let s = planner
@@ -348,7 +345,7 @@ fn family(n: usize, sub: f64, rng: &mut Rng) -> (Vec<Line>, Vec<Line>) {
 fn speed_estimate_finds_the_speed_of_every_motion_form_without_rpm() {
     let fss = [5120.0, 10_240.0, 12_800.0, 25_600.0];
     let rpms = [1500.0, 2600.0, 4000.0, 5300.0, 7000.0];
-    let mut rng = Rng(2024);
+    let mut rng = Rng::from_seed(2024);
     let mut worst = [0.0f64; 7];
     let mut cases = 0;
     for (fi, n) in [1usize, 2, 3, 4, 5, 6, 0].into_iter().enumerate() {

@@ -1,30 +1,8 @@
-//! Synthetic test signals shared by the `signal` and `features` test modules (also
-//! compiled on its own when Cargo builds each `tests/*.rs` as a separate target).
-#![allow(dead_code)]
+//! Synthetic test signals shared by the `signal` and `features` test modules.
 
+use super::Rng;
 use rotordx::signal::{Channel, LengthUnit, Signal};
 use std::f64::consts::TAU;
-
-/// SplitMix64 with Box–Muller normals (deterministic, seeded).
-pub struct Rng(pub u64);
-
-impl Rng {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn normal(&mut self) -> f64 {
-        let u1 = self.uniform().max(1e-300);
-        let u2 = self.uniform();
-        (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
-    }
-}
 
 /// A line `amp·cos(2π·(k/n)·speed·t + phase)`.
 #[derive(Clone, Copy)]
@@ -57,7 +35,7 @@ pub fn add_noise(x: &mut [f64], snr_db: f64, seed: u64) {
     let mean = x.iter().sum::<f64>() / x.len() as f64;
     let p = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / x.len() as f64;
     let sigma = (p / 10f64.powf(snr_db / 10.0)).sqrt();
-    let mut rng = Rng(seed);
+    let mut rng = Rng::from_seed(seed);
     for v in x.iter_mut() {
         *v += sigma * rng.normal();
     }

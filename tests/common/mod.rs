@@ -1,0 +1,159 @@
+//! Shared helpers for the integration tests: the test RNG, the binary, repository paths,
+//! scratch directories, generation options, synthetic signals and spec builders.
+// Each test module uses its own subset.
+#![allow(dead_code)]
+
+pub mod synth;
+
+use rotordx::dataset::{GenerateOptions, SignalFormat};
+use rotordx::model::*;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The one seeded generator of the tests: the crate's SplitMix64 (`Rng::from_seed` gives
+/// the plain SplitMix64 sequence, so a seed names the same numbers in every module).
+pub use rotordx::rng::Rng;
+
+/// The `rotordx` binary under test.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rotordx"))
+}
+
+/// A path inside the repository.
+pub fn repo(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// A shipped example signal, `datasets/examples/<name>`, as a string argument.
+pub fn example(name: &str) -> String {
+    repo("datasets/examples")
+        .join(name)
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// `<tmp>/rotordx-<tag>-<pid>-<name>`, removed if it exists and not created (for outputs
+/// that must not exist yet).
+pub fn fresh_path(tag: &str, name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rotordx-{tag}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// A fresh, empty directory `<tmp>/rotordx-<tag>-<pid>-<name>`.
+pub fn scratch(tag: &str, name: &str) -> PathBuf {
+    let d = fresh_path(tag, name);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A file path `name` in the per-process directory `<tmp>/rotordx-<tag>-<pid>` (created).
+pub fn tmp_file(tag: &str, name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rotordx-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// Generation options writing to `out`, with the shipped spec directory.
+pub fn gen_opts(
+    out: &Path,
+    text: &str,
+    shard: (usize, usize),
+    threads: Option<usize>,
+    signals: SignalFormat,
+) -> GenerateOptions {
+    GenerateOptions {
+        out: out.to_path_buf(),
+        signals,
+        shard,
+        threads,
+        spec_dir: repo("datasets/specs"),
+        spec_text: text.to_string(),
+    }
+}
+
+/// The files of a dataset directory (top level, `records/`, `signals/`) with their bytes,
+/// in name order.
+pub fn dataset_tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    for sub in ["", "records", "signals"] {
+        let mut names: Vec<_> = std::fs::read_dir(dir.join(sub))
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.path().is_file())
+            .collect();
+        names.sort_by_key(|e| e.file_name());
+        for e in names {
+            out.push((
+                format!("{sub}/{}", e.file_name().to_string_lossy()),
+                std::fs::read(e.path()).unwrap(),
+            ));
+        }
+    }
+    out
+}
+
+pub const STEEL_E: f64 = 2.07e11;
+pub const STEEL_NU: f64 = 0.3;
+pub const STEEL_RHO: f64 = 7850.0;
+
+/// A uniform shaft of `n_el` elements on two grounded, zero-stiffness bearings at the ends
+/// (the tests then constrain DOFs explicitly).
+pub fn uniform_shaft(
+    length: f64,
+    diameter: f64,
+    n_el: usize,
+    rho: f64,
+    kappa: Option<f64>,
+) -> RotorSpec {
+    let x: Vec<f64> = (0..=n_el)
+        .map(|i| length * i as f64 / n_el as f64)
+        .collect();
+    let bearing = |node: usize| BearingSpec {
+        name: None,
+        node,
+        pedestal: None,
+        kyy_n_m: 0.0,
+        kzz_n_m: 0.0,
+        kyz_n_m: 0.0,
+        kzy_n_m: 0.0,
+        cyy_ns_m: 0.0,
+        czz_ns_m: 0.0,
+        cyz_ns_m: 0.0,
+        czy_ns_m: 0.0,
+    };
+    RotorSpec {
+        schema_version: 1,
+        name: "test shaft".into(),
+        description: None,
+        materials: vec![MaterialSpec {
+            name: "steel".into(),
+            youngs_modulus_pa: STEEL_E,
+            poisson_ratio: STEEL_NU,
+            density_kg_m3: rho,
+        }],
+        nodes: NodesSpec {
+            x_m: x,
+            labels: Default::default(),
+        },
+        shaft: vec![ShaftSegmentSpec {
+            from_node: 1,
+            to_node: n_el + 1,
+            outer_diameter_m: diameter,
+            inner_diameter_m: 0.0,
+            material: "steel".into(),
+            shear_coefficient: kappa,
+        }],
+        discs: vec![],
+        pedestals: vec![],
+        bearings: vec![bearing(1), bearing(n_el + 1)],
+        unbalances: vec![],
+        probes: vec![],
+        gravity_m_s2: None,
+    }
+}
+
+/// Relative difference.
+pub fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
