@@ -397,3 +397,16 @@ fn refeature_reproduces_the_generated_features() {
         .to_string()
         .contains("--threads"));
 }
+
+/// Reference: the FIPS 180-2 test vector SHA-256("abc"). One hash, two on-disk spellings:
+/// bare hex in dataset manifests and records, `sha256:`-tagged in model artifacts.
+#[test]
+fn sha256_formats_are_the_bare_and_the_tagged_digest() {
+    const ABC: &str = "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad";
+    assert_eq!(sha256_hex(b"abc"), ABC);
+    assert_eq!(rotordx::classify::sha256_hex(b"abc"), ABC);
+    assert_eq!(
+        rotordx::classify::sha256_tagged(b"abc"),
+        format!("sha256:{ABC}")
+    );
+}

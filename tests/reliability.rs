@@ -666,7 +666,7 @@ fn diagnose_max_rows_option_gives_one_error_line() {
 
 /// What a fuzz target does with one input (the same code as `fuzz/fuzz_targets/*.rs`).
 fn replay(target: &str, data: &[u8]) {
-    use rotordx::classify::{sha256_hex, ModelArtifact};
+    use rotordx::classify::{sha256_tagged, ModelArtifact};
     use rotordx::signal::LengthUnit;
     let text = || std::str::from_utf8(data).ok();
     match target {
@@ -716,7 +716,7 @@ fn replay(target: &str, data: &[u8]) {
                 return;
             };
             obj.remove("checksum");
-            let sum = sha256_hex(&serde_json::to_vec(&v).unwrap());
+            let sum = sha256_tagged(&serde_json::to_vec(&v).unwrap());
             v.as_object_mut()
                 .unwrap()
                 .insert("checksum".into(), serde_json::Value::String(sum));

@@ -5,7 +5,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use rotordx::classify::{sha256_hex, ModelArtifact};
+use rotordx::classify::{sha256_tagged, ModelArtifact};
 
 fuzz_target!(|data: &[u8]| {
     let Some((&mode, bytes)) = data.split_first() else {
@@ -25,7 +25,7 @@ fuzz_target!(|data: &[u8]| {
     let Ok(canonical) = serde_json::to_vec(&v) else {
         return;
     };
-    let sum = sha256_hex(&canonical);
+    let sum = sha256_tagged(&canonical);
     if let Some(obj) = v.as_object_mut() {
         obj.insert("checksum".into(), serde_json::Value::String(sum));
     }

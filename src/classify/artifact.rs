@@ -32,7 +32,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use super::{
-    models::FittedModel, sha256_hex, Algorithm, Classifier, ClassifyError, CvSummary, Scaler,
+    models::FittedModel, sha256_tagged, Algorithm, Classifier, ClassifyError, CvSummary, Scaler,
 };
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};
@@ -187,7 +187,7 @@ impl ModelArtifact {
             provenance,
             checksum: String::new(),
         };
-        a.checksum = sha256_hex(&canonical(&a.value_without_checksum()?, "<memory>")?);
+        a.checksum = sha256_tagged(&canonical(&a.value_without_checksum()?, "<memory>")?);
         Ok(a)
     }
 
@@ -203,7 +203,7 @@ impl ModelArtifact {
     /// The file bytes (compact JSON, sorted keys, trailing newline).
     pub fn to_bytes(&self) -> Result<Vec<u8>, ClassifyError> {
         let mut v = self.value_without_checksum()?;
-        let sum = sha256_hex(&canonical(&v, "<memory>")?);
+        let sum = sha256_tagged(&canonical(&v, "<memory>")?);
         if let Some(m) = v.as_object_mut() {
             m.insert("checksum".into(), serde_json::Value::String(sum));
         }
@@ -324,7 +324,7 @@ impl ModelArtifact {
             Some(serde_json::Value::String(s)) => s,
             _ => return Err(art_err(origin, "missing checksum")),
         };
-        let actual = sha256_hex(&canonical(&v, origin)?);
+        let actual = sha256_tagged(&canonical(&v, origin)?);
         if actual != stated {
             return Err(art_err(
                 origin,

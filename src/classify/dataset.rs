@@ -16,7 +16,7 @@
 // File and option data reach this module: no panicking shortcuts (RELIABILITY.md).
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
-use super::{sha256_hex, ClassifyError};
+use super::{sha256_hex, sha256_tagged, ClassifyError};
 use ndarray::Array2;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -384,7 +384,7 @@ impl Dataset {
             families,
             stiffness_loss,
             feature_set_version: manifest.feature_set_version,
-            manifest_checksum: sha256_hex(&manifest_bytes),
+            manifest_checksum: sha256_tagged(&manifest_bytes),
         })
     }
 }
@@ -411,7 +411,7 @@ fn verify_checksum(
         return Ok(()); // not a SHA-256 we know how to check
     }
     let actual = sha256_hex(bytes);
-    if actual[7..] != hex.to_ascii_lowercase() {
+    if actual != hex.to_ascii_lowercase() {
         return Err(ds_err(
             manifest_path,
             format!("checksum of {name} is {actual}, manifest says {expected}"),

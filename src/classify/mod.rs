@@ -138,14 +138,10 @@ impl ClassifyError {
     }
 }
 
-/// SHA-256 of `bytes` as `sha256:<64 lowercase hex digits>`.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::{Digest, Sha256};
-    let digest = Sha256::digest(bytes);
-    let mut s = String::with_capacity(7 + 64);
-    s.push_str("sha256:");
-    for b in digest {
-        s.push_str(&format!("{b:02x}"));
-    }
-    s
+pub use crate::dataset::sha256_hex;
+
+/// SHA-256 of `bytes` as `sha256:<64 lowercase hex digits>`: [`sha256_hex`] with the tag
+/// that model artifacts use for their own checksum and for the training manifest's.
+pub fn sha256_tagged(bytes: &[u8]) -> String {
+    format!("sha256:{}", sha256_hex(bytes))
 }

@@ -72,7 +72,9 @@ pub struct GenerateSummary {
     pub signal_s: f64,
 }
 
-/// SHA-256 hex of bytes.
+/// SHA-256 of `bytes` as 64 lowercase hex digits, untagged: the format of the dataset
+/// manifest's `checksums` and of the records' `signal_sha256` (model artifacts add a
+/// `sha256:` tag, [`crate::classify::sha256_tagged`]).
 pub fn sha256_hex(bytes: &[u8]) -> String {
     let mut h = Sha256::new();
     h.update(bytes);
