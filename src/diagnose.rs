@@ -73,47 +73,28 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 }
 
 impl ReferenceRanges {
-    /// From a dataset directory (`features.csv`, `labels.csv`).
+    /// From a dataset directory (`features.csv`, `labels.csv`, `manifest.json`), read by
+    /// [`crate::classify::Dataset::load`]: rows are joined by `id` (any order), and a
+    /// missing or duplicate id is an error naming the file and line. Non-finite feature
+    /// values and unknown speeds are left out of the statistics.
     pub fn from_dataset(dir: &std::path::Path) -> Result<Self, DiagnoseError> {
-        let read = |name: &str| {
-            std::fs::read_to_string(dir.join(name))
-                .map_err(|e| DiagnoseError::Input(format!("{}: {e}", dir.join(name).display())))
-        };
-        let feats = read("features.csv")?;
-        let labels = read("labels.csv")?;
-        let mut lines = feats.lines();
-        let header: Vec<String> = lines
-            .next()
-            .unwrap_or("")
-            .split(',')
-            .skip(1)
-            .map(String::from)
-            .collect();
-        let mut lab = labels.lines();
-        let lh: Vec<&str> = lab.next().unwrap_or("").split(',').collect();
-        let col = |n: &str| lh.iter().position(|h| *h == n);
-        let (sev_c, rpm_c) = (
-            col("severity")
-                .ok_or_else(|| DiagnoseError::Input("labels.csv has no severity column".into()))?,
-            col("rpm")
-                .ok_or_else(|| DiagnoseError::Input("labels.csv has no rpm column".into()))?,
-        );
+        let data =
+            crate::classify::Dataset::load(dir).map_err(|e| DiagnoseError::Input(e.to_string()))?;
+        let header = &data.feature_names;
+        let tight_label = data.label_names.iter().position(|l| l == "tight");
         let mut all: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
         let mut tight: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
         let mut rpm = (f64::INFINITY, f64::NEG_INFINITY);
-        for (fl, ll) in lines.zip(lab) {
-            let lf: Vec<&str> = ll.split(',').collect();
-            let is_tight = lf.get(sev_c) == Some(&"tight");
-            if let Some(r) = lf.get(rpm_c).and_then(|s| s.parse::<f64>().ok()) {
+        for (i, row) in data.features.rows().into_iter().enumerate() {
+            let is_tight = tight_label.is_some() && data.labels.get(i).copied() == tight_label;
+            if let Some(r) = data.rpm.get(i).copied().filter(|r| r.is_finite()) {
                 rpm = (rpm.0.min(r), rpm.1.max(r));
             }
-            for (k, v) in fl.split(',').skip(1).enumerate() {
-                if let (Ok(v), Some(a)) = (v.parse::<f64>(), all.get_mut(k)) {
-                    if v.is_finite() {
-                        a.push(v);
-                        if is_tight {
-                            tight[k].push(v);
-                        }
+            for (k, &v) in row.iter().enumerate() {
+                if v.is_finite() {
+                    all[k].push(v);
+                    if is_tight {
+                        tight[k].push(v);
                     }
                 }
             }
@@ -135,7 +116,7 @@ impl ReferenceRanges {
             );
         }
         Ok(Self {
-            feature_set_version: crate::features::FEATURE_SET_VERSION,
+            feature_set_version: data.feature_set_version,
             rpm,
             features,
         })

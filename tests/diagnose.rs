@@ -1,7 +1,8 @@
 //! `rotordx diagnose` end to end on the shipped examples and on bad input (exit codes,
 //! located messages, no panics, nothing half-written).
 
-use crate::common::{bin, example, tmp_file};
+use crate::common::{bin, example, scratch, tmp_file, write_dataset, Rng};
+use rotordx::diagnose::ReferenceRanges;
 use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {
@@ -294,5 +295,97 @@ fn embedded_model_verifies_and_matches_the_feature_set() {
     assert_eq!(
         full.predict(&x).unwrap().probabilities,
         fast.predict(&x).unwrap().probabilities
+    );
+}
+
+// ---------------------------------------------------------------- reference ranges
+
+/// A labelled table with two features whose tight rows are known by construction:
+/// row i has class i % 4, `f_a` = i, `f_b` = 100 + 2i, rpm 1000 + 10 i.
+fn ranges_dataset() -> rotordx::classify::Dataset {
+    let n = 24;
+    let x = ndarray::Array2::from_shape_fn((n, 2), |(i, j)| {
+        if j == 0 {
+            i as f64
+        } else {
+            100.0 + 2.0 * i as f64
+        }
+    });
+    let labels: Vec<usize> = (0..n).map(|i| i % 4).collect();
+    rotordx::classify::Dataset::new(
+        x,
+        vec!["f_a".into(), "f_b".into()],
+        labels,
+        rotordx::classify::SEVERITIES
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        (0..n as u64).collect(),
+    )
+    .unwrap()
+    .with_rpm((0..n).map(|i| 1000.0 + 10.0 * i as f64).collect())
+    .unwrap()
+}
+
+/// Reference: the percentiles of the tight rows (i = 0, 4, …, 20) by hand, linear
+/// interpolation between order statistics; the same after shuffling labels.csv rows, which
+/// only a join by id gives.
+#[test]
+fn reference_ranges_join_labels_by_id() {
+    let dir = scratch("ranges", "shuffled");
+    write_dataset(&dir, &ranges_dataset());
+    let ordered = ReferenceRanges::from_dataset(&dir).unwrap();
+    // f_a over the tight rows: 0, 4, 8, 12, 16, 20 → p5 at position 0.25 → 1, p50 = 10,
+    // p95 at position 4.75 → 19; f_b = 100 + 2·f_a.
+    let near = |got: [f64; 5], want: [f64; 5]| {
+        assert!(
+            got.iter().zip(&want).all(|(g, w)| (g - w).abs() <= 1e-9),
+            "{got:?} ≠ {want:?}"
+        );
+    };
+    let r = |f: &str| {
+        let a = ordered.features[f];
+        [a.healthy_p5, a.healthy_p50, a.healthy_p95, a.min, a.max]
+    };
+    near(r("f_a"), [1.0, 10.0, 19.0, 0.0, 23.0]);
+    near(r("f_b"), [102.0, 120.0, 138.0, 100.0, 146.0]);
+    assert_eq!(ordered.rpm, (1000.0, 1230.0));
+
+    let text = std::fs::read_to_string(dir.join("labels.csv")).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    let mut rows = lines.split_off(1);
+    Rng::from_seed(13).shuffle(&mut rows);
+    assert_ne!(
+        rows,
+        text.lines().skip(1).collect::<Vec<_>>(),
+        "the shuffle moved rows"
+    );
+    lines.extend(rows);
+    std::fs::write(dir.join("labels.csv"), lines.join("\n") + "\n").unwrap();
+    assert_eq!(ReferenceRanges::from_dataset(&dir).unwrap(), ordered);
+}
+
+/// A signal without a labels row, or with two, is an error naming the file, line and id.
+#[test]
+fn reference_ranges_refuse_a_missing_or_duplicate_id() {
+    let dir = scratch("ranges", "missing");
+    write_dataset(&dir, &ranges_dataset());
+    let text = std::fs::read_to_string(dir.join("labels.csv")).unwrap();
+    let missing: String = text
+        .split_inclusive('\n')
+        .filter(|l| !l.starts_with("s5,"))
+        .collect();
+    std::fs::write(dir.join("labels.csv"), &missing).unwrap();
+    let e = ReferenceRanges::from_dataset(&dir).unwrap_err().to_string();
+    // s5 is data line 6 of features.csv, after the header: line 7.
+    assert!(e.contains("features.csv:7:") && e.contains("`s5`"), "{e}");
+    assert!(e.contains("no row in labels.csv"), "{e}");
+
+    let s5 = text.lines().find(|l| l.starts_with("s5,")).unwrap();
+    std::fs::write(dir.join("labels.csv"), format!("{text}{s5}\n")).unwrap();
+    let e = ReferenceRanges::from_dataset(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("labels.csv:26:") && e.contains("duplicate id `s5`"),
+        "{e}"
     );
 }

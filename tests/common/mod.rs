@@ -157,3 +157,37 @@ pub fn uniform_shaft(
 pub fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
+
+/// Write `data` in the generator's on-disk format.
+pub fn write_dataset(dir: &Path, data: &rotordx::classify::Dataset) {
+    let mut f = format!("id,{}\n", data.feature_names.join(","));
+    let mut l = String::from(
+        "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only\n",
+    );
+    for i in 0..data.len() {
+        let vals: Vec<String> = data
+            .features
+            .row(i)
+            .iter()
+            .map(|v| format!("{v}"))
+            .collect();
+        f.push_str(&format!("{},{}\n", data.ids[i], vals.join(",")));
+        l.push_str(&format!(
+            "{},{},{},{},P-1,0.01,2e7,1e-5,100,{},{},false\n",
+            data.ids[i],
+            data.groups[i],
+            data.label_names[data.labels[i]],
+            data.labels[i] > 1,
+            data.rpm[i],
+            data.snr_db[i]
+        ));
+    }
+    std::fs::write(dir.join("features.csv"), f).unwrap();
+    std::fs::write(dir.join("labels.csv"), l).unwrap();
+    let manifest = serde_json::json!({
+        "feature_set_version": data.feature_set_version,
+        "feature_names": data.feature_names,
+        "checksums": {},
+    });
+    std::fs::write(dir.join("manifest.json"), manifest.to_string()).unwrap();
+}
