@@ -2,46 +2,13 @@
 
 use crate::dynamics::{Response, Stats};
 use crate::plot::ResponseFigure;
+use crate::signal::SpectrumPlanner;
 use serde::Serialize;
 
-/// Single-sided amplitude spectrum (0-peak) of `x` sampled at `fs`, over the last whole
-/// number of periods of `f_ref` (rectangular window: a line at k·f_ref/n, n | revolutions,
-/// falls exactly on a bin, so its amplitude reads true). Returns `(f_hz, amplitude)`.
+/// [`SpectrumPlanner::line_spectrum`] with a planner of its own: for a single spectrum;
+/// reuse one planner for many.
 pub fn line_spectrum(x: &[f64], fs: f64, f_ref: f64) -> Vec<(f64, f64)> {
-    if x.len() < 8 || fs.is_nan() || fs <= 0.0 {
-        return Vec::new();
-    }
-    let mut n = x.len();
-    if f_ref > 0.0 {
-        // Largest number of revolutions that is a multiple of 60 (divisible by 2..6), else any.
-        let revs = (x.len() as f64 * f_ref / fs).floor() as usize;
-        let revs = if revs >= 60 {
-            revs / 60 * 60
-        } else {
-            revs.max(1)
-        };
-        n = ((revs as f64 * fs / f_ref).round() as usize).clamp(8, x.len());
-    }
-    let seg = &x[x.len() - n..];
-    let mean = seg.iter().sum::<f64>() / n as f64;
-    let mut planner = realfft::RealFftPlanner::<f64>::new();
-    let fft = planner.plan_fft_forward(n);
-    let mut input: Vec<f64> = seg.iter().map(|v| v - mean).collect();
-    let mut out = fft.make_output_vec();
-    if fft.process(&mut input, &mut out).is_err() {
-        return Vec::new();
-    }
-    out.iter()
-        .enumerate()
-        .map(|(k, c)| {
-            let scale = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
-                1.0
-            } else {
-                2.0
-            };
-            (k as f64 * fs / n as f64, scale * c.norm() / n as f64)
-        })
-        .collect()
+    SpectrumPlanner::new().line_spectrum(x, fs, f_ref)
 }
 
 /// Name an order as a fraction, e.g. 0.3333 → `1X/3`, 1.5 → `3X/2`, 2 → `2X`.
@@ -136,6 +103,7 @@ impl SimulationSummary {
     /// Summarise a response.
     pub fn new(r: &Response, wall_s: f64) -> Self {
         let f_rot = r.rpm / 60.0;
+        let mut planner = SpectrumPlanner::new();
         Self {
             rpm: r.rpm,
             probes: r
@@ -148,7 +116,7 @@ impl SimulationSummary {
                         name: n.clone(),
                         pp_um: r.peak_to_peak(i) * 1e6,
                         mean_um: c.iter().sum::<f64>() / c.len().max(1) as f64 * 1e6,
-                        lines: dominant_lines(&line_spectrum(c, r.fs_hz, f_rot), f_rot, 5),
+                        lines: dominant_lines(&planner.line_spectrum(c, r.fs_hz, f_rot), f_rot, 5),
                     }
                 })
                 .collect(),

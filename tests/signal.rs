@@ -966,3 +966,98 @@ fn denoising_keeps_lines_and_removes_white_noise() {
     );
     assert!(d.kept >= 3 && d.kept < 20, "kept {}", d.kept);
 }
+
+// ---------------------------------------------------------------- line spectrum
+
+/// `report::line_spectrum` as it was before it moved into `SpectrumPlanner` (own planner
+/// per call), kept verbatim as the reference the planner method must reproduce bit for bit.
+fn line_spectrum_before(x: &[f64], fs: f64, f_ref: f64) -> Vec<(f64, f64)> {
+    if x.len() < 8 || fs.is_nan() || fs <= 0.0 {
+        return Vec::new();
+    }
+    let mut n = x.len();
+    if f_ref > 0.0 {
+        let revs = (x.len() as f64 * f_ref / fs).floor() as usize;
+        let revs = if revs >= 60 {
+            revs / 60 * 60
+        } else {
+            revs.max(1)
+        };
+        n = ((revs as f64 * fs / f_ref).round() as usize).clamp(8, x.len());
+    }
+    let seg = &x[x.len() - n..];
+    let mean = seg.iter().sum::<f64>() / n as f64;
+    let mut planner = realfft::RealFftPlanner::<f64>::new();
+    let fft = planner.plan_fft_forward(n);
+    let mut input: Vec<f64> = seg.iter().map(|v| v - mean).collect();
+    let mut out = fft.make_output_vec();
+    if fft.process(&mut input, &mut out).is_err() {
+        return Vec::new();
+    }
+    out.iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let scale = if k == 0 || (n.is_multiple_of(2) && k == n / 2) {
+                1.0
+            } else {
+                2.0
+            };
+            (k as f64 * fs / n as f64, scale * c.norm() / n as f64)
+        })
+        .collect()
+}
+
+/// Bit-identical to the previous implementation for ≥ 60 revolutions, fewer, unknown speed,
+/// odd and even lengths, with one planner reused across all of them and with the wrapper;
+/// and a 1X/3 line of amplitude A reads A on its bin (rectangular window, whole periods).
+#[test]
+fn line_spectrum_is_unchanged_by_the_move_and_reads_k_over_n_lines_true() {
+    let mut rng = Rng::from_seed(5);
+    let mut planner = SpectrumPlanner::new();
+    for (len, fs, f_ref) in [
+        (20_000, 4266.67, 66.6667),
+        (9_000, 10_000.0, 66.6667),
+        (1_001, 2_000.0, 50.0),
+        (4_608, 8_533.3, 0.0),
+        (777, 1_000.0, 3.3),
+        (64, 1_000.0, 100.0),
+        (8, 100.0, 1.0),
+        (7, 100.0, 1.0),
+    ] {
+        let x: Vec<f64> = (0..len).map(|_| 1e-5 * rng.normal()).collect();
+        let want = line_spectrum_before(&x, fs, f_ref);
+        let got = planner.line_spectrum(&x, fs, f_ref);
+        let bits = |v: &[(f64, f64)]| -> Vec<(u64, u64)> {
+            v.iter().map(|(f, a)| (f.to_bits(), a.to_bits())).collect()
+        };
+        assert_eq!(bits(&got), bits(&want), "len {len}, fs {fs}, f_ref {f_ref}");
+        assert_eq!(
+            bits(&rotordx::report::line_spectrum(&x, fs, f_ref)),
+            bits(&want)
+        );
+    }
+    assert!(planner.line_spectrum(&[0.0; 100], f64::NAN, 1.0).is_empty());
+    assert!(planner.line_spectrum(&[0.0; 100], -1.0, 1.0).is_empty());
+
+    // 1X/3 of 7 µm and 1X of 3 µm at 50 Hz, 64 samples per revolution, 130 revolutions:
+    // R = 120 periods are used, the 1X/3 line sits on bin 40.
+    let (fs, speed) = (3200.0, 50.0);
+    let y = synth(
+        fs,
+        speed,
+        64 * 130,
+        &[line(1.0, 3.0, 7e-6, 0.3), line(1.0, 1.0, 3e-6, 1.0)],
+    );
+    let s = planner.line_spectrum(&y, fs, speed);
+    assert_eq!(s.len(), 64 * 120 / 2 + 1);
+    assert!(
+        (s[40].0 - speed / 3.0).abs() < 1e-9 && (s[40].1 - 7e-6).abs() < 1e-12,
+        "{:?}",
+        s[40]
+    );
+    assert!(
+        (s[120].0 - speed).abs() < 1e-9 && (s[120].1 - 3e-6).abs() < 1e-12,
+        "{:?}",
+        s[120]
+    );
+}

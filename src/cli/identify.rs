@@ -196,8 +196,10 @@ fn plot_comparison(
     let keep = |n: usize, fs: f64| n.saturating_sub(((10.0 / f_rot) * fs) as usize);
     let sm = keep(y.samples_m.len(), fs);
     let um = |v: &[f64]| v.iter().map(|x| x * 1e6).collect::<Vec<f64>>();
-    let spec = |x: &[f64], fs: f64| {
-        rotordx::report::line_spectrum(x, fs, f_rot)
+    let mut planner = rotordx::signal::SpectrumPlanner::new();
+    let mut spec = |x: &[f64], fs: f64| {
+        planner
+            .line_spectrum(x, fs, f_rot)
             .into_iter()
             .map(|(f, a)| (f / f_rot, a * 1e6))
             .collect::<Vec<_>>()

@@ -298,6 +298,46 @@ impl SpectrumPlanner {
         })
     }
 
+    /// Single-sided amplitude spectrum (0-peak) of `x` sampled at `fs_hz` over the last whole
+    /// number of periods of `f_ref_hz`, rectangular window, mean removed: a line at
+    /// k·f_ref/n with n dividing the number of periods R falls exactly on a bin, so its
+    /// amplitude reads true. Returns `(f_hz, amplitude)` per bin, k = 0..=N/2.
+    ///
+    /// R is the largest multiple of 60 ([`choose_revolutions`] of the order spectrum) when
+    /// at least 60 periods are available, else every whole period (at least one); the
+    /// segment is at least 8 samples. With `f_ref_hz ≤ 0` (unknown speed) the whole record
+    /// is used. Fewer than 8 samples, a non-positive or non-finite `fs_hz` or a non-finite
+    /// sample give an empty spectrum.
+    ///
+    /// [`choose_revolutions`]: super::order::choose_revolutions
+    pub fn line_spectrum(&mut self, x: &[f64], fs_hz: f64, f_ref_hz: f64) -> Vec<(f64, f64)> {
+        if x.len() < 8 || !(fs_hz.is_finite() && fs_hz > 0.0) {
+            return Vec::new();
+        }
+        let mut n = x.len();
+        if f_ref_hz > 0.0 {
+            let revs = (x.len() as f64 * f_ref_hz / fs_hz).floor() as usize;
+            let revs = if revs >= 60 {
+                super::order::choose_revolutions(revs)
+            } else {
+                revs.max(1)
+            };
+            n = ((revs as f64 * fs_hz / f_ref_hz).round() as usize).clamp(8, x.len());
+        }
+        let seg = &x[x.len() - n..];
+        let mean = seg.iter().sum::<f64>() / n as f64;
+        let centred: Vec<f64> = seg.iter().map(|v| v - mean).collect();
+        match self.amplitude_spectrum(&centred, fs_hz, Window::Rectangular) {
+            Ok(s) => s
+                .amplitudes
+                .iter()
+                .enumerate()
+                .map(|(k, &a)| (k as f64 * fs_hz / n as f64, a))
+                .collect(),
+            Err(_) => Vec::new(),
+        }
+    }
+
     fn window_sum(&mut self, n: usize, window: Window) -> f64 {
         match window {
             Window::Rectangular => n as f64,
