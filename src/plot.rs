@@ -6,6 +6,7 @@ use crate::modal::{rpm_to_rad_s, ModalReport, Whirl};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 
@@ -281,55 +282,63 @@ impl Figure for ResponseFigure {
             BLUE.stroke_width(1),
         ))
         .map_err(msg)?;
-        // Spectrum.
+        // Spectrum: x in orders of the rotor speed when it is known, the present lines named.
         let fx = if self.rpm > 0.0 { self.rpm / 60.0 } else { 1.0 };
-        let f_hi = self
+        let x_of = |f: f64| f / fx;
+        let x_hi = self
             .spectrum
             .last()
-            .map(|p| p.0)
+            .map(|p| x_of(p.0))
             .unwrap_or(1.0)
-            .min(if self.rpm > 0.0 {
-                5.0 * fx
-            } else {
-                f64::INFINITY
-            })
+            .min(if self.rpm > 0.0 { 5.0 } else { f64::INFINITY })
             .max(1e-9);
-        let a_hi = self
+        let shown: Vec<(f64, f64)> = self
             .spectrum
             .iter()
-            .filter(|p| p.0 <= f_hi)
-            .map(|p| p.1)
-            .fold(1e-12, f64::max)
-            * 1.1;
+            .map(|&(f, a)| (x_of(f), a))
+            .filter(|p| p.0 <= x_hi)
+            .collect();
+        let a_max = shown.iter().map(|p| p.1).fold(1e-12, f64::max);
+        let a_hi = a_max * 1.2;
         let rpm = self.rpm;
         let x_desc = if rpm > 0.0 {
-            "frequency (Hz) [order = f / (rpm/60)]"
+            format!("order (× rotor speed, 1X = {fx:.2} Hz)")
         } else {
-            "frequency (Hz)"
+            "frequency (Hz)".to_string()
         };
-        let mut ch = panel(&panels[1], 0.0..f_hi, 0.0..a_hi, x_desc, "amplitude (µm)")?;
-        for &o in &self.marks {
-            let f = o * fx;
-            if f <= f_hi && rpm > 0.0 {
+        let mut ch = panel(&panels[1], 0.0..x_hi, 0.0..a_hi, &x_desc, "amplitude (µm)")?;
+        if rpm > 0.0 {
+            for &o in self.marks.iter().filter(|&&o| o <= x_hi) {
                 ch.draw_series(LineSeries::new(
-                    [(f, 0.0), (f, a_hi)],
+                    [(o, 0.0), (o, a_hi)],
                     RGBColor(200, 200, 200).stroke_width(1),
                 ))
                 .map_err(msg)?;
             }
         }
         ch.draw_series(
-            self.spectrum
+            shown
                 .iter()
-                .filter(|p| p.0 <= f_hi)
-                .map(|&(f, a)| PathElement::new([(f, 0.0), (f, a)], BLUE.stroke_width(1))),
+                .map(|&(x, a)| PathElement::new([(x, 0.0), (x, a)], BLUE.stroke_width(1))),
         )
         .map_err(msg)?;
-        // Orbit (or y against itself delayed when z is absent).
+        if rpm > 0.0 {
+            let label = TextStyle::from(("sans-serif", 12).into_font())
+                .pos(Pos::new(HPos::Center, VPos::Bottom));
+            ch.draw_series(
+                present_lines(&shown, a_max)
+                    .into_iter()
+                    .map(|(o, a)| Text::new(line_label(o), (o, a + 0.02 * a_hi), label.clone())),
+            )
+            .map_err(msg)?;
+        }
+        // Orbit (or y against itself delayed when z is absent): the same µm per pixel on
+        // both axes, centred on the orbit.
         match &self.z_um {
             Some(z) => {
-                let (zmin, zmax) = bounds(z);
-                let mut ch = panel(&panels[2], zmin..zmax, ymin..ymax, "z (µm)", "y (µm)")?;
+                let (w, h) = panels[2].dim_in_pixel();
+                let (zr, yr) = equal_scale_ranges(bounds(z), (ymin, ymax), plot_pixels(w, h));
+                let mut ch = panel(&panels[2], zr, yr, "z (µm)", "y (µm)")?;
                 ch.draw_series(LineSeries::new(
                     z.iter().copied().zip(self.y_um.iter().copied()),
                     RED.stroke_width(1),
@@ -348,6 +357,59 @@ impl Figure for ResponseFigure {
         }
         Ok(())
     }
+}
+
+/// Spectral lines worth naming: local maxima (DC excluded) of at least 5 % of the largest
+/// shown amplitude, the 8 strongest, none within 0.08 order of a stronger one.
+fn present_lines(shown: &[(f64, f64)], a_max: f64) -> Vec<(f64, f64)> {
+    let mut peaks: Vec<(f64, f64)> = shown
+        .windows(3)
+        .filter(|w| w[1].0 > 0.0 && w[1].1 >= w[0].1 && w[1].1 >= w[2].1 && w[1].1 >= 0.05 * a_max)
+        .map(|w| w[1])
+        .collect();
+    peaks.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let mut kept: Vec<(f64, f64)> = Vec::new();
+    for p in peaks {
+        if kept.len() == 8 {
+            break;
+        }
+        if kept.iter().all(|k| (k.0 - p.0).abs() >= 0.08) {
+            kept.push(p);
+        }
+    }
+    kept
+}
+
+/// The name of a line at `order`: `1X`, `2X`, `X/2`, `X/3`, `3X/2`, … (`0.437X` off the
+/// fractions with denominators up to 12).
+fn line_label(order: f64) -> String {
+    let name = crate::report::order_name(order);
+    match name.strip_prefix("1X/") {
+        Some(den) => format!("X/{den}"),
+        None => name,
+    }
+}
+
+/// The plotting area (pixels) of a [`panel`] drawn on a `w × h` area: less the 8-px margins
+/// and the 56-px y and 32-px x label areas.
+fn plot_pixels(w: u32, h: u32) -> (f64, f64) {
+    (
+        (w as f64 - 2.0 * 8.0 - 56.0).max(1.0),
+        (h as f64 - 2.0 * 8.0 - 32.0).max(1.0),
+    )
+}
+
+/// Axis ranges with the same data units per pixel on both axes for a plotting area of
+/// `px = (width, height)` pixels, each centred on its data range and wide enough for both.
+pub fn equal_scale_ranges(
+    x: (f64, f64),
+    y: (f64, f64),
+    px: (f64, f64),
+) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+    let per_px = ((x.1 - x.0) / px.0).max((y.1 - y.0) / px.1);
+    let (xc, yc) = ((x.0 + x.1) / 2.0, (y.0 + y.1) / 2.0);
+    let (hx, hy) = (per_px * px.0 / 2.0, per_px * px.1 / 2.0);
+    (xc - hx..xc + hx, yc - hy..yc + hy)
 }
 
 /// A padded (5 %) range of finite values, (−1, 1) when there are none.

@@ -389,3 +389,110 @@ fn reference_ranges_refuse_a_missing_or_duplicate_id() {
         "{e}"
     );
 }
+
+// ---------------------------------------------------------------- the diagnose figure
+
+/// The points of every `<polyline>` drawn in `stroke` (plotters' SVG output), in pixels.
+fn polylines(svg: &str, stroke: &str) -> Vec<Vec<(f64, f64)>> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter(|p| p.split("/>").next().unwrap_or("").contains(stroke))
+        .map(|p| {
+            let pts = p
+                .split("points=\"")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap();
+            pts.split_whitespace()
+                .map(|xy| {
+                    let (x, y) = xy.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Reference: a circle must be drawn round. A circular orbit of radius 4 µm beside a y-range
+/// set by a 12 µm-wide waveform spans the same number of pixels across as down; the spectrum
+/// axis is in orders and the three lines built into the signal (1X/3, 1X, 2X) are named.
+#[test]
+fn diagnose_figure_has_an_order_axis_with_named_lines_and_a_round_orbit() {
+    use rotordx::plot::{to_svg_string, ResponseFigure};
+    use std::f64::consts::TAU;
+    let (fs, speed, n) = (3200.0, 50.0, 64 * 150);
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
+    let y_um: Vec<f64> = t
+        .iter()
+        .map(|t| {
+            6.0 + 4.0 * (TAU * speed * t).cos()
+                + 2.0 * (TAU * speed / 3.0 * t).cos()
+                + 1.0 * (TAU * 2.0 * speed * t).cos()
+        })
+        .collect();
+    let spectrum = rotordx::signal::SpectrumPlanner::new().line_spectrum(&y_um, fs, speed);
+    // The orbit: y ∈ 10 ± 4 µm, z ∈ 0 ± 4 µm; y_um's own range (≈ −1 … 13 µm) is wider.
+    let orbit_y: Vec<f64> = t
+        .iter()
+        .map(|t| 10.0 + 4.0 * (TAU * speed * t).cos())
+        .collect();
+    let orbit_z: Vec<f64> = t.iter().map(|t| 4.0 * (TAU * speed * t).sin()).collect();
+    let fig = ResponseFigure {
+        title: "figure test".into(),
+        t: t.clone(),
+        y_um: orbit_y,
+        z_um: Some(orbit_z),
+        spectrum,
+        rpm: speed * 60.0,
+        marks: vec![],
+    };
+    let svg = to_svg_string(&fig, (900, 1000)).unwrap();
+    let texts: Vec<&str> = svg
+        .split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            t.split_once('>')
+                .and_then(|(_, r)| r.split("</text>").next())
+        })
+        .map(str::trim)
+        .collect();
+    assert!(
+        texts.iter().any(|t| t.starts_with("order (× rotor speed")),
+        "no order axis: {texts:?}"
+    );
+    for name in ["1X", "X/3", "2X"] {
+        assert!(texts.contains(&name), "line {name} not labelled: {texts:?}");
+    }
+    assert!(
+        !texts.contains(&"3X"),
+        "a line that is not there is labelled"
+    );
+
+    let orbit = polylines(&svg, "#FF0000");
+    assert_eq!(orbit.len(), 1);
+    let ext = |k: usize| {
+        let v = orbit[0].iter().map(|p| if k == 0 { p.0 } else { p.1 });
+        let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+            (l.min(x), h.max(x))
+        });
+        (lo, hi)
+    };
+    let ((x0, x1), (y0, y1)) = (ext(0), ext(1));
+    // 8 µm across on ≈ 270 px: pixel rounding moves each edge by ≤ 1 px.
+    assert!(y1 - y0 > 100.0, "orbit too small: {} px", y1 - y0);
+    assert!(
+        ((x1 - x0) - (y1 - y0)).abs() <= 2.0,
+        "orbit {} px wide, {} px tall",
+        x1 - x0,
+        y1 - y0
+    );
+    // Centred: the orbit's centre is the middle of the orbit panel's plotting area
+    // (x: 8 + 56 … 900 − 8 px).
+    let xc = (x0 + x1) / 2.0;
+    assert!(
+        (xc - (8.0 + 56.0 + 900.0 - 8.0) / 2.0).abs() <= 2.0,
+        "orbit centred at x = {xc} px"
+    );
+}
