@@ -1,21 +1,12 @@
 //! `rotordx diagnose` end to end on the shipped examples and on bad input (exit codes,
 //! located messages, no panics, nothing half-written).
 
+use crate::common::{bin, example, scratch, tmp_file, write_dataset, Rng};
+use rotordx::diagnose::ReferenceRanges;
 use std::path::PathBuf;
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotordx"))
-}
-
-fn example(name: &str) -> String {
-    format!("{}/datasets/examples/{name}", env!("CARGO_MANIFEST_DIR"))
-}
 
 fn tmp(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rotordx-diag-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    tmp_file("diag", name)
 }
 
 fn diagnose_json(args: &[&str]) -> serde_json::Value {
@@ -304,5 +295,204 @@ fn embedded_model_verifies_and_matches_the_feature_set() {
     assert_eq!(
         full.predict(&x).unwrap().probabilities,
         fast.predict(&x).unwrap().probabilities
+    );
+}
+
+// ---------------------------------------------------------------- reference ranges
+
+/// A labelled table with two features whose tight rows are known by construction:
+/// row i has class i % 4, `f_a` = i, `f_b` = 100 + 2i, rpm 1000 + 10 i.
+fn ranges_dataset() -> rotordx::classify::Dataset {
+    let n = 24;
+    let x = ndarray::Array2::from_shape_fn((n, 2), |(i, j)| {
+        if j == 0 {
+            i as f64
+        } else {
+            100.0 + 2.0 * i as f64
+        }
+    });
+    let labels: Vec<usize> = (0..n).map(|i| i % 4).collect();
+    rotordx::classify::Dataset::new(
+        x,
+        vec!["f_a".into(), "f_b".into()],
+        labels,
+        rotordx::classify::SEVERITIES
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        (0..n as u64).collect(),
+    )
+    .unwrap()
+    .with_rpm((0..n).map(|i| 1000.0 + 10.0 * i as f64).collect())
+    .unwrap()
+}
+
+/// Reference: the percentiles of the tight rows (i = 0, 4, …, 20) by hand, linear
+/// interpolation between order statistics; the same after shuffling labels.csv rows, which
+/// only a join by id gives.
+#[test]
+fn reference_ranges_join_labels_by_id() {
+    let dir = scratch("ranges", "shuffled");
+    write_dataset(&dir, &ranges_dataset());
+    let ordered = ReferenceRanges::from_dataset(&dir).unwrap();
+    // f_a over the tight rows: 0, 4, 8, 12, 16, 20 → p5 at position 0.25 → 1, p50 = 10,
+    // p95 at position 4.75 → 19; f_b = 100 + 2·f_a.
+    let near = |got: [f64; 5], want: [f64; 5]| {
+        assert!(
+            got.iter().zip(&want).all(|(g, w)| (g - w).abs() <= 1e-9),
+            "{got:?} ≠ {want:?}"
+        );
+    };
+    let r = |f: &str| {
+        let a = ordered.features[f];
+        [a.healthy_p5, a.healthy_p50, a.healthy_p95, a.min, a.max]
+    };
+    near(r("f_a"), [1.0, 10.0, 19.0, 0.0, 23.0]);
+    near(r("f_b"), [102.0, 120.0, 138.0, 100.0, 146.0]);
+    assert_eq!(ordered.rpm, (1000.0, 1230.0));
+
+    let text = std::fs::read_to_string(dir.join("labels.csv")).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    let mut rows = lines.split_off(1);
+    Rng::from_seed(13).shuffle(&mut rows);
+    assert_ne!(
+        rows,
+        text.lines().skip(1).collect::<Vec<_>>(),
+        "the shuffle moved rows"
+    );
+    lines.extend(rows);
+    std::fs::write(dir.join("labels.csv"), lines.join("\n") + "\n").unwrap();
+    assert_eq!(ReferenceRanges::from_dataset(&dir).unwrap(), ordered);
+}
+
+/// A signal without a labels row, or with two, is an error naming the file, line and id.
+#[test]
+fn reference_ranges_refuse_a_missing_or_duplicate_id() {
+    let dir = scratch("ranges", "missing");
+    write_dataset(&dir, &ranges_dataset());
+    let text = std::fs::read_to_string(dir.join("labels.csv")).unwrap();
+    let missing: String = text
+        .split_inclusive('\n')
+        .filter(|l| !l.starts_with("s5,"))
+        .collect();
+    std::fs::write(dir.join("labels.csv"), &missing).unwrap();
+    let e = ReferenceRanges::from_dataset(&dir).unwrap_err().to_string();
+    // s5 is data line 6 of features.csv, after the header: line 7.
+    assert!(e.contains("features.csv:7:") && e.contains("`s5`"), "{e}");
+    assert!(e.contains("no row in labels.csv"), "{e}");
+
+    let s5 = text.lines().find(|l| l.starts_with("s5,")).unwrap();
+    std::fs::write(dir.join("labels.csv"), format!("{text}{s5}\n")).unwrap();
+    let e = ReferenceRanges::from_dataset(&dir).unwrap_err().to_string();
+    assert!(
+        e.contains("labels.csv:26:") && e.contains("duplicate id `s5`"),
+        "{e}"
+    );
+}
+
+// ---------------------------------------------------------------- the diagnose figure
+
+/// The points of every `<polyline>` drawn in `stroke` (plotters' SVG output), in pixels.
+fn polylines(svg: &str, stroke: &str) -> Vec<Vec<(f64, f64)>> {
+    svg.split("<polyline")
+        .skip(1)
+        .filter(|p| p.split("/>").next().unwrap_or("").contains(stroke))
+        .map(|p| {
+            let pts = p
+                .split("points=\"")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap();
+            pts.split_whitespace()
+                .map(|xy| {
+                    let (x, y) = xy.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Reference: a circle must be drawn round. A circular orbit of radius 4 µm beside a y-range
+/// set by a 12 µm-wide waveform spans the same number of pixels across as down; the spectrum
+/// axis is in orders and the three lines built into the signal (1X/3, 1X, 2X) are named.
+#[test]
+fn diagnose_figure_has_an_order_axis_with_named_lines_and_a_round_orbit() {
+    use rotordx::plot::{to_svg_string, ResponseFigure};
+    use std::f64::consts::TAU;
+    let (fs, speed, n) = (3200.0, 50.0, 64 * 150);
+    let t: Vec<f64> = (0..n).map(|i| i as f64 / fs).collect();
+    let y_um: Vec<f64> = t
+        .iter()
+        .map(|t| {
+            6.0 + 4.0 * (TAU * speed * t).cos()
+                + 2.0 * (TAU * speed / 3.0 * t).cos()
+                + 1.0 * (TAU * 2.0 * speed * t).cos()
+        })
+        .collect();
+    let spectrum = rotordx::signal::SpectrumPlanner::new().line_spectrum(&y_um, fs, speed);
+    // The orbit: y ∈ 10 ± 4 µm, z ∈ 0 ± 4 µm; y_um's own range (≈ −1 … 13 µm) is wider.
+    let orbit_y: Vec<f64> = t
+        .iter()
+        .map(|t| 10.0 + 4.0 * (TAU * speed * t).cos())
+        .collect();
+    let orbit_z: Vec<f64> = t.iter().map(|t| 4.0 * (TAU * speed * t).sin()).collect();
+    let fig = ResponseFigure {
+        title: "figure test".into(),
+        t: t.clone(),
+        y_um: orbit_y,
+        z_um: Some(orbit_z),
+        spectrum,
+        rpm: speed * 60.0,
+        marks: vec![],
+    };
+    let svg = to_svg_string(&fig, (900, 1000)).unwrap();
+    let texts: Vec<&str> = svg
+        .split("<text")
+        .skip(1)
+        .filter_map(|t| {
+            t.split_once('>')
+                .and_then(|(_, r)| r.split("</text>").next())
+        })
+        .map(str::trim)
+        .collect();
+    assert!(
+        texts.iter().any(|t| t.starts_with("order (× rotor speed")),
+        "no order axis: {texts:?}"
+    );
+    for name in ["1X", "X/3", "2X"] {
+        assert!(texts.contains(&name), "line {name} not labelled: {texts:?}");
+    }
+    assert!(
+        !texts.contains(&"3X"),
+        "a line that is not there is labelled"
+    );
+
+    let orbit = polylines(&svg, "#FF0000");
+    assert_eq!(orbit.len(), 1);
+    let ext = |k: usize| {
+        let v = orbit[0].iter().map(|p| if k == 0 { p.0 } else { p.1 });
+        let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+            (l.min(x), h.max(x))
+        });
+        (lo, hi)
+    };
+    let ((x0, x1), (y0, y1)) = (ext(0), ext(1));
+    // 8 µm across on ≈ 270 px: pixel rounding moves each edge by ≤ 1 px.
+    assert!(y1 - y0 > 100.0, "orbit too small: {} px", y1 - y0);
+    assert!(
+        ((x1 - x0) - (y1 - y0)).abs() <= 2.0,
+        "orbit {} px wide, {} px tall",
+        x1 - x0,
+        y1 - y0
+    );
+    // Centred: the orbit's centre is the middle of the orbit panel's plotting area
+    // (x: 8 + 56 … 900 − 8 px).
+    let xc = (x0 + x1) / 2.0;
+    assert!(
+        (xc - (8.0 + 56.0 + 900.0 - 8.0) / 2.0).abs() <= 2.0,
+        "orbit centred at x = {xc} px"
     );
 }

@@ -6,16 +6,10 @@
 //! the motion forms of synthetic P-n, QP and chaotic signals are known by construction.
 //! No golden masters.
 
-// The helpers are included by path (not `crate::signal::synth`) so that this file also
-// compiles as its own test target when Cargo auto-discovers `tests/*.rs`.
-#[allow(clippy::duplicate_mod)]
-#[path = "signal/synth.rs"]
-mod synth;
-
+use crate::common::synth::{add_noise, line, sig_y, sig_yz, synth, Line};
 use rotordx::features::*;
 use rotordx::signal::{MotionForm, RotorSpeed, Signal, SpeedSource};
 use std::f64::consts::{FRAC_PI_2, PI, SQRT_2, TAU};
-use synth::{add_noise, line, sig_y, sig_yz, synth, Line};
 
 fn given(s: Signal, speed: f64) -> Signal {
     s.with_speed(RotorSpeed::given_hz(speed)).unwrap()
@@ -36,9 +30,9 @@ fn close(a: f64, b: f64, tol: f64, what: &str) {
 
 #[test]
 fn feature_list_is_named_ordered_and_documented() {
-    assert_eq!(FEATURE_SET_VERSION, 4);
+    assert_eq!(FEATURE_SET_VERSION, 5);
     let defs = definitions();
-    assert_eq!(defs.len(), 65);
+    assert_eq!(defs.len(), 66);
     for (i, d) in defs.iter().enumerate() {
         assert_eq!(d.feature.index(), i);
         assert_eq!(Feature::from_name(d.name), Some(d.feature));
@@ -532,7 +526,7 @@ fn json_and_text_forms() {
     let y = synth(fs, f, 6_400 * 2, &[line(1.0, 1.0, 1e-5, 0.0)]);
     let v = fx(&given(sig_y(fs, y), f));
     let json = serde_json::to_string(&v).unwrap();
-    assert!(json.contains("\"feature_set_version\":4"), "{json}");
+    assert!(json.contains("\"feature_set_version\":5"), "{json}");
     assert!(json.contains("\"orbit_figure8\":null"), "{json}");
     assert!(json.contains("\"motion\":{\"form\":\"P-1\""), "{json}");
     let names: Vec<&str> = definitions().iter().map(|d| d.name).collect();
@@ -552,7 +546,7 @@ fn json_and_text_forms() {
             "{a} vs {b}"
         );
     }
-    let bad = json.replace("\"feature_set_version\":4", "\"feature_set_version\":99");
+    let bad = json.replace("\"feature_set_version\":5", "\"feature_set_version\":99");
     assert!(serde_json::from_str::<FeatureVector>(&bad).is_err());
     let bad = json.replace("\"pp_m\"", "\"peak\"");
     assert!(serde_json::from_str::<FeatureVector>(&bad).is_err());
@@ -648,7 +642,7 @@ fn extractor_reuses_plans_and_gives_identical_results() {
 /// for every feature (buffers and FFT plans carry no state from one signal to the next).
 #[test]
 fn reused_extractor_is_bit_identical_to_fresh_ones() {
-    let mut rng = synth::Rng(77);
+    let mut rng = crate::common::Rng::from_seed(77);
     let mut signals = Vec::new();
     for (i, (fs, rpm, revs, two, n)) in [
         (5_120.0, 4000.0, 60.0, true, 3.0),

@@ -7,9 +7,9 @@
 //! Kinds of reference: (a) an independent method — an uninterrupted run is the reference
 //! for a killed-and-resumed one, one thread the reference for two; no golden files.
 
+use crate::common::{bin, repo, Rng};
 use rotordx::dynamics::{simulate, DynamicsError, SimParams, SpeedProfile};
 use rotordx::model::{presets, RotorSpec};
-use rotordx::rng::Rng;
 use rotordx::signal::{read_csv, CsvProblem, ReadOptions, SignalError};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -21,20 +21,9 @@ use std::time::{Duration, Instant};
 // CLI harness
 // ---------------------------------------------------------------------------------------
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotordx"))
-}
-
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
 /// A fresh directory under the system temp dir, unique per test name and process.
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rotordx-reliab-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    crate::common::scratch("reliab", name)
 }
 
 fn run_ok(cmd: &mut Command) {
@@ -677,7 +666,7 @@ fn diagnose_max_rows_option_gives_one_error_line() {
 
 /// What a fuzz target does with one input (the same code as `fuzz/fuzz_targets/*.rs`).
 fn replay(target: &str, data: &[u8]) {
-    use rotordx::classify::{sha256_hex, ModelArtifact};
+    use rotordx::classify::{sha256_tagged, ModelArtifact};
     use rotordx::signal::LengthUnit;
     let text = || std::str::from_utf8(data).ok();
     match target {
@@ -727,7 +716,7 @@ fn replay(target: &str, data: &[u8]) {
                 return;
             };
             obj.remove("checksum");
-            let sum = sha256_hex(&serde_json::to_vec(&v).unwrap());
+            let sum = sha256_tagged(&serde_json::to_vec(&v).unwrap());
             v.as_object_mut()
                 .unwrap()
                 .insert("checksum".into(), serde_json::Value::String(sum));

@@ -27,6 +27,15 @@
 //! 1X/2X runout, has none). Each subset S gives `T_S ~ Gamma(|S|, 1)` under H₀ and its own
 //! `−log₁₀ p_S`.
 //!
+//! Two non-mechanical sources are kept out of the confounder-proof subsets:
+//! * **mains pickup**: a line within one bin of 50 or 60 Hz or their 2nd and 3rd
+//!   harmonics is not tested (it would pass for a k/n line at speeds where they meet);
+//! * **a probe glitch** (a scratch or an electrical-runout spot: a pulse once per
+//!   revolution) has harmonics that stay flat far beyond 6X, whereas a support
+//!   nonlinearity's fall off with order (the structure filters them). When the mean
+//!   noise-corrected power per harmonic over 7X…12X is at least [`GLITCH_FLATNESS`] of that
+//!   over 3X…6X, the upper-harmonic score is set to 0 (flatness reported as a feature).
+//!
 //! Harmonic phases are taken relative to 1X, `Δ_k = arg c(k) − k·arg c(1)`, which does not
 //! depend on the angle origin (keyphasor or none): a trough-truncated waveform fixes Δ₂
 //! and Δ₃, whereas a 2X force of independent origin (misalignment) does not.
@@ -37,6 +46,14 @@ use crate::signal::OrderSpectrum;
 pub const MAX_DENOMINATOR: usize = 6;
 /// Largest line order.
 pub const MAX_ORDER: usize = 6;
+
+/// Mains frequencies (Hz) whose lines are not tested: 50 and 60 Hz and their 2nd and 3rd
+/// harmonics.
+pub const MAINS_HZ: [f64; 6] = [50.0, 60.0, 100.0, 120.0, 150.0, 180.0];
+
+/// Flatness (power per harmonic over 7X…12X relative to 3X…6X) from which the upper
+/// harmonics are read as a once-per-revolution probe glitch, not as a nonlinearity.
+pub const GLITCH_FLATNESS: f64 = 0.3;
 
 /// The line statistics of one channel.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -51,8 +68,12 @@ pub struct LineStats {
     pub neg_log10_p: f64,
     /// −log₁₀ p of the test over the fractional lines only (n ≥ 2 in lowest terms).
     pub fractional_neg_log10_p: f64,
-    /// −log₁₀ p of the test over the upper harmonics 3X…6X only.
+    /// −log₁₀ p of the test over the upper harmonics 3X…6X only (0 when their comb is
+    /// glitch-flat, see [`GLITCH_FLATNESS`]).
     pub upper_harmonic_neg_log10_p: f64,
+    /// Mean noise-corrected power per harmonic over 7X…12X relative to 3X…6X (NaN when
+    /// 12X is beyond the spectrum or 3X…6X carry nothing).
+    pub upper_flatness: f64,
     /// NL: all non-1X lines, relative to 1X.
     pub nonlinear_ratio: f64,
     /// Integer harmonics 2X…6X only, relative to 1X.
@@ -112,12 +133,13 @@ fn line_bins(r: usize, k: usize, n: usize) -> (usize, usize) {
 /// Half-width (bins) of the neighbourhood that gives a line its local floor.
 const FLOOR_HALF_WIDTH: usize = 6;
 
-/// Line statistics of an order spectrum (see the module docs).
+/// Line statistics of an order spectrum (see the module docs), at rotor speed `speed_hz`
+/// (for the mains exclusion; `None` tests every line).
 ///
 /// The floor P₀ is local: for a line at bin j, the median power of the non-line bins in
 /// `[j − 6, j + 6]` (divided by ln 2, the median of a unit exponential), so a slow probe
 /// drift leaking into the low orders or a coloured noise floor is not taken for a line.
-pub fn line_stats(o: &OrderSpectrum) -> LineStats {
+pub fn line_stats(o: &OrderSpectrum, speed_hz: Option<f64>) -> LineStats {
     let r = o.revolutions.max(1);
     let len = o.phasors.len();
     let top = (MAX_ORDER * r + r / 2).min(len.saturating_sub(1));
@@ -171,7 +193,17 @@ pub fn line_stats(o: &OrderSpectrum) -> LineStats {
     let (mut t, mut bins) = (0.0, 0usize);
     let (mut t_frac, mut bins_frac) = (0.0, 0usize);
     let (mut t_upper, mut bins_upper) = (0.0, 0usize);
+    let mut upper_excess = 0.0;
     let (mut harm, mut frac, mut peak) = (0.0, 0.0, 0.0f64);
+    // Bins (in 1/R orders) of the mains lines at this speed.
+    let mains_bins: Vec<f64> = speed_hz
+        .filter(|f| f.is_finite() && *f > 0.0)
+        .map(|f| MAINS_HZ.iter().map(|m| m / f * r as f64).collect())
+        .unwrap_or_default();
+    let near_mains = |j: usize, nb: usize| {
+        let centre = j as f64 + 0.5 * (nb as f64 - 1.0);
+        mains_bins.iter().any(|m| (centre - m).abs() <= 1.0 + 0.5 * nb as f64)
+    };
     let mut floors = Vec::with_capacity(lines_at.len());
     let mut floor_at_2 = 0.0;
     let mut floor_at_3 = 0.0;
@@ -190,12 +222,15 @@ pub fn line_stats(o: &OrderSpectrum) -> LineStats {
             t += p / f;
             bins += nb;
             peak = peak.max(p / (nb as f64 * f));
-            if n > 1 {
+            if near_mains(j, nb) {
+                // not a subset line: mains pickup would pass for it
+            } else if n > 1 {
                 t_frac += p / f;
                 bins_frac += nb;
             } else if j >= 3 * r {
                 t_upper += p / f;
                 bins_upper += nb;
+                upper_excess += excess;
             }
         }
         if n == 1 {
@@ -216,6 +251,16 @@ pub fn line_stats(o: &OrderSpectrum) -> LineStats {
         }
     };
     let neg_log10_p = score(bins, t);
+    // The 7X…12X comb, noise-corrected, for the glitch test.
+    let upper_flatness = if 12 * r + FLOOR_HALF_WIDTH < len && upper_excess > 0.0 {
+        let high: f64 = (7..=12)
+            .map(|k| (o.power(k * r) - local_floor(k * r, 1)).max(0.0))
+            .sum();
+        (high / 6.0) / (upper_excess / 4.0)
+    } else {
+        f64::NAN
+    };
+    let glitch_flat = upper_flatness >= GLITCH_FLATNESS;
     let db = |x: f64| {
         if x > 0.0 && x.is_finite() {
             (10.0 * x.log10()).clamp(-50.0, 200.0)
@@ -239,7 +284,12 @@ pub fn line_stats(o: &OrderSpectrum) -> LineStats {
         statistic: t,
         neg_log10_p,
         fractional_neg_log10_p: score(bins_frac, t_frac),
-        upper_harmonic_neg_log10_p: score(bins_upper, t_upper),
+        upper_harmonic_neg_log10_p: if glitch_flat {
+            0.0
+        } else {
+            score(bins_upper, t_upper)
+        },
+        upper_flatness,
         nonlinear_ratio: rel(harm + frac),
         harmonic_ratio: rel(harm),
         fractional_ratio: rel(frac),

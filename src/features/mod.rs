@@ -55,7 +55,7 @@ use std::fmt;
 
 /// Version of the feature set: bumped whenever a feature is added, removed, reordered or
 /// redefined. Classifier artifacts record it and refuse a mismatch.
-pub const FEATURE_SET_VERSION: u32 = 4;
+pub const FEATURE_SET_VERSION: u32 = 5;
 
 /// Errors of the feature stage.
 #[derive(Debug, thiserror::Error)]
@@ -159,6 +159,7 @@ feature_set! {
     CleanKurtosis => "clean_kurtosis", "", "excess kurtosis of the denoised y";
     NlFracScore => "nl_frac_score", "", "−log₁₀ p of the line test on y over the fractional lines k/n (n ≥ 2) only: no synchronous force or probe runout makes them";
     NlUpperScore => "nl_upper_score", "", "−log₁₀ p of the line test on y over the upper harmonics 3X…6X only: a 2X force or 1X/2X runout on a linear rotor makes none";
+    UpperFlatness => "upper_flatness", "", "mean noise-corrected power per harmonic of y over 7X…12X / over 3X…6X: ≳ 0.3 is the flat comb of a once-per-revolution probe glitch (nl_upper_score is then 0), a support nonlinearity falls off";
     LineSnrDb => "line_snr_db", "", "10 log₁₀(P(1)/P₀): the record's 1X signal-to-floor ratio (report only; not a looseness sign)";
     OrbitSemiMajor => "orbit_semi_major_m", "m", "1X ellipse semi-major axis |F| + |B| from forward/backward phasors of y + jz";
     OrbitSemiMinor => "orbit_semi_minor_m", "m", "1X ellipse semi-minor axis ||F| − |B||";
@@ -632,7 +633,7 @@ impl FeatureExtractor {
             1.0
         };
 
-        let ly = line_stats(o);
+        let ly = line_stats(o, Some(a.speed.speed_hz));
         v[F::NlScore as usize] = ly.neg_log10_p;
         v[F::NlRatio as usize] = ly.nonlinear_ratio;
         v[F::HarmonicRatio as usize] = ly.harmonic_ratio;
@@ -652,6 +653,7 @@ impl FeatureExtractor {
         v[F::LineSnrDb as usize] = ly.one_x_db;
         v[F::NlFracScore as usize] = ly.fractional_neg_log10_p;
         v[F::NlUpperScore as usize] = ly.upper_harmonic_neg_log10_p;
+        v[F::UpperFlatness as usize] = ly.upper_flatness;
 
         let tr = truncation(&a.clean_y, self.cfg.trough_band);
         v[F::TruncAsymmetry as usize] = tr.asymmetry;
@@ -680,7 +682,7 @@ impl FeatureExtractor {
             v[F::OrbitPcaAspect as usize] = s.pca_aspect;
             v[F::OrbitLoops as usize] = s.loops;
             v[F::OrbitFigure8 as usize] = s.figure8;
-            let lz = line_stats(oz);
+            let lz = line_stats(oz, Some(a.speed.speed_hz));
             v[F::NlScoreZ as usize] = lz.neg_log10_p;
             v[F::NlRatioZ as usize] = lz.nonlinear_ratio;
             v[F::FractionalRatioZ as usize] = lz.fractional_ratio;
