@@ -10,7 +10,7 @@
 //! Shaft-vibration zones follow ISO 7919-3 (industrial machines, relative shaft
 //! displacement S_pp in µm, n in rev/min): A/B = 4800/√n, B/C = 9000/√n, C/D = 13200/√n.
 
-use crate::classify::{gate_probabilities, RobustEvidence, ROBUST_EVIDENCE_SCORE};
+use crate::classify::{baseline_gate, gate_probabilities, RobustEvidence, ROBUST_EVIDENCE_SCORE};
 use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
 use crate::signal::{Signal, SpeedSource};
 use serde::{Deserialize, Serialize};
@@ -453,9 +453,12 @@ fn report(
     let mut probs = model.probabilities(&values).map_err(DiagnoseError::Model)?;
     // The physics evidence gate: no confounder-proof nonlinearity → loose odds × λ.
     let robust = RobustEvidence::from_features(|n| fv.by_name(n).flatten());
-    // A baseline that shows a change is evidence too.
+    // With a baseline, its comparison decides the gate (changed: evidence).
     let gate_evidence = RobustEvidence {
-        present: robust.present || baseline.as_ref().is_some_and(|b| b.changed),
+        present: match &baseline {
+            Some(b) => b.changed,
+            None => robust.present,
+        },
         ..robust
     };
     let model_loose_probability = 1.0
@@ -465,7 +468,10 @@ fn report(
             .map_or(0.0, |(_, p)| *p);
     if let Some(tight) = probs.iter().position(|(c, _)| c == "tight") {
         let mut p: Vec<f64> = probs.iter().map(|(_, p)| *p).collect();
-        gate_probabilities(&mut p, tight, &gate_evidence);
+        match &baseline {
+            Some(b) => baseline_gate(&mut p, tight, b.changed),
+            None => gate_probabilities(&mut p, tight, &gate_evidence),
+        }
         for ((_, q), v) in probs.iter_mut().zip(p) {
             *q = v;
         }

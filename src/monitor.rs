@@ -14,13 +14,15 @@
 //! new   = robust line evidence now, none in the baseline
 //! changed = |ln r_y| > ln 1.3  ∨  |ln r_yz| > ln 1.3  ∨  Δθ > 15°  ∨  Δε > 0.15  ∨  new
 //! ```
-//! A changed machine counts as evidence for the looseness gate
-//! ([`crate::classify::gate_probabilities`]); an unchanged one does not. The thresholds
+//! The comparison replaces the record-only evidence gate
+//! ([`crate::classify::baseline_gate`]): a changed machine multiplies the looseness odds
+//! by 1/λ = 9, an unchanged one by λ = 1/9. The thresholds
 //! assume the same speed (within [`SPEED_TOLERANCE`]) and the same unbalance: a balancing
 //! job or a process change between the records also moves the 1X vector.
 
 use crate::classify::{
-    gate_probabilities, ClassifyError, Dataset, DetectionScore, ModelArtifact, RobustEvidence,
+    baseline_gate, gate_probabilities, ClassifyError, Dataset, DetectionScore, ModelArtifact,
+    RobustEvidence,
 };
 use serde::Serialize;
 
@@ -165,11 +167,7 @@ pub fn pair_study(
         gate_probabilities(&mut g, tight, &ev);
         gated.push(loose(&g));
         let mut wb = row;
-        let ev_b = RobustEvidence {
-            present: ev.present || cmp.changed,
-            ..ev
-        };
-        gate_probabilities(&mut wb, tight, &ev_b);
+        baseline_gate(&mut wb, tight, cmp.changed);
         with_base.push(loose(&wb));
         base_only.push(cmp.changed);
         kb1.push(data.kb1_ratio[i]);

@@ -496,3 +496,22 @@ fn diagnose_figure_has_an_order_axis_with_named_lines_and_a_round_orbit() {
         "orbit centred at x = {xc} px"
     );
 }
+
+/// `--baseline`: the tight example against itself is unchanged and stays tight; the
+/// severe example of the same machine at the same speed (reference: the simulator's
+/// labels — same preset, speed and unbalance, k_b1/k_b 1 vs 0.0055) has a changed 1X
+/// response and reads loose; a baseline at another speed is refused for the 1X comparison.
+#[test]
+fn baseline_comparison_separates_the_same_machine_tight_and_loose() {
+    let (tight, severe) = (example("tight.csv"), example("severe.csv"));
+    let (t, s) = (tight.as_str(), severe.as_str());
+    let same = diagnose_json(&[t, "--baseline", t, "--rpm", "4000"]);
+    assert_eq!(same["baseline"]["changed"], false, "{}", same["baseline"]);
+    assert_eq!(same["severity"], "tight");
+    let loose = diagnose_json(&[s, "--baseline", t, "--rpm", "4000"]);
+    assert_eq!(loose["baseline"]["changed"], true, "{}", loose["baseline"]);
+    assert_ne!(loose["severity"], "tight");
+    assert!(!loose["baseline"]["findings"].as_array().unwrap().is_empty());
+    // The record-only diagnosis has no baseline block.
+    assert!(diagnose_json(&[t])["baseline"].is_null());
+}

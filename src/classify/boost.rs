@@ -42,7 +42,7 @@ impl Default for GbtParams {
             learning_rate: 0.08,
             max_depth: 5,
             l2: 1.0,
-            min_leaf_weight: 2.0,
+            min_leaf_weight: 8.0,
             nbins: 128,
         }
     }

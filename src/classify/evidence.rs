@@ -116,6 +116,23 @@ mod tests {
     }
 }
 
+/// With a baseline record of the same machine ([`crate::monitor`]), the comparison
+/// replaces the record-only gate: a changed response multiplies the looseness odds by
+/// 1/λ, an unchanged one by λ (lines the baseline already had are no new evidence).
+pub fn baseline_gate(probs: &mut [f64], tight_index: usize, changed: bool) {
+    let factor = if changed {
+        1.0 / NO_EVIDENCE_ODDS
+    } else {
+        NO_EVIDENCE_ODDS
+    };
+    let apply = RobustEvidence {
+        fractional_score: 0.0,
+        upper_harmonic_score: 0.0,
+        present: false,
+    };
+    gate_probabilities_with(probs, tight_index, &apply, factor);
+}
+
 /// How a detector does on machines whose true k_b1/k_b is known.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct DetectionScore {

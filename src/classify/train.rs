@@ -828,22 +828,7 @@ impl std::fmt::Display for EvaluationReport {
         writeln!(f, "model: {}", self.algorithm)?;
         write!(f, "{}", self.metrics.to_text())?;
         if let Some((gated, scores)) = &self.detection {
-            let (lt, fa) = loose_vs_tight(gated);
-            writeln!(
-                f,
-                "\nbehind the evidence gate: balanced accuracy {:.4}, loose vs tight {lt:.4}, false alarms {:.1} %, ECE {:.4}",
-                gated.balanced_accuracy,
-                fa * 100.0,
-                gated.ece
-            )?;
-            writeln!(
-                f,
-                "\ndetection (healthy = k_b1/k_b = 1, loose = k_b1/k_b < 0.5, severe < 0.01):"
-            )?;
-            writeln!(f, "{}", super::DetectionScore::header())?;
-            for sc in scores {
-                writeln!(f, "{}", sc.row())?;
-            }
+            write_detection(f, "this dataset", gated, scores)?;
         }
         for p in &self.written {
             writeln!(f, "wrote {}", p.display())?;

@@ -163,7 +163,7 @@ pub fn plan(
     ];
     let mut r = Rng::new(spec.seed, id as u64, 2);
     let pairs = spec.variation.baseline_pairs;
-    let baseline_run = pairs && id % spec.variation.runs_per_machine == 0;
+    let baseline_run = pairs && id.is_multiple_of(spec.variation.runs_per_machine);
     let w = spec.fault.severity_weights;
     let total = w.tight + w.slight + w.moderate + w.severe;
     let u = r.uniform() * total;

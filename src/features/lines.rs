@@ -202,7 +202,9 @@ pub fn line_stats(o: &OrderSpectrum, speed_hz: Option<f64>) -> LineStats {
         .unwrap_or_default();
     let near_mains = |j: usize, nb: usize| {
         let centre = j as f64 + 0.5 * (nb as f64 - 1.0);
-        mains_bins.iter().any(|m| (centre - m).abs() <= 1.0 + 0.5 * nb as f64)
+        mains_bins
+            .iter()
+            .any(|m| (centre - m).abs() <= 1.0 + 0.5 * nb as f64)
     };
     let mut floors = Vec::with_capacity(lines_at.len());
     let mut floor_at_2 = 0.0;
