@@ -753,6 +753,29 @@ fn line_test_subsets_are_calibrated_and_blind_to_a_2x_force() {
     add_noise(&mut y, 20.0, 7);
     let v = fx(&given(sig_y(fs, y), f));
     assert!(get(&v, Feature::NlUpperScore) > 20.0);
+    assert!(
+        get(&v, Feature::UpperFlatness) < 0.3,
+        "a clipped sine's harmonics fall off"
+    );
+    assert!(get(&v, Feature::NlFracScore) < 3.0);
+
+    // A probe glitch: a 10° pulse once per revolution. Its harmonics are flat far beyond
+    // 6X (a pulse of width w has |c_k| ∝ sinc(k·w/2), 0.90 at 12X), so the upper-harmonic
+    // score is voided while the full test still sees them.
+    let mut y = synth(fs, f, n, &[line(1.0, 1.0, 10.0, 0.3)]);
+    for (i, v) in y.iter_mut().enumerate() {
+        let angle = (TAU * f * i as f64 / fs).rem_euclid(TAU);
+        let d = (angle - 1.0).abs().min(TAU - (angle - 1.0).abs());
+        *v += 2.0 * (-0.5 * (d / 5f64.to_radians()).powi(2)).exp();
+    }
+    add_noise(&mut y, 20.0, 9);
+    let v = fx(&given(sig_y(fs, y), f));
+    assert!(
+        get(&v, Feature::NlScore) > 20.0,
+        "the full test sees the comb"
+    );
+    assert!(get(&v, Feature::UpperFlatness) >= 0.3);
+    assert_eq!(get(&v, Feature::NlUpperScore), 0.0);
     assert!(get(&v, Feature::NlFracScore) < 3.0);
 
     // An X/2 line (period-2 motion).

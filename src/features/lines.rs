@@ -71,8 +71,9 @@ pub struct LineStats {
     /// −log₁₀ p of the test over the upper harmonics 3X…6X only (0 when their comb is
     /// glitch-flat, see [`GLITCH_FLATNESS`]).
     pub upper_harmonic_neg_log10_p: f64,
-    /// Mean noise-corrected power per harmonic over 7X…12X relative to 3X…6X (NaN when
-    /// 12X is beyond the spectrum or 3X…6X carry nothing).
+    /// Mean noise-corrected power per harmonic over 7X…12X relative to 3X…6X, each
+    /// harmonic summed over the bins within 1 % of its order (0 when 12X is beyond the
+    /// spectrum or neither comb carries power above the floor; at most 1000).
     pub upper_flatness: f64,
     /// NL: all non-1X lines, relative to 1X.
     pub nonlinear_ratio: f64,
@@ -193,7 +194,6 @@ pub fn line_stats(o: &OrderSpectrum, speed_hz: Option<f64>) -> LineStats {
     let (mut t, mut bins) = (0.0, 0usize);
     let (mut t_frac, mut bins_frac) = (0.0, 0usize);
     let (mut t_upper, mut bins_upper) = (0.0, 0usize);
-    let mut upper_excess = 0.0;
     let (mut harm, mut frac, mut peak) = (0.0, 0.0, 0.0f64);
     // Bins (in 1/R orders) of the mains lines at this speed.
     let mains_bins: Vec<f64> = speed_hz
@@ -232,7 +232,6 @@ pub fn line_stats(o: &OrderSpectrum, speed_hz: Option<f64>) -> LineStats {
             } else if j >= 3 * r {
                 t_upper += p / f;
                 bins_upper += nb;
-                upper_excess += excess;
             }
         }
         if n == 1 {
@@ -253,14 +252,29 @@ pub fn line_stats(o: &OrderSpectrum, speed_hz: Option<f64>) -> LineStats {
         }
     };
     let neg_log10_p = score(bins, t);
-    // The 7X…12X comb, noise-corrected, for the glitch test.
-    let upper_flatness = if 12 * r + FLOOR_HALF_WIDTH < len && upper_excess > 0.0 {
-        let high: f64 = (7..=12)
-            .map(|k| (o.power(k * r) - local_floor(k * r, 1)).max(0.0))
-            .sum();
-        (high / 6.0) / (upper_excess / 4.0)
+    // The 7X…12X comb against 3X…6X, noise-corrected, for the glitch test. Each harmonic
+    // k takes the bins within 1 % of its order (at least ±2) so that a speed wander,
+    // which smears a line in proportion to its order, does not make a flat comb look
+    // falling.
+    let mut comb = |k: usize| {
+        let w = ((0.01 * (k * r) as f64).ceil() as usize).max(2);
+        let (lo, hi) = (k * r - w.min(k * r), k * r + w);
+        let p: f64 = (lo..=hi).map(|b| o.power(b)).sum();
+        (p - (hi - lo + 1) as f64 * local_floor(k * r, 1)).max(0.0)
+    };
+    let top_bin = 12 * r + ((0.12 * r as f64).ceil() as usize).max(2) + FLOOR_HALF_WIDTH;
+    let upper_flatness = if top_bin < len {
+        let high: f64 = (7..=12).map(&mut comb).sum::<f64>() / 6.0;
+        let low: f64 = (3..=6).map(&mut comb).sum::<f64>() / 4.0;
+        if low > 0.0 {
+            (high / low).min(1e3)
+        } else if high > 0.0 {
+            1e3
+        } else {
+            0.0
+        }
     } else {
-        f64::NAN
+        0.0
     };
     let glitch_flat = upper_flatness >= GLITCH_FLATNESS;
     let db = |x: f64| {
