@@ -515,3 +515,36 @@ fn baseline_comparison_separates_the_same_machine_tight_and_loose() {
     // The record-only diagnosis has no baseline block.
     assert!(diagnose_json(&[t])["baseline"].is_null());
 }
+
+/// A noise-free simulation of a tight machine is linear (reference: physics — with
+/// k_b1 = k_b the model is linear and unbalance forces only 1X), so its numerically tiny
+/// non-1X lines (≈ 10⁻⁵ of 1X: the residual transient) are no looseness evidence: the line
+/// test alone flags them, the −60 dB content floor of the evidence gate does not.
+#[test]
+fn a_noise_free_tight_simulation_reads_tight() {
+    let out = tmp("noise_free_tight.csv");
+    let sim = bin()
+        .args([
+            "simulate",
+            "--rpm",
+            "4000",
+            "--kb1-ratio",
+            "1",
+            "--settle",
+            "1",
+        ])
+        .args(["--duration", "1", "--fs", "5120", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let p = out.to_str().unwrap();
+    let d = diagnose_json(&[p, "--y", "n6y", "--z", "n6z", "--rpm", "4000"]);
+    assert_eq!(d["severity"], "tight", "{}", d["probabilities"]);
+    assert_eq!(d["nonlinearity"]["robust"]["present"], false);
+    assert!(d["loose_probability"].as_f64().unwrap() < 0.2);
+}

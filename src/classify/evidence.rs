@@ -10,7 +10,9 @@
 //! [`crate::features`], module `lines`). When neither subset is significant, the model's
 //! odds of looseness are multiplied by a fixed factor:
 //! ```text
-//! E      = max(S_frac,y, S_frac,z, S_upper,y, S_upper,z) ≥ 5      (−log₁₀ p of each subset)
+//! E      = (max(S_frac,y, S_frac,z) ≥ 5 ∧ max(NL_frac,y, NL_frac,z) ≥ 10⁻³)
+//!        ∨ (max(S_upper,y, S_upper,z) ≥ 5 ∧ √Σ_{k=3..6} (A(k)/A(1))² ≥ 10⁻³)
+//!          (S: −log₁₀ p of each subset; NL: line content relative to 1X)
 //! odds'  = odds(loose) · λ   when E is false,  λ = 1/9            (P = 0.9 → 0.5)
 //! P'(c)  = P(c) · λ / (P(tight) + λ·(1 − P(tight)))   for every loose class c
 //! ```
@@ -24,15 +26,27 @@
 /// nonlinearity (p < 10⁻⁵ per subset and channel).
 pub const ROBUST_EVIDENCE_SCORE: f64 = 5.0;
 
+/// Smallest line content (amplitude relative to 1X) that counts as evidence: −60 dB.
+/// Below it a line is beyond the dynamic range of a real measurement chain (and at the
+/// numerical floor of a noise-free simulation, where the test alone would flag it).
+pub const MIN_EVIDENCE_RATIO: f64 = 1e-3;
+
 /// Odds factor λ on P(loose) when there is no robust evidence (P(loose) = 0.9 → 0.5).
 pub const NO_EVIDENCE_ODDS: f64 = 1.0 / 9.0;
 
-/// The features the gate reads (any may be absent, e.g. z on a y-only record).
-pub const EVIDENCE_FEATURES: [&str; 4] = [
+/// The features the gate reads (any may be absent, e.g. z on a y-only record): the four
+/// scores, then the line contents relative to 1X.
+pub const EVIDENCE_FEATURES: [&str; 10] = [
     "nl_frac_score",
     "nl_upper_score",
     "nl_frac_score_z",
     "nl_upper_score_z",
+    "fractional_ratio",
+    "fractional_ratio_z",
+    "ratio_3x",
+    "ratio_4x",
+    "ratio_5x",
+    "ratio_6x",
 ];
 
 /// The confounder-proof line scores of one record.
@@ -42,7 +56,8 @@ pub struct RobustEvidence {
     pub fractional_score: f64,
     /// Largest −log₁₀ p of the 3X…6X test over y and z.
     pub upper_harmonic_score: f64,
-    /// Whether either reaches [`ROBUST_EVIDENCE_SCORE`].
+    /// Whether either reaches [`ROBUST_EVIDENCE_SCORE`] with a line content of at least
+    /// [`MIN_EVIDENCE_RATIO`] of 1X (fractional: y or z; 3X–6X: √Σ A(k)²/A(1) of y).
     pub present: bool,
 }
 
@@ -52,10 +67,20 @@ impl RobustEvidence {
         let score = |n: &str| get(n).filter(|v| v.is_finite()).unwrap_or(0.0);
         let fractional_score = score(EVIDENCE_FEATURES[0]).max(score(EVIDENCE_FEATURES[2]));
         let upper_harmonic_score = score(EVIDENCE_FEATURES[1]).max(score(EVIDENCE_FEATURES[3]));
+        let fractional_content = score(EVIDENCE_FEATURES[4]).max(score(EVIDENCE_FEATURES[5]));
+        let upper_content = EVIDENCE_FEATURES[6..]
+            .iter()
+            .map(|n| score(n).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let fractional =
+            fractional_score >= ROBUST_EVIDENCE_SCORE && fractional_content >= MIN_EVIDENCE_RATIO;
+        let upper =
+            upper_harmonic_score >= ROBUST_EVIDENCE_SCORE && upper_content >= MIN_EVIDENCE_RATIO;
         RobustEvidence {
             fractional_score,
             upper_harmonic_score,
-            present: fractional_score.max(upper_harmonic_score) >= ROBUST_EVIDENCE_SCORE,
+            present: fractional || upper,
         }
     }
 }
