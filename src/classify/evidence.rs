@@ -133,8 +133,19 @@ mod tests {
         // The loose classes keep their proportions.
         assert!((p[3] / p[1] - 0.40 / 0.25).abs() < 1e-12);
 
-        let strong = RobustEvidence::from_features(|n| (n == "nl_upper_score_z").then_some(5.0));
+        let strong = RobustEvidence::from_features(|n| match n {
+            "nl_upper_score_z" => Some(5.0),
+            "ratio_3x" => Some(0.01),
+            _ => None,
+        });
         assert!(strong.present);
+        // Significant but below −60 dB of 1X (a noise-free simulation's numerical floor).
+        let tiny = RobustEvidence::from_features(|n| match n {
+            "nl_frac_score" => Some(300.0),
+            "fractional_ratio" => Some(6e-6),
+            _ => None,
+        });
+        assert!(!tiny.present);
         let mut q = [0.05, 0.25, 0.30, 0.40];
         gate_probabilities(&mut q, 0, &strong);
         assert_eq!(q, [0.05, 0.25, 0.30, 0.40]);
