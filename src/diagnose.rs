@@ -846,6 +846,41 @@ pub fn html_report(
         );
     }
     h.push_str("</table>");
+    let nl = &report.nonlinearity;
+    let _ = write!(
+        h,
+        "<h2>Looseness</h2><p>P(loose) {:.0} % (model alone {:.0} %). Action: {}.</p>\
+<p>Line test (training-free): {} (−log<sub>10</sub> p = {:.1}); confounder-proof lines \
+(fractional; 3X–6X): {} (−log<sub>10</sub> p = {:.1}; {:.1}).</p>",
+        report.loose_probability * 100.0,
+        report.model_loose_probability * 100.0,
+        esc(&report.action),
+        if nl.significant {
+            "significant"
+        } else {
+            "not significant"
+        },
+        nl.score,
+        if nl.robust.present {
+            "evidence"
+        } else {
+            "none"
+        },
+        nl.robust.fractional_score,
+        nl.robust.upper_harmonic_score
+    );
+    if let Some(b) = &report.baseline {
+        let _ = write!(
+            h,
+            "<p>Baseline comparison: <b>{}</b>{}</p>",
+            if b.changed { "changed" } else { "unchanged" },
+            esc(&if b.findings.is_empty() {
+                String::new()
+            } else {
+                format!(" — {}", b.findings.join("; "))
+            })
+        );
+    }
     for w in &report.warnings {
         let _ = write!(h, "<p class=\"warn\">Warning: {}</p>", esc(w));
     }
