@@ -79,56 +79,33 @@ fn dense(x: &ndarray::Array2<f64>) -> Result<DenseMatrix<f64>, IdentifyError> {
         .map_err(|e| IdentifyError::Model(e.to_string()))
 }
 
+/// The log10 targets of every signal of `ids`, in that order, from the dataset's
+/// `labels.csv` (the shared reader, joined by id). A missing row or a target that is not
+/// a positive number is an error naming the file and line.
 fn read_targets(dir: &std::path::Path, ids: &[String]) -> Result<Vec<[f64; 3]>, IdentifyError> {
-    let p = dir.join("labels.csv");
-    let text = std::fs::read_to_string(&p)
-        .map_err(|e| IdentifyError::Input(format!("{}: {e}", p.display())))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |n: &str| {
-        header
-            .iter()
-            .position(|h| *h == n)
-            .ok_or_else(|| IdentifyError::Input(format!("{}: no column `{n}`", p.display())))
-    };
-    let cols = [
-        col("id")?,
-        col(TARGETS[0])?,
-        col(TARGETS[1])?,
-        col(TARGETS[2])?,
-    ];
-    let mut by_id = std::collections::BTreeMap::new();
-    for (ln, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        let get = |c: usize| -> Result<f64, IdentifyError> {
-            f.get(c)
-                .and_then(|s| s.parse::<f64>().ok())
-                .filter(|v| v.is_finite() && *v > 0.0)
-                .ok_or_else(|| {
-                    IdentifyError::Input(format!(
-                        "{}:{}:{}: expected a positive number",
-                        p.display(),
-                        ln + 2,
-                        c + 1
-                    ))
-                })
-        };
-        let id = f.get(cols[0]).map(|s| s.to_string()).unwrap_or_default();
-        by_id.insert(
-            id,
-            [
-                get(cols[1])?.log10(),
-                get(cols[2])?.log10(),
-                get(cols[3])?.log10(),
-            ],
-        );
-    }
+    let table = crate::dataset::LabelsTable::read(&dir.join("labels.csv"))
+        .map_err(|e| IdentifyError::Input(e.to_string()))?;
     ids.iter()
         .map(|id| {
-            by_id
+            let row = table
                 .get(id)
-                .copied()
-                .ok_or_else(|| IdentifyError::Input(format!("{}: no row for id {id}", p.display())))
+                .map_err(|e| IdentifyError::Input(e.to_string()))?;
+            let mut out = [0.0; 3];
+            let values = [row.kb1_ratio, row.delta1_m, row.cbl_ns_m];
+            for ((o, v), name) in out.iter_mut().zip(values).zip(TARGETS) {
+                if !(v.is_finite() && v > 0.0) {
+                    let col = crate::dataset::REQUIRED_LABEL_COLUMNS
+                        .iter()
+                        .position(|c| *c == name)
+                        .map_or(0, |j| j + 1);
+                    return Err(IdentifyError::Input(format!(
+                        "{}:{}:{col}: {name} = {v} of signal `{id}`: expected a positive number",
+                        table.path, row.line
+                    )));
+                }
+                *o = v.log10();
+            }
+            Ok(out)
         })
         .collect()
 }
@@ -638,4 +615,67 @@ pub fn validate(
         n_test: ds.len(),
         targets,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEADER: &str =
+        "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only,family";
+
+    fn dir_with_labels(name: &str, rows: &[&str]) -> std::path::PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("rotordx-identify-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = format!("{HEADER}\n{}\n", rows.join("\n"));
+        std::fs::write(dir.join("labels.csv"), text).unwrap();
+        dir
+    }
+
+    const ROWS: [&str; 3] = [
+        "a,0,tight,false,P-1,1,2e7,1e-5,100,1500,inf,false,jeffcott",
+        "b,1,severe,true,P-1,0.001,2e7,1e-4,1000,1500,30,false,jeffcott",
+        "c,2,slight,true,P-1,0.1,2e7,1e-6,10,1500,30,false,jeffcott",
+    ];
+
+    /// Targets follow the ids, not the row order: log10 of (kb1_ratio, δ1, c_bl).
+    #[test]
+    fn targets_are_joined_by_id() {
+        let ids: Vec<String> = ["b", "c", "a"].iter().map(|s| s.to_string()).collect();
+        let want = vec![[-3.0, -4.0, 3.0], [-1.0, -6.0, 1.0], [0.0, -5.0, 2.0]];
+        let ordered = read_targets(&dir_with_labels("ordered", &ROWS), &ids).unwrap();
+        let shuffled = read_targets(
+            &dir_with_labels("shuffled", &[ROWS[2], ROWS[0], ROWS[1]]),
+            &ids,
+        )
+        .unwrap();
+        for got in [&ordered, &shuffled] {
+            assert_eq!(got.len(), 3);
+            for (g, w) in got.iter().zip(&want) {
+                assert!(
+                    g.iter().zip(w).all(|(g, w)| (g - w).abs() < 1e-12),
+                    "{got:?}"
+                );
+            }
+        }
+    }
+
+    /// A signal without a row, or with a target that is not positive, is an error naming
+    /// the file (and the line of the offending row).
+    #[test]
+    fn a_missing_id_or_a_bad_target_is_an_error() {
+        let dir = dir_with_labels("missing", &ROWS[..2]);
+        let ids: Vec<String> = ["a", "c"].iter().map(|s| s.to_string()).collect();
+        let e = read_targets(&dir, &ids).unwrap_err().to_string();
+        assert!(e.contains("labels.csv") && e.contains("`c`"), "{e}");
+
+        let bad = "c,2,slight,true,P-1,0.1,2e7,0,10,1500,30,false,jeffcott";
+        let dir = dir_with_labels("zero", &[ROWS[0], bad]);
+        let e = read_targets(&dir, &ids).unwrap_err().to_string();
+        assert!(
+            e.contains("labels.csv:3:8:") && e.contains("delta1_m"),
+            "{e}"
+        );
+    }
 }

@@ -17,29 +17,14 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use super::{sha256_hex, sha256_tagged, ClassifyError};
+use crate::dataset::{parse_f64, LabelsError, LabelsTable, Severity};
 use ndarray::Array2;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// The class names, in label-index order.
-pub const SEVERITIES: [&str; 4] = ["tight", "slight", "moderate", "severe"];
-
-/// The columns `labels.csv` must have, in order.
-const LABEL_COLUMNS: [&str; 12] = [
-    "id",
-    "group",
-    "severity",
-    "contact",
-    "motion_form",
-    "kb1_ratio",
-    "kb_n_m",
-    "delta1_m",
-    "cbl_ns_m",
-    "rpm",
-    "snr_db",
-    "y_only",
-];
+/// The class names, in label-index order: [`Severity::NAMES`].
+pub const SEVERITIES: [&str; 4] = Severity::NAMES;
 
 /// `manifest.json` (unknown keys are allowed and ignored).
 #[derive(Debug, Clone, Deserialize)]
@@ -339,7 +324,7 @@ impl Dataset {
         let fpath = dir.join("features.csv").display().to_string();
         let lpath = dir.join("labels.csv").display().to_string();
         let (ids, rows) = parse_features(&features_bytes, &fpath, &manifest.feature_names)?;
-        let labels = parse_labels(&labels_bytes, &lpath)?;
+        let labels = LabelsTable::parse(&labels_bytes, &lpath)?.rows;
 
         let n = ids.len();
         let m = manifest.feature_names.len();
@@ -360,7 +345,7 @@ impl Dataset {
                     message: format!("signal `{id}` has no row in labels.csv"),
                 });
             };
-            out_labels.push(l.severity);
+            out_labels.push(l.severity.index());
             groups.push(l.group);
             snr.push(l.snr_db);
             rpm.push(l.rpm);
@@ -458,14 +443,6 @@ fn csv_error(path: &str, e: csv::Error) -> ClassifyError {
     }
 }
 
-/// Parse a number; `NaN`/`nan`/empty are absent (NaN), `inf`/`-inf` are accepted.
-fn parse_f64(s: &str) -> Option<f64> {
-    if s.is_empty() || s.eq_ignore_ascii_case("nan") {
-        return Some(f64::NAN);
-    }
-    s.parse::<f64>().ok()
-}
-
 type FeatureRows = (Vec<(String, u64)>, Vec<f64>);
 
 fn parse_features(
@@ -539,121 +516,25 @@ fn parse_features(
     Ok((ids, values))
 }
 
-struct LabelRow {
-    family: String,
-    stiffness_loss: f64,
-    kb1_ratio: f64,
-    confounded: bool,
-    group: u64,
-    severity: usize,
-    rpm: f64,
-    snr_db: f64,
-    line: u64,
-}
-
-fn parse_labels(bytes: &[u8], path: &str) -> Result<BTreeMap<String, LabelRow>, ClassifyError> {
-    let mut rdr = csv_reader(bytes);
-    let header = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
-    let perr = |line: u64, column: u64, message: String| ClassifyError::Parse {
-        path: path.to_string(),
-        line,
-        column,
-        message,
-    };
-    for (j, want) in LABEL_COLUMNS.iter().enumerate() {
-        if header.get(j) != Some(*want) {
-            return Err(perr(
-                1,
-                j as u64 + 1,
-                format!(
-                    "expected column `{want}`, found `{}` (header must be {})",
-                    header.get(j).unwrap_or(""),
-                    LABEL_COLUMNS.join(",")
-                ),
-            ));
-        }
-    }
-    // Optional columns, found by name (datasets of older rotordx versions lack them).
-    let family_col = header.iter().position(|h| h == "family");
-    let loss_col = header.iter().position(|h| h == "stiffness_loss");
-    let confounder_cols: Vec<usize> = [
-        "misalignment_2x",
-        "bow_um",
-        "probe_runout_um",
-        "speed_wander",
-    ]
-    .iter()
-    .filter_map(|c| header.iter().position(|h| h == *c))
-    .collect();
-    let mut out = BTreeMap::new();
-    for rec in rdr.records() {
-        let rec = rec.map_err(|e| csv_error(path, e))?;
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
-        let field = |j: usize| rec.get(j).unwrap_or("");
-        let family = family_col.map(|j| field(j).to_string()).unwrap_or_default();
-        let stiffness_loss = loss_col
-            .and_then(|j| parse_f64(field(j)))
-            .unwrap_or(f64::NAN);
-        let id = field(0).to_string();
-        let group = field(1).parse::<u64>().map_err(|_| {
-            perr(
+impl From<LabelsError> for ClassifyError {
+    fn from(e: LabelsError) -> Self {
+        match e {
+            LabelsError::Read { path, source } => ClassifyError::Read { path, source },
+            LabelsError::Parse {
+                path,
                 line,
-                2,
-                format!("group `{}` is not a non-negative integer", field(1)),
-            )
-        })?;
-        let severity = SEVERITIES
-            .iter()
-            .position(|s| *s == field(2))
-            .ok_or_else(|| {
-                perr(
-                    line,
-                    3,
-                    format!(
-                        "severity `{}` is not one of {}",
-                        field(2),
-                        SEVERITIES.join(", ")
-                    ),
-                )
-            })?;
-        let num = |j: usize| {
-            parse_f64(field(j)).ok_or_else(|| {
-                perr(
-                    line,
-                    j as u64 + 1,
-                    format!(
-                        "{} `{}` is not a number",
-                        LABEL_COLUMNS.get(j).copied().unwrap_or("column"),
-                        field(j)
-                    ),
-                )
-            })
-        };
-        let kb1_ratio = num(5)?;
-        let confounded = confounder_cols
-            .iter()
-            .any(|&j| parse_f64(field(j)).is_some_and(|v| v > 0.0));
-        let rpm = num(9)?;
-        let snr_db = num(10)?;
-        if out
-            .insert(
-                id.clone(),
-                LabelRow {
-                    family,
-                    stiffness_loss,
-                    kb1_ratio,
-                    confounded,
-                    group,
-                    severity,
-                    rpm,
-                    snr_db,
-                    line,
-                },
-            )
-            .is_some()
-        {
-            return Err(perr(line, 1, format!("duplicate id `{id}`")));
+                column,
+                message,
+            } => ClassifyError::Parse {
+                path,
+                line,
+                column,
+                message,
+            },
+            LabelsError::Missing { path, id } => ClassifyError::Dataset {
+                path,
+                message: format!("signal `{id}` has no row"),
+            },
         }
     }
-    Ok(out)
 }

@@ -28,6 +28,7 @@
 mod confound;
 mod examples;
 mod generate;
+mod labels;
 mod refeature;
 mod spec;
 mod store;
@@ -35,6 +36,8 @@ mod store;
 pub use confound::{ConfounderPlan, ConfounderSpec, PhysicsLabels};
 pub use examples::*;
 pub use generate::*;
+pub(crate) use labels::parse_f64;
+pub use labels::{LabelRow, LabelsError, LabelsTable, REQUIRED_LABEL_COLUMNS};
 pub use refeature::*;
 pub use spec::*;
 pub use store::*;
@@ -127,13 +130,32 @@ impl Severity {
         }
     }
 
+    /// The lower-case names of [`Severity::ALL`], in order (the `severity` column of
+    /// `labels.csv`, and the class names of a classifier in label-index order).
+    pub const NAMES: [&'static str; 4] = [
+        Severity::ALL[0].name(),
+        Severity::ALL[1].name(),
+        Severity::ALL[2].name(),
+        Severity::ALL[3].name(),
+    ];
+
     /// Lower-case name.
-    pub fn name(self) -> &'static str {
+    pub const fn name(self) -> &'static str {
         match self {
             Severity::Tight => "tight",
             Severity::Slight => "slight",
             Severity::Moderate => "moderate",
             Severity::Severe => "severe",
         }
+    }
+
+    /// The class of a lower-case name, `None` for any other text.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Severity::ALL.into_iter().find(|s| s.name() == name)
+    }
+
+    /// Position in [`Severity::ALL`] (the label index).
+    pub fn index(self) -> usize {
+        self as usize
     }
 }
