@@ -642,7 +642,7 @@ impl DiagnosisReport {
         use std::fmt::Write;
         let mut s = String::new();
         let _ = writeln!(s, "severity: {}", self.severity.to_uppercase());
-        let probs: Vec<String> = ["tight", "slight", "moderate", "severe"]
+        let probs: Vec<String> = crate::dataset::Severity::NAMES
             .iter()
             .filter_map(|c| {
                 self.probabilities
@@ -800,7 +800,7 @@ pub fn html_report(
     let mut bars = String::from(
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="420" height="130" font-family="sans-serif" font-size="13">"#,
     );
-    for (i, c) in ["tight", "slight", "moderate", "severe"].iter().enumerate() {
+    for (i, c) in crate::dataset::Severity::NAMES.iter().enumerate() {
         let p = report.probabilities.get(*c).copied().unwrap_or(0.0);
         let y = 8 + i as i32 * 30;
         let color = ["#2e7d32", "#f9a825", "#ef6c00", "#c62828"][i];

@@ -711,13 +711,10 @@ pub fn params_row(c: &ConfounderPlan, fmt: impl Fn(f64) -> String) -> String {
     .join(",")
 }
 
-/// The `labels.csv` columns appended to every dataset: physics labels, then a confounder
-/// summary (0 when off).
-pub const LABEL_COLUMNS: &str =
-    "soft_fraction,contact_fraction,kb_eq_n_m,kb_eq_ratio,stiffness_loss,misalignment_2x,bow_um,probe_runout_um,speed_wander";
-
-/// The `labels.csv` values appended for a record, in [`LABEL_COLUMNS`] order. The probe
-/// runout summary is the largest slow-roll deviation a₁ + a₂ + g.
+/// The `labels.csv` values appended for a record: the
+/// [`PHYSICS_LABEL_COLUMNS`](super::PHYSICS_LABEL_COLUMNS), then the
+/// [`CONFOUNDER_LABEL_COLUMNS`](super::CONFOUNDER_LABEL_COLUMNS) (0 when off), in their
+/// order. The probe runout summary is the largest slow-roll deviation a₁ + a₂ + g.
 pub fn labels_row(
     phys: &PhysicsLabels,
     c: Option<&ConfounderPlan>,
@@ -745,4 +742,31 @@ pub fn labels_row(
         fmt(wander),
     ]
     .join(",")
+}
+
+#[cfg(test)]
+#[allow(clippy::indexing_slicing)]
+mod tests {
+    use super::*;
+
+    /// One value per physics and confounder column, the physics in their column order.
+    #[test]
+    fn labels_row_fills_the_appended_columns() {
+        let phys = PhysicsLabels {
+            soft_fraction: 1.0,
+            contact_fraction: 2.0,
+            kb_eq_n_m: 3.0,
+            kb_eq_ratio: 4.0,
+            stiffness_loss: 5.0,
+        };
+        let row = labels_row(&phys, None, |v| format!("{v}"));
+        let fields: Vec<&str> = row.split(',').collect();
+        let n_phys = super::super::PHYSICS_LABEL_COLUMNS.len();
+        assert_eq!(
+            fields.len(),
+            n_phys + super::super::CONFOUNDER_LABEL_COLUMNS.len()
+        );
+        assert_eq!(fields[..n_phys], ["1", "2", "3", "4", "5"]);
+        assert!(fields[n_phys..].iter().all(|f| *f == "0"), "{row}");
+    }
 }

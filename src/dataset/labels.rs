@@ -12,7 +12,8 @@ use super::Severity;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// The columns every `labels.csv` starts with, in order.
+/// The columns every `labels.csv` starts with, in order (datasets of older rotordx
+/// versions stop here).
 pub const REQUIRED_LABEL_COLUMNS: [&str; 12] = [
     "id",
     "group",
@@ -28,14 +29,54 @@ pub const REQUIRED_LABEL_COLUMNS: [&str; 12] = [
     "y_only",
 ];
 
-/// The optional confounder summary columns; a row whose value in any of them is > 0
+/// The physics labels of the loose link (from the simulator's link statistics).
+pub const PHYSICS_LABEL_COLUMNS: [&str; 5] = [
+    "soft_fraction",
+    "contact_fraction",
+    "kb_eq_n_m",
+    "kb_eq_ratio",
+    "stiffness_loss",
+];
+
+/// The confounder summary columns (0 when off); a row whose value in any of them is > 0
 /// carries a drawn confounder.
-const CONFOUNDER_COLUMNS: [&str; 4] = [
+pub const CONFOUNDER_LABEL_COLUMNS: [&str; 4] = [
     "misalignment_2x",
     "bow_um",
     "probe_runout_um",
     "speed_wander",
 ];
+
+/// Every column of `labels.csv` as `rotordx generate` writes it, in order: the
+/// [`REQUIRED_LABEL_COLUMNS`], `family`, the [`PHYSICS_LABEL_COLUMNS`], then the
+/// [`CONFOUNDER_LABEL_COLUMNS`]. The writer's header is this list joined by commas.
+pub const LABEL_COLUMNS: [&str; 22] = concat(&[
+    &REQUIRED_LABEL_COLUMNS,
+    &["family"],
+    &PHYSICS_LABEL_COLUMNS,
+    &CONFOUNDER_LABEL_COLUMNS,
+]);
+
+/// The parts in order as one array; a length other than `N` fails to compile.
+#[allow(clippy::indexing_slicing)] // const evaluation: out of range is a compile error
+const fn concat<const N: usize>(parts: &[&[&'static str]]) -> [&'static str; N] {
+    let mut out = [""; N];
+    let (mut k, mut p) = (0, 0);
+    while p < parts.len() {
+        let mut i = 0;
+        while i < parts[p].len() {
+            out[k] = parts[p][i];
+            k += 1;
+            i += 1;
+        }
+        p += 1;
+    }
+    assert!(
+        k == N,
+        "LABEL_COLUMNS: the parts do not add up to its length"
+    );
+    out
+}
 
 /// A malformed `labels.csv` (or one that cannot be read), at a known place.
 #[derive(Debug, thiserror::Error)]
@@ -197,7 +238,10 @@ fn parse(bytes: &[u8], path: &str) -> Result<BTreeMap<String, LabelRow>, LabelsE
     let col = |name: &str| header.iter().position(|h| h == name);
     let family_col = col("family");
     let loss_col = col("stiffness_loss");
-    let confounder_cols: Vec<usize> = CONFOUNDER_COLUMNS.iter().filter_map(|c| col(c)).collect();
+    let confounder_cols: Vec<usize> = CONFOUNDER_LABEL_COLUMNS
+        .iter()
+        .filter_map(|c| col(c))
+        .collect();
     let mut out = BTreeMap::new();
     for rec in rdr.records() {
         let rec = rec.map_err(|e| csv_error(path, e))?;
@@ -274,6 +318,20 @@ mod tests {
 
     const HEADER: &str =
         "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only";
+
+    /// The severity names are the serde names of [`Severity`], in label-index order.
+    #[test]
+    fn severity_names_follow_the_enum() {
+        for (i, s) in Severity::ALL.iter().enumerate() {
+            assert_eq!(s.index(), i);
+            assert_eq!(Severity::from_name(Severity::NAMES[i]), Some(*s));
+            assert_eq!(
+                serde_json::to_string(s).unwrap(),
+                format!("\"{}\"", s.name())
+            );
+        }
+        assert_eq!(Severity::from_name("Tight"), None);
+    }
 
     #[test]
     fn rows_are_read_by_id_with_optional_columns() {

@@ -37,7 +37,10 @@ pub use confound::{ConfounderPlan, ConfounderSpec, PhysicsLabels};
 pub use examples::*;
 pub use generate::*;
 pub(crate) use labels::parse_f64;
-pub use labels::{LabelRow, LabelsError, LabelsTable, REQUIRED_LABEL_COLUMNS};
+pub use labels::{
+    LabelRow, LabelsError, LabelsTable, CONFOUNDER_LABEL_COLUMNS, LABEL_COLUMNS,
+    PHYSICS_LABEL_COLUMNS, REQUIRED_LABEL_COLUMNS,
+};
 pub use refeature::*;
 pub use spec::*;
 pub use store::*;

@@ -389,10 +389,8 @@ pub fn finalize(
     }
     let machine_cols = MachineColumns::of(spec, &records);
     let confounded = !spec.confounders.is_off();
-    let mut labels = format!(
-        "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only,family,{}\n",
-        super::confound::LABEL_COLUMNS
-    );
+    let mut labels = super::LABEL_COLUMNS.join(",");
+    labels.push('\n');
     let mut params = String::from(
         "id,fs_hz,samples,unbalance_scale,unbalance_phase_rad,gain_y,gain_z,dc_bias_y_um,dc_bias_z_um,runout_um,runout_hz,disc_mass_factor,bearing_k_factor,bearing_c_factor,pedestal_mass_factor,pp_um,max_yb_um",
     );

@@ -161,9 +161,7 @@ pub fn rel(a: f64, b: f64) -> f64 {
 /// Write `data` in the generator's on-disk format.
 pub fn write_dataset(dir: &Path, data: &rotordx::classify::Dataset) {
     let mut f = format!("id,{}\n", data.feature_names.join(","));
-    let mut l = String::from(
-        "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only\n",
-    );
+    let mut l = rotordx::dataset::REQUIRED_LABEL_COLUMNS.join(",") + "\n";
     for i in 0..data.len() {
         let vals: Vec<String> = data
             .features
