@@ -91,6 +91,77 @@ fn expect_usage_error(args: &[&str], needle: &str) {
     assert!(!err.contains("panicked"), "{err}");
 }
 
+/// Options over a fixed set refuse any other value with exit 2, naming the option and
+/// listing the accepted values; the accepted aliases still parse (the run then fails later,
+/// on the deliberately bad range or the missing file, not on the option).
+#[test]
+fn fixed_set_options_list_their_values() {
+    for (args, values) in [
+        (
+            &["simulate", "--solver", "fast"][..],
+            "auto, reference, modal",
+        ),
+        (&["simulate", "--law", "linear"][..], "continuous, secant"),
+        (&["reproduce", "--law", "linear"][..], "continuous, secant"),
+        (
+            &["study", "damping", "--laws", "continuous,linear"][..],
+            "continuous, secant",
+        ),
+        (
+            &["generate", "x.toml", "--signals", "wav"][..],
+            "npy, csv, none",
+        ),
+        (
+            &[
+                "train",
+                "--dataset",
+                "d",
+                "--out",
+                "m.json",
+                "--algo",
+                "xgb",
+            ][..],
+            "rf, knn, tree, nb, logistic, svm, linfa-tree, baseline, gbt, gbt-ovr, all",
+        ),
+        (&["diagnose", "s.csv", "--unit", "km"][..], "m, mm, um"),
+        (
+            &[
+                "bifurcation",
+                "--range",
+                "1:2",
+                "--out",
+                "b.svg",
+                "--param",
+                "mass",
+            ][..],
+            "kb1-ratio, rpm, kb, delta1",
+        ),
+    ] {
+        let option = args[args.len() - 2];
+        let bad = args[args.len() - 1].rsplit(',').next().unwrap();
+        expect_usage_error(args, &format!("invalid value '{bad}' for '{option} <"));
+        expect_usage_error(args, values);
+    }
+    expect_usage_error(
+        &["diagnose", "/nonexistent/s.csv", "--unit", "µm"],
+        "cannot read",
+    );
+    for p in ["speed", "delta1-um"] {
+        expect_usage_error(
+            &[
+                "bifurcation",
+                "--param",
+                p,
+                "--range",
+                "2:1",
+                "--out",
+                "b.svg",
+            ],
+            "--range must be LO:HI",
+        );
+    }
+}
+
 #[test]
 fn bad_input_exits_2_with_a_located_message() {
     expect_usage_error(&["modal", "--preset", "nope"], "unknown preset `nope`");

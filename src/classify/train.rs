@@ -19,6 +19,31 @@ pub enum AlgoChoice {
     All,
 }
 
+/// Every choice, in help order: each algorithm of [`Algorithm::ALL`], then `all`.
+const ALGO_CHOICES: [AlgoChoice; Algorithm::ALL.len() + 1] = {
+    let mut out = [AlgoChoice::All; Algorithm::ALL.len() + 1];
+    let mut i = 0;
+    while i < Algorithm::ALL.len() {
+        out[i] = AlgoChoice::One(Algorithm::ALL[i]);
+        i += 1;
+    }
+    out
+};
+
+/// The CLI names: an algorithm's [`Algorithm::name`], or `all`.
+impl clap::ValueEnum for AlgoChoice {
+    fn value_variants<'a>() -> &'a [Self] {
+        &ALGO_CHOICES
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        Some(clap::builder::PossibleValue::new(match self {
+            AlgoChoice::One(a) => a.name(),
+            AlgoChoice::All => "all",
+        }))
+    }
+}
+
 impl std::str::FromStr for AlgoChoice {
     type Err = ClassifyError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {

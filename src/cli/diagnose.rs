@@ -17,9 +17,9 @@ pub struct SignalArgs {
     /// Horizontal displacement column (optional; enables orbit features).
     #[arg(long)]
     pub z: Option<String>,
-    /// Unit of the displacement columns, overriding the suffixes: m, mm or um.
-    #[arg(long)]
-    pub unit: Option<String>,
+    /// Unit of the displacement columns, overriding the suffixes.
+    #[arg(long, value_enum)]
+    pub unit: Option<LengthUnit>,
     /// Sampling rate (Hz) when the file has no `t_s` column.
     #[arg(long)]
     pub fs: Option<f64>,
@@ -46,14 +46,8 @@ impl SignalArgs {
                 )));
             }
         }
-        let unit = match self.unit.as_deref() {
-            None => None,
-            Some(u) => Some(LengthUnit::from_suffix(u).ok_or_else(|| {
-                CliError::input(anyhow::anyhow!("--unit must be m, mm or um, got `{u}`"))
-            })?),
-        };
         let opts = ReadOptions {
-            unit,
+            unit: self.unit,
             max_rows: self.max_rows,
             ..ReadOptions::default()
         };

@@ -13,9 +13,9 @@ pub struct GenerateArgs {
     /// Output directory (default datasets/<name>).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Signal storage: npy, csv or none.
-    #[arg(long, default_value = "npy")]
-    signals: String,
+    /// Signal storage.
+    #[arg(long, value_enum, default_value_t = SignalFormat::Npy)]
+    signals: SignalFormat,
     /// Produce shard i of N (`i/N`, 0-based), for cluster job arrays.
     #[arg(long)]
     shard: Option<String>,
@@ -71,10 +71,7 @@ pub fn run(a: GenerateArgs) -> Result<(), CliError> {
         spec.signals = c;
         text_used.push_str(&format!("\n# --count {c}\n"));
     }
-    let signals: SignalFormat = a
-        .signals
-        .parse()
-        .map_err(|e| CliError::input(anyhow::anyhow!("--signals {e}")))?;
+    let signals = a.signals;
     let shard = match &a.shard {
         Some(s) => parse_shard(s)?,
         None => (0, 1),

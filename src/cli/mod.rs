@@ -83,28 +83,21 @@ pub struct LooseArgs {
     /// Damping of the loose link c_bl (N·s/m).
     #[arg(long)]
     pub cbl: Option<f64>,
-    /// Force law: continuous or secant.
-    #[arg(long)]
-    pub law: Option<String>,
+    /// Force law.
+    #[arg(long, value_enum)]
+    pub law: Option<rotordx::model::LooseLaw>,
 }
 
 impl LooseArgs {
     /// The typed overrides (SI).
     pub fn overrides(&self) -> Result<rotordx::dynamics::LooseOverrides, CliError> {
-        let law = match &self.law {
-            None => None,
-            Some(s) => Some(
-                s.parse::<rotordx::model::LooseLaw>()
-                    .map_err(|e| CliError::input(anyhow::anyhow!("--law {e}")))?,
-            ),
-        };
         Ok(rotordx::dynamics::LooseOverrides {
             kb: self.kb,
             kb1_ratio: self.kb1_ratio,
             kb1: None,
             delta1: self.delta1_um.map(|d| d * 1e-6),
             cbl: self.cbl,
-            law,
+            law: self.law,
         })
     }
 }

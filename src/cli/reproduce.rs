@@ -15,20 +15,15 @@ pub struct ReproduceArgs {
     /// Loose-link damping c_bl (N·s/m); default: the study's choice, 2000.
     #[arg(long)]
     cbl: Option<f64>,
-    /// Force law: continuous or secant.
-    #[arg(long, default_value = "continuous")]
-    law: String,
+    /// Force law.
+    #[arg(long, value_enum, default_value_t = LooseLaw::Continuous)]
+    law: LooseLaw,
     /// Also run the damping study and the alternative readings (a few minutes on 2 cores).
     #[arg(long)]
     study: bool,
     /// Revolutions discarded before the record.
     #[arg(long, default_value_t = 1000)]
     settle_revs: usize,
-}
-
-fn law(s: &str) -> Result<LooseLaw, CliError> {
-    s.parse()
-        .map_err(|e| CliError::input(anyhow::anyhow!("--law {e}")))
 }
 
 fn err(e: rp::ReproduceError) -> CliError {
@@ -50,7 +45,7 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
     }
     let params = ReproduceParams {
         cbl: a.cbl.unwrap_or(rp::CHOSEN_CBL),
-        law: law(&a.law)?,
+        law: a.law,
         settle_revs: a.settle_revs,
         ..ReproduceParams::default()
     };
@@ -162,8 +157,13 @@ enum StudyKind {
         #[arg(long)]
         all_links: bool,
         /// Force laws, comma-separated.
-        #[arg(long, value_delimiter = ',', default_value = "continuous,secant")]
-        laws: Vec<String>,
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "continuous,secant"
+        )]
+        laws: Vec<LooseLaw>,
         /// JSON output.
         #[arg(long)]
         json: bool,
@@ -187,8 +187,6 @@ pub fn run_study(a: StudyArgs) -> Result<(), CliError> {
             "--values must be ≥ 0 N·s/m, got {v}"
         )));
     }
-    let laws: Result<Vec<LooseLaw>, CliError> = laws.iter().map(|l| law(l)).collect();
-    let laws = laws?;
     let scope = if all_links {
         DampingScope::AllPedestalLinks
     } else {
@@ -227,9 +225,9 @@ pub fn run_study(a: StudyArgs) -> Result<(), CliError> {
 /// Arguments of `rotordx bifurcation`.
 #[derive(Debug, Args)]
 pub struct BifurcationArgs {
-    /// Swept parameter: kb1-ratio, rpm, kb or delta1 (m).
-    #[arg(long)]
-    param: String,
+    /// Swept parameter (delta1 in m).
+    #[arg(long, value_enum)]
+    param: rp::BifParam,
     /// Range `LO:HI`.
     #[arg(long)]
     range: String,
@@ -260,10 +258,7 @@ pub struct BifurcationArgs {
 }
 
 pub fn run_bifurcation(a: BifurcationArgs) -> Result<(), CliError> {
-    let param: rp::BifParam = a
-        .param
-        .parse()
-        .map_err(|e| CliError::input(anyhow::anyhow!("--param {e}")))?;
+    let param = a.param;
     let (lo, hi, _) =
         parse_range(&a.range, 0.0).map_err(|e| CliError::input(anyhow::anyhow!("--range: {e}")))?;
     if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo && (2..=5000).contains(&a.points))

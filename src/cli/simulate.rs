@@ -34,9 +34,9 @@ pub struct SimulateArgs {
     /// Start from the tight linear steady state instead of rest.
     #[arg(long)]
     from_steady_state: bool,
-    /// Solver: auto, reference or modal.
-    #[arg(long, default_value = "auto")]
-    solver: String,
+    /// Solver.
+    #[arg(long, value_enum, default_value_t = Solver::Auto)]
+    solver: Solver,
     /// Probes to record (comma-separated names); default all.
     #[arg(long, value_delimiter = ',')]
     probes: Vec<String>,
@@ -66,16 +66,6 @@ pub fn run(a: SimulateArgs) -> Result<(), CliError> {
         }
         None => SpeedProfile::Constant(a.rpm),
     };
-    let solver = match a.solver.as_str() {
-        "auto" => Solver::Auto,
-        "reference" => Solver::Reference,
-        "modal" => Solver::Modal,
-        other => {
-            return Err(CliError::input(anyhow::anyhow!(
-                "--solver must be auto, reference or modal, got `{other}`"
-            )))
-        }
-    };
     let params = SimParams {
         speed,
         steps_per_rev: a.steps_per_rev,
@@ -87,7 +77,7 @@ pub fn run(a: SimulateArgs) -> Result<(), CliError> {
         } else {
             InitialState::Rest
         },
-        solver,
+        solver: a.solver,
         probes: a.probes.clone(),
         ..SimParams::default()
     }

@@ -13,9 +13,9 @@ pub struct TrainArgs {
     /// Dataset directory (features.csv, labels.csv, manifest.json).
     #[arg(long)]
     dataset: PathBuf,
-    /// rf, knn, tree, nb, logistic, svm, linfa-tree, baseline, or all (compare, keep the best).
-    #[arg(long, default_value = "rf")]
-    algo: String,
+    /// Algorithm, or `all` (compare, keep the best).
+    #[arg(long, value_enum, default_value_t = AlgoChoice::One(classify::Algorithm::Rf))]
+    algo: AlgoChoice,
     /// Output model artifact: FILE.json, or FILE.json.gz for a gzip-compressed one.
     #[arg(long)]
     out: PathBuf,
@@ -67,7 +67,7 @@ impl From<ClassifyError> for CliError {
 
 pub fn run_train(a: TrainArgs) -> Result<(), CliError> {
     let params = TrainParams {
-        algo: a.algo.parse::<AlgoChoice>()?,
+        algo: a.algo,
         folds: a.folds,
         seed: a.seed,
         baseline: BaselineParams {

@@ -102,8 +102,8 @@ pub enum InitialState {
     LinearSteadyState,
 }
 
-/// Which integrator.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// Which integrator (CLI names: `auto`, `reference`, `modal`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
 pub enum Solver {
     /// Modal map at constant speed, reference otherwise (and if the modal map is unavailable).
     Auto,

@@ -54,8 +54,10 @@ pub struct Disc {
     pub id: f64,
 }
 
-/// Force law of the loose link.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+/// Force law of the loose link (CLI and TOML names: `continuous`, `secant`).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
 #[serde(rename_all = "lowercase")]
 pub enum LooseLaw {
     /// Continuous piecewise-linear force: slope k_b below 0, k_b1 on [0, δ1], k_b above δ1.

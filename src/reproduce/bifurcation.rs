@@ -7,16 +7,19 @@ use super::{
 use crate::dynamics::simulate;
 use serde::Serialize;
 
-/// The swept parameter of a bifurcation diagram.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+/// The swept parameter of a bifurcation diagram (CLI names: `kb1-ratio`, `rpm` or
+/// `speed`, `kb`, `delta1` or `delta1-um`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
 pub enum BifParam {
     /// k_b1 / k_b.
     Kb1Ratio,
     /// Speed (rev/min).
+    #[value(alias = "speed")]
     Rpm,
     /// k_b (N/m), k_b1 fixed.
     Kb,
     /// δ1 (m).
+    #[value(alias = "delta1-um")]
     Delta1,
 }
 

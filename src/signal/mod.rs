@@ -35,17 +35,21 @@ pub use speed::{estimate_speed, speed_from_pulses, SpeedEstimate, SpeedSearch};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
-/// Length unit of a displacement channel as written in a CSV header suffix.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+/// Length unit of a displacement channel as written in a CSV header suffix (CLI names:
+/// `m`, `mm`, `um`, also `µm`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 pub enum LengthUnit {
     /// metre (`_m`).
     #[serde(rename = "m")]
+    #[value(name = "m")]
     M,
     /// millimetre (`_mm`).
     #[serde(rename = "mm")]
+    #[value(name = "mm")]
     Mm,
     /// micrometre (`_um`, also `_µm`).
     #[serde(rename = "um")]
+    #[value(name = "um", alias = "µm", alias = "μm")]
     Um,
 }
 
