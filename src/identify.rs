@@ -110,6 +110,21 @@ fn read_targets(dir: &std::path::Path, ids: &[String]) -> Result<Vec<[f64; 3]>, 
         .collect()
 }
 
+/// The longest stage-2 time budget [`refine`] accepts (s).
+pub const MAX_BUDGET_S: f64 = 3600.0;
+
+/// Check a stage-2 time budget: in (0, [`MAX_BUDGET_S`]] s. [`refine`] calls it; a caller
+/// may call it first to refuse a bad budget before stage 1.
+pub fn check_budget(budget_s: f64) -> Result<(), IdentifyError> {
+    if budget_s.is_finite() && budget_s > 0.0 && budget_s <= MAX_BUDGET_S {
+        Ok(())
+    } else {
+        Err(IdentifyError::Input(format!(
+            "budget must be in (0, {MAX_BUDGET_S}] s, got {budget_s}"
+        )))
+    }
+}
+
 fn conformal_q(mut residuals: Vec<f64>, level: f64) -> f64 {
     residuals.sort_by(f64::total_cmp);
     let n = residuals.len();
@@ -362,6 +377,7 @@ pub fn refine(
     budget_s: f64,
     progress: &dyn Fn(usize, f64),
 ) -> Result<Refinement, IdentifyError> {
+    check_budget(budget_s)?;
     let t0 = std::time::Instant::now();
     let rpm = measured.speed.speed_hz * 60.0;
     let target = fit_vector(measured);
@@ -638,6 +654,18 @@ mod tests {
         "b,1,severe,true,P-1,0.001,2e7,1e-4,1000,1500,30,false,jeffcott",
         "c,2,slight,true,P-1,0.1,2e7,1e-6,10,1500,30,false,jeffcott",
     ];
+
+    /// The budget limit: (0, 3600] s, refused with the key and the value.
+    #[test]
+    fn budget_must_be_positive_and_at_most_an_hour() {
+        for ok in [1e-3, 30.0, MAX_BUDGET_S] {
+            assert!(check_budget(ok).is_ok(), "{ok}");
+        }
+        for bad in [-1.0, 0.0, f64::NAN, f64::INFINITY, 3600.5] {
+            let e = check_budget(bad).unwrap_err().to_string();
+            assert!(e.starts_with("budget must be in (0, 3600] s, got "), "{e}");
+        }
+    }
 
     /// Targets follow the ids, not the row order: log10 of (kb1_ratio, δ1, c_bl).
     #[test]

@@ -65,10 +65,9 @@ pub fn run(a: GenerateArgs) -> Result<(), CliError> {
     let mut spec =
         GenerationSpec::from_toml_str(&text, &a.spec.display().to_string()).map_err(derr)?;
     if let Some(c) = a.count {
-        if c == 0 {
-            return Err(CliError::input(anyhow::anyhow!("--count must be ≥ 1")));
-        }
         spec.signals = c;
+        spec.validate()
+            .map_err(|e| CliError::input(anyhow::anyhow!("--count: {e}")))?;
         text_used.push_str(&format!("\n# --count {c}\n"));
     }
     let signals = a.signals;

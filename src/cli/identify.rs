@@ -87,12 +87,8 @@ pub struct IdentifyArgs {
 const EMBEDDED: &[u8] = include_bytes!("../../models/classifiers/identify.json.gz");
 
 pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
-    if !(a.budget.is_finite() && a.budget > 0.0 && a.budget <= 3600.0) {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--budget must be in (0, 3600] s, got {}",
-            a.budget
-        )));
-    }
+    // The library's message names the key; the option is that key with `--`.
+    identify::check_budget(a.budget).map_err(|e| CliError::input(anyhow::anyhow!("--{e}")))?;
     let model = match &a.identify_model {
         Some(p) => {
             let b = std::fs::read(p).map_err(|e| {

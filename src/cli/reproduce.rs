@@ -28,7 +28,7 @@ pub struct ReproduceArgs {
 
 fn err(e: rp::ReproduceError) -> CliError {
     match e {
-        rp::ReproduceError::Model(_) => CliError::input(e),
+        rp::ReproduceError::Model(_) | rp::ReproduceError::Invalid(_) => CliError::input(e),
         other => CliError::Internal(other.into()),
     }
 }
@@ -37,18 +37,16 @@ fn err(e: rp::ReproduceError) -> CliError {
 pub const STUDY_VALUES: [f64; 10] = [2e5, 5e4, 2e4, 1e4, 5e3, 3e3, 2e3, 1.5e3, 1e3, 5e2];
 
 pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
-    if a.settle_revs < 50 {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--settle-revs must be ≥ 50, got {}",
-            a.settle_revs
-        )));
-    }
     let params = ReproduceParams {
         cbl: a.cbl.unwrap_or(rp::CHOSEN_CBL),
         law: a.law,
         settle_revs: a.settle_revs,
         ..ReproduceParams::default()
     };
+    // The library's message names the key; the option is that key with `--`.
+    params
+        .validate()
+        .map_err(|e| CliError::input(anyhow::anyhow!("--{e}")))?;
     let pb = progress_bar(14, "cases");
     let results = rp::reproduce(&params, &|d, _| pb.set_position(d as u64)).map_err(err)?;
     pb.finish_and_clear();

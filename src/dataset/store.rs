@@ -252,6 +252,7 @@ pub fn generate(
 ) -> Result<GenerateSummary, DatasetError> {
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
+    spec.validate().map_err(DatasetError::Spec)?;
     let (si, sn) = opts.shard;
     if sn == 0 || si >= sn {
         return Err(DatasetError::Invalid(format!(
@@ -756,4 +757,39 @@ pub fn info(dir: &Path) -> Result<DatasetInfo, DatasetError> {
         families,
         ranges,
     })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// A signal count outside 1..=10⁷ (what `--count` sets) is refused by the spec's
+    /// `validate` and by `generate` before anything is written.
+    #[test]
+    fn generate_refuses_a_bad_signal_count() {
+        let text = include_str!("../../datasets/specs/tiny.toml");
+        let mut spec = GenerationSpec::from_toml_str(text, "tiny.toml").unwrap();
+        let out = std::env::temp_dir().join(format!("rotordx-count-{}", std::process::id()));
+        let opts = GenerateOptions {
+            out: out.clone(),
+            signals: SignalFormat::None,
+            shard: (0, 1),
+            threads: Some(1),
+            spec_dir: PathBuf::from("datasets/specs"),
+            spec_text: text.to_string(),
+        };
+        for bad in [0, 10_000_001] {
+            spec.signals = bad;
+            let e = spec.validate().unwrap_err();
+            assert!(e.starts_with("signals must be in 1..=10000000"), "{e}");
+            let e = generate(&spec, &opts, &|_, _| {}).unwrap_err().to_string();
+            assert!(e.contains(&format!("got {bad}")), "{e}");
+            assert!(
+                !out.exists(),
+                "generate wrote {} before refusing",
+                out.display()
+            );
+        }
+    }
 }

@@ -49,4 +49,7 @@ pub enum ReproduceError {
     /// Plot error.
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
+    /// Invalid parameters (the key, the constraint and the value).
+    #[error("{0}")]
+    Invalid(String),
 }

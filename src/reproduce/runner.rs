@@ -40,6 +40,31 @@ pub struct ReproduceParams {
 /// The damping value this project adopts for the loose link (from the damping study).
 pub const CHOSEN_CBL: f64 = 2.0e3;
 
+/// The fewest revolutions [`reproduce`] and the damping study discard before the record:
+/// fewer leave the transient in the motion form.
+pub const MIN_SETTLE_REVS: usize = 50;
+
+impl ReproduceParams {
+    /// Check the parameters of a reproduction run ([`reproduce`] and the damping study
+    /// call it; a bifurcation sweep may settle for less): `settle_revs` ≥
+    /// [`MIN_SETTLE_REVS`], `cbl` ≥ 0. The error names the key, the limit and the value.
+    pub fn validate(&self) -> Result<(), ReproduceError> {
+        if self.settle_revs < MIN_SETTLE_REVS {
+            return Err(ReproduceError::Invalid(format!(
+                "settle-revs must be ≥ {MIN_SETTLE_REVS}, got {}",
+                self.settle_revs
+            )));
+        }
+        if !(self.cbl.is_finite() && self.cbl >= 0.0) {
+            return Err(ReproduceError::Invalid(format!(
+                "cbl must be ≥ 0 N·s/m, got {}",
+                self.cbl
+            )));
+        }
+        Ok(())
+    }
+}
+
 impl Default for ReproduceParams {
     fn default() -> Self {
         Self {
@@ -208,6 +233,7 @@ pub fn reproduce(
 ) -> Result<Vec<(CaseResult, Response)>, ReproduceError> {
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
+    p.validate()?;
     let cs = cases(p.reading);
     let done = AtomicUsize::new(0);
     cs.par_iter()
@@ -217,4 +243,37 @@ pub fn reproduce(
             r
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `settle_revs` below 50 or a negative `cbl` is refused, by `validate` and by
+    /// `reproduce` before any simulation (the progress callback never runs).
+    #[test]
+    fn reproduce_params_limits() {
+        let ok = ReproduceParams {
+            settle_revs: MIN_SETTLE_REVS,
+            ..ReproduceParams::default()
+        };
+        assert!(ok.validate().is_ok());
+        let short = ReproduceParams {
+            settle_revs: MIN_SETTLE_REVS - 1,
+            ..ReproduceParams::default()
+        };
+        let e = short.validate().unwrap_err().to_string();
+        assert_eq!(e, "settle-revs must be ≥ 50, got 49");
+        let ran = std::sync::atomic::AtomicBool::new(false);
+        let r = reproduce(&short, &|_, _| {
+            ran.store(true, std::sync::atomic::Ordering::Relaxed)
+        });
+        assert!(matches!(r, Err(ReproduceError::Invalid(_))));
+        assert!(!ran.into_inner(), "reproduce simulated before refusing");
+        let negative = ReproduceParams {
+            cbl: -1.0,
+            ..ReproduceParams::default()
+        };
+        assert!(negative.validate().unwrap_err().to_string().contains("cbl"));
+    }
 }

@@ -33,6 +33,7 @@ pub fn damping_study(
 ) -> Result<Vec<StudyRow>, ReproduceError> {
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
+    base.validate()?;
     let mut jobs = Vec::new();
     for &scope in scopes {
         for &law in laws {
