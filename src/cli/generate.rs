@@ -13,9 +13,9 @@ pub struct GenerateArgs {
     /// Output directory (default datasets/<name>).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Signal storage: npy, csv or none.
-    #[arg(long, default_value = "npy")]
-    signals: String,
+    /// Signal storage.
+    #[arg(long, value_enum, default_value_t = SignalFormat::Npy)]
+    signals: SignalFormat,
     /// Produce shard i of N (`i/N`, 0-based), for cluster job arrays.
     #[arg(long)]
     shard: Option<String>,
@@ -65,16 +65,12 @@ pub fn run(a: GenerateArgs) -> Result<(), CliError> {
     let mut spec =
         GenerationSpec::from_toml_str(&text, &a.spec.display().to_string()).map_err(derr)?;
     if let Some(c) = a.count {
-        if c == 0 {
-            return Err(CliError::input(anyhow::anyhow!("--count must be ≥ 1")));
-        }
         spec.signals = c;
+        spec.validate()
+            .map_err(|e| CliError::input(anyhow::anyhow!("--count: {e}")))?;
         text_used.push_str(&format!("\n# --count {c}\n"));
     }
-    let signals: SignalFormat = a
-        .signals
-        .parse()
-        .map_err(|e| CliError::input(anyhow::anyhow!("--signals {e}")))?;
+    let signals = a.signals;
     let shard = match &a.shard {
         Some(s) => parse_shard(s)?,
         None => (0, 1),

@@ -15,9 +15,9 @@ pub struct ReproduceArgs {
     /// Loose-link damping c_bl (N·s/m); default: the study's choice, 2000.
     #[arg(long)]
     cbl: Option<f64>,
-    /// Force law: continuous or secant.
-    #[arg(long, default_value = "continuous")]
-    law: String,
+    /// Force law.
+    #[arg(long, value_enum, default_value_t = LooseLaw::Continuous)]
+    law: LooseLaw,
     /// Also run the damping study and the alternative readings (a few minutes on 2 cores).
     #[arg(long)]
     study: bool,
@@ -26,14 +26,9 @@ pub struct ReproduceArgs {
     settle_revs: usize,
 }
 
-fn law(s: &str) -> Result<LooseLaw, CliError> {
-    s.parse()
-        .map_err(|e| CliError::input(anyhow::anyhow!("--law {e}")))
-}
-
 fn err(e: rp::ReproduceError) -> CliError {
     match e {
-        rp::ReproduceError::Model(_) => CliError::input(e),
+        rp::ReproduceError::Model(_) | rp::ReproduceError::Invalid(_) => CliError::input(e),
         other => CliError::Internal(other.into()),
     }
 }
@@ -42,18 +37,16 @@ fn err(e: rp::ReproduceError) -> CliError {
 pub const STUDY_VALUES: [f64; 10] = [2e5, 5e4, 2e4, 1e4, 5e3, 3e3, 2e3, 1.5e3, 1e3, 5e2];
 
 pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
-    if a.settle_revs < 50 {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--settle-revs must be ≥ 50, got {}",
-            a.settle_revs
-        )));
-    }
     let params = ReproduceParams {
         cbl: a.cbl.unwrap_or(rp::CHOSEN_CBL),
-        law: law(&a.law)?,
+        law: a.law,
         settle_revs: a.settle_revs,
         ..ReproduceParams::default()
     };
+    // The library's message names the key; the option is that key with `--`.
+    params
+        .validate()
+        .map_err(|e| CliError::input(anyhow::anyhow!("--{e}")))?;
     let pb = progress_bar(14, "cases");
     let results = rp::reproduce(&params, &|d, _| pb.set_position(d as u64)).map_err(err)?;
     pb.finish_and_clear();
@@ -162,8 +155,13 @@ enum StudyKind {
         #[arg(long)]
         all_links: bool,
         /// Force laws, comma-separated.
-        #[arg(long, value_delimiter = ',', default_value = "continuous,secant")]
-        laws: Vec<String>,
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "continuous,secant"
+        )]
+        laws: Vec<LooseLaw>,
         /// JSON output.
         #[arg(long)]
         json: bool,
@@ -187,8 +185,6 @@ pub fn run_study(a: StudyArgs) -> Result<(), CliError> {
             "--values must be ≥ 0 N·s/m, got {v}"
         )));
     }
-    let laws: Result<Vec<LooseLaw>, CliError> = laws.iter().map(|l| law(l)).collect();
-    let laws = laws?;
     let scope = if all_links {
         DampingScope::AllPedestalLinks
     } else {
@@ -227,9 +223,9 @@ pub fn run_study(a: StudyArgs) -> Result<(), CliError> {
 /// Arguments of `rotordx bifurcation`.
 #[derive(Debug, Args)]
 pub struct BifurcationArgs {
-    /// Swept parameter: kb1-ratio, rpm, kb or delta1 (m).
-    #[arg(long)]
-    param: String,
+    /// Swept parameter (delta1 in m).
+    #[arg(long, value_enum)]
+    param: rp::BifParam,
     /// Range `LO:HI`.
     #[arg(long)]
     range: String,
@@ -260,10 +256,7 @@ pub struct BifurcationArgs {
 }
 
 pub fn run_bifurcation(a: BifurcationArgs) -> Result<(), CliError> {
-    let param: rp::BifParam = a
-        .param
-        .parse()
-        .map_err(|e| CliError::input(anyhow::anyhow!("--param {e}")))?;
+    let param = a.param;
     let (lo, hi, _) =
         parse_range(&a.range, 0.0).map_err(|e| CliError::input(anyhow::anyhow!("--range: {e}")))?;
     if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo && (2..=5000).contains(&a.points))

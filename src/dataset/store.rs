@@ -14,8 +14,8 @@ use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// How signals are stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// How signals are stored (CLI names: `npy`, `csv`, `none`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum SignalFormat {
     /// NumPy `.npy`, float64, shape [samples, channels], metres.
@@ -252,6 +252,7 @@ pub fn generate(
 ) -> Result<GenerateSummary, DatasetError> {
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
+    spec.validate().map_err(DatasetError::Spec)?;
     let (si, sn) = opts.shard;
     if sn == 0 || si >= sn {
         return Err(DatasetError::Invalid(format!(
@@ -389,10 +390,8 @@ pub fn finalize(
     }
     let machine_cols = MachineColumns::of(spec, &records);
     let confounded = !spec.confounders.is_off();
-    let mut labels = format!(
-        "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only,family,{}\n",
-        super::confound::LABEL_COLUMNS
-    );
+    let mut labels = super::LABEL_COLUMNS.join(",");
+    labels.push('\n');
     let mut params = String::from(
         "id,fs_hz,samples,unbalance_scale,unbalance_phase_rad,gain_y,gain_z,dc_bias_y_um,dc_bias_z_um,runout_um,runout_hz,disc_mass_factor,bearing_k_factor,bearing_c_factor,pedestal_mass_factor,pp_um,max_yb_um",
     );
@@ -758,4 +757,39 @@ pub fn info(dir: &Path) -> Result<DatasetInfo, DatasetError> {
         families,
         ranges,
     })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    /// A signal count outside 1..=10⁷ (what `--count` sets) is refused by the spec's
+    /// `validate` and by `generate` before anything is written.
+    #[test]
+    fn generate_refuses_a_bad_signal_count() {
+        let text = include_str!("../../datasets/specs/tiny.toml");
+        let mut spec = GenerationSpec::from_toml_str(text, "tiny.toml").unwrap();
+        let out = std::env::temp_dir().join(format!("rotordx-count-{}", std::process::id()));
+        let opts = GenerateOptions {
+            out: out.clone(),
+            signals: SignalFormat::None,
+            shard: (0, 1),
+            threads: Some(1),
+            spec_dir: PathBuf::from("datasets/specs"),
+            spec_text: text.to_string(),
+        };
+        for bad in [0, 10_000_001] {
+            spec.signals = bad;
+            let e = spec.validate().unwrap_err();
+            assert!(e.starts_with("signals must be in 1..=10000000"), "{e}");
+            let e = generate(&spec, &opts, &|_, _| {}).unwrap_err().to_string();
+            assert!(e.contains(&format!("got {bad}")), "{e}");
+            assert!(
+                !out.exists(),
+                "generate wrote {} before refusing",
+                out.display()
+            );
+        }
+    }
 }
