@@ -137,6 +137,29 @@ pub struct DiagnoseParams {
     pub last_revs: Option<usize>,
 }
 
+/// Speeds (rev/min) a diagnosis accepts: slower machines give too few revolutions per
+/// record, faster ones are beyond every rotor the model was trained on by a wide margin.
+pub const RPM_RANGE: std::ops::RangeInclusive<f64> = 100.0..=30000.0;
+
+impl DiagnoseParams {
+    /// Check the parameters: `rpm` in [`RPM_RANGE`], `last_revs` ≥ 1.
+    pub fn validate(&self) -> Result<(), DiagnoseError> {
+        if let Some(r) = self.rpm {
+            if !(r.is_finite() && RPM_RANGE.contains(&r)) {
+                return Err(DiagnoseError::Input(format!(
+                    "rpm must be in {}–{} rev/min, got {r}",
+                    RPM_RANGE.start(),
+                    RPM_RANGE.end()
+                )));
+            }
+        }
+        if self.last_revs == Some(0) {
+            return Err(DiagnoseError::Input("last_revs must be ≥ 1".into()));
+        }
+        Ok(())
+    }
+}
+
 /// One piece of evidence.
 #[derive(Debug, Clone, Serialize)]
 pub struct Evidence {
@@ -312,6 +335,7 @@ pub fn diagnose(
     ranges: &ReferenceRanges,
     params: &DiagnoseParams,
 ) -> Result<DiagnosisReport, DiagnoseError> {
+    params.validate()?;
     let cfg = FeatureConfig {
         y_channel: params.y.clone(),
         z_channel: params.z.clone(),
@@ -342,6 +366,7 @@ pub fn diagnose_with_baseline(
     ranges: &ReferenceRanges,
     params: &DiagnoseParams,
 ) -> Result<DiagnosisReport, DiagnoseError> {
+    params.validate()?;
     let cfg = FeatureConfig {
         y_channel: params.y.clone(),
         z_channel: params.z.clone(),

@@ -548,3 +548,32 @@ fn a_noise_free_tight_simulation_reads_tight() {
     assert_eq!(d["nonlinearity"]["robust"]["present"], false);
     assert!(d["loose_probability"].as_f64().unwrap() < 0.2);
 }
+
+/// The library refuses a speed outside the accepted range and zero revolutions, before
+/// any analysis, with an input error naming the parameter.
+#[test]
+fn diagnose_params_are_validated_in_the_library() {
+    use rotordx::diagnose::{DiagnoseError, DiagnoseParams};
+    for rpm in [50.0, 40_000.0, f64::NAN] {
+        let p = DiagnoseParams {
+            rpm: Some(rpm),
+            ..DiagnoseParams::default()
+        };
+        let e = p.validate().unwrap_err();
+        assert!(
+            matches!(&e, DiagnoseError::Input(m) if m.contains("rpm")),
+            "{e}"
+        );
+    }
+    let p = DiagnoseParams {
+        last_revs: Some(0),
+        ..DiagnoseParams::default()
+    };
+    assert!(matches!(p.validate(), Err(DiagnoseError::Input(m)) if m.contains("last_revs")));
+    let ok = DiagnoseParams {
+        rpm: Some(4000.0),
+        last_revs: Some(20),
+        ..DiagnoseParams::default()
+    };
+    assert!(ok.validate().is_ok());
+}

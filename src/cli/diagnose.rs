@@ -40,7 +40,7 @@ impl SignalArgs {
     /// Read another file with the same options (a baseline record).
     pub fn load_from(&self, path: &std::path::Path) -> Result<Signal, CliError> {
         if let Some(r) = self.rpm {
-            if !(r.is_finite() && (100.0..=30000.0).contains(&r)) {
+            if !(r.is_finite() && diagnose::RPM_RANGE.contains(&r)) {
                 return Err(CliError::input(anyhow::anyhow!(
                     "--rpm must be in 100–30000 rev/min, got {r}"
                 )));
