@@ -56,6 +56,14 @@ fn threads_and_shards((spec, text): (GenerationSpec, String), tag: &str) {
     let b = tmpdir("t2");
     let s = generate(&spec, &opts(&a, &text, (0, 1), Some(1)), &|_, _| {}).unwrap();
     assert_eq!(s.generated, 12);
+    // The per-stage split is a split of the per-signal time (single thread: no overlap).
+    let parts = s.simulate_s + s.measure_features_s + s.write_s;
+    assert!(s.simulate_s > 0.0 && s.measure_features_s > 0.0 && s.write_s > 0.0);
+    assert!(
+        parts <= s.signal_s * (1.0 + 1e-9),
+        "{parts} > {}",
+        s.signal_s
+    );
     generate(&spec, &opts(&b, &text, (0, 1), Some(2)), &|_, _| {}).unwrap();
     assert_eq!(tree(&a), tree(&b), "thread count changed the bytes");
     let shards: Vec<PathBuf> = (0..3).map(|i| tmpdir(&format!("sh{i}"))).collect();

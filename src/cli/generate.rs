@@ -111,6 +111,16 @@ pub fn run(a: GenerateArgs) -> Result<(), CliError> {
             summary.generated as f64 / summary.wall_s.max(1e-9),
             if summary.finalized { "manifest written" } else { "merge shards with `rotordx dataset merge`" }
         ));
+        if summary.generated > 0 {
+            let per = |s: f64| 1e3 * s / summary.generated as f64;
+            super::print(&format!(
+                "per signal (CPU ms, summed over threads): simulate {:.1}, measure + features {:.1}, write {:.1}, total {:.1}",
+                per(summary.simulate_s),
+                per(summary.measure_features_s),
+                per(summary.write_s),
+                per(summary.signal_s)
+            ));
+        }
     }
     Ok(())
 }

@@ -605,22 +605,53 @@ pub fn generate_one(
     id: usize,
     extractor: &mut FeatureExtractor,
 ) -> Result<(SignalRecord, Vec<Vec<f64>>), DatasetError> {
+    generate_one_timed(spec, families, id, extractor).map(|(r, c, _)| (r, c))
+}
+
+/// [`generate_one`] that also returns where the time went.
+pub fn generate_one_timed(
+    spec: &GenerationSpec,
+    families: &[Family],
+    id: usize,
+    extractor: &mut FeatureExtractor,
+) -> Result<(SignalRecord, Vec<Vec<f64>>, StageTimes), DatasetError> {
     let p = plan(spec, families, id)?;
     let k = p.machine.as_ref().map_or(0, |m| m.family_index);
     let base = families
         .get(k)
         .map(|f| &f.rotor)
         .ok_or_else(|| DatasetError::Spec(format!("signal {id}: family {k} not resolved")))?;
-    generate_from_plan(spec, base, p, extractor)
+    generate_from_plan_timed(spec, base, p, extractor)
+}
+
+/// CPU time of one signal's stages (s): the simulation (model build, modal map, settle
+/// and record), and the measurement chain with both feature extractions.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTimes {
+    /// Rotor model, modal map, settle and recorded integration.
+    pub simulate_s: f64,
+    /// Noise, confounders and the two feature extractions (clean and measured).
+    pub measure_features_s: f64,
 }
 
 /// Simulate, measure and extract a given plan (the measurement settings come from `spec`).
 pub fn generate_from_plan(
     spec: &GenerationSpec,
     base: &RotorSpec,
-    mut p: SignalPlan,
+    p: SignalPlan,
     extractor: &mut FeatureExtractor,
 ) -> Result<(SignalRecord, Vec<Vec<f64>>), DatasetError> {
+    generate_from_plan_timed(spec, base, p, extractor).map(|(r, c, _)| (r, c))
+}
+
+/// [`generate_from_plan`] that also returns where the time went.
+pub fn generate_from_plan_timed(
+    spec: &GenerationSpec,
+    base: &RotorSpec,
+    mut p: SignalPlan,
+    extractor: &mut FeatureExtractor,
+) -> Result<(SignalRecord, Vec<Vec<f64>>, StageTimes), DatasetError> {
+    let t_sim = std::time::Instant::now();
     let id = p.id;
     let model = plan_rotor(base, &p)?.validate()?;
     let m = &spec.measurement;
@@ -635,6 +666,8 @@ pub fn generate_from_plan(
         ..SimParams::default()
     };
     let r = super::confound::simulate_plan(&model, &params, &mut p, spec)?;
+    let simulate_s = t_sim.elapsed().as_secs_f64();
+    let t_feat = std::time::Instant::now();
     let n_out = (params.duration_s * params.fs_hz).round().max(1.0) as usize;
     let physics = r
         .link_stats
@@ -662,6 +695,10 @@ pub fn generate_from_plan(
     let samples = channels.first().map(Vec::len).unwrap_or(0);
     // The keyphasor trace (V) travels as a last column; the store names it `keyphasor_V`.
     measured.extend(super::confound::keyphasor(&p, samples, fs, t0));
+    let times = StageTimes {
+        simulate_s,
+        measure_features_s: t_feat.elapsed().as_secs_f64(),
+    };
     Ok((
         SignalRecord {
             contact: contact.unwrap_or(false),
@@ -676,6 +713,7 @@ pub fn generate_from_plan(
             plan: p,
         },
         measured,
+        times,
     ))
 }
 

@@ -5,7 +5,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use super::{
-    dataset_extractor, families, family_label, generate_one, DatasetError, GenerationSpec,
+    dataset_extractor, families, family_label, generate_one_timed, DatasetError, GenerationSpec,
     Severity, SignalRecord, UnbalanceLocation,
 };
 use crate::io::write_atomic;
@@ -70,6 +70,12 @@ pub struct GenerateSummary {
     pub wall_s: f64,
     /// Time split (s, summed over threads): simulation+measurement+features per signal.
     pub signal_s: f64,
+    /// Of `signal_s`: model build, modal map, settle and record.
+    pub simulate_s: f64,
+    /// Of `signal_s`: measurement chain and feature extraction.
+    pub measure_features_s: f64,
+    /// Of `signal_s`: encoding, checksums and the atomic writes.
+    pub write_s: f64,
 }
 
 /// SHA-256 of `bytes` as 64 lowercase hex digits, untagged: the format of the dataset
@@ -291,14 +297,15 @@ pub fn generate(
         .collect();
     let done = AtomicUsize::new(ids.len() - todo.len());
     progress(done.load(Ordering::Relaxed), ids.len());
-    let work = || -> Result<f64, DatasetError> {
+    let work = || -> Result<[f64; 4], DatasetError> {
         todo.par_iter()
             .map(|&id| {
                 let t = std::time::Instant::now();
                 // A fresh extractor per signal: features must not depend on which signals a
                 // thread processed before (byte-identical output for any thread count).
                 let mut ex = dataset_extractor()?;
-                let (mut rec, channels) = generate_one(spec, &fams, id, &mut ex)?;
+                let (mut rec, channels, times) = generate_one_timed(spec, &fams, id, &mut ex)?;
+                let t_write = std::time::Instant::now();
                 if let Some(name) = signal_name(id, opts.signals) {
                     let bytes = match opts.signals {
                         SignalFormat::Npy => npy_bytes(&channels),
@@ -315,11 +322,19 @@ pub fn generate(
                     serde_json::to_vec(&rec).map_err(|e| io_err(&record_path(dir, id), e))?;
                 write_atomic(&record_path(dir, id), &json)?;
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, ids.len());
-                Ok(t.elapsed().as_secs_f64())
+                Ok([
+                    t.elapsed().as_secs_f64(),
+                    times.simulate_s,
+                    times.measure_features_s,
+                    t_write.elapsed().as_secs_f64(),
+                ])
             })
-            .try_reduce(|| 0.0, |a, b| Ok(a + b))
+            .try_reduce(
+                || [0.0; 4],
+                |a, b| Ok([a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]),
+            )
     };
-    let signal_s = on_threads(opts.threads, work)?;
+    let [signal_s, simulate_s, measure_features_s, write_s] = on_threads(opts.threads, work)?;
     let finalized = if sn == 1 {
         finalize(dir, spec, opts.signals)?;
         true
@@ -333,6 +348,9 @@ pub fn generate(
         finalized,
         wall_s: start.elapsed().as_secs_f64(),
         signal_s,
+        simulate_s,
+        measure_features_s,
+        write_s,
     })
 }
 
