@@ -336,21 +336,8 @@ pub fn diagnose(
     params: &DiagnoseParams,
 ) -> Result<DiagnosisReport, DiagnoseError> {
     params.validate()?;
-    let cfg = FeatureConfig {
-        y_channel: params.y.clone(),
-        z_channel: params.z.clone(),
-        speed_hz: params.rpm.map(|r| r / 60.0),
-        ..FeatureConfig::default()
-    };
-    let mut ex = FeatureExtractor::new(cfg).map_err(|e| DiagnoseError::Input(e.to_string()))?;
-    let signal = match params.last_revs {
-        Some(n) => last_revolutions(signal, n, params.rpm)?,
-        None => signal.clone(),
-    };
-    check_signal(&signal, params.y.as_deref())?;
-    let fv = ex
-        .extract(&signal)
-        .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    let mut ex = extractor(params)?;
+    let (signal, fv) = prepared_features(&mut ex, signal, params)?;
     report(&signal, &fv, model, ranges, None)
 }
 
@@ -367,25 +354,9 @@ pub fn diagnose_with_baseline(
     params: &DiagnoseParams,
 ) -> Result<DiagnosisReport, DiagnoseError> {
     params.validate()?;
-    let cfg = FeatureConfig {
-        y_channel: params.y.clone(),
-        z_channel: params.z.clone(),
-        speed_hz: params.rpm.map(|r| r / 60.0),
-        ..FeatureConfig::default()
-    };
-    let mut ex = FeatureExtractor::new(cfg).map_err(|e| DiagnoseError::Input(e.to_string()))?;
-    let cut = |s: &Signal| match params.last_revs {
-        Some(n) => last_revolutions(s, n, params.rpm),
-        None => Ok(s.clone()),
-    };
-    let (signal, baseline) = (cut(signal)?, cut(baseline)?);
-    check_signal(&signal, params.y.as_deref())?;
-    check_signal(&baseline, params.y.as_deref())?;
-    let fv = ex
-        .extract(&signal)
-        .map_err(|e| DiagnoseError::Input(e.to_string()))?;
-    let fb = ex
-        .extract(&baseline)
+    let mut ex = extractor(params)?;
+    let (signal, fv) = prepared_features(&mut ex, signal, params)?;
+    let (_, fb) = prepared_features(&mut ex, baseline, params)
         .map_err(|e| DiagnoseError::Input(format!("baseline: {e}")))?;
     let cmp = crate::monitor::compare(
         |n| fv.by_name(n).flatten(),
@@ -393,6 +364,34 @@ pub fn diagnose_with_baseline(
         (Some(fv.speed.rpm()), Some(fb.speed.rpm())),
     );
     report(&signal, &fv, model, ranges, Some(cmp))
+}
+
+/// The feature extractor of a diagnosis (channels and speed from `params`).
+fn extractor(params: &DiagnoseParams) -> Result<FeatureExtractor, DiagnoseError> {
+    let cfg = FeatureConfig {
+        y_channel: params.y.clone(),
+        z_channel: params.z.clone(),
+        speed_hz: params.rpm.map(|r| r / 60.0),
+        ..FeatureConfig::default()
+    };
+    FeatureExtractor::new(cfg).map_err(|e| DiagnoseError::Input(e.to_string()))
+}
+
+/// The analysed part of a record (`last_revs`), checked, and its features.
+fn prepared_features(
+    ex: &mut FeatureExtractor,
+    signal: &Signal,
+    params: &DiagnoseParams,
+) -> Result<(Signal, FeatureVector), DiagnoseError> {
+    let signal = match params.last_revs {
+        Some(n) => last_revolutions(signal, n, params.rpm)?,
+        None => signal.clone(),
+    };
+    check_signal(&signal, params.y.as_deref())?;
+    let fv = ex
+        .extract(&signal)
+        .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    Ok((signal, fv))
 }
 
 /// Refuse a constant (e.g. all-zero) or absurd (> 10 cm) displacement record.
@@ -476,26 +475,17 @@ fn report(
         .map(|n| fv.by_name(n).flatten().unwrap_or(f64::NAN))
         .collect();
     let mut probs = model.probabilities(&values).map_err(DiagnoseError::Model)?;
-    // The physics evidence gate: no confounder-proof nonlinearity → loose odds × λ.
+    // The physics evidence gate: no confounder-proof nonlinearity → loose odds × λ; with
+    // a baseline, its comparison decides instead.
     let robust = RobustEvidence::from_features(|n| fv.by_name(n).flatten());
-    // With a baseline, its comparison decides the gate (changed: evidence).
-    let gate_evidence = RobustEvidence {
-        present: match &baseline {
-            Some(b) => b.changed,
-            None => robust.present,
-        },
-        ..robust
-    };
-    let model_loose_probability = 1.0
-        - probs
-            .iter()
-            .find(|(c, _)| c == "tight")
-            .map_or(0.0, |(_, p)| *p);
-    if let Some(tight) = probs.iter().position(|(c, _)| c == "tight") {
+    let evidence_present = baseline.as_ref().map_or(robust.present, |b| b.changed);
+    let tight = probs.iter().position(|(c, _)| c == "tight");
+    let model_loose_probability = 1.0 - tight.map_or(0.0, |t| probs[t].1);
+    if let Some(tight) = tight {
         let mut p: Vec<f64> = probs.iter().map(|(_, p)| *p).collect();
         match &baseline {
             Some(b) => baseline_gate(&mut p, tight, b.changed),
-            None => gate_probabilities(&mut p, tight, &gate_evidence),
+            None => gate_probabilities(&mut p, tight, &robust),
         }
         for ((_, q), v) in probs.iter_mut().zip(p) {
             *q = v;
@@ -591,18 +581,14 @@ fn report(
         fractional_ratio: get("fractional_ratio").unwrap_or(0.0),
         robust,
     };
-    let p_tight = probs
-        .iter()
-        .find(|(c, _)| c == "tight")
-        .map_or(0.0, |(_, p)| *p);
-    let loose_probability = 1.0 - p_tight;
+    let loose_probability = 1.0 - tight.map_or(0.0, |t| probs[t].1);
     if let Some(b) = baseline.as_ref().filter(|b| !b.comparable) {
         warnings.push(format!(
             "the baseline was recorded at {:.0} rev/min: too far from this record's speed for a 1X comparison (only new lines count)",
             b.baseline_rpm.unwrap_or(f64::NAN)
         ));
     }
-    if severity != "tight" && !gate_evidence.present {
+    if severity != "tight" && !evidence_present {
         warnings.push(
             "no fractional or 3X–6X line: the looseness call rests on the 1X, 2X and orbit shape \
              only (a pedestal floating in its clearance is linear); confirm with a baseline record \

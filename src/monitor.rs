@@ -137,13 +137,8 @@ pub fn pair_study(
     artifact: &ModelArtifact,
     data: &Dataset,
 ) -> Result<Vec<DetectionScore>, ClassifyError> {
-    let model_data = data.select_features(&artifact.feature_names)?;
-    let proba = artifact.predict_proba(model_data.features.view())?;
-    let tight = artifact
-        .label_names
-        .iter()
-        .position(|l| l == "tight")
-        .unwrap_or(0);
+    let proba = artifact.predict_dataset(data)?;
+    let tight = artifact.tight_index();
     let col = |n: &str| data.feature_names.iter().position(|f| f == n);
     let value = |i: usize, n: &str| col(n).map(|j| data.features[[i, j]]);
     let mut first_of_group = std::collections::BTreeMap::new();

@@ -458,6 +458,20 @@ impl ModelArtifact {
         })
     }
 
+    /// Class probabilities of every row of `data`, reading the model's own feature
+    /// columns by name (a dataset may hold more features than the model uses).
+    pub fn predict_dataset(&self, data: &super::Dataset) -> Result<Array2<f64>, ClassifyError> {
+        self.predict_proba(data.select_features(&self.feature_names)?.features.view())
+    }
+
+    /// Index of the `tight` class among the labels (0 when absent).
+    pub fn tight_index(&self) -> usize {
+        self.label_names
+            .iter()
+            .position(|l| l == "tight")
+            .unwrap_or(0)
+    }
+
     /// Probabilities for a table of raw (unscaled) features in the model's column order.
     pub fn predict_proba(
         &self,

@@ -85,9 +85,27 @@ impl RobustEvidence {
     }
 }
 
+/// Multiply the odds of looseness of one row of class probabilities by `factor`:
+/// every loose class (all but `tight_index`) is weighted by `factor` and the row is
+/// renormalised to its former sum, so the loose classes keep their proportions.
+pub fn scale_loose_odds(probs: &mut [f64], tight_index: usize, factor: f64) {
+    if tight_index >= probs.len() {
+        return;
+    }
+    let total: f64 = probs.iter().sum();
+    let p_tight = probs[tight_index];
+    let denom = p_tight + factor * (total - p_tight);
+    if denom <= 0.0 || !denom.is_finite() {
+        return;
+    }
+    for (i, p) in probs.iter_mut().enumerate() {
+        let w = if i == tight_index { 1.0 } else { factor };
+        *p = *p * w * total / denom;
+    }
+}
+
 /// Apply the gate to one row of class probabilities (`tight` at `tight_index`, the rest
-/// loose classes): unchanged with evidence, loose odds × λ without. The row stays a
-/// distribution (sums to its former sum).
+/// loose classes): unchanged with evidence, loose odds × λ without.
 pub fn gate_probabilities(probs: &mut [f64], tight_index: usize, evidence: &RobustEvidence) {
     gate_probabilities_with(probs, tight_index, evidence, NO_EVIDENCE_ODDS);
 }
@@ -99,56 +117,8 @@ pub fn gate_probabilities_with(
     evidence: &RobustEvidence,
     lambda: f64,
 ) {
-    if evidence.present || tight_index >= probs.len() {
-        return;
-    }
-    let total: f64 = probs.iter().sum();
-    let p_tight = probs[tight_index];
-    let denom = p_tight + lambda * (total - p_tight);
-    if denom <= 0.0 || !denom.is_finite() {
-        return;
-    }
-    for (i, p) in probs.iter_mut().enumerate() {
-        let w = if i == tight_index { 1.0 } else { lambda };
-        *p = *p * w * total / denom;
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn gate_multiplies_the_loose_odds_by_lambda_without_evidence() {
-        let none = RobustEvidence::from_features(|_| None);
-        assert!(!none.present);
-        let mut p = [0.05, 0.25, 0.30, 0.40];
-        gate_probabilities(&mut p, 0, &none);
-        let odds = (1.0 - p[0]) / p[0];
-        assert!(
-            (odds - 19.0 * NO_EVIDENCE_ODDS).abs() < 1e-12,
-            "odds 19 → 19 λ: {odds}"
-        );
-        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
-        // The loose classes keep their proportions.
-        assert!((p[3] / p[1] - 0.40 / 0.25).abs() < 1e-12);
-
-        let strong = RobustEvidence::from_features(|n| match n {
-            "nl_upper_score_z" => Some(5.0),
-            "ratio_3x" => Some(0.01),
-            _ => None,
-        });
-        assert!(strong.present);
-        // Significant but below −60 dB of 1X (a noise-free simulation's numerical floor).
-        let tiny = RobustEvidence::from_features(|n| match n {
-            "nl_frac_score" => Some(300.0),
-            "fractional_ratio" => Some(6e-6),
-            _ => None,
-        });
-        assert!(!tiny.present);
-        let mut q = [0.05, 0.25, 0.30, 0.40];
-        gate_probabilities(&mut q, 0, &strong);
-        assert_eq!(q, [0.05, 0.25, 0.30, 0.40]);
+    if !evidence.present {
+        scale_loose_odds(probs, tight_index, lambda);
     }
 }
 
@@ -161,12 +131,7 @@ pub fn baseline_gate(probs: &mut [f64], tight_index: usize, changed: bool) {
     } else {
         NO_EVIDENCE_ODDS
     };
-    let apply = RobustEvidence {
-        fractional_score: 0.0,
-        upper_harmonic_score: 0.0,
-        present: false,
-    };
-    gate_probabilities_with(probs, tight_index, &apply, factor);
+    scale_loose_odds(probs, tight_index, factor);
 }
 
 /// How a detector does on machines whose true k_b1/k_b is known.
@@ -257,5 +222,43 @@ impl DetectionScore {
             pct(self.recall_loose),
             pct(self.recall_severe)
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gate_multiplies_the_loose_odds_by_lambda_without_evidence() {
+        let none = RobustEvidence::from_features(|_| None);
+        assert!(!none.present);
+        let mut p = [0.05, 0.25, 0.30, 0.40];
+        gate_probabilities(&mut p, 0, &none);
+        let odds = (1.0 - p[0]) / p[0];
+        assert!(
+            (odds - 19.0 * NO_EVIDENCE_ODDS).abs() < 1e-12,
+            "odds 19 → 19 λ: {odds}"
+        );
+        assert!((p.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        // The loose classes keep their proportions.
+        assert!((p[3] / p[1] - 0.40 / 0.25).abs() < 1e-12);
+
+        let strong = RobustEvidence::from_features(|n| match n {
+            "nl_upper_score_z" => Some(5.0),
+            "ratio_3x" => Some(0.01),
+            _ => None,
+        });
+        assert!(strong.present);
+        // Significant but below −60 dB of 1X (a noise-free simulation's numerical floor).
+        let tiny = RobustEvidence::from_features(|n| match n {
+            "nl_frac_score" => Some(300.0),
+            "fractional_ratio" => Some(6e-6),
+            _ => None,
+        });
+        assert!(!tiny.present);
+        let mut q = [0.05, 0.25, 0.30, 0.40];
+        gate_probabilities(&mut q, 0, &strong);
+        assert_eq!(q, [0.05, 0.25, 0.30, 0.40]);
     }
 }

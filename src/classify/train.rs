@@ -566,9 +566,15 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
                 None => m,
             };
             let test_data = data.subset(&test);
-            let metrics = evaluate(&m, &test_data)?;
-            let proba =
-                m.predict_proba(test_data.select_features(&m.feature_names)?.features.view())?;
+            // One prediction serves the family's metrics and the pooled detection table.
+            let proba = m.predict_dataset(&test_data)?;
+            let metrics = Metrics::compute(
+                &test_data.labels,
+                proba.view(),
+                &test_data.label_names,
+                &test_data.snr_db,
+                &test_data.rpm,
+            );
             for (r, &i) in test.iter().enumerate() {
                 pooled.row_mut(i).assign(&proba.row(r));
             }
@@ -581,7 +587,7 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
             });
         }
         if has_detection_labels(data) {
-            lofo_detection = Some(detection_from_proba(pooled, &artifact.label_names, data));
+            lofo_detection = Some(detection_from_proba(pooled, artifact.tight_index(), data));
         }
     }
     Ok(TrainReport {
@@ -695,11 +701,10 @@ pub fn evaluate_detection(
     if !has_detection_labels(data) {
         return Ok(None);
     }
-    let model_data = data.select_features(&artifact.feature_names)?;
-    let proba = artifact.predict_proba(model_data.features.view())?;
+    let proba = artifact.predict_dataset(data)?;
     Ok(Some(detection_from_proba(
         proba,
-        &artifact.label_names,
+        artifact.tight_index(),
         data,
     )))
 }
@@ -724,12 +729,11 @@ fn has_detection_labels(data: &Dataset) -> bool {
 /// [`evaluate_detection`]); returns the metrics of the shipped gate and the table.
 fn detection_from_proba(
     mut proba: ndarray::Array2<f64>,
-    label_names: &[String],
+    tight: usize,
     data: &Dataset,
 ) -> (Metrics, Vec<super::DetectionScore>) {
     use super::{gate_probabilities_with, DetectionScore, RobustEvidence, NO_EVIDENCE_ODDS};
     let col = |n: &str| data.feature_names.iter().position(|f| f == n);
-    let tight = label_names.iter().position(|l| l == "tight").unwrap_or(0);
     let loose_call = |row: &[f64]| super::argmax(row.iter()) != tight;
     let n = data.labels.len();
     let (k, c) = (&data.kb1_ratio, &data.confounded);
