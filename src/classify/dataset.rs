@@ -261,6 +261,25 @@ impl Dataset {
         }
     }
 
+    /// The records with SNR ≥ `min_db` (dB); records without an SNR (noise-free) are kept.
+    /// Errors when no record is left.
+    pub fn with_min_snr_db(&self, min_db: f64) -> Result<Dataset, ClassifyError> {
+        if !min_db.is_finite() {
+            return Err(ClassifyError::Params(format!(
+                "the minimum SNR must be a finite number of dB, got {min_db}"
+            )));
+        }
+        let idx: Vec<usize> = (0..self.len())
+            .filter(|&i| self.snr_db.get(i).is_none_or(|s| !s.is_finite() || *s >= min_db))
+            .collect();
+        if idx.is_empty() {
+            return Err(ClassifyError::Params(format!(
+                "no record has SNR ≥ {min_db} dB"
+            )));
+        }
+        Ok(self.subset(&idx))
+    }
+
     /// The same rows with only the named feature columns, in the given order (how a
     /// model trained on a subset is evaluated on a dataset holding every feature).
     pub fn select_features(&self, names: &[String]) -> Result<Dataset, ClassifyError> {

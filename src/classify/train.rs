@@ -836,6 +836,9 @@ pub struct EvaluateParams {
     pub dataset: PathBuf,
     /// Directory for `confusion.svg`, `reliability.svg`, `metrics.json`, `metrics.txt`.
     pub report: Option<PathBuf>,
+    /// Score only the records whose signal-to-noise ratio is at least this (dB); the
+    /// detection targets are stated at SNR ≥ 20 dB.
+    pub min_snr_db: Option<f64>,
 }
 
 /// The result of [`evaluate_dir`].
@@ -870,6 +873,10 @@ impl std::fmt::Display for EvaluationReport {
 pub fn evaluate_dir(params: &EvaluateParams) -> Result<EvaluationReport, ClassifyError> {
     let artifact = ModelArtifact::load(&params.model)?;
     let data = Dataset::load(&params.dataset)?;
+    let data = match params.min_snr_db {
+        Some(min) => data.with_min_snr_db(min)?,
+        None => data,
+    };
     let metrics = evaluate(&artifact, &data)?;
     let detection = evaluate_detection(&artifact, &data)?;
     let mut written = Vec::new();

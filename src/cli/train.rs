@@ -53,6 +53,9 @@ pub struct EvaluateArgs {
     /// diagnosis against each machine's healthy first run (`diagnose --baseline`).
     #[arg(long)]
     pairs: bool,
+    /// Score only records with SNR ≥ this (dB), e.g. 20 for the detection target.
+    #[arg(long)]
+    min_snr_db: Option<f64>,
 }
 
 impl From<ClassifyError> for CliError {
@@ -93,6 +96,7 @@ pub fn run_evaluate(a: EvaluateArgs) -> Result<(), CliError> {
         model: a.model.clone(),
         dataset: a.dataset.clone(),
         report: a.report,
+        min_snr_db: a.min_snr_db,
     })?;
     super::print(&report.to_string());
     if a.pairs {
