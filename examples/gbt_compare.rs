@@ -1,0 +1,180 @@
+//! Second-crate check of the severity learner (issue 16): the shipped gradient boosting
+//! (forust-ml, histogram splits) against the `gbdt` crate (exact splits), both as
+//! ordinal K − 1 cumulative boosters with the same rounds, depth and shrinkage, on
+//! the same inputs and the same grouped hold-out; then both on a dataset of a family
+//! neither saw.
+//!
+//! ```text
+//! cargo run --release --features gbt-compare --example gbt_compare -- TRAIN_DIR HELDOUT_DIR
+//! ```
+//! Temperature calibration is left out for both, so the comparison is of the learners.
+
+use rotordx::classify::{grouped_holdout, Dataset, GbtKind, GbtModel, GbtParams};
+use std::time::Instant;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [train_dir, heldout_dir] = args.as_slice() else {
+        return Err("usage: gbt_compare TRAIN_DIR HELDOUT_DIR".into());
+    };
+    let inputs = rotordx::features::Feature::model_inputs();
+    let data = Dataset::load(train_dir.as_ref())?.select_features(&inputs)?;
+    let heldout = Dataset::load(heldout_dir.as_ref())?.select_features(&inputs)?;
+    let k = data.n_classes();
+    let tight = data
+        .label_names
+        .iter()
+        .position(|n| n == "tight")
+        .ok_or("no `tight` class")?;
+    let fold = grouped_holdout(&data.labels, &data.groups, k, 0.2, 42)?;
+    let (train, test) = (data.subset(&fold.train), data.subset(&fold.test));
+    let params = GbtParams::default();
+    println!(
+        "train {} rows, grouped hold-out {} rows, held-out family {} rows, {} inputs; \
+         {} rounds, depth {}, η {}",
+        train.len(),
+        test.len(),
+        heldout.len(),
+        inputs.len(),
+        params.iterations,
+        params.max_depth,
+        params.learning_rate
+    );
+
+    let t0 = Instant::now();
+    let forust = GbtModel::fit(
+        GbtKind::Ordinal,
+        train.features.view(),
+        &train.labels,
+        k,
+        &params,
+        42,
+    )?;
+    let forust_s = t0.elapsed().as_secs_f64();
+    let t0 = Instant::now();
+    let exact = ExactOrdinal::fit(&train, k, &params);
+    let exact_s = t0.elapsed().as_secs_f64();
+
+    println!("learner                 fit s   hold-out 4-class  loose/tight   held-out 4-class  loose/tight");
+    for (name, secs, predict) in [
+        (
+            "forust-ml (shipped)",
+            forust_s,
+            Box::new(|d: &Dataset| predict_rows(d, |r| forust.probabilities(r)))
+                as Box<dyn Fn(&Dataset) -> Vec<usize>>,
+        ),
+        (
+            "gbdt 0.1 (exact)",
+            exact_s,
+            Box::new(|d: &Dataset| predict_rows(d, |r| exact.probabilities(r))),
+        ),
+    ] {
+        let (a, b) = (predict(&test), predict(&heldout));
+        println!(
+            "{name:<22} {secs:>6.1}   {:>16.3}  {:>11.3}   {:>16.3}  {:>11.3}",
+            balanced(&test.labels, &a, k),
+            detection(&test.labels, &a, tight),
+            balanced(&heldout.labels, &b, k),
+            detection(&heldout.labels, &b, tight),
+        );
+    }
+    Ok(())
+}
+
+/// Argmax class of every row.
+fn predict_rows(d: &Dataset, proba: impl Fn(&[f64]) -> Vec<f64>) -> Vec<usize> {
+    d.features
+        .rows()
+        .into_iter()
+        .map(|r| {
+            let p = proba(&r.to_vec());
+            (0..p.len()).fold(0, |best, i| if p[i] > p[best] { i } else { best })
+        })
+        .collect()
+}
+
+/// Mean per-class recall over the classes present.
+fn balanced(truth: &[usize], pred: &[usize], k: usize) -> f64 {
+    let recalls: Vec<f64> = (0..k)
+        .filter_map(|c| {
+            let n = truth.iter().filter(|&&t| t == c).count();
+            (n > 0).then(|| {
+                let hit = truth.iter().zip(pred).filter(|(t, p)| **t == c && **p == c).count();
+                hit as f64 / n as f64
+            })
+        })
+        .collect();
+    recalls.iter().sum::<f64>() / recalls.len() as f64
+}
+
+/// Balanced accuracy of "loose" (any class but tight) against tight.
+fn detection(truth: &[usize], pred: &[usize], tight: usize) -> f64 {
+    let t: Vec<usize> = truth.iter().map(|&c| usize::from(c != tight)).collect();
+    let p: Vec<usize> = pred.iter().map(|&c| usize::from(c != tight)).collect();
+    balanced(&t, &p, 2)
+}
+
+/// K − 1 cumulative boosters P(class > k) fitted by the `gbdt` crate (log-likelihood
+/// loss, labels ±1, F = ½ log-odds), combined as the shipped ordinal model combines them.
+struct ExactOrdinal {
+    boosters: Vec<gbdt::gradient_boost::GBDT>,
+}
+
+impl ExactOrdinal {
+    fn fit(d: &Dataset, k: usize, p: &GbtParams) -> Self {
+        let boosters = (0..k - 1)
+            .map(|level| {
+                let mut cfg = gbdt::config::Config::new();
+                cfg.set_feature_size(d.features.ncols());
+                cfg.set_max_depth(p.max_depth as u32);
+                cfg.set_iterations(p.iterations);
+                cfg.set_shrinkage(p.learning_rate);
+                // forust's minimum hessian 8 is about 32 rows at p ≈ 0.5 (h = p(1 − p)).
+                cfg.set_min_leaf_size(32);
+                cfg.set_loss("LogLikelyhood");
+                cfg.set_training_optimization_level(2);
+                let mut rows: gbdt::decision_tree::DataVec = d
+                    .features
+                    .rows()
+                    .into_iter()
+                    .zip(&d.labels)
+                    .map(|(r, &c)| {
+                        let label = if c > level { 1.0 } else { -1.0 };
+                        gbdt::decision_tree::Data::new_training_data(to_gbdt(&r.to_vec()), 1.0, label, None)
+                    })
+                    .collect();
+                let mut b = gbdt::gradient_boost::GBDT::new(&cfg);
+                b.fit(&mut rows);
+                b
+            })
+            .collect();
+        ExactOrdinal { boosters }
+    }
+
+    fn probabilities(&self, row: &[f64]) -> Vec<f64> {
+        let x = vec![gbdt::decision_tree::Data::new_test_data(to_gbdt(row), None)];
+        let k = self.boosters.len() + 1;
+        let mut p = vec![0.0; k];
+        let mut prev = 1.0f64;
+        for (i, b) in self.boosters.iter().enumerate() {
+            let q = f64::from(b.predict(&x)[0]).min(prev);
+            p[i] = prev - q;
+            prev = q;
+        }
+        p[k - 1] = prev;
+        p
+    }
+}
+
+/// `gbdt` features are `f32` with its own missing-value marker in place of NaN.
+fn to_gbdt(row: &[f64]) -> Vec<f32> {
+    row.iter()
+        .map(|&v| {
+            if v.is_finite() {
+                v as f32
+            } else {
+                gbdt::decision_tree::VALUE_TYPE_UNKNOWN
+            }
+        })
+        .collect()
+}
