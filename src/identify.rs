@@ -157,10 +157,14 @@ pub fn train(
     let mut val = Vec::new();
     for (t, name) in TARGETS.iter().enumerate() {
         let yt = |idx: &[usize]| idx.iter().map(|&i| y[i][t]).collect::<Vec<f64>>();
+        // Every feature is a split candidate (m = p): smartcore's default m = √p was worse
+        // on the held-out family (reports/identifiability). Leaves of ≥ 30 rows keep the
+        // forests of the 20,000-signal training set under 1 MB.
         let params = RandomForestRegressorParameters::default()
             .with_n_trees(30)
             .with_max_depth(12)
-            .with_min_samples_leaf(3)
+            .with_min_samples_leaf(30)
+            .with_m(ds.features.ncols())
             .with_seed(seed + t as u64);
         let forest = Forest::fit(&xf, &yt(&fit_idx), params)
             .map_err(|e| IdentifyError::Model(e.to_string()))?;
@@ -237,10 +241,15 @@ impl IdentifyModel {
                     .predict(&m)
                     .map_err(|e| IdentifyError::Model(e.to_string()))?;
                 let v = p.first().copied().unwrap_or(f64::NAN);
+                // k_b1/k_b ≤ 1 by definition (a loosened bolt never stiffens the link).
+                let cap = if t.name == TARGETS[0] { 1.0 } else { f64::INFINITY };
                 Ok(Estimate {
                     name: t.name.clone(),
-                    value: 10f64.powf(v),
-                    interval90: (10f64.powf(v - t.q90), 10f64.powf(v + t.q90)),
+                    value: 10f64.powf(v).min(cap),
+                    interval90: (
+                        10f64.powf(v - t.q90).min(cap),
+                        10f64.powf(v + t.q90).min(cap),
+                    ),
                 })
             })
             .collect()
