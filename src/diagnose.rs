@@ -221,6 +221,10 @@ pub fn action_of(severity: &str) -> &'static str {
     }
 }
 
+/// The action when the class reads tight but P(loose) ≥ ½ (a suspect record).
+pub const SUSPECT_ACTION: &str =
+    "monitor: looseness suspected, not confirmed; re-measure and trend, or compare with a baseline record";
+
 /// The diagnosis.
 #[derive(Debug, Clone, Serialize)]
 pub struct DiagnosisReport {
@@ -603,8 +607,23 @@ fn report(
             model_loose_probability * 100.0
         ));
     }
+    if severity == "tight" && loose_probability >= 0.5 {
+        // The arg-max reads tight although P(loose) ≥ ½: the loose share is spread over
+        // the severities (the arg-max detects better than a P(loose) threshold, measured).
+        warnings.push(format!(
+            "suspect: P(loose) {:.0} % is spread over the loose classes, none of them more \
+             probable than tight ({:.0} %); re-measure, or compare with a baseline record",
+            loose_probability * 100.0,
+            (1.0 - loose_probability) * 100.0
+        ));
+    }
+    let action = if severity == "tight" && loose_probability >= 0.5 {
+        SUSPECT_ACTION
+    } else {
+        action_of(&severity)
+    };
     Ok(DiagnosisReport {
-        action: action_of(&severity).to_string(),
+        action: action.to_string(),
         severity,
         loose_probability,
         model_loose_probability,

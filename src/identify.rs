@@ -242,7 +242,11 @@ impl IdentifyModel {
                     .map_err(|e| IdentifyError::Model(e.to_string()))?;
                 let v = p.first().copied().unwrap_or(f64::NAN);
                 // k_b1/k_b ≤ 1 by definition (a loosened bolt never stiffens the link).
-                let cap = if t.name == TARGETS[0] { 1.0 } else { f64::INFINITY };
+                let cap = if t.name == TARGETS[0] {
+                    1.0
+                } else {
+                    f64::INFINITY
+                };
                 Ok(Estimate {
                     name: t.name.clone(),
                     value: 10f64.powf(v).min(cap),

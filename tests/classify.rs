@@ -579,3 +579,32 @@ fn cli_train_all_then_evaluate() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// The two-stage decision of the detection study: tight exactly when P(loose) = 1 − P(tight)
+/// is below τ, else the most probable loose class; the plain arg-max without a tight class.
+#[test]
+fn threshold_decision_is_tight_exactly_when_p_loose_is_below_tau() {
+    use rotordx::classify::decide_at;
+    // Arg-max would say tight (0.4), but P(loose) = 0.6.
+    assert_eq!(decide_at(&[0.4, 0.1, 0.3, 0.2], Some(0), 0.5), 2);
+    assert_eq!(decide_at(&[0.4, 0.1, 0.3, 0.2], Some(0), 0.7), 0);
+    assert_eq!(decide_at(&[0.51, 0.0, 0.0, 0.49], Some(0), 0.5), 0);
+    // Tight need not be the first class.
+    assert_eq!(decide_at(&[0.3, 0.25, 0.45], Some(2), 0.5), 0);
+    assert_eq!(decide_at(&[0.2, 0.1, 0.7], Some(2), 0.5), 2);
+    assert_eq!(decide_at(&[0.2, 0.1, 0.7], None, 0.5), 2);
+    // At exactly τ the call is loose.
+    assert_eq!(decide_at(&[0.5, 0.5, 0.0, 0.0], Some(0), 0.5), 1);
+    for seed in 0..200u64 {
+        let mut r = rotordx::classify::SplitMix64::from_seed(seed);
+        let mut p: Vec<f64> = (0..4).map(|_| r.uniform()).collect();
+        let s: f64 = p.iter().sum();
+        p.iter_mut().for_each(|v| *v /= s);
+        let tau = 0.3 + 0.6 * r.uniform();
+        let c = decide_at(&p, Some(0), tau);
+        assert_eq!(c == 0, 1.0 - p[0] < tau, "{p:?} τ {tau} → {c}");
+        if c != 0 {
+            assert!(p[1..].iter().all(|v| *v <= p[c]), "{p:?} → {c}");
+        }
+    }
+}

@@ -270,7 +270,11 @@ impl Dataset {
             )));
         }
         let idx: Vec<usize> = (0..self.len())
-            .filter(|&i| self.snr_db.get(i).is_none_or(|s| !s.is_finite() || *s >= min_db))
+            .filter(|&i| {
+                self.snr_db
+                    .get(i)
+                    .is_none_or(|s| !s.is_finite() || *s >= min_db)
+            })
             .collect();
         if idx.is_empty() {
             return Err(ClassifyError::Params(format!(

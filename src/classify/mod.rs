@@ -54,8 +54,8 @@ pub use evidence::{
 pub use figures::{ConfusionFigure, ReliabilityFigure};
 pub use metrics::{BinAccuracy, ClassMetrics, ConfusionMatrix, Metrics, ReliabilityBin, ECE_BINS};
 pub use models::{
-    argmax, Algorithm, Classifier, FitContext, FittedModel, NaiveBayes, OneVsAllSvm, KNN_K,
-    RF_TREES,
+    argmax, decide_at, Algorithm, Classifier, FitContext, FittedModel, NaiveBayes, OneVsAllSvm,
+    KNN_K, RF_TREES,
 };
 pub use rng::SplitMix64;
 pub use scaler::Scaler;

@@ -163,6 +163,38 @@ pub trait Classifier: Sized {
     }
 }
 
+/// A two-stage class decision on a P(loose) threshold τ, the alternative to the arg-max
+/// that the detection study compares (`rotordx train` / `evaluate` tables):
+/// ```text
+/// P(loose) = 1 − P(tight);  class = tight                       if P(loose) < τ
+///                                   argmax_{c ≠ tight} P(c)      otherwise
+/// ```
+/// Without a tight class (`tight = None`) it is the plain arg-max. The product keeps the
+/// arg-max: on the pooled leave-one-family-out predictions it detects better than any τ
+/// (balanced 0.832 vs 0.827 at τ = 0.6 and 0.826 at τ = 0.7, reports/detection), because a
+/// loose share spread over three severities is itself a sign of doubt.
+pub fn decide_at(p: &[f64], tight: Option<usize>, tau: f64) -> usize {
+    let Some(t) = tight.filter(|&t| t < p.len()) else {
+        return argmax(p.iter());
+    };
+    let loose: f64 = p
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != t)
+        .map(|(_, v)| v)
+        .sum();
+    if loose.is_nan() || loose < tau {
+        return t;
+    }
+    let mut best = if t == 0 { 1 } else { 0 };
+    for (i, &v) in p.iter().enumerate() {
+        if i != t && v > p[best] {
+            best = i;
+        }
+    }
+    best
+}
+
 /// Index of the largest value; ties go to the lowest index, NaN never wins.
 pub fn argmax<'a>(v: impl Iterator<Item = &'a f64>) -> usize {
     let mut best = 0;

@@ -762,6 +762,21 @@ fn detection_from_proba(
             c,
         ));
     }
+    for tau in [0.6, 0.7, 0.8] {
+        let called: Vec<bool> = (0..n)
+            .map(|i| {
+                let mut row = proba.row(i).to_vec();
+                gate_probabilities_with(&mut row, tight, &evidence[i], NO_EVIDENCE_ODDS);
+                super::decide_at(&row, Some(tight), tau) != tight
+            })
+            .collect();
+        scores.push(DetectionScore::compute(
+            &format!("gate 1/9, P(loose) ≥ {tau}"),
+            &called,
+            k,
+            c,
+        ));
+    }
     let robust: Vec<bool> = evidence.iter().map(|e| e.present).collect();
     scores.push(DetectionScore::compute(
         "robust line tests alone",
