@@ -25,6 +25,45 @@ pub enum DiagnoseError {
     /// The model failed.
     #[error("model: {0}")]
     Model(String),
+    /// The reference dataset could not be read.
+    #[error(transparent)]
+    Dataset(crate::classify::ClassifyError),
+    /// The record could not be cut or rebuilt (a signal constraint).
+    #[error(transparent)]
+    Signal(#[from] crate::signal::SignalError),
+    /// Feature extraction failed on the record.
+    #[error(transparent)]
+    Features(#[from] crate::features::FeatureError),
+    /// The baseline record failed.
+    #[error("baseline: {0}")]
+    Baseline(#[source] Box<DiagnoseError>),
+    /// The figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    /// The classifier failed to load or predict.
+    #[error("model: {0}")]
+    Classifier(#[source] crate::classify::ClassifyError),
+    /// The embedded reference ranges do not parse.
+    #[error("model: embedded ranges: {0}")]
+    EmbeddedRanges(#[source] serde_json::Error),
+}
+
+impl DiagnoseError {
+    /// Whether the record, the options or an input file is at fault (else the model or
+    /// the embedded data is).
+    pub fn is_input(&self) -> bool {
+        match self {
+            DiagnoseError::Input(_)
+            | DiagnoseError::Dataset(_)
+            | DiagnoseError::Signal(_)
+            | DiagnoseError::Features(_)
+            | DiagnoseError::Plot(_) => true,
+            DiagnoseError::Baseline(e) => e.is_input(),
+            DiagnoseError::Model(_)
+            | DiagnoseError::Classifier(_)
+            | DiagnoseError::EmbeddedRanges(_) => false,
+        }
+    }
 }
 
 /// A severity model: the diagnose stage needs only names and probabilities.
@@ -32,7 +71,10 @@ pub trait SeverityModel {
     /// Ordered feature names the model expects.
     fn feature_names(&self) -> Vec<String>;
     /// Class probabilities `(label, p)` for one feature vector in that order (NaN = absent).
-    fn probabilities(&self, features: &[f64]) -> Result<Vec<(String, f64)>, String>;
+    fn probabilities(
+        &self,
+        features: &[f64],
+    ) -> Result<Vec<(String, f64)>, crate::classify::ClassifyError>;
     /// Short description (algorithm, provenance) for reports.
     fn describe(&self) -> String;
 }
@@ -79,8 +121,7 @@ impl ReferenceRanges {
     /// missing or duplicate id is an error naming the file and line. Non-finite feature
     /// values and unknown speeds are left out of the statistics.
     pub fn from_dataset(dir: &std::path::Path) -> Result<Self, DiagnoseError> {
-        let data =
-            crate::classify::Dataset::load(dir).map_err(|e| DiagnoseError::Input(e.to_string()))?;
+        let data = crate::classify::Dataset::load(dir).map_err(DiagnoseError::Dataset)?;
         let header = &data.feature_names;
         let tight_label = data.label_names.iter().position(|l| l == "tight");
         let mut all: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
@@ -357,7 +398,7 @@ pub fn diagnose_with_baseline(
     let mut ex = extractor(params)?;
     let (signal, fv) = prepared_features(&mut ex, signal, params)?;
     let (_, fb) = prepared_features(&mut ex, baseline, params)
-        .map_err(|e| DiagnoseError::Input(format!("baseline: {e}")))?;
+        .map_err(|e| DiagnoseError::Baseline(Box::new(e)))?;
     let cmp = crate::monitor::compare(
         |n| fv.by_name(n).flatten(),
         |n| fb.by_name(n).flatten(),
@@ -374,7 +415,7 @@ fn extractor(params: &DiagnoseParams) -> Result<FeatureExtractor, DiagnoseError>
         speed_hz: params.rpm.map(|r| r / 60.0),
         ..FeatureConfig::default()
     };
-    FeatureExtractor::new(cfg).map_err(|e| DiagnoseError::Input(e.to_string()))
+    Ok(FeatureExtractor::new(cfg)?)
 }
 
 /// The analysed part of a record (`last_revs`), checked, and its features.
@@ -388,9 +429,7 @@ fn prepared_features(
         None => signal.clone(),
     };
     check_signal(&signal, params.y.as_deref())?;
-    let fv = ex
-        .extract(&signal)
-        .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    let fv = ex.extract(&signal)?;
     Ok((signal, fv))
 }
 
@@ -444,12 +483,9 @@ fn last_revolutions(signal: &Signal, n: usize, rpm: Option<f64>) -> Result<Signa
         signal.fs_hz(),
         signal.t0_s() + start as f64 / signal.fs_hz(),
         chans,
-    )
-    .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    )?;
     match signal.speed() {
-        Some(sp) => s
-            .with_speed(*sp)
-            .map_err(|e| DiagnoseError::Input(e.to_string())),
+        Some(sp) => Ok(s.with_speed(*sp)?),
         None => Ok(s),
     }
 }
@@ -474,7 +510,9 @@ fn report(
         .iter()
         .map(|n| fv.by_name(n).flatten().unwrap_or(f64::NAN))
         .collect();
-    let mut probs = model.probabilities(&values).map_err(DiagnoseError::Model)?;
+    let mut probs = model
+        .probabilities(&values)
+        .map_err(DiagnoseError::Classifier)?;
     // The physics evidence gate: no confounder-proof nonlinearity → loose odds × λ; with
     // a baseline, its comparison decides instead.
     let robust = RobustEvidence::from_features(|n| fv.by_name(n).flatten());
@@ -806,8 +844,7 @@ pub fn html_report(
 ) -> Result<String, DiagnoseError> {
     use std::fmt::Write;
     let fig = figure(signal, report)?;
-    let svg = crate::plot::to_svg_string(&fig, (900, 1000))
-        .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    let svg = crate::plot::to_svg_string(&fig, (900, 1000))?;
     let mut bars = String::from(
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="420" height="130" font-family="sans-serif" font-size="13">"#,
     );
@@ -908,10 +945,11 @@ impl SeverityModel for crate::classify::ModelArtifact {
         self.feature_names.clone()
     }
 
-    fn probabilities(&self, features: &[f64]) -> Result<Vec<(String, f64)>, String> {
-        self.predict(features)
-            .map(|p| p.probabilities)
-            .map_err(|e| e.to_string())
+    fn probabilities(
+        &self,
+        features: &[f64],
+    ) -> Result<Vec<(String, f64)>, crate::classify::ClassifyError> {
+        self.predict(features).map(|p| p.probabilities)
     }
 
     fn describe(&self) -> String {
@@ -936,7 +974,7 @@ pub fn default_model() -> Result<crate::classify::ModelArtifact, DiagnoseError> 
         DEFAULT_MODEL_BYTES,
         "embedded default model",
     )
-    .map_err(|e| DiagnoseError::Model(e.to_string()))?;
+    .map_err(DiagnoseError::Classifier)?;
     check_model(&m)?;
     Ok(m)
 }
@@ -944,7 +982,7 @@ pub fn default_model() -> Result<crate::classify::ModelArtifact, DiagnoseError> 
 /// The training data's reference ranges for the default model.
 pub fn default_ranges() -> Result<ReferenceRanges, DiagnoseError> {
     const TEXT: &str = include_str!("../models/classifiers/default.ranges.json");
-    serde_json::from_str(TEXT).map_err(|e| DiagnoseError::Model(format!("embedded ranges: {e}")))
+    serde_json::from_str(TEXT).map_err(DiagnoseError::EmbeddedRanges)
 }
 
 /// A model must expect exactly the running extractor's features (names, order, version).

@@ -29,11 +29,52 @@ pub enum IdentifyError {
     /// Backend failure.
     #[error("identification model: {0}")]
     Model(String),
+    /// The dataset could not be read.
+    #[error(transparent)]
+    Dataset(#[from] ClassifyError),
+    /// The labels table could not be read or has no row for a signal.
+    #[error(transparent)]
+    Labels(#[from] crate::dataset::LabelsError),
+    /// The rotor model with the trial parameters is invalid.
+    #[error(transparent)]
+    Rotor(#[from] crate::model::ModelError),
+    /// The trial parameters cannot be applied to the rotor.
+    #[error(transparent)]
+    Overrides(crate::dynamics::DynamicsError),
+    /// A trial simulation failed.
+    #[error("identification model: {0}")]
+    Simulation(#[source] crate::dynamics::DynamicsError),
+    /// A regression forest failed to fit or predict.
+    #[error("identification model: {0}")]
+    Forest(#[from] smartcore::error::Failed),
+    /// The model could not be (de)serialised.
+    #[error("identification model: {0}")]
+    Json(#[source] serde_json::Error),
+    /// Compressing the model failed.
+    #[error("identification model: {0}")]
+    Compress(#[source] std::io::Error),
+    /// The model file could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
 }
 
-impl From<ClassifyError> for IdentifyError {
-    fn from(e: ClassifyError) -> Self {
-        IdentifyError::Input(e.to_string())
+impl IdentifyError {
+    /// Whether a dataset, file, rotor or parameter given is at fault (else the
+    /// regression backend or a simulation failed).
+    pub fn is_input(&self) -> bool {
+        match self {
+            IdentifyError::Input(_)
+            | IdentifyError::Dataset(_)
+            | IdentifyError::Labels(_)
+            | IdentifyError::Rotor(_)
+            | IdentifyError::Overrides(_)
+            | IdentifyError::Write(_) => true,
+            IdentifyError::Model(_)
+            | IdentifyError::Simulation(_)
+            | IdentifyError::Forest(_)
+            | IdentifyError::Json(_)
+            | IdentifyError::Compress(_) => false,
+        }
     }
 }
 
@@ -75,21 +116,17 @@ pub struct IdentifyValidation {
 
 fn dense(x: &ndarray::Array2<f64>) -> Result<DenseMatrix<f64>, IdentifyError> {
     let (n, m) = x.dim();
-    DenseMatrix::new(n, m, x.iter().copied().collect(), false)
-        .map_err(|e| IdentifyError::Model(e.to_string()))
+    DenseMatrix::new(n, m, x.iter().copied().collect(), false).map_err(IdentifyError::from)
 }
 
 /// The log10 targets of every signal of `ids`, in that order, from the dataset's
 /// `labels.csv` (the shared reader, joined by id). A missing row or a target that is not
 /// a positive number is an error naming the file and line.
 fn read_targets(dir: &std::path::Path, ids: &[String]) -> Result<Vec<[f64; 3]>, IdentifyError> {
-    let table = crate::dataset::LabelsTable::read(&dir.join("labels.csv"))
-        .map_err(|e| IdentifyError::Input(e.to_string()))?;
+    let table = crate::dataset::LabelsTable::read(&dir.join("labels.csv"))?;
     ids.iter()
         .map(|id| {
-            let row = table
-                .get(id)
-                .map_err(|e| IdentifyError::Input(e.to_string()))?;
+            let row = table.get(id)?;
             let mut out = [0.0; 3];
             let values = [row.kb1_ratio, row.delta1_m, row.cbl_ns_m];
             for ((o, v), name) in out.iter_mut().zip(values).zip(TARGETS) {
@@ -162,11 +199,8 @@ pub fn train(
             .with_max_depth(12)
             .with_min_samples_leaf(3)
             .with_seed(seed + t as u64);
-        let forest = Forest::fit(&xf, &yt(&fit_idx), params)
-            .map_err(|e| IdentifyError::Model(e.to_string()))?;
-        let pc = forest
-            .predict(&xc)
-            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let forest = Forest::fit(&xf, &yt(&fit_idx), params)?;
+        let pc = forest.predict(&xc)?;
         let q90 = conformal_q(
             pc.iter()
                 .zip(yt(&cal_idx))
@@ -174,9 +208,7 @@ pub fn train(
                 .collect(),
             0.9,
         );
-        let pt = forest
-            .predict(&xt)
-            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let pt = forest.predict(&xt)?;
         let errs: Vec<f64> = pt
             .iter()
             .zip(yt(&test_idx))
@@ -227,15 +259,11 @@ impl IdentifyModel {
             .map(|n| fv.by_name(n).flatten().unwrap_or(f64::NAN))
             .collect();
         let z = self.scaler.transform_row(&x);
-        let m = DenseMatrix::new(1, z.len(), z, false)
-            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let m = DenseMatrix::new(1, z.len(), z, false)?;
         self.targets
             .iter()
             .map(|t| {
-                let p = t
-                    .forest
-                    .predict(&m)
-                    .map_err(|e| IdentifyError::Model(e.to_string()))?;
+                let p = t.forest.predict(&m)?;
                 let v = p.first().copied().unwrap_or(f64::NAN);
                 Ok(Estimate {
                     name: t.name.clone(),
@@ -248,18 +276,16 @@ impl IdentifyModel {
 
     /// Serialise (gzip when the path ends in `.gz`), atomically.
     pub fn save(&self, path: &std::path::Path) -> Result<(), IdentifyError> {
-        let json = serde_json::to_vec(self).map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let json = serde_json::to_vec(self).map_err(IdentifyError::Json)?;
         let bytes = if path.extension().is_some_and(|e| e == "gz") {
             use std::io::Write;
             let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
-            enc.write_all(&json)
-                .map_err(|e| IdentifyError::Model(e.to_string()))?;
-            enc.finish()
-                .map_err(|e| IdentifyError::Model(e.to_string()))?
+            enc.write_all(&json).map_err(IdentifyError::Compress)?;
+            enc.finish().map_err(IdentifyError::Compress)?
         } else {
             json
         };
-        crate::io::write_atomic(path, &bytes).map_err(|e| IdentifyError::Input(e.to_string()))
+        Ok(crate::io::write_atomic(path, &bytes)?)
     }
 
     /// Load from bytes (gzip or JSON).
@@ -351,10 +377,8 @@ pub fn simulate_fit(
         ..Default::default()
     }
     .apply(&mut spec)
-    .map_err(|e| IdentifyError::Input(e.to_string()))?;
-    let model = spec
-        .validate()
-        .map_err(|e| IdentifyError::Input(e.to_string()))?;
+    .map_err(IdentifyError::Overrides)?;
+    let model = spec.validate()?;
     let p = crate::reproduce::case_sim_params(
         rpm,
         &crate::reproduce::ReproduceParams {
@@ -364,7 +388,7 @@ pub fn simulate_fit(
             ..Default::default()
         },
     );
-    crate::dynamics::simulate(&model, &p).map_err(|e| IdentifyError::Model(e.to_string()))
+    crate::dynamics::simulate(&model, &p).map_err(IdentifyError::Simulation)
 }
 
 /// Stage 2: refine (k_b1/k_b, δ1) by Nelder–Mead on simulations of `base` at the measured
@@ -613,10 +637,7 @@ pub fn validate(
     let x = dense(&model.scaler.transform(ds.features.view()))?;
     let mut targets = Vec::new();
     for (t, tm) in model.targets.iter().enumerate() {
-        let p = tm
-            .forest
-            .predict(&x)
-            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let p = tm.forest.predict(&x)?;
         let mut errs: Vec<f64> = p.iter().zip(&y).map(|(p, y)| (p - y[t]).abs()).collect();
         let coverage =
             errs.iter().filter(|e| **e <= tm.q90).count() as f64 / errs.len().max(1) as f64;

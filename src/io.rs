@@ -13,6 +13,13 @@ pub struct WriteError {
     pub source: std::io::Error,
 }
 
+impl WriteError {
+    /// A file that cannot be written is a problem of the output path given.
+    pub fn is_input(&self) -> bool {
+        true
+    }
+}
+
 /// The temporary sibling used while writing `path`.
 pub fn temp_sibling(path: &Path) -> PathBuf {
     let name = path

@@ -14,6 +14,8 @@
 //!
 //! Units are SI inside (m, s, N, rad/s); the CLI speaks rev/min and µm.
 
+pub use error::Error;
+
 // Stages in pipeline order (model → assembly → integration → signal → features →
 // dataset → classifier → diagnosis); blank-line groups keep rustfmt from sorting them.
 
@@ -54,6 +56,7 @@ pub mod identify;
 pub mod reproduce;
 
 // Support.
+pub mod error;
 pub mod io;
 pub mod linalg;
 pub mod plot;

@@ -15,6 +15,13 @@ pub enum LinalgError {
     Singular(&'static str),
 }
 
+impl LinalgError {
+    /// A decomposition failure is an internal (numerical) failure.
+    pub fn is_input(&self) -> bool {
+        false
+    }
+}
+
 /// Eigen-decomposition `A V = V Λ` of a real square matrix.
 #[derive(Debug, Clone)]
 pub struct Eigen {

@@ -44,6 +44,13 @@ pub enum ModalError {
     Model(#[from] ModelError),
 }
 
+impl ModalError {
+    /// A bad analysis parameter or rotor model is input; a decomposition failure is not.
+    pub fn is_input(&self) -> bool {
+        matches!(self, ModalError::Invalid(_) | ModalError::Model(_))
+    }
+}
+
 /// Whirl direction of a mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]

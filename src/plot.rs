@@ -29,6 +29,13 @@ pub enum PlotError {
     },
 }
 
+impl PlotError {
+    /// A figure that cannot be written is a problem of the output path given.
+    pub fn is_input(&self) -> bool {
+        true
+    }
+}
+
 fn register_font() {
     REGISTER.call_once(|| {
         // The font is embedded and valid; a failure would only lose text, not panic.

@@ -184,3 +184,25 @@ fn bad_input_exits_2_with_a_located_message() {
     std::fs::write(&bad, "schema_version = 1\nname = 3\n").unwrap();
     expect_usage_error(&["modal", "--model", bad.to_str().unwrap()], "bad.toml");
 }
+
+/// An error keeps its source, and the printed chain shows each cause once: the io error
+/// that a message already names is not repeated after it.
+#[test]
+fn error_chain_prints_each_cause_once() {
+    for args in [
+        &["simulate", "--model", "/nonexistent/rotor.toml"][..],
+        &[
+            "train",
+            "--dataset",
+            "/nonexistent",
+            "--out",
+            "/nonexistent/m.rdxm",
+        ][..],
+        &["features", "/nonexistent/signal.csv"][..],
+    ] {
+        let out = bin().args(args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert_eq!(err.matches("os error").count(), 1, "{args:?}: {err}");
+    }
+}

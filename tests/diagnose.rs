@@ -577,3 +577,30 @@ fn diagnose_params_are_validated_in_the_library() {
     };
     assert!(ok.validate().is_ok());
 }
+
+/// One exit-code rule: each stage error says whether the input is at fault, and the
+/// crate-level error keeps that answer and the source.
+#[test]
+fn stage_errors_classify_input_and_keep_their_source() {
+    use rotordx::dynamics::DynamicsError;
+    use std::error::Error as _;
+    let diverged = DynamicsError::Diverged {
+        step: 3,
+        time: 0.1,
+        what: "NaN".into(),
+    };
+    assert!(!rotordx::Error::from(diverged).is_input());
+    let probe = DynamicsError::UnknownProbe("n9".into(), "n6".into());
+    assert!(rotordx::Error::from(probe).is_input());
+    // A baseline failure is input when its cause is, and the cause is its source.
+    let inner = rotordx::diagnose::DiagnoseError::Input("too short".into());
+    let e = rotordx::diagnose::DiagnoseError::Baseline(Box::new(inner));
+    assert!(e.is_input());
+    assert_eq!(e.to_string(), "baseline: too short");
+    assert_eq!(
+        e.source().map(|s| s.to_string()).as_deref(),
+        Some("too short")
+    );
+    let model = rotordx::diagnose::DiagnoseError::Model("broken".into());
+    assert!(!rotordx::Error::from(model).is_input());
+}

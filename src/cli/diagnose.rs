@@ -64,8 +64,7 @@ impl SignalArgs {
                 .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", path.display())))?,
             None => bytes,
         };
-        let signal = rotordx::signal::read_csv(&bytes, &path.display().to_string(), &opts)
-            .map_err(CliError::input)?;
+        let signal = rotordx::signal::read_csv(&bytes, &path.display().to_string(), &opts)?;
         // Without --y the vertical channel is `y`, else the first one; a horizontal one
         // there would be diagnosed as vertical with no error, so refuse it.
         if self.y.is_none() {
@@ -170,12 +169,12 @@ pub struct DiagnoseArgs {
 pub fn run_with_model(a: DiagnoseArgs) -> Result<(), CliError> {
     let model = match &a.model {
         Some(p) => {
-            let m = rotordx::classify::ModelArtifact::load(p).map_err(CliError::input)?;
+            let m = rotordx::classify::ModelArtifact::load(p)?;
             diagnose::check_model(&m)
                 .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", p.display())))?;
             m
         }
-        None => diagnose::default_model().map_err(|e| CliError::Internal(e.into()))?,
+        None => diagnose::default_model()?,
     };
     let ranges = match &a.ranges {
         Some(p) => {
@@ -185,16 +184,14 @@ pub fn run_with_model(a: DiagnoseArgs) -> Result<(), CliError> {
             serde_json::from_str(&t)
                 .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", p.display())))?
         }
-        None => diagnose::default_ranges().map_err(|e| CliError::Internal(e.into()))?,
+        None => diagnose::default_ranges()?,
     };
     run(a, &model, &ranges)
 }
 
+/// The one exit-code rule (`CliError: From`), kept as a function for `map_err` callers.
 fn derr(e: diagnose::DiagnoseError) -> CliError {
-    match e {
-        diagnose::DiagnoseError::Input(_) => CliError::input(e),
-        other => CliError::Internal(other.into()),
-    }
+    e.into()
 }
 
 pub fn run(
@@ -210,24 +207,20 @@ pub fn run(
     let report = match &a.baseline {
         Some(b) => {
             let base = a.input.load_from(b)?;
-            diagnose::diagnose_with_baseline(&signal, &base, model, ranges, &params)
-                .map_err(derr)?
+            diagnose::diagnose_with_baseline(&signal, &base, model, ranges, &params)?
         }
-        None => diagnose::diagnose(&signal, model, ranges, &params).map_err(derr)?,
+        None => diagnose::diagnose(&signal, model, ranges, &params)?,
     };
     if let Some(p) = &a.plot {
-        let fig = diagnose::figure(&signal, &report).map_err(derr)?;
-        rotordx::plot::response_figure(&fig, p).map_err(CliError::input)?;
+        let fig = diagnose::figure(&signal, &report)?;
+        rotordx::plot::response_figure(&fig, p)?;
     }
     if let Some(p) = &a.report {
-        let html = diagnose::html_report(&signal, &report, &a.input.signal.display().to_string())
-            .map_err(derr)?;
-        rotordx::io::write_atomic(p, html.as_bytes()).map_err(CliError::input)?;
+        let html = diagnose::html_report(&signal, &report, &a.input.signal.display().to_string())?;
+        rotordx::io::write_atomic(p, html.as_bytes())?;
     }
     if a.json {
-        super::print(
-            &serde_json::to_string_pretty(&report).map_err(|e| CliError::Internal(e.into()))?,
-        );
+        super::print(&super::to_json(&report)?);
     } else {
         super::print(&report.to_text());
     }
@@ -331,7 +324,7 @@ pub fn run_features(a: FeaturesArgs) -> Result<(), CliError> {
         speed_hz: a.input.rpm.map(|r| r / 60.0),
         ..Default::default()
     };
-    let fv = rotordx::features::extract(&signal, &cfg).map_err(CliError::input)?;
+    let fv = rotordx::features::extract(&signal, &cfg)?;
     if a.json {
         let m: std::collections::BTreeMap<&str, Option<f64>> = fv.iter().collect();
         let v = serde_json::json!({
@@ -341,7 +334,7 @@ pub fn run_features(a: FeaturesArgs) -> Result<(), CliError> {
             "motion_form": fv.motion_form().to_string(),
             "features": m,
         });
-        super::print(&serde_json::to_string_pretty(&v).map_err(|e| CliError::Internal(e.into()))?);
+        super::print(&super::to_json(&v)?);
     } else {
         let mut s = format!(
             "speed {:.1} rev/min ({}), {} revolutions, motion form {}\n",

@@ -2,7 +2,7 @@
 
 use super::{progress_bar, CliError};
 use clap::{Args, Subcommand};
-use rotordx::dataset::{self, DatasetError, GenerateOptions, GenerationSpec, SignalFormat};
+use rotordx::dataset::{self, GenerateOptions, GenerationSpec, SignalFormat};
 use std::path::PathBuf;
 
 /// Arguments of `rotordx generate`.
@@ -30,17 +30,6 @@ pub struct GenerateArgs {
     json: bool,
 }
 
-fn derr(e: DatasetError) -> CliError {
-    match e {
-        DatasetError::Spec(_)
-        | DatasetError::Invalid(_)
-        | DatasetError::Model(_)
-        | DatasetError::Io { .. }
-        | DatasetError::Corrupt(_) => CliError::input(e),
-        other => CliError::Internal(other.into()),
-    }
-}
-
 fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
     let bad = || {
         CliError::input(anyhow::anyhow!(
@@ -62,8 +51,7 @@ pub fn run(a: GenerateArgs) -> Result<(), CliError> {
     let text = std::fs::read_to_string(&a.spec)
         .map_err(|e| CliError::input(anyhow::anyhow!("cannot read {}: {e}", a.spec.display())))?;
     let mut text_used = text.clone();
-    let mut spec =
-        GenerationSpec::from_toml_str(&text, &a.spec.display().to_string()).map_err(derr)?;
+    let mut spec = GenerationSpec::from_toml_str(&text, &a.spec.display().to_string())?;
     if let Some(c) = a.count {
         spec.signals = c;
         spec.validate()
@@ -91,13 +79,10 @@ pub fn run(a: GenerateArgs) -> Result<(), CliError> {
     let summary = dataset::generate(&spec, &opts, &|d, t| {
         pb.set_length(t as u64);
         pb.set_position(d as u64);
-    })
-    .map_err(derr)?;
+    })?;
     pb.finish_and_clear();
     if a.json {
-        super::print(
-            &serde_json::to_string_pretty(&summary).map_err(|e| CliError::Internal(e.into()))?,
-        );
+        super::print(&super::to_json(&summary)?);
     } else {
         super::print(&format!(
             "{}: {} signals in shard {}/{} ({} generated, {} reused) in {:.1} s ({:.1} signals/s); {}",
@@ -186,11 +171,9 @@ enum DatasetCmd {
 pub fn run_dataset(a: DatasetArgs) -> Result<(), CliError> {
     match a.what {
         DatasetCmd::Info { dir, json } => {
-            let i = dataset::info(&dir).map_err(derr)?;
+            let i = dataset::info(&dir)?;
             if json {
-                super::print(
-                    &serde_json::to_string_pretty(&i).map_err(|e| CliError::Internal(e.into()))?,
-                );
+                super::print(&super::to_json(&i)?);
             } else {
                 let mut s = format!(
                     "{}: {} signals, {} with contact (y_b > δ1)\nseverity:",
@@ -211,11 +194,9 @@ pub fn run_dataset(a: DatasetArgs) -> Result<(), CliError> {
             }
         }
         DatasetCmd::Ranges { dir, out } => {
-            let r =
-                rotordx::diagnose::ReferenceRanges::from_dataset(&dir).map_err(CliError::input)?;
-            let json =
-                serde_json::to_string_pretty(&r).map_err(|e| CliError::Internal(e.into()))?;
-            rotordx::io::write_atomic(&out, json.as_bytes()).map_err(CliError::input)?;
+            let r = rotordx::diagnose::ReferenceRanges::from_dataset(&dir)?;
+            let json = super::to_json(&r)?;
+            rotordx::io::write_atomic(&out, json.as_bytes())?;
             super::print(&format!(
                 "{}: ranges of {} features",
                 out.display(),
@@ -223,11 +204,11 @@ pub fn run_dataset(a: DatasetArgs) -> Result<(), CliError> {
             ));
         }
         DatasetCmd::Examples { out } => {
-            let files = dataset::write_examples(&out).map_err(derr)?;
+            let files = dataset::write_examples(&out)?;
             super::print(&format!("{}: wrote {}", out.display(), files.join(", ")));
         }
         DatasetCmd::Verify { dir } => {
-            let n = dataset::verify(&dir).map_err(derr)?;
+            let n = dataset::verify(&dir)?;
             super::print(&format!("{}: {n} files verified", dir.display()));
         }
         DatasetCmd::Refeature {
@@ -241,15 +222,14 @@ pub fn run_dataset(a: DatasetArgs) -> Result<(), CliError> {
                     estimate_speed,
                     threads,
                 },
-            )
-            .map_err(derr)?;
+            )?;
             super::print(&format!(
                 "{}: features of {n} signals recomputed",
                 dir.display()
             ));
         }
         DatasetCmd::Merge { out, shards } => {
-            let m = dataset::merge(&out, &shards).map_err(derr)?;
+            let m = dataset::merge(&out, &shards)?;
             super::print(&format!(
                 "{}: merged {} signals from {} shards",
                 out.display(),

@@ -3,15 +3,8 @@
 use super::{CliError, ModelArgs};
 use crate::cli::diagnose::SignalArgs;
 use clap::Args;
-use rotordx::identify::{self, IdentifyError, IdentifyModel};
+use rotordx::identify::{self, IdentifyModel};
 use std::path::PathBuf;
-
-fn ierr(e: IdentifyError) -> CliError {
-    match e {
-        IdentifyError::Input(_) => CliError::input(e),
-        other => CliError::Internal(other.into()),
-    }
-}
 
 /// Arguments of `rotordx train-identify`.
 #[derive(Debug, Args)]
@@ -32,8 +25,8 @@ pub struct TrainIdentifyArgs {
 
 pub fn run_train(a: TrainIdentifyArgs) -> Result<(), CliError> {
     let t = std::time::Instant::now();
-    let (m, v) = identify::train(&a.dataset, a.seed).map_err(ierr)?;
-    m.save(&a.out).map_err(ierr)?;
+    let (m, v) = identify::train(&a.dataset, a.seed)?;
+    m.save(&a.out)?;
     let mut s = format!("stage-1 regressors trained in {:.1} s; held-out test on {} signals (machines never seen):\n", t.elapsed().as_secs_f64(), v.n_test);
     for (name, med, cov) in &v.targets {
         s.push_str(&format!(
@@ -42,7 +35,7 @@ pub fn run_train(a: TrainIdentifyArgs) -> Result<(), CliError> {
         ));
     }
     for d in &a.validate {
-        let v = identify::validate(&m, d).map_err(ierr)?;
+        let v = identify::validate(&m, d)?;
         s.push_str(&format!(
             "validation on {} ({} signals):\n",
             d.display(),
@@ -94,7 +87,7 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
             let b = std::fs::read(p).map_err(|e| {
                 CliError::input(anyhow::anyhow!("cannot read {}: {e}", p.display()))
             })?;
-            IdentifyModel::from_bytes(&b, &p.display().to_string()).map_err(ierr)?
+            IdentifyModel::from_bytes(&b, &p.display().to_string())?
         }
         None => IdentifyModel::from_bytes(EMBEDDED, "embedded identification model")
             .map_err(|e| CliError::Internal(e.into()))?,
@@ -106,8 +99,8 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         speed_hz: a.input.rpm.map(|r| r / 60.0),
         ..Default::default()
     };
-    let fv = rotordx::features::extract(&signal, &cfg).map_err(CliError::input)?;
-    let est = model.predict(&fv).map_err(ierr)?;
+    let fv = rotordx::features::extract(&signal, &cfg)?;
+    let est = model.predict(&fv)?;
     let refined = if a.refine {
         let spec = a.rotor.spec()?;
         let get = |n: &str| {
@@ -127,13 +120,11 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
                 pb.set_length(n as u64);
                 pb.set_position(n as u64);
             },
-        )
-        .map_err(ierr)?;
+        )?;
         pb.finish_and_clear();
         if let Some(path) = &a.plot {
             let rpm = fv.speed.rpm();
-            let fit = identify::simulate_fit(&spec, rpm, r.kb1_ratio, r.delta1_m, get("cbl_ns_m"))
-                .map_err(ierr)?;
+            let fit = identify::simulate_fit(&spec, rpm, r.kb1_ratio, r.delta1_m, get("cbl_ns_m"))?;
             plot_comparison(&signal, &fv, &fit, rpm, path)?;
         }
         Some(r)
@@ -147,7 +138,7 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
     };
     if a.json {
         let v = serde_json::json!({ "rpm": fv.speed.rpm(), "stage1": est, "stage2": refined });
-        super::print(&serde_json::to_string_pretty(&v).map_err(|e| CliError::Internal(e.into()))?);
+        super::print(&super::to_json(&v)?);
     } else {
         let mut s = format!(
             "speed {:.0} rev/min ({})\nstage 1 (random forests, 90 % conformal intervals):\n",
@@ -225,5 +216,5 @@ fn plot_comparison(
             ),
         ),
     };
-    rotordx::plot::render(&fig, path, (900, 1000)).map_err(CliError::input)
+    Ok(rotordx::plot::render(&fig, path, (900, 1000))?)
 }

@@ -113,6 +113,11 @@ pub fn print(s: &str) {
     let _ = out.flush();
 }
 
+/// Pretty JSON of an output value (a failure is internal: exit 1).
+pub fn to_json<T: serde::Serialize>(value: &T) -> Result<String, CliError> {
+    serde_json::to_string_pretty(value).map_err(|e| CliError::Internal(e.into()))
+}
+
 /// Where the rotor model comes from (shared by every subcommand that simulates).
 #[derive(Debug, Clone, Args)]
 pub struct ModelArgs {
@@ -166,33 +171,34 @@ impl CliError {
 }
 
 impl fmt::Display for CliError {
+    /// The message and its chain of sources, `: `-separated; a source whose text the
+    /// message already shows (a `{source}` in the message) is not repeated.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            CliError::Input(e) | CliError::Internal(e) => write!(f, "{e:#}"),
-        }
-    }
-}
-
-impl From<rotordx::model::ModelError> for CliError {
-    fn from(e: rotordx::model::ModelError) -> Self {
-        CliError::Input(e.into())
-    }
-}
-
-impl From<rotordx::modal::ModalError> for CliError {
-    fn from(e: rotordx::modal::ModalError) -> Self {
-        match e {
-            rotordx::modal::ModalError::Invalid(_) | rotordx::modal::ModalError::Model(_) => {
-                CliError::Input(e.into())
+        let (CliError::Input(e) | CliError::Internal(e)) = self;
+        let mut text = String::new();
+        for cause in e.chain() {
+            let s = cause.to_string();
+            if text.is_empty() {
+                text = s;
+            } else if !text.contains(&s) {
+                text.push_str(": ");
+                text.push_str(&s);
             }
-            other => CliError::Internal(other.into()),
         }
+        f.write_str(&text)
     }
 }
 
-impl From<std::io::Error> for CliError {
-    fn from(e: std::io::Error) -> Self {
-        CliError::Input(e.into())
+/// One exit-code rule: a library error is input (exit 2) or internal (exit 1) as its
+/// stage decides ([`rotordx::Error::is_input`]).
+impl<E: Into<rotordx::Error>> From<E> for CliError {
+    fn from(e: E) -> Self {
+        let e: rotordx::Error = e.into();
+        if e.is_input() {
+            CliError::Input(e.into())
+        } else {
+            CliError::Internal(e.into())
+        }
     }
 }
 

@@ -42,12 +42,10 @@ pub fn run(a: ModalArgs) -> Result<(), CliError> {
     .validate()?;
     let report = analyse(&model, &params)?;
     if let Some(path) = &a.plot {
-        rotordx::plot::campbell(&report, path).map_err(CliError::input)?;
+        rotordx::plot::campbell(&report, path)?;
     }
     if a.json {
-        super::print(
-            &serde_json::to_string_pretty(&report).map_err(|e| CliError::Internal(e.into()))?,
-        );
+        super::print(&super::to_json(&report)?);
     } else {
         super::print(&report.to_table());
     }

@@ -26,13 +26,6 @@ pub struct ReproduceArgs {
     settle_revs: usize,
 }
 
-fn err(e: rp::ReproduceError) -> CliError {
-    match e {
-        rp::ReproduceError::Model(_) | rp::ReproduceError::Invalid(_) => CliError::input(e),
-        other => CliError::Internal(other.into()),
-    }
-}
-
 /// The c_bl values of the damping study (decades around the literal 2e5).
 pub const STUDY_VALUES: [f64; 10] = [2e5, 5e4, 2e4, 1e4, 5e3, 3e3, 2e3, 1.5e3, 1e3, 5e2];
 
@@ -48,7 +41,7 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
         .validate()
         .map_err(|e| CliError::input(anyhow::anyhow!("--{e}")))?;
     let pb = progress_bar(14, "cases");
-    let results = rp::reproduce(&params, &|d, _| pb.set_position(d as u64)).map_err(err)?;
+    let results = rp::reproduce(&params, &|d, _| pb.set_position(d as u64))?;
     pb.finish_and_clear();
     let (cases, responses): (Vec<_>, Vec<_>) = results.into_iter().unzip();
     let matched = cases.iter().filter(|c| c.matched).count();
@@ -58,7 +51,7 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
         cases,
         study: vec![],
         readings: vec![],
-        fig4: rp::fig4(&[2000.0, 4000.0, 6000.0]).map_err(err)?,
+        fig4: rp::fig4(&[2000.0, 4000.0, 6000.0])?,
     };
     if a.study {
         let pb = progress_bar((STUDY_VALUES.len() * 14 * 3) as u64, "damping study");
@@ -68,18 +61,14 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
             &[LooseLaw::Continuous, LooseLaw::Secant],
             &params,
             &|d, _| pb.set_position(d as u64),
-        )
-        .map_err(err)?;
-        report.study.extend(
-            rp::damping_study(
-                &[2e5, 2e4, 5e3, 2e3, 1e3],
-                &[DampingScope::AllPedestalLinks],
-                &[LooseLaw::Continuous],
-                &params,
-                &|d, _| pb.set_position((STUDY_VALUES.len() * 28 + d) as u64),
-            )
-            .map_err(err)?,
-        );
+        )?;
+        report.study.extend(rp::damping_study(
+            &[2e5, 2e4, 5e3, 2e3, 1e3],
+            &[DampingScope::AllPedestalLinks],
+            &[LooseLaw::Continuous],
+            &params,
+            &|d, _| pb.set_position((STUDY_VALUES.len() * 28 + d) as u64),
+        )?);
         pb.finish_and_clear();
         for (name, reading) in [
             (
@@ -101,7 +90,7 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
                 reading,
                 ..params.clone()
             };
-            let res = rp::reproduce(&p, &|_, _| {}).map_err(err)?;
+            let res = rp::reproduce(&p, &|_, _| {})?;
             report.readings.push((
                 name.to_string(),
                 res.iter().filter(|(c, _)| c.matched).count(),
@@ -115,7 +104,7 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
             ),
         );
     }
-    rp::write_outputs(&a.out, &report, &responses).map_err(err)?;
+    rp::write_outputs(&a.out, &report, &responses)?;
     let mut s = format!(
         "motion forms matched: {matched} of {}\n",
         report.cases.len()
@@ -197,13 +186,10 @@ pub fn run_study(a: StudyArgs) -> Result<(), CliError> {
         &laws,
         &ReproduceParams::default(),
         &|d, _| pb.set_position(d as u64),
-    )
-    .map_err(err)?;
+    )?;
     pb.finish_and_clear();
     if json {
-        super::print(
-            &serde_json::to_string_pretty(&rows).map_err(|e| CliError::Internal(e.into()))?,
-        );
+        super::print(&super::to_json(&rows)?);
     } else {
         let mut s = String::from("c_bl (N·s/m)  law         matched  forms\n");
         for r in rows {
@@ -285,8 +271,7 @@ pub fn run_bifurcation(a: BifurcationArgs) -> Result<(), CliError> {
         ..ReproduceParams::default()
     };
     let pb = progress_bar(values.len() as u64, "bifurcation");
-    let cols = rp::bifurcation(param, &values, a.rpm, &p, &|d, _| pb.set_position(d as u64))
-        .map_err(err)?;
+    let cols = rp::bifurcation(param, &values, a.rpm, &p, &|d, _| pb.set_position(d as u64))?;
     pb.finish_and_clear();
     let fig = rp::BifurcationFigure {
         columns: &cols,
@@ -294,7 +279,7 @@ pub fn run_bifurcation(a: BifurcationArgs) -> Result<(), CliError> {
         log: a.log,
         marks: rp::paper_marks(param, a.rpm, p.reading),
     };
-    rotordx::plot::render(&fig, &a.out, (1000, 650)).map_err(CliError::input)?;
+    rotordx::plot::render(&fig, &a.out, (1000, 650))?;
     if let Some(csv) = &a.csv {
         let mut s = String::from("value,strobe_y_um,form\n");
         for c in &cols {
@@ -302,7 +287,7 @@ pub fn run_bifurcation(a: BifurcationArgs) -> Result<(), CliError> {
                 s.push_str(&format!("{},{:.6},{}\n", c.value, y, c.form));
             }
         }
-        rotordx::io::write_atomic(csv, s.as_bytes()).map_err(CliError::input)?;
+        rotordx::io::write_atomic(csv, s.as_bytes())?;
     }
     super::print(&format!(
         "wrote {} ({} parameter values)",

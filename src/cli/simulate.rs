@@ -53,10 +53,7 @@ pub struct SimulateArgs {
 
 pub fn run(a: SimulateArgs) -> Result<(), CliError> {
     let mut spec = a.model.spec()?;
-    a.loose
-        .overrides()?
-        .apply(&mut spec)
-        .map_err(CliError::input)?;
+    a.loose.overrides()?.apply(&mut spec)?;
     let model = spec.validate()?;
     let speed = match &a.ramp {
         Some(r) => {
@@ -81,18 +78,12 @@ pub fn run(a: SimulateArgs) -> Result<(), CliError> {
         probes: a.probes.clone(),
         ..SimParams::default()
     }
-    .validate()
-    .map_err(CliError::input)?;
+    .validate()?;
     let t = Instant::now();
-    let resp = dynamics::simulate(&model, &params).map_err(|e| match e {
-        dynamics::DynamicsError::Invalid { .. } | dynamics::DynamicsError::UnknownProbe(..) => {
-            CliError::input(e)
-        }
-        other => CliError::Internal(other.into()),
-    })?;
+    let resp = dynamics::simulate(&model, &params)?;
     let wall = t.elapsed().as_secs_f64();
     if let Some(out) = &a.out {
-        resp.write_csv(out).map_err(CliError::input)?;
+        resp.write_csv(out)?;
     }
     let summary = rotordx::report::SimulationSummary::new(&resp, wall);
     if let Some(path) = &a.plot {
@@ -103,12 +94,10 @@ pub fn run(a: SimulateArgs) -> Result<(), CliError> {
             &format!("{} at {:.0} rev/min", model.name, resp.rpm),
         )
         .map_err(|e| CliError::input(anyhow::anyhow!("--plot: {e}")))?;
-        rotordx::plot::response_figure(&fig, path).map_err(CliError::input)?;
+        rotordx::plot::response_figure(&fig, path)?;
     }
     if a.json {
-        super::print(
-            &serde_json::to_string_pretty(&summary).map_err(|e| CliError::Internal(e.into()))?,
-        );
+        super::print(&super::to_json(&summary)?);
     } else {
         super::print(&summary.to_text());
     }
@@ -142,13 +131,12 @@ pub fn run_response(a: ResponseArgs) -> Result<(), CliError> {
         ..Default::default()
     }
     .validate()?;
-    let r = dynamics::unbalance_response(&model, &params.grid())
-        .map_err(|e| CliError::Internal(e.into()))?;
+    let r = dynamics::unbalance_response(&model, &params.grid())?;
     if let Some(p) = &a.plot {
-        rotordx::plot::bode(&r, p).map_err(CliError::input)?;
+        rotordx::plot::bode(&r, p)?;
     }
     if a.json {
-        super::print(&serde_json::to_string_pretty(&r).map_err(|e| CliError::Internal(e.into()))?);
+        super::print(&super::to_json(&r)?);
     } else {
         let mut s = String::from("rpm");
         for p in &r.probes {

@@ -2,9 +2,7 @@
 
 use super::CliError;
 use clap::Args;
-use rotordx::classify::{
-    self, AlgoChoice, BaselineParams, ClassifyError, EvaluateParams, TrainParams,
-};
+use rotordx::classify::{self, AlgoChoice, BaselineParams, EvaluateParams, TrainParams};
 use std::path::PathBuf;
 
 /// Arguments of `rotordx train`.
@@ -53,16 +51,6 @@ pub struct EvaluateArgs {
     /// diagnosis against each machine's healthy first run (`diagnose --baseline`).
     #[arg(long)]
     pairs: bool,
-}
-
-impl From<ClassifyError> for CliError {
-    fn from(e: ClassifyError) -> Self {
-        if e.is_input() {
-            CliError::Input(e.into())
-        } else {
-            CliError::Internal(e.into())
-        }
-    }
 }
 
 pub fn run_train(a: TrainArgs) -> Result<(), CliError> {

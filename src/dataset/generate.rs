@@ -5,7 +5,7 @@ use crate::dynamics::{LooseOverrides, SimParams, SpeedProfile};
 use crate::features::{FeatureConfig, FeatureExtractor};
 use crate::model::{presets, RotorSpec};
 use crate::rng::Rng;
-use crate::signal::{Channel, LengthUnit, RotorSpeed, Signal};
+use crate::signal::{Channel, LengthUnit, RotorSpeed, Signal, SignalError};
 use serde::{Deserialize, Serialize};
 
 /// Everything drawn for one signal (SI units).
@@ -586,16 +586,14 @@ fn measure(spec: &GenerationSpec, p: &SignalPlan, clean: &[Vec<f64>], fs: f64) -
 }
 
 /// The measured signal of a record as a [`Signal`] with the known speed.
-pub fn to_signal(channels: &[Vec<f64>], fs: f64, rpm: f64) -> Result<Signal, String> {
+pub fn to_signal(channels: &[Vec<f64>], fs: f64, rpm: f64) -> Result<Signal, SignalError> {
     let names = ["y", "z"];
     let ch = channels
         .iter()
         .enumerate()
         .map(|(i, c)| Channel::new(names[i.min(1)], LengthUnit::Um, c.clone()))
         .collect();
-    Signal::new(fs, 0.0, ch)
-        .and_then(|s| s.with_speed(RotorSpeed::given_rpm(rpm)))
-        .map_err(|e| e.to_string())
+    Signal::new(fs, 0.0, ch).and_then(|s| s.with_speed(RotorSpeed::given_rpm(rpm)))
 }
 
 /// Simulate, measure and extract one signal. Returns the record and the measured channels.
@@ -676,17 +674,13 @@ pub fn generate_from_plan_timed(
     let (contact, max_loose_y, fs, t0) = (r.contact, r.max_loose_y, r.fs_hz, r.t0);
     // The recorded (time-warped when the speed wanders) noise-free channels.
     let channels = super::confound::clean_channels(r.channels, fs, n_out, &p);
-    let feat_err = |e: String| DatasetError::Features { id, message: e };
-    let clean = to_signal(&channels, fs, p.rpm).map_err(feat_err)?;
-    let clean_fv = extractor
-        .extract(&clean)
-        .map_err(|e| feat_err(e.to_string()))?;
+    let feat_err = |e| DatasetError::Features { id, source: e };
+    let clean = to_signal(&channels, fs, p.rpm).map_err(|e| feat_err(e.into()))?;
+    let clean_fv = extractor.extract(&clean).map_err(feat_err)?;
     let mut measured = measure(spec, &p, &channels, fs);
     super::confound::add_measurement(spec, &p, &mut measured, &channels, fs, t0);
-    let sig = to_signal(&measured, fs, p.rpm).map_err(feat_err)?;
-    let fv = extractor
-        .extract(&sig)
-        .map_err(|e| feat_err(e.to_string()))?;
+    let sig = to_signal(&measured, fs, p.rpm).map_err(|e| feat_err(e.into()))?;
+    let fv = extractor.extract(&sig).map_err(feat_err)?;
     let pp = |c: &[f64]| {
         let max = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let min = c.iter().copied().fold(f64::INFINITY, f64::min);
@@ -719,8 +713,6 @@ pub fn generate_from_plan_timed(
 
 /// The feature extractor used for datasets (defaults; speed given by the record).
 pub fn dataset_extractor() -> Result<FeatureExtractor, DatasetError> {
-    FeatureExtractor::new(FeatureConfig::default()).map_err(|e| DatasetError::Features {
-        id: 0,
-        message: e.to_string(),
-    })
+    FeatureExtractor::new(FeatureConfig::default())
+        .map_err(|e| DatasetError::Features { id: 0, source: e })
 }

@@ -111,6 +111,13 @@ pub enum LabelsError {
     },
 }
 
+impl LabelsError {
+    /// A labels table that cannot be read or is malformed is input.
+    pub fn is_input(&self) -> bool {
+        true
+    }
+}
+
 /// One row of `labels.csv`. Numbers that are empty or `NaN` in the file are `NaN`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LabelRow {

@@ -63,12 +63,12 @@ pub enum DatasetError {
         source: crate::dynamics::DynamicsError,
     },
     /// Feature extraction error of a signal.
-    #[error("signal {id}: features: {message}")]
+    #[error("signal {id}: features: {source}")]
     Features {
         /// Signal index.
         id: usize,
         /// Cause.
-        message: String,
+        source: crate::features::FeatureError,
     },
     /// File error.
     #[error("{path}: {message}")]
@@ -84,6 +84,20 @@ pub enum DatasetError {
     /// Bad CLI-level option.
     #[error("{0}")]
     Invalid(String),
+    /// The worker pool of the requested size could not be built.
+    #[error("{0}")]
+    Threads(#[source] rayon::ThreadPoolBuildError),
+}
+
+impl DatasetError {
+    /// A bad spec, option, rotor, file or dataset is input; a simulation or feature
+    /// failure of one generated signal is an internal failure.
+    pub fn is_input(&self) -> bool {
+        !matches!(
+            self,
+            DatasetError::Simulation { .. } | DatasetError::Features { .. }
+        )
+    }
 }
 
 impl From<crate::io::WriteError> for DatasetError {

@@ -55,13 +55,13 @@ pub fn refeature(dir: &Path, opts: &RefeatureOptions) -> Result<usize, DatasetEr
                 )));
             }
             let channels = parse_npy(&bytes).map_err(|e| io(&sp, &e))?;
-            let feat = |e: String| DatasetError::Features { id, message: e };
-            let mut sig = to_signal(&channels, rec.fs_hz, rec.plan.rpm).map_err(feat)?;
+            let feat = |e| DatasetError::Features { id, source: e };
+            let mut sig =
+                to_signal(&channels, rec.fs_hz, rec.plan.rpm).map_err(|e| feat(e.into()))?;
             if opts.estimate_speed {
                 sig = sig.without_speed();
             }
-            let mut ex =
-                FeatureExtractor::new(FeatureConfig::default()).map_err(|e| feat(e.to_string()))?;
+            let mut ex = FeatureExtractor::new(FeatureConfig::default()).map_err(feat)?;
             rec.features = match ex.extract(&sig) {
                 Ok(fv) => fv.values().to_vec(),
                 // A signal whose speed cannot be estimated keeps no features (NaN row):
@@ -69,7 +69,7 @@ pub fn refeature(dir: &Path, opts: &RefeatureOptions) -> Result<usize, DatasetEr
                 Err(_) if opts.estimate_speed => {
                     vec![f64::NAN; crate::features::definitions().len()]
                 }
-                Err(e) => return Err(feat(e.to_string())),
+                Err(e) => return Err(feat(e)),
             };
             let json = serde_json::to_vec(&rec).map_err(|e| io(&rp, &e))?;
             write_atomic(&rp, &json)?;

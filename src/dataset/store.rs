@@ -244,7 +244,7 @@ pub(crate) fn on_threads<T: Send>(
         Some(t) => rayon::ThreadPoolBuilder::new()
             .num_threads(t)
             .build()
-            .map_err(|e| DatasetError::Invalid(e.to_string()))?
+            .map_err(DatasetError::Threads)?
             .install(work),
         None => work(),
     }

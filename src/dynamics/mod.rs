@@ -67,6 +67,17 @@ pub enum DynamicsError {
     ModalMap(String),
 }
 
+impl DynamicsError {
+    /// A bad parameter or probe name is input; divergence, a singular matrix or a missing
+    /// modal map is an internal failure.
+    pub fn is_input(&self) -> bool {
+        matches!(
+            self,
+            DynamicsError::Invalid { .. } | DynamicsError::UnknownProbe(..)
+        )
+    }
+}
+
 fn invalid(name: &'static str, constraint: String) -> DynamicsError {
     DynamicsError::Invalid { name, constraint }
 }

@@ -121,6 +121,13 @@ pub enum AssemblyError {
     },
 }
 
+impl AssemblyError {
+    /// A matrix check that fails is caused by the rotor data (masses, inertias).
+    pub fn is_input(&self) -> bool {
+        true
+    }
+}
+
 fn scatter(target: &mut DMatrix<f64>, idx: &[usize; 8], local: &Local8) {
     for r in 0..8 {
         for c in 0..8 {

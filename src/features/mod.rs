@@ -84,6 +84,13 @@ pub enum FeatureError {
     Mismatch(String),
 }
 
+impl FeatureError {
+    /// Every feature error is caused by the signal or configuration given.
+    pub fn is_input(&self) -> bool {
+        true
+    }
+}
+
 /// One entry of the feature list.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 pub struct FeatureDef {

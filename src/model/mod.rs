@@ -52,6 +52,13 @@ pub enum ModelError {
     UnknownPreset(String),
 }
 
+impl ModelError {
+    /// Every model error is caused by the rotor file, preset name or override given.
+    pub fn is_input(&self) -> bool {
+        true
+    }
+}
+
 impl RotorSpec {
     /// Parse a rotor specification from TOML text; `origin` names the source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ModelError> {

@@ -42,7 +42,7 @@ pub enum ReproduceError {
     Dynamics(#[from] DynamicsError),
     /// Classification error.
     #[error("motion classification failed: {0}")]
-    Motion(String),
+    Motion(#[source] crate::signal::SignalError),
     /// Output error.
     #[error(transparent)]
     Write(#[from] crate::io::WriteError),
@@ -52,4 +52,11 @@ pub enum ReproduceError {
     /// Invalid parameters (the key, the constraint and the value).
     #[error("{0}")]
     Invalid(String),
+}
+
+impl ReproduceError {
+    /// A bad rotor model or parameter is input; everything else is an internal failure.
+    pub fn is_input(&self) -> bool {
+        matches!(self, ReproduceError::Model(_) | ReproduceError::Invalid(_))
+    }
 }

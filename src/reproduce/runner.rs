@@ -165,10 +165,9 @@ pub fn motion_of(r: &Response, spr: usize) -> Result<(MotionForm, Option<f64>), 
         Some(i) => vec![y, &r.channels[i]],
         None => vec![y],
     };
-    let sec = PoincareSection::from_angle_domain(&chans, spr, 8, 0.0)
-        .map_err(|e| ReproduceError::Motion(e.to_string()))?;
-    let rep = classify_motion(&sec, &MotionConfig::default())
-        .map_err(|e| ReproduceError::Motion(e.to_string()))?;
+    let sec =
+        PoincareSection::from_angle_domain(&chans, spr, 8, 0.0).map_err(ReproduceError::Motion)?;
+    let rep = classify_motion(&sec, &MotionConfig::default()).map_err(ReproduceError::Motion)?;
     Ok((rep.form, rep.k01.is_finite().then_some(rep.k01)))
 }
 

@@ -523,6 +523,11 @@ pub enum SignalError {
 }
 
 impl SignalError {
+    /// Every signal error is caused by the file, record or option given.
+    pub fn is_input(&self) -> bool {
+        true
+    }
+
     /// The location of a CSV error, if this is one.
     pub fn location(&self) -> Option<&Location> {
         match self {

@@ -1,0 +1,77 @@
+//! The crate-level error: every stage's error converts into [`Error`] by `?`, and each
+//! answers [`Error::is_input`] — bad user input or parameters (a front end's exit code 2)
+//! against an internal failure (exit code 1).
+
+/// Any rotordx stage error, with its source kept.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// Rotor specification.
+    #[error(transparent)]
+    Model(#[from] crate::model::ModelError),
+    /// Finite-element assembly.
+    #[error(transparent)]
+    Assembly(#[from] crate::fe::AssemblyError),
+    /// Linear algebra.
+    #[error(transparent)]
+    Linalg(#[from] crate::linalg::LinalgError),
+    /// Eigen-analysis.
+    #[error(transparent)]
+    Modal(#[from] crate::modal::ModalError),
+    /// Time integration.
+    #[error(transparent)]
+    Dynamics(#[from] crate::dynamics::DynamicsError),
+    /// Signals and their files.
+    #[error(transparent)]
+    Signal(#[from] crate::signal::SignalError),
+    /// Feature extraction.
+    #[error(transparent)]
+    Feature(#[from] crate::features::FeatureError),
+    /// Dataset generation and storage.
+    #[error(transparent)]
+    Dataset(#[from] crate::dataset::DatasetError),
+    /// The labels table of a dataset.
+    #[error(transparent)]
+    Labels(#[from] crate::dataset::LabelsError),
+    /// Classifiers, datasets read for training, model artifacts.
+    #[error(transparent)]
+    Classify(#[from] crate::classify::ClassifyError),
+    /// Diagnosis.
+    #[error(transparent)]
+    Diagnose(#[from] crate::diagnose::DiagnoseError),
+    /// Inverse identification.
+    #[error(transparent)]
+    Identify(#[from] crate::identify::IdentifyError),
+    /// Reproduction of the paper.
+    #[error(transparent)]
+    Reproduce(#[from] crate::reproduce::ReproduceError),
+    /// Figures.
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    /// Output files.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
+}
+
+impl Error {
+    /// Whether the error is caused by the input (a file, a parameter, an option) rather
+    /// than by a failure inside rotordx; each stage error decides for its own variants.
+    pub fn is_input(&self) -> bool {
+        match self {
+            Error::Model(e) => e.is_input(),
+            Error::Assembly(e) => e.is_input(),
+            Error::Linalg(e) => e.is_input(),
+            Error::Modal(e) => e.is_input(),
+            Error::Dynamics(e) => e.is_input(),
+            Error::Signal(e) => e.is_input(),
+            Error::Feature(e) => e.is_input(),
+            Error::Dataset(e) => e.is_input(),
+            Error::Labels(e) => e.is_input(),
+            Error::Classify(e) => e.is_input(),
+            Error::Diagnose(e) => e.is_input(),
+            Error::Identify(e) => e.is_input(),
+            Error::Reproduce(e) => e.is_input(),
+            Error::Plot(e) => e.is_input(),
+            Error::Write(e) => e.is_input(),
+        }
+    }
+}
