@@ -11,8 +11,9 @@
 //! displacement S_pp in µm, n in rev/min): A/B = 4800/√n, B/C = 9000/√n, C/D = 13200/√n.
 
 use crate::classify::{baseline_gate, gate_probabilities, RobustEvidence, ROBUST_EVIDENCE_SCORE};
+use crate::dataset::Severity;
 use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
-use crate::signal::{Signal, SpeedSource};
+use crate::signal::{MotionForm, Signal, SpeedSource};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -252,21 +253,28 @@ pub struct Nonlinearity {
 }
 
 /// The maintenance action of a severity class.
-pub fn action_of(severity: &str) -> &'static str {
+pub fn action_of(severity: Severity) -> &'static str {
     match severity {
-        "tight" => "none: no looseness indicated",
-        "slight" => "monitor: trend the vibration, check the bolt torque at the next routine stop",
-        "moderate" => "plan: retighten the pedestal bolts at the next planned stop",
-        "severe" => "act: retighten now and inspect the foundation and bolts",
-        _ => "unknown",
+        Severity::Tight => "none: no looseness indicated",
+        Severity::Slight => {
+            "monitor: trend the vibration, check the bolt torque at the next routine stop"
+        }
+        Severity::Moderate => "plan: retighten the pedestal bolts at the next planned stop",
+        Severity::Severe => "act: retighten now and inspect the foundation and bolts",
     }
+}
+
+/// A speed source as its kind alone (`given`, `tacho`, `estimated`); the confidence of an
+/// estimate is the report's `rpm_confidence`.
+fn serialize_speed_kind<S: serde::Serializer>(src: &SpeedSource, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(src.kind())
 }
 
 /// The diagnosis.
 #[derive(Debug, Clone, Serialize)]
 pub struct DiagnosisReport {
     /// Most probable severity class.
-    pub severity: String,
+    pub severity: Severity,
     /// The maintenance action of that class.
     pub action: String,
     /// Class probabilities.
@@ -280,11 +288,12 @@ pub struct DiagnosisReport {
     /// The comparison with a baseline record, when one was given.
     pub baseline: Option<crate::monitor::BaselineComparison>,
     /// Motion form.
-    pub motion_form: String,
+    pub motion_form: MotionForm,
     /// Speed (rev/min).
     pub rpm: f64,
-    /// `given`, `tacho` or `estimated`.
-    pub rpm_source: String,
+    /// Where the speed came from (serialised as its kind: `given`, `tacho` or `estimated`).
+    #[serde(serialize_with = "serialize_speed_kind")]
+    pub rpm_source: SpeedSource,
     /// Confidence of an estimated speed.
     pub rpm_confidence: Option<f64>,
     /// Peak-to-peak of the vertical channel (µm).
@@ -529,17 +538,20 @@ fn report(
             *q = v;
         }
     }
-    let severity = probs
+    let best = probs
         .iter()
         .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|p| p.0.clone())
-        .unwrap_or_default();
+        .map(|p| p.0.as_str())
+        .ok_or_else(|| DiagnoseError::Model("the model gave no class probabilities".into()))?;
+    let severity = Severity::from_name(best).ok_or_else(|| {
+        DiagnoseError::Model(format!(
+            "the model's class `{best}` is not a severity (expected {})",
+            Severity::NAMES.join(", ")
+        ))
+    })?;
     let rpm = fv.speed.rpm();
-    let (rpm_source, rpm_confidence) = match fv.speed.source {
-        SpeedSource::Given => ("given".to_string(), None),
-        SpeedSource::Tacho => ("tacho".to_string(), None),
-        SpeedSource::Estimated { confidence } => ("estimated".to_string(), Some(confidence)),
-    };
+    let rpm_source = fv.speed.source;
+    let rpm_confidence = rpm_source.confidence();
     let pp_um = fv.by_name("pp_m").flatten().unwrap_or(f64::NAN) * 1e6;
     let mut evidence: Vec<Evidence> = INDICATORS
         .iter()
@@ -626,14 +638,17 @@ fn report(
             b.baseline_rpm.unwrap_or(f64::NAN)
         ));
     }
-    if severity != "tight" && !evidence_present {
+    if severity != Severity::Tight && !evidence_present {
         warnings.push(
             "no fractional or 3X–6X line: the looseness call rests on the 1X, 2X and orbit shape \
              only (a pedestal floating in its clearance is linear); confirm with a baseline record \
              or a pedestal-to-foundation measurement"
                 .into(),
         );
-    } else if severity == "tight" && !nonlinearity.robust.present && model_loose_probability > 0.5 {
+    } else if severity == Severity::Tight
+        && !nonlinearity.robust.present
+        && model_loose_probability > 0.5
+    {
         warnings.push(format!(
             "a linear record: no fractional or 3X–6X line, so the looseness odds were lowered \
              (model alone: P(loose) {:.0} %); a pedestal floating in its clearance also responds linearly — \
@@ -642,14 +657,14 @@ fn report(
         ));
     }
     Ok(DiagnosisReport {
-        action: action_of(&severity).to_string(),
+        action: action_of(severity).to_string(),
         severity,
         loose_probability,
         model_loose_probability,
         nonlinearity,
         baseline,
         probabilities: probs.into_iter().collect(),
-        motion_form: fv.motion_form().to_string(),
+        motion_form: fv.motion_form(),
         rpm,
         rpm_source,
         rpm_confidence,
@@ -690,7 +705,7 @@ impl DiagnosisReport {
     pub fn to_text(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
-        let _ = writeln!(s, "severity: {}", self.severity.to_uppercase());
+        let _ = writeln!(s, "severity: {}", self.severity.name().to_uppercase());
         let probs: Vec<String> = crate::dataset::Severity::NAMES
             .iter()
             .filter_map(|c| {
@@ -740,7 +755,7 @@ impl DiagnosisReport {
         let _ = writeln!(s, "motion form: {}", self.motion_form);
         let src = match self.rpm_confidence {
             Some(c) => format!("estimated from the spectrum, confidence {c:.2}"),
-            None => self.rpm_source.clone(),
+            None => self.rpm_source.kind().to_string(),
         };
         let _ = writeln!(
             s,
@@ -810,7 +825,7 @@ pub fn figure(
             report.severity,
             report
                 .probabilities
-                .get(&report.severity)
+                .get(report.severity.name())
                 .copied()
                 .unwrap_or(0.0)
                 * 100.0,
@@ -874,10 +889,10 @@ pub fn html_report(
 <h2>Evidence</h2><table><tr><th>evidence</th><th>healthy range (5–95 % of tight machines)</th></tr>"#,
         src = esc(source),
         ver = env!("CARGO_PKG_VERSION"),
-        sev = esc(&report.severity),
-        form = esc(&report.motion_form),
+        sev = esc(report.severity.name()),
+        form = esc(&report.motion_form.to_string()),
         rpm = report.rpm,
-        rs = esc(&report.rpm_source),
+        rs = esc(report.rpm_source.kind()),
         pp = report.pp_um,
         zone = report.zone.zone,
         a = report.zone.limits_um[0],

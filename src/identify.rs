@@ -414,7 +414,7 @@ pub fn refine(
         let Ok(r) = simulate_fit(base, rpm, ratio, delta1, cbl) else {
             return f64::INFINITY;
         };
-        let Ok(sig) = crate::dataset::to_signal(&r.channels, r.fs_hz, rpm) else {
+        let Ok(sig) = r.to_signal() else {
             return f64::INFINITY;
         };
         let Ok(mut ex) = FeatureExtractor::new(FeatureConfig::default()) else {
@@ -448,64 +448,21 @@ pub fn refine(
             }
         }
     }
-    let mut simplex = [x0, [x0[0] + 0.3, x0[1]], [x0[0], x0[1] + 0.3]];
     let residual_start = eval([start.0.max(1e-4).log10(), start.1.max(1e-6).log10()]);
-    let mut f: Vec<f64> = vec![f0, eval(simplex[1]), eval(simplex[2])];
-    while t0.elapsed().as_secs_f64() < budget_s && evaluations.get() < 400 {
-        let mut idx = [0usize, 1, 2];
-        idx.sort_by(|&a, &b| f[a].total_cmp(&f[b]));
-        let (b, m, w) = (idx[0], idx[1], idx[2]);
-        if (f[w] - f[b]).abs() < 1e-4 * f[b].abs().max(1e-9) {
-            break;
-        }
-        let c = [
-            (simplex[b][0] + simplex[m][0]) / 2.0,
-            (simplex[b][1] + simplex[m][1]) / 2.0,
-        ];
-        let at = |t: f64| {
-            [
-                c[0] + t * (simplex[w][0] - c[0]),
-                c[1] + t * (simplex[w][1] - c[1]),
-            ]
-        };
-        let xr = at(-1.0);
-        let fr = eval(xr);
-        if fr < f[b] {
-            let xe = at(-2.0);
-            let fe = eval(xe);
-            if fe < fr {
-                simplex[w] = xe;
-                f[w] = fe;
-            } else {
-                simplex[w] = xr;
-                f[w] = fr;
-            }
-        } else if fr < f[m] {
-            simplex[w] = xr;
-            f[w] = fr;
-        } else {
-            let xc = at(0.5);
-            let fc = eval(xc);
-            if fc < f[w] {
-                simplex[w] = xc;
-                f[w] = fc;
-            } else {
-                for i in [m, w] {
-                    simplex[i] = [
-                        (simplex[i][0] + simplex[b][0]) / 2.0,
-                        (simplex[i][1] + simplex[b][1]) / 2.0,
-                    ];
-                    f[i] = eval(simplex[i]);
-                }
-            }
-        }
-    }
-    let best = (0..3).min_by(|&a, &b| f[a].total_cmp(&f[b])).unwrap_or(0);
+    let mut objective = |x: [f64; 2]| eval(x);
+    let keep_going = || t0.elapsed().as_secs_f64() < budget_s && evaluations.get() < 400;
+    let best = crate::optimize::nelder_mead_2d(
+        &mut objective,
+        x0,
+        Some(f0),
+        &crate::optimize::NelderMeadOptions::default(),
+        &keep_going,
+    );
     Ok(Refinement {
-        kb1_ratio: 10f64.powf(simplex[best][0].clamp(-4.0, 0.0)),
-        delta1_m: 10f64.powf(simplex[best][1].clamp(-6.0, -2.0)),
+        kb1_ratio: 10f64.powf(best.x[0].clamp(-4.0, 0.0)),
+        delta1_m: 10f64.powf(best.x[1].clamp(-6.0, -2.0)),
         residual_start,
-        residual: f[best],
+        residual: best.f,
         evaluations: evaluations.get(),
         wall_s: t0.elapsed().as_secs_f64(),
     })

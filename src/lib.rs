@@ -59,6 +59,7 @@ pub mod reproduce;
 pub mod error;
 pub mod io;
 pub mod linalg;
+pub mod optimize;
 pub mod plot;
 pub mod report;
 pub mod rng;

@@ -91,12 +91,29 @@ pub struct SimulationSummary {
     pub contact: Option<bool>,
     /// Solver counters.
     pub stats: Stats,
-    /// Solver used.
-    pub solver: String,
+    /// Solver used (serialised by its CLI name: `auto`, `reference`, `modal`).
+    #[serde(serialize_with = "serialize_solver")]
+    pub solver: crate::dynamics::Solver,
     /// Wall time (s).
     pub wall_s: f64,
     /// Integration steps per second of wall time.
     pub steps_per_s: f64,
+}
+
+/// The CLI spelling of a solver (its clap value name: one source of spellings).
+pub fn solver_name(solver: crate::dynamics::Solver) -> String {
+    use clap::ValueEnum;
+    solver.to_possible_value().map_or_else(
+        || format!("{solver:?}").to_lowercase(),
+        |v| v.get_name().to_string(),
+    )
+}
+
+fn serialize_solver<S: serde::Serializer>(
+    solver: &crate::dynamics::Solver,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    s.serialize_str(&solver_name(*solver))
 }
 
 impl SimulationSummary {
@@ -123,7 +140,7 @@ impl SimulationSummary {
             max_loose_y_um: r.max_loose_y.map(|v| v * 1e6),
             contact: r.contact,
             stats: r.stats,
-            solver: format!("{:?}", r.solver).to_lowercase(),
+            solver: r.solver,
             wall_s,
             steps_per_s: r.stats.steps as f64 / wall_s.max(1e-12),
         }
@@ -164,7 +181,7 @@ impl SimulationSummary {
         let _ = writeln!(
             s,
             "solver {}: {} steps, {} regime switches, {} iterations, {} factorisations; {:.3} s wall, {:.0} steps/s",
-            self.solver, st.steps, st.regime_switches, st.iterations, st.factorizations, self.wall_s, self.steps_per_s
+            solver_name(self.solver), st.steps, st.regime_switches, st.iterations, st.factorizations, self.wall_s, self.steps_per_s
         );
         s
     }

@@ -287,7 +287,10 @@ fn run_windows(
             s.push_str(&format!(
                 "{i:>6}  {t:>7.2}  {:<9}  {:.2}   {:<7}  {:>8.1}\n",
                 r.severity,
-                r.probabilities.get(&r.severity).copied().unwrap_or(0.0),
+                r.probabilities
+                    .get(r.severity.name())
+                    .copied()
+                    .unwrap_or(0.0),
                 r.motion_form,
                 r.pp_um
             ));

@@ -1,11 +1,11 @@
 //! Planning and simulating one signal, and the parallel, resumable, shardable driver.
 
 use super::{DatasetError, Dist, GenerationSpec, Severity, UnbalanceLocation};
+use crate::dynamics::signal_out::yz_signal;
 use crate::dynamics::{LooseOverrides, SimParams, SpeedProfile};
 use crate::features::{FeatureConfig, FeatureExtractor};
 use crate::model::{presets, RotorSpec};
 use crate::rng::Rng;
-use crate::signal::{Channel, LengthUnit, RotorSpeed, Signal, SignalError};
 use serde::{Deserialize, Serialize};
 
 /// Everything drawn for one signal (SI units).
@@ -585,17 +585,6 @@ fn measure(spec: &GenerationSpec, p: &SignalPlan, clean: &[Vec<f64>], fs: f64) -
         .collect()
 }
 
-/// The measured signal of a record as a [`Signal`] with the known speed.
-pub fn to_signal(channels: &[Vec<f64>], fs: f64, rpm: f64) -> Result<Signal, SignalError> {
-    let names = ["y", "z"];
-    let ch = channels
-        .iter()
-        .enumerate()
-        .map(|(i, c)| Channel::new(names[i.min(1)], LengthUnit::Um, c.clone()))
-        .collect();
-    Signal::new(fs, 0.0, ch).and_then(|s| s.with_speed(RotorSpeed::given_rpm(rpm)))
-}
-
 /// Simulate, measure and extract one signal. Returns the record and the measured channels.
 pub fn generate_one(
     spec: &GenerationSpec,
@@ -675,11 +664,11 @@ pub fn generate_from_plan_timed(
     // The recorded (time-warped when the speed wanders) noise-free channels.
     let channels = super::confound::clean_channels(r.channels, fs, n_out, &p);
     let feat_err = |e| DatasetError::Features { id, source: e };
-    let clean = to_signal(&channels, fs, p.rpm).map_err(|e| feat_err(e.into()))?;
+    let clean = yz_signal(&channels, fs, p.rpm).map_err(|e| feat_err(e.into()))?;
     let clean_fv = extractor.extract(&clean).map_err(feat_err)?;
     let mut measured = measure(spec, &p, &channels, fs);
     super::confound::add_measurement(spec, &p, &mut measured, &channels, fs, t0);
-    let sig = to_signal(&measured, fs, p.rpm).map_err(|e| feat_err(e.into()))?;
+    let sig = yz_signal(&measured, fs, p.rpm).map_err(|e| feat_err(e.into()))?;
     let fv = extractor.extract(&sig).map_err(feat_err)?;
     let pp = |c: &[f64]| {
         let max = c.iter().copied().fold(f64::NEG_INFINITY, f64::max);

@@ -176,3 +176,10 @@ impl Severity {
         self as usize
     }
 }
+
+/// The lower-case name ([`Severity::name`]), padded as the format asks.
+impl std::fmt::Display for Severity {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.name())
+    }
+}

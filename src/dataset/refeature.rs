@@ -6,9 +6,7 @@
 //! (temporary file, then rename); the assembled CSVs and the manifest are rebuilt last.
 
 use super::store::{check_threads, on_threads};
-use super::{
-    finalize, parse_npy, read_manifest, sha256_hex, to_signal, DatasetError, SignalRecord,
-};
+use super::{finalize, parse_npy, read_manifest, sha256_hex, DatasetError, SignalRecord};
 use crate::features::{FeatureConfig, FeatureExtractor};
 use crate::io::write_atomic;
 use std::path::Path;
@@ -57,7 +55,8 @@ pub fn refeature(dir: &Path, opts: &RefeatureOptions) -> Result<usize, DatasetEr
             let channels = parse_npy(&bytes).map_err(|e| io(&sp, &e))?;
             let feat = |e| DatasetError::Features { id, source: e };
             let mut sig =
-                to_signal(&channels, rec.fs_hz, rec.plan.rpm).map_err(|e| feat(e.into()))?;
+                crate::dynamics::signal_out::yz_signal(&channels, rec.fs_hz, rec.plan.rpm)
+                    .map_err(|e| feat(e.into()))?;
             if opts.estimate_speed {
                 sig = sig.without_speed();
             }

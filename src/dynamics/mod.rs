@@ -22,6 +22,7 @@ mod loose;
 mod modal_map;
 mod newmark;
 mod recorder;
+pub mod signal_out;
 
 pub use harmonic::*;
 pub use link_stats::LinkStats;

@@ -112,6 +112,25 @@ pub enum SpeedSource {
     },
 }
 
+impl SpeedSource {
+    /// The kind alone: `given`, `tacho` or `estimated`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            SpeedSource::Given => "given",
+            SpeedSource::Tacho => "tacho",
+            SpeedSource::Estimated { .. } => "estimated",
+        }
+    }
+
+    /// The confidence of an estimated speed.
+    pub fn confidence(&self) -> Option<f64> {
+        match self {
+            SpeedSource::Estimated { confidence } => Some(*confidence),
+            SpeedSource::Given | SpeedSource::Tacho => None,
+        }
+    }
+}
+
 impl fmt::Display for SpeedSource {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {

@@ -66,10 +66,11 @@ impl MotionForm {
 
 impl fmt::Display for MotionForm {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // `pad`: a width in the format (a table column) applies as to a string.
         match self {
-            MotionForm::Periodic(n) => write!(f, "P-{n}"),
-            MotionForm::QuasiPeriodic => f.write_str("QP"),
-            MotionForm::Chaotic => f.write_str("chaos"),
+            MotionForm::Periodic(n) => f.pad(&format!("P-{n}")),
+            MotionForm::QuasiPeriodic => f.pad("QP"),
+            MotionForm::Chaotic => f.pad("chaos"),
         }
     }
 }
