@@ -56,6 +56,9 @@ pub enum IdentifyError {
     /// The model file could not be written.
     #[error(transparent)]
     Write(#[from] crate::io::WriteError),
+    /// The model embedded in the binary does not load.
+    #[error("{0}")]
+    Embedded(#[source] Box<IdentifyError>),
 }
 
 impl IdentifyError {
@@ -73,7 +76,8 @@ impl IdentifyError {
             | IdentifyError::Simulation(_)
             | IdentifyError::Forest(_)
             | IdentifyError::Json(_)
-            | IdentifyError::Compress(_) => false,
+            | IdentifyError::Compress(_)
+            | IdentifyError::Embedded(_) => false,
         }
     }
 }
@@ -360,15 +364,31 @@ fn fit_vector(fv: &FeatureVector) -> Vec<f64> {
         .collect()
 }
 
-/// Simulate `base` with the given looseness at `rpm` (300 settling and 60 recorded
-/// revolutions at 64 samples per revolution): the stage-2 forward model.
+/// The looseness of one stage-2 forward simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitParams {
+    /// Speed (rev/min).
+    pub rpm: f64,
+    /// k_b1/k_b.
+    pub kb1_ratio: f64,
+    /// Clearance δ1 (m).
+    pub delta1_m: f64,
+    /// Damping of the loose link c_bl (N·s/m).
+    pub cbl_ns_m: f64,
+}
+
+/// Simulate `base` with the looseness of `fit` (300 settling and 60 recorded revolutions
+/// at 64 samples per revolution): the stage-2 forward model.
 pub fn simulate_fit(
     base: &crate::model::RotorSpec,
-    rpm: f64,
-    ratio: f64,
-    delta1: f64,
-    cbl: f64,
+    fit: &FitParams,
 ) -> Result<crate::dynamics::Response, IdentifyError> {
+    let FitParams {
+        rpm,
+        kb1_ratio: ratio,
+        delta1_m: delta1,
+        cbl_ns_m: cbl,
+    } = *fit;
     let mut spec = base.clone();
     crate::dynamics::LooseOverrides {
         kb1_ratio: Some(ratio),
@@ -391,16 +411,53 @@ pub fn simulate_fit(
     crate::dynamics::simulate(&model, &p).map_err(IdentifyError::Simulation)
 }
 
+/// Where stage 2 starts and how long it may search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefineParams {
+    /// Start k_b1/k_b (stage 1's estimate).
+    pub kb1_ratio: f64,
+    /// Start δ1 (m).
+    pub delta1_m: f64,
+    /// c_bl of every simulation (N·s/m; stage 1's estimate).
+    pub cbl_ns_m: f64,
+    /// Time budget (s), checked by [`check_budget`].
+    pub budget_s: f64,
+}
+
+impl RefineParams {
+    /// Stage 2 from the stage-1 estimates (`kb1_ratio`, `delta1_m`, `cbl_ns_m`; NaN for
+    /// one that is missing) with a time budget.
+    pub fn from_estimates(estimates: &[Estimate], budget_s: f64) -> Self {
+        let get = |n: &str| {
+            estimates
+                .iter()
+                .find(|e| e.name == n)
+                .map_or(f64::NAN, |e| e.value)
+        };
+        Self {
+            kb1_ratio: get("kb1_ratio"),
+            delta1_m: get("delta1_m"),
+            cbl_ns_m: get("cbl_ns_m"),
+            budget_s,
+        }
+    }
+}
+
 /// Stage 2: refine (k_b1/k_b, δ1) by Nelder–Mead on simulations of `base` at the measured
 /// speed; `progress(evaluations, elapsed_s)` after each simulation.
 pub fn refine(
     base: &crate::model::RotorSpec,
     measured: &FeatureVector,
-    start: (f64, f64),
-    cbl: f64,
-    budget_s: f64,
+    params: &RefineParams,
     progress: &dyn Fn(usize, f64),
 ) -> Result<Refinement, IdentifyError> {
+    let RefineParams {
+        kb1_ratio: start_ratio,
+        delta1_m: start_delta1,
+        cbl_ns_m: cbl,
+        budget_s,
+    } = *params;
+    let start = (start_ratio, start_delta1);
     check_budget(budget_s)?;
     let t0 = std::time::Instant::now();
     let rpm = measured.speed.speed_hz * 60.0;
@@ -411,7 +468,13 @@ pub fn refine(
         progress(evaluations.get(), t0.elapsed().as_secs_f64());
         let ratio = 10f64.powf(x[0].clamp(-4.0, 0.0));
         let delta1 = 10f64.powf(x[1].clamp(-6.0, -2.0));
-        let Ok(r) = simulate_fit(base, rpm, ratio, delta1, cbl) else {
+        let fit = FitParams {
+            rpm,
+            kb1_ratio: ratio,
+            delta1_m: delta1,
+            cbl_ns_m: cbl,
+        };
+        let Ok(r) = simulate_fit(base, &fit) else {
             return f64::INFINITY;
         };
         let Ok(sig) = r.to_signal() else {
@@ -468,6 +531,17 @@ pub fn refine(
     })
 }
 
+/// The bytes of the shipped stage-1 model (`models/classifiers/identify.json.gz`),
+/// embedded in the binary.
+pub const DEFAULT_MODEL_BYTES: &[u8] = include_bytes!("../models/classifiers/identify.json.gz");
+
+/// The shipped stage-1 model; one that does not load is an internal failure
+/// ([`IdentifyError::Embedded`]).
+pub fn default_model() -> Result<IdentifyModel, IdentifyError> {
+    IdentifyModel::from_bytes(DEFAULT_MODEL_BYTES, "embedded identification model")
+        .map_err(|e| IdentifyError::Embedded(Box::new(e)))
+}
+
 /// Spectral lines `(order, amplitude µm)`.
 pub type LineList = Vec<(f64, f64)>;
 
@@ -481,6 +555,60 @@ pub struct ComparisonFigure {
     pub fitted: (Vec<f64>, Vec<f64>, Option<Vec<f64>>),
     /// Spectra (order, amplitude µm) of measured and fitted y.
     pub spectra: (LineList, LineList),
+}
+
+impl ComparisonFigure {
+    /// The measured record against the fitted simulation: the last 10 revolutions of the
+    /// measured y (and z) and of the fit's first (and second) probe, and the line spectra
+    /// of both y in orders of the measured speed.
+    pub fn new(
+        signal: &crate::signal::Signal,
+        fv: &FeatureVector,
+        fit: &crate::dynamics::Response,
+    ) -> Result<Self, IdentifyError> {
+        let f_rot = fv.speed.rpm() / 60.0;
+        let find = |n: &str| signal.channels().iter().find(|c| c.name == n);
+        let y = find(&fv.y_channel)
+            .ok_or_else(|| IdentifyError::Input("vertical channel missing".into()))?;
+        let z = fv.z_channel.as_deref().and_then(find);
+        let fs = signal.fs_hz();
+        let keep = |n: usize, fs: f64| n.saturating_sub(((10.0 / f_rot) * fs) as usize);
+        let sm = keep(y.samples_m.len(), fs);
+        let um = |v: &[f64]| v.iter().map(|x| x * 1e6).collect::<Vec<f64>>();
+        let mut planner = crate::signal::SpectrumPlanner::new();
+        let mut spec = |x: &[f64], fs: f64| {
+            planner
+                .line_spectrum(x, fs, f_rot)
+                .into_iter()
+                .map(|(f, a)| (f / f_rot, a * 1e6))
+                .collect::<Vec<_>>()
+        };
+        let sf = keep(fit.len(), fit.fs_hz);
+        Ok(ComparisonFigure {
+            title: "measured (blue) against the fitted simulation (red)".into(),
+            measured: (
+                (sm..y.samples_m.len()).map(|j| j as f64 / fs).collect(),
+                um(y.samples_m.get(sm..).unwrap_or(&[])),
+                z.map(|z| um(z.samples_m.get(sm..).unwrap_or(&[]))),
+            ),
+            fitted: (
+                (sf..fit.len()).map(|j| fit.time(j)).collect(),
+                um(fit
+                    .channels
+                    .first()
+                    .and_then(|c| c.get(sf..))
+                    .unwrap_or(&[])),
+                fit.channels.get(1).map(|c| um(c.get(sf..).unwrap_or(&[]))),
+            ),
+            spectra: (
+                spec(&y.samples_m, fs),
+                spec(
+                    fit.channels.first().map(|c| &c[..]).unwrap_or(&[]),
+                    fit.fs_hz,
+                ),
+            ),
+        })
+    }
 }
 
 impl crate::plot::Figure for ComparisonFigure {

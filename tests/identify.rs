@@ -2,7 +2,7 @@
 //! the physics makes identifiable).
 
 use crate::common::{bin, example};
-use rotordx::identify::simulate_fit;
+use rotordx::identify::{simulate_fit, FitParams};
 use rotordx::model::presets;
 
 /// The moderate example was generated on the `ma2011` preset at 4000 rev/min with
@@ -71,7 +71,16 @@ fn identify_example_interval_covers_truth_and_refinement_finds_the_identifiable_
     );
 
     let base = presets::spec("ma2011").unwrap();
-    let truth = simulate_fit(&base, RPM, TRUE_RATIO, TRUE_DELTA1_M, TRUE_CBL).unwrap();
+    let truth = simulate_fit(
+        &base,
+        &FitParams {
+            rpm: RPM,
+            kb1_ratio: TRUE_RATIO,
+            delta1_m: TRUE_DELTA1_M,
+            cbl_ns_m: TRUE_CBL,
+        },
+    )
+    .unwrap();
     assert_eq!(
         truth.contact,
         Some(false),
@@ -80,7 +89,16 @@ fn identify_example_interval_covers_truth_and_refinement_finds_the_identifiable_
     );
     // Stage 2 simulates with stage 1's c_bl estimate.
     let cbl_fit = stage1("cbl_ns_m")["value"].as_f64().unwrap();
-    let fit = simulate_fit(&base, RPM, ratio, delta1, cbl_fit).unwrap();
+    let fit = simulate_fit(
+        &base,
+        &FitParams {
+            rpm: RPM,
+            kb1_ratio: ratio,
+            delta1_m: delta1,
+            cbl_ns_m: cbl_fit,
+        },
+    )
+    .unwrap();
     let peak = fit.max_loose_y.unwrap();
     assert!(
         fit.contact == Some(false) && delta1 > peak,

@@ -184,3 +184,58 @@ fn literal_damping_gives_period_one_for_the_p3_case() {
     let (res, _) = run_case(&cases(p.reading)[2], &p).unwrap();
     assert_eq!(res.form, "P-1");
 }
+
+/// A sweep grid spans LO…HI inclusive, evenly or log-spaced, and refuses a bad range.
+#[test]
+fn sweep_grid_spacing_and_limits() {
+    use rotordx::reproduce::SweepGrid;
+    let lin = SweepGrid {
+        lo: 1.0,
+        hi: 3.0,
+        points: 3,
+        log: false,
+    }
+    .values()
+    .unwrap();
+    assert_eq!(lin, vec![1.0, 2.0, 3.0]);
+    let log = SweepGrid {
+        lo: 1e-3,
+        hi: 1e-1,
+        points: 3,
+        log: true,
+    }
+    .values()
+    .unwrap();
+    assert!(
+        (log[1] - 1e-2).abs() < 1e-12 && (log[2] - 1e-1).abs() < 1e-12,
+        "{log:?}"
+    );
+    for bad in [
+        SweepGrid {
+            lo: 1.0,
+            hi: 0.1,
+            points: 10,
+            log: false,
+        },
+        SweepGrid {
+            lo: 0.0,
+            hi: 1.0,
+            points: 10,
+            log: true,
+        },
+        SweepGrid {
+            lo: 1.0,
+            hi: 2.0,
+            points: 1,
+            log: false,
+        },
+        SweepGrid {
+            lo: 1.0,
+            hi: f64::NAN,
+            points: 10,
+            log: false,
+        },
+    ] {
+        assert!(bad.values().is_err(), "{bad:?}");
+    }
+}

@@ -77,8 +77,6 @@ pub struct IdentifyArgs {
     json: bool,
 }
 
-const EMBEDDED: &[u8] = include_bytes!("../../models/classifiers/identify.json.gz");
-
 pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
     // The library's message names the key; the option is that key with `--`.
     identify::check_budget(a.budget).map_err(|e| CliError::input(anyhow::anyhow!("--{e}")))?;
@@ -89,8 +87,7 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
             })?;
             IdentifyModel::from_bytes(&b, &p.display().to_string())?
         }
-        None => IdentifyModel::from_bytes(EMBEDDED, "embedded identification model")
-            .map_err(|e| CliError::Internal(e.into()))?,
+        None => identify::default_model()?,
     };
     let signal = a.input.load()?;
     let cfg = rotordx::features::FeatureConfig {
@@ -103,29 +100,25 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
     let est = model.predict(&fv)?;
     let refined = if a.refine {
         let spec = a.rotor.spec()?;
-        let get = |n: &str| {
-            est.iter()
-                .find(|e| e.name == n)
-                .map(|e| e.value)
-                .unwrap_or(f64::NAN)
-        };
+        let params = identify::RefineParams::from_estimates(&est, a.budget);
         let pb = super::progress_bar(0, "simulations");
-        let r = identify::refine(
-            &spec,
-            &fv,
-            (get("kb1_ratio"), get("delta1_m")),
-            get("cbl_ns_m"),
-            a.budget,
-            &|n, _| {
-                pb.set_length(n as u64);
-                pb.set_position(n as u64);
-            },
-        )?;
+        let r = identify::refine(&spec, &fv, &params, &|n, _| {
+            pb.set_length(n as u64);
+            pb.set_position(n as u64);
+        })?;
         pb.finish_and_clear();
         if let Some(path) = &a.plot {
-            let rpm = fv.speed.rpm();
-            let fit = identify::simulate_fit(&spec, rpm, r.kb1_ratio, r.delta1_m, get("cbl_ns_m"))?;
-            plot_comparison(&signal, &fv, &fit, rpm, path)?;
+            let fit = identify::simulate_fit(
+                &spec,
+                &identify::FitParams {
+                    rpm: fv.speed.rpm(),
+                    kb1_ratio: r.kb1_ratio,
+                    delta1_m: r.delta1_m,
+                    cbl_ns_m: params.cbl_ns_m,
+                },
+            )?;
+            let fig = identify::ComparisonFigure::new(&signal, &fv, &fit)?;
+            rotordx::plot::render(&fig, path, (900, 1000))?;
         }
         Some(r)
     } else {
@@ -165,56 +158,4 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         super::print(&s);
     }
     Ok(())
-}
-
-fn plot_comparison(
-    signal: &rotordx::signal::Signal,
-    fv: &rotordx::features::FeatureVector,
-    fit: &rotordx::dynamics::Response,
-    rpm: f64,
-    path: &std::path::Path,
-) -> Result<(), CliError> {
-    let f_rot = rpm / 60.0;
-    let find = |n: &str| signal.channels().iter().find(|c| c.name == n);
-    let y = find(&fv.y_channel)
-        .ok_or_else(|| CliError::input(anyhow::anyhow!("vertical channel missing")))?;
-    let z = fv.z_channel.as_deref().and_then(find);
-    let fs = signal.fs_hz();
-    let keep = |n: usize, fs: f64| n.saturating_sub(((10.0 / f_rot) * fs) as usize);
-    let sm = keep(y.samples_m.len(), fs);
-    let um = |v: &[f64]| v.iter().map(|x| x * 1e6).collect::<Vec<f64>>();
-    let mut planner = rotordx::signal::SpectrumPlanner::new();
-    let mut spec = |x: &[f64], fs: f64| {
-        planner
-            .line_spectrum(x, fs, f_rot)
-            .into_iter()
-            .map(|(f, a)| (f / f_rot, a * 1e6))
-            .collect::<Vec<_>>()
-    };
-    let sf = keep(fit.len(), fit.fs_hz);
-    let fig = identify::ComparisonFigure {
-        title: "measured (blue) against the fitted simulation (red)".into(),
-        measured: (
-            (sm..y.samples_m.len()).map(|j| j as f64 / fs).collect(),
-            um(y.samples_m.get(sm..).unwrap_or(&[])),
-            z.map(|z| um(z.samples_m.get(sm..).unwrap_or(&[]))),
-        ),
-        fitted: (
-            (sf..fit.len()).map(|j| fit.time(j)).collect(),
-            um(fit
-                .channels
-                .first()
-                .and_then(|c| c.get(sf..))
-                .unwrap_or(&[])),
-            fit.channels.get(1).map(|c| um(c.get(sf..).unwrap_or(&[]))),
-        ),
-        spectra: (
-            spec(&y.samples_m, fs),
-            spec(
-                fit.channels.first().map(|c| &c[..]).unwrap_or(&[]),
-                fit.fs_hz,
-            ),
-        ),
-    };
-    Ok(rotordx::plot::render(&fig, path, (900, 1000))?)
 }

@@ -26,20 +26,16 @@ pub struct ReproduceArgs {
     settle_revs: usize,
 }
 
-/// The c_bl values of the damping study (decades around the literal 2e5).
-pub const STUDY_VALUES: [f64; 10] = [2e5, 5e4, 2e4, 1e4, 5e3, 3e3, 2e3, 1.5e3, 1e3, 5e2];
-
 pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
     let params = ReproduceParams {
         cbl: a.cbl.unwrap_or(rp::CHOSEN_CBL),
         law: a.law,
         settle_revs: a.settle_revs,
         ..ReproduceParams::default()
-    };
+    }
     // The library's message names the key; the option is that key with `--`.
-    params
-        .validate()
-        .map_err(|e| CliError::input(anyhow::anyhow!("--{e}")))?;
+    .validate()
+    .map_err(|e| CliError::input(anyhow::anyhow!("--{e}")))?;
     let pb = progress_bar(14, "cases");
     let results = rp::reproduce(&params, &|d, _| pb.set_position(d as u64))?;
     pb.finish_and_clear();
@@ -54,55 +50,14 @@ pub fn run(a: ReproduceArgs) -> Result<(), CliError> {
         fig4: rp::fig4(&[2000.0, 4000.0, 6000.0])?,
     };
     if a.study {
-        let pb = progress_bar((STUDY_VALUES.len() * 14 * 3) as u64, "damping study");
-        report.study = rp::damping_study(
-            &STUDY_VALUES,
-            &[DampingScope::LooseLink],
-            &[LooseLaw::Continuous, LooseLaw::Secant],
-            &params,
-            &|d, _| pb.set_position(d as u64),
-        )?;
-        report.study.extend(rp::damping_study(
-            &[2e5, 2e4, 5e3, 2e3, 1e3],
-            &[DampingScope::AllPedestalLinks],
-            &[LooseLaw::Continuous],
-            &params,
-            &|d, _| pb.set_position((STUDY_VALUES.len() * 28 + d) as u64),
-        )?);
+        let pb = progress_bar(0, "damping study");
+        let study = rp::full_study(&params, matched, &|d, t| {
+            pb.set_length(t as u64);
+            pb.set_position(d as u64);
+        })?;
         pb.finish_and_clear();
-        for (name, reading) in [
-            (
-                "Table 4 with k_b1 = 2e5 (as printed in Table 4)",
-                rp::Reading {
-                    table4_kb1_2e5: true,
-                    ..Default::default()
-                },
-            ),
-            (
-                "Table 6 with k_b = 4e7 (as printed in Table 6)",
-                rp::Reading {
-                    table6_kb_4e7: true,
-                    ..Default::default()
-                },
-            ),
-        ] {
-            let p = ReproduceParams {
-                reading,
-                ..params.clone()
-            };
-            let res = rp::reproduce(&p, &|_, _| {})?;
-            report.readings.push((
-                name.to_string(),
-                res.iter().filter(|(c, _)| c.matched).count(),
-            ));
-        }
-        report.readings.insert(
-            0,
-            (
-                "text values (k_b1 = 2.2e5, Table 6 k_b = 4e6)".into(),
-                matched,
-            ),
-        );
+        report.study = study.rows;
+        report.readings = study.readings;
     }
     rp::write_outputs(&a.out, &report, &responses)?;
     let mut s = format!(
@@ -165,7 +120,7 @@ pub fn run_study(a: StudyArgs) -> Result<(), CliError> {
         json,
     } = a.what;
     let values = if values.is_empty() {
-        STUDY_VALUES.to_vec()
+        rp::STUDY_VALUES.to_vec()
     } else {
         values
     };
@@ -184,7 +139,7 @@ pub fn run_study(a: StudyArgs) -> Result<(), CliError> {
         &values,
         &[scope],
         &laws,
-        &ReproduceParams::default(),
+        &ReproduceParams::default().validate()?,
         &|d, _| pb.set_position(d as u64),
     )?;
     pb.finish_and_clear();
@@ -245,25 +200,21 @@ pub fn run_bifurcation(a: BifurcationArgs) -> Result<(), CliError> {
     let param = a.param;
     let (lo, hi, _) =
         parse_range(&a.range, 0.0).map_err(|e| CliError::input(anyhow::anyhow!("--range: {e}")))?;
-    if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo && (2..=5000).contains(&a.points))
-    {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--range must be LO:HI with 0 < LO < HI and --points in 2..=5000, got {}:{} and {}",
+    let grid = rp::SweepGrid {
+        lo,
+        hi,
+        points: a.points,
+        log: a.log,
+    };
+    let values = grid.values().map_err(|_| {
+        CliError::input(anyhow::anyhow!(
+            "--range must be LO:HI with 0 < LO < HI and --points in 2..={}, got {}:{} and {}",
+            rp::SweepGrid::MAX_POINTS,
             lo,
             hi,
             a.points
-        )));
-    }
-    let values: Vec<f64> = (0..a.points)
-        .map(|i| {
-            let s = i as f64 / (a.points - 1) as f64;
-            if a.log {
-                (lo.ln() + s * (hi.ln() - lo.ln())).exp()
-            } else {
-                lo + s * (hi - lo)
-            }
-        })
-        .collect();
+        ))
+    })?;
     let p = ReproduceParams {
         cbl: a.cbl.unwrap_or(rp::CHOSEN_CBL),
         settle_revs: a.settle_revs,

@@ -47,6 +47,48 @@ pub struct BifColumn {
     pub form: String,
 }
 
+/// The parameter values of a sweep: `points` values from `lo` to `hi`, evenly or
+/// logarithmically spaced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepGrid {
+    /// First value (> 0).
+    pub lo: f64,
+    /// Last value (> `lo`).
+    pub hi: f64,
+    /// Number of values, 2..=[`SweepGrid::MAX_POINTS`].
+    pub points: usize,
+    /// Logarithmic spacing.
+    pub log: bool,
+}
+
+impl SweepGrid {
+    /// The most values a sweep takes.
+    pub const MAX_POINTS: usize = 5000;
+
+    /// The values, `lo` and `hi` included; an error names the constraint and the values.
+    pub fn values(&self) -> Result<Vec<f64>, ReproduceError> {
+        let (lo, hi, n) = (self.lo, self.hi, self.points);
+        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo)
+            || !(2..=Self::MAX_POINTS).contains(&n)
+        {
+            return Err(ReproduceError::Invalid(format!(
+                "range must be LO:HI with 0 < LO < HI and points in 2..={}, got {lo}:{hi} and {n}",
+                Self::MAX_POINTS
+            )));
+        }
+        Ok((0..n)
+            .map(|i| {
+                let s = i as f64 / (n - 1) as f64;
+                if self.log {
+                    (lo.ln() + s * (hi.ln() - lo.ln())).exp()
+                } else {
+                    lo + s * (hi - lo)
+                }
+            })
+            .collect())
+    }
+}
+
 /// Strobed node-6 y against a parameter (the preset's other values, `p`'s damping and law;
 /// `rpm` for non-speed sweeps), in parallel; `progress(done, total)` as columns finish.
 pub fn bifurcation(

@@ -1,6 +1,6 @@
 //! The written report: tables.json, study.json, figures and REPORT.md.
 
-use super::{CaseResult, ReproduceError, ReproduceParams, StudyRow};
+use super::{CaseResult, ReproduceError, StudyRow, ValidReproduceParams};
 use crate::dynamics::Response;
 use crate::report::line_spectrum;
 use serde::Serialize;
@@ -9,7 +9,7 @@ use serde::Serialize;
 #[derive(Debug, Clone, Serialize)]
 pub struct ReproduceReport {
     /// Parameters used.
-    pub params: ReproduceParams,
+    pub params: ValidReproduceParams,
     /// Case results (tables.json is this list).
     pub cases: Vec<CaseResult>,
     /// Matched count.

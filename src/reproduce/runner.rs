@@ -48,7 +48,7 @@ impl ReproduceParams {
     /// Check the parameters of a reproduction run ([`reproduce`] and the damping study
     /// call it; a bifurcation sweep may settle for less): `settle_revs` ≥
     /// [`MIN_SETTLE_REVS`], `cbl` ≥ 0. The error names the key, the limit and the value.
-    pub fn validate(&self) -> Result<(), ReproduceError> {
+    pub fn validate(self) -> Result<ValidReproduceParams, ReproduceError> {
         if self.settle_revs < MIN_SETTLE_REVS {
             return Err(ReproduceError::Invalid(format!(
                 "settle-revs must be ≥ {MIN_SETTLE_REVS}, got {}",
@@ -61,7 +61,28 @@ impl ReproduceParams {
                 self.cbl
             )));
         }
-        Ok(())
+        Ok(ValidReproduceParams(self))
+    }
+}
+
+/// [`ReproduceParams`] that passed [`ReproduceParams::validate`]: what [`reproduce`] and
+/// [`crate::reproduce::damping_study`] accept. It reads as the parameters (`Deref`) and
+/// serialises as them.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct ValidReproduceParams(ReproduceParams);
+
+impl std::ops::Deref for ValidReproduceParams {
+    type Target = ReproduceParams;
+    fn deref(&self) -> &ReproduceParams {
+        &self.0
+    }
+}
+
+impl ValidReproduceParams {
+    /// The parameters, to derive others from (which are checked again).
+    pub fn into_inner(self) -> ReproduceParams {
+        self.0
     }
 }
 
@@ -227,12 +248,11 @@ pub fn run_case(
 
 /// Run all cases in parallel; `progress(done, total)` is called as cases finish.
 pub fn reproduce(
-    p: &ReproduceParams,
+    p: &ValidReproduceParams,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<(CaseResult, Response)>, ReproduceError> {
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
-    p.validate()?;
     let cs = cases(p.reading);
     let done = AtomicUsize::new(0);
     cs.par_iter()
@@ -248,8 +268,8 @@ pub fn reproduce(
 mod tests {
     use super::*;
 
-    /// `settle_revs` below 50 or a negative `cbl` is refused, by `validate` and by
-    /// `reproduce` before any simulation (the progress callback never runs).
+    /// `settle_revs` below 50 or a negative `cbl` is refused by `validate`, the only way
+    /// to the [`ValidReproduceParams`] that `reproduce` takes.
     #[test]
     fn reproduce_params_limits() {
         let ok = ReproduceParams {
@@ -263,12 +283,6 @@ mod tests {
         };
         let e = short.validate().unwrap_err().to_string();
         assert_eq!(e, "settle-revs must be ≥ 50, got 49");
-        let ran = std::sync::atomic::AtomicBool::new(false);
-        let r = reproduce(&short, &|_, _| {
-            ran.store(true, std::sync::atomic::Ordering::Relaxed)
-        });
-        assert!(matches!(r, Err(ReproduceError::Invalid(_))));
-        assert!(!ran.into_inner(), "reproduce simulated before refusing");
         let negative = ReproduceParams {
             cbl: -1.0,
             ..ReproduceParams::default()
