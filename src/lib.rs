@@ -63,3 +63,4 @@ pub mod optimize;
 pub mod plot;
 pub mod report;
 pub mod rng;
+mod spelling;

@@ -1061,3 +1061,34 @@ fn line_spectrum_is_unchanged_by_the_move_and_reads_k_over_n_lines_true() {
         s[120]
     );
 }
+
+/// One source of spellings: `FromStr` accepts exactly the clap names and aliases, and its
+/// error lists the names.
+#[test]
+fn from_str_spellings_are_the_cli_spellings() {
+    use clap::ValueEnum;
+    use rotordx::dataset::SignalFormat;
+    use rotordx::model::LooseLaw;
+    use rotordx::reproduce::BifParam;
+    use rotordx::signal::LengthUnit;
+    fn check<T>(bad_message: &str)
+    where
+        T: ValueEnum + std::str::FromStr + PartialEq + std::fmt::Debug,
+        <T as std::str::FromStr>::Err: std::fmt::Display,
+    {
+        for v in T::value_variants() {
+            let pv = v.to_possible_value().unwrap();
+            for name in pv.get_name_and_aliases() {
+                assert_eq!(name.parse::<T>().ok().as_ref(), Some(v), "{name}");
+            }
+        }
+        let e = "nope".parse::<T>().err().unwrap().to_string();
+        assert_eq!(e, bad_message);
+    }
+    check::<LooseLaw>("must be `continuous` or `secant`, got `nope`");
+    check::<BifParam>("must be kb1-ratio, rpm, kb or delta1, got `nope`");
+    check::<SignalFormat>("must be npy, csv or none, got `nope`");
+    check::<LengthUnit>("unknown length unit `nope` (use m, mm or um)");
+    assert_eq!(LengthUnit::from_suffix("µm"), Some(LengthUnit::Um));
+    assert_eq!(LengthUnit::from_suffix("UM"), None);
+}

@@ -29,12 +29,8 @@ pub enum SignalFormat {
 impl std::str::FromStr for SignalFormat {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "npy" => Ok(Self::Npy),
-            "csv" => Ok(Self::Csv),
-            "none" => Ok(Self::None),
-            o => Err(format!("must be npy, csv or none, got `{o}`")),
-        }
+        crate::spelling::parse(s)
+            .ok_or_else(|| format!("must be {}, got `{s}`", crate::spelling::one_of::<Self>("")))
     }
 }
 

@@ -69,11 +69,12 @@ pub enum LooseLaw {
 impl std::str::FromStr for LooseLaw {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "continuous" => Ok(Self::Continuous),
-            "secant" => Ok(Self::Secant),
-            other => Err(format!("must be `continuous` or `secant`, got `{other}`")),
-        }
+        crate::spelling::parse(s).ok_or_else(|| {
+            format!(
+                "must be {}, got `{s}`",
+                crate::spelling::one_of::<Self>("`")
+            )
+        })
     }
 }
 

@@ -26,13 +26,8 @@ pub enum BifParam {
 impl std::str::FromStr for BifParam {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "kb1-ratio" => Ok(Self::Kb1Ratio),
-            "rpm" | "speed" => Ok(Self::Rpm),
-            "kb" => Ok(Self::Kb),
-            "delta1" | "delta1-um" => Ok(Self::Delta1),
-            o => Err(format!("must be kb1-ratio, rpm, kb or delta1, got `{o}`")),
-        }
+        crate::spelling::parse(s)
+            .ok_or_else(|| format!("must be {}, got `{s}`", crate::spelling::one_of::<Self>("")))
     }
 }
 

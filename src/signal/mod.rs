@@ -74,12 +74,7 @@ impl LengthUnit {
 
     /// Parse a suffix (`m`, `mm`, `um`, `µm`, `μm`); `None` for anything else.
     pub fn from_suffix(s: &str) -> Option<Self> {
-        match s {
-            "m" => Some(LengthUnit::M),
-            "mm" => Some(LengthUnit::Mm),
-            "um" | "µm" | "μm" => Some(LengthUnit::Um),
-            _ => None,
-        }
+        crate::spelling::parse(s)
     }
 }
 
@@ -92,8 +87,12 @@ impl fmt::Display for LengthUnit {
 impl std::str::FromStr for LengthUnit {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        LengthUnit::from_suffix(s)
-            .ok_or_else(|| format!("unknown length unit `{s}` (use m, mm or um)"))
+        LengthUnit::from_suffix(s).ok_or_else(|| {
+            format!(
+                "unknown length unit `{s}` (use {})",
+                crate::spelling::one_of::<Self>("")
+            )
+        })
     }
 }
 
