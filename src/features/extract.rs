@@ -1,6 +1,15 @@
 //! Extraction: the settings, the reusable extractor and the intermediate analysis.
 
-use super::*;
+use super::waveform;
+use super::{
+    ellipse, line_stats, shape, stats, truncation, Feature, FeatureError, FeatureVector, FEATURES,
+};
+use crate::signal::{
+    classify_motion, estimate_speed, AngleDomain, MotionConfig, MotionForm, MotionReport,
+    OrderSpectrum, PoincareSection, RotorSpeed, Signal, SignalError, SpectrumPlanner, SpeedSearch,
+    SpeedSource,
+};
+use serde::{Deserialize, Serialize};
 
 /// Settings of the feature extraction (checked by [`FeatureConfig::validate`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

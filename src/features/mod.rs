@@ -51,15 +51,7 @@ pub use lines::{line_stats, ln_gamma_q, LineStats};
 pub use orbit::{ellipse, shape, Ellipse, Shape};
 pub use waveform::{sine_trough_dwell, stats, truncation, Truncation, WaveformStats};
 
-use crate::signal::{
-    classify_motion, estimate_speed, AngleDomain, MotionConfig, MotionForm, MotionReport,
-    OrderSpectrum, PoincareSection, RotorSpeed, Signal, SignalError, SpectrumPlanner, SpeedSearch,
-    SpeedSource,
-};
-use serde::de::{MapAccess, Visitor};
-use serde::ser::SerializeMap;
-use serde::{Deserialize, Deserializer, Serialize, Serializer};
-use std::fmt;
+use crate::signal::SignalError;
 
 /// Version of the feature set: bumped whenever a feature is added, removed, reordered or
 /// redefined. Classifier artifacts record it and refuse a mismatch.

@@ -1,6 +1,6 @@
 //! The feature table: each feature's name, unit and definition, in vector order.
 
-use super::*;
+use serde::Serialize;
 
 /// One entry of the feature list.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]

@@ -1,6 +1,8 @@
 //! The feature vector: values in table order, with the speed and motion they came from.
 
-use super::*;
+use super::{Feature, FEATURES, FEATURE_SET_VERSION};
+use crate::signal::{MotionForm, MotionReport, RotorSpeed};
+use std::fmt;
 
 /// A named, ordered, versioned feature vector.
 ///

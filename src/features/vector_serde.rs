@@ -1,7 +1,12 @@
 //! The vector's serde form: the features as an ordered JSON object, checked against
 //! this feature set on reading.
 
-use super::*;
+use super::{FeatureError, FeatureVector, FEATURES, FEATURE_SET_VERSION};
+use crate::signal::{MotionReport, RotorSpeed};
+use serde::de::{MapAccess, Visitor};
+use serde::ser::SerializeMap;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::fmt;
 
 /// The features as an ordered JSON object.
 struct OrderedFeatures(Vec<(String, Option<f64>)>);
