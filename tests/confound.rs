@@ -50,7 +50,7 @@ runout_um = 0.0
 y_only_fraction = 0.0
 "#;
 
-fn spec(confounders: &str) -> GenerationSpec {
+fn spec(confounders: &str) -> ValidGenerationSpec {
     let text = format!("{BASE}\n[confounders]\n{confounders}\n");
     GenerationSpec::from_toml_str(&text, "test").unwrap()
 }
@@ -311,12 +311,16 @@ fn tree(dir: &Path) -> Vec<(String, Vec<u8>)> {
     dataset_tree(dir)
 }
 
-fn shipped(name: &str, signals: usize) -> GenerationSpec {
+fn shipped(name: &str, signals: usize) -> ValidGenerationSpec {
     let path = format!("{}/datasets/specs/{name}", env!("CARGO_MANIFEST_DIR"));
     let text = std::fs::read_to_string(&path).unwrap();
-    let mut s = GenerationSpec::from_toml_str(&text, &path).unwrap();
-    s.signals = signals;
-    s
+    let s = GenerationSpec::from_toml_str(&text, &path).unwrap();
+    GenerationSpec {
+        signals,
+        ..s.into_inner()
+    }
+    .validate()
+    .unwrap()
 }
 
 /// A `[confounders]` table that spells out every default equals no table, byte for byte
@@ -336,9 +340,13 @@ fn confounders_off_reproduce_the_bytes() {
         ),
         "explicit",
     )
-    .map(|mut s| {
-        s.signals = 4;
-        s
+    .map(|s| {
+        GenerationSpec {
+            signals: 4,
+            ..s.into_inner()
+        }
+        .validate()
+        .unwrap()
     })
     .unwrap();
     assert!(explicit.confounders.is_off());

@@ -5,24 +5,29 @@ use crate::common::{dataset_tree, fresh_path, gen_opts};
 use rotordx::dataset::*;
 use std::path::{Path, PathBuf};
 
-fn tiny() -> (GenerationSpec, String) {
+fn tiny() -> (ValidGenerationSpec, String) {
     spec_file("tiny.toml")
 }
 
 /// Every rotor family, per-item variation, unbalance on a random disc.
-fn tiny_families() -> (GenerationSpec, String) {
+fn tiny_families() -> (ValidGenerationSpec, String) {
     spec_file("tiny_families.toml")
 }
 
-fn spec_file(name: &str) -> (GenerationSpec, String) {
+fn spec_file(name: &str) -> (ValidGenerationSpec, String) {
     let text = std::fs::read_to_string(
         PathBuf::from(env!("CARGO_MANIFEST_DIR"))
             .join("datasets/specs")
             .join(name),
     )
     .unwrap();
-    let mut spec = GenerationSpec::from_toml_str(&text, name).unwrap();
-    spec.signals = 12;
+    let spec = GenerationSpec::from_toml_str(&text, name).unwrap();
+    let spec = GenerationSpec {
+        signals: 12,
+        ..spec.into_inner()
+    }
+    .validate()
+    .unwrap();
     (spec, text)
 }
 
@@ -50,7 +55,7 @@ fn multi_family_same_bytes_with_one_and_two_threads_and_after_sharding() {
     threads_and_shards((spec, text), "families");
 }
 
-fn threads_and_shards((spec, text): (GenerationSpec, String), tag: &str) {
+fn threads_and_shards((spec, text): (ValidGenerationSpec, String), tag: &str) {
     let tmpdir = |name: &str| tmpdir(&format!("{tag}-{name}"));
     let a = tmpdir("t1");
     let b = tmpdir("t2");
@@ -92,7 +97,7 @@ fn multi_family_resume_regenerates_only_what_is_missing_or_damaged() {
     resume(tiny_families(), "resume-families");
 }
 
-fn resume((spec, text): (GenerationSpec, String), tag: &str) {
+fn resume((spec, text): (ValidGenerationSpec, String), tag: &str) {
     let a = tmpdir(tag);
     generate(&spec, &opts(&a, &text, (0, 1), None), &|_, _| {}).unwrap();
     let before = tree(&a);
@@ -188,7 +193,7 @@ fn bad_specs_are_rejected_with_the_key() {
 #[test]
 fn multi_family_plans_record_the_machine_and_the_simulated_rotor_uses_it() {
     use rotordx::model::presets;
-    let (mut spec, _) = tiny_families();
+    let mut spec = tiny_families().0.into_inner();
     spec.signals = 240;
     // Gravity for one family only.
     spec.rotor.family[5].gravity_m_s2 = Some(9.81);
@@ -411,7 +416,7 @@ fn refeature_reproduces_the_generated_features() {
 /// of each machine is healthy (k_b1 = k_b exactly).
 #[test]
 fn baseline_pairs_share_the_operation_and_start_healthy() {
-    let (mut spec, _) = spec_file("baseline_pairs.toml");
+    let mut spec = spec_file("baseline_pairs.toml").0.into_inner();
     spec.signals = 40;
     let fams = families(&spec, Path::new(".")).unwrap();
     let runs = spec.variation.runs_per_machine;

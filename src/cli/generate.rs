@@ -53,9 +53,12 @@ pub fn run(a: GenerateArgs) -> Result<(), CliError> {
     let mut text_used = text.clone();
     let mut spec = GenerationSpec::from_toml_str(&text, &a.spec.display().to_string())?;
     if let Some(c) = a.count {
-        spec.signals = c;
-        spec.validate()
-            .map_err(|e| CliError::input(anyhow::anyhow!("--count: {e}")))?;
+        spec = GenerationSpec {
+            signals: c,
+            ..spec.into_inner()
+        }
+        .validate()
+        .map_err(|e| CliError::input(anyhow::anyhow!("--count: {e}")))?;
         text_used.push_str(&format!("\n# --count {c}\n"));
     }
     let signals = a.signals;

@@ -308,18 +308,47 @@ pub struct GenerationSpec {
     pub confounders: super::ConfounderSpec,
 }
 
+/// A [`GenerationSpec`] that passed [`GenerationSpec::validate`]: what [`crate::dataset::generate`]
+/// takes. It reads as the spec (`Deref`); to change a field, take the spec out
+/// ([`ValidGenerationSpec::into_inner`]) and validate it again.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct ValidGenerationSpec(GenerationSpec);
+
+impl std::ops::Deref for ValidGenerationSpec {
+    type Target = GenerationSpec;
+    fn deref(&self) -> &GenerationSpec {
+        &self.0
+    }
+}
+
+impl ValidGenerationSpec {
+    /// The spec, to change and validate again.
+    pub fn into_inner(self) -> GenerationSpec {
+        self.0
+    }
+}
+
 impl GenerationSpec {
-    /// Parse TOML; `origin` names the file in errors.
-    pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, super::DatasetError> {
+    /// Parse TOML and check it; `origin` names the file in errors.
+    pub fn from_toml_str(
+        text: &str,
+        origin: &str,
+    ) -> Result<ValidGenerationSpec, super::DatasetError> {
         let spec: Self = toml::from_str(text)
             .map_err(|e| super::DatasetError::Spec(format!("{origin}: {e}")))?;
         spec.validate()
-            .map_err(|e| super::DatasetError::Spec(format!("{origin}: {e}")))?;
-        Ok(spec)
+            .map_err(|e| super::DatasetError::Spec(format!("{origin}: {e}")))
     }
 
-    /// Check every constraint; messages name the key.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Check every constraint (messages name the key): the way to the
+    /// [`ValidGenerationSpec`] that generation takes.
+    pub fn validate(self) -> Result<ValidGenerationSpec, String> {
+        self.check()?;
+        Ok(ValidGenerationSpec(self))
+    }
+
+    fn check(&self) -> Result<(), String> {
         if self.schema_version != 1 {
             return Err(format!(
                 "schema_version must be 1, got {}",

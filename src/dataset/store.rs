@@ -6,7 +6,7 @@
 
 use super::{
     dataset_extractor, families, family_label, generate_one_timed, DatasetError, GenerationSpec,
-    Severity, SignalRecord, UnbalanceLocation,
+    Severity, SignalRecord, UnbalanceLocation, ValidGenerationSpec,
 };
 use crate::io::write_atomic;
 use serde::{Deserialize, Serialize};
@@ -248,13 +248,12 @@ pub(crate) fn on_threads<T: Send>(
 
 /// Generate (or resume) a dataset or one shard of it; `progress(done, total)`.
 pub fn generate(
-    spec: &GenerationSpec,
+    spec: &ValidGenerationSpec,
     opts: &GenerateOptions,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<GenerateSummary, DatasetError> {
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
-    spec.validate().map_err(DatasetError::Spec)?;
     let (si, sn) = opts.shard;
     if sn == 0 || si >= sn {
         return Err(DatasetError::Invalid(format!(
@@ -779,31 +778,29 @@ mod tests {
     use super::*;
 
     /// A signal count outside 1..=10⁷ (what `--count` sets) is refused by the spec's
-    /// `validate` and by `generate` before anything is written.
+    /// `validate`, the only way to the [`ValidGenerationSpec`] that `generate` takes.
     #[test]
-    fn generate_refuses_a_bad_signal_count() {
+    fn validate_refuses_a_bad_signal_count() {
         let text = include_str!("../../datasets/specs/tiny.toml");
-        let mut spec = GenerationSpec::from_toml_str(text, "tiny.toml").unwrap();
-        let out = std::env::temp_dir().join(format!("rotordx-count-{}", std::process::id()));
-        let opts = GenerateOptions {
-            out: out.clone(),
-            signals: SignalFormat::None,
-            shard: (0, 1),
-            threads: Some(1),
-            spec_dir: PathBuf::from("datasets/specs"),
-            spec_text: text.to_string(),
-        };
+        let spec = GenerationSpec::from_toml_str(text, "tiny.toml")
+            .unwrap()
+            .into_inner();
         for bad in [0, 10_000_001] {
-            spec.signals = bad;
-            let e = spec.validate().unwrap_err();
+            let e = GenerationSpec {
+                signals: bad,
+                ..spec.clone()
+            }
+            .validate()
+            .unwrap_err();
             assert!(e.starts_with("signals must be in 1..=10000000"), "{e}");
-            let e = generate(&spec, &opts, &|_, _| {}).unwrap_err().to_string();
             assert!(e.contains(&format!("got {bad}")), "{e}");
-            assert!(
-                !out.exists(),
-                "generate wrote {} before refusing",
-                out.display()
-            );
+        }
+        for good in [1, 10_000_000] {
+            let s = GenerationSpec {
+                signals: good,
+                ..spec.clone()
+            };
+            assert!(s.validate().is_ok(), "{good}");
         }
     }
 }
