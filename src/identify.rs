@@ -545,16 +545,29 @@ pub fn default_model() -> Result<IdentifyModel, IdentifyError> {
 /// Spectral lines `(order, amplitude µm)`.
 pub type LineList = Vec<(f64, f64)>;
 
+/// A waveform of the comparison figure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waveform {
+    /// Times (s).
+    pub t_s: Vec<f64>,
+    /// Vertical displacement (µm).
+    pub y_um: Vec<f64>,
+    /// Horizontal displacement (µm), when there is a second channel.
+    pub z_um: Option<Vec<f64>>,
+}
+
 /// Measured against fitted: waveform, spectrum (orders), orbit.
 pub struct ComparisonFigure {
     /// Title.
     pub title: String,
-    /// Measured (t, y µm, z µm).
-    pub measured: (Vec<f64>, Vec<f64>, Option<Vec<f64>>),
-    /// Fitted simulation (t, y µm, z µm).
-    pub fitted: (Vec<f64>, Vec<f64>, Option<Vec<f64>>),
-    /// Spectra (order, amplitude µm) of measured and fitted y.
-    pub spectra: (LineList, LineList),
+    /// Measured.
+    pub measured: Waveform,
+    /// Fitted simulation.
+    pub fitted: Waveform,
+    /// Line spectrum (order, amplitude µm) of the measured y.
+    pub measured_lines: LineList,
+    /// Line spectrum of the fitted y.
+    pub fitted_lines: LineList,
 }
 
 impl ComparisonFigure {
@@ -586,26 +599,24 @@ impl ComparisonFigure {
         let sf = keep(fit.len(), fit.fs_hz);
         Ok(ComparisonFigure {
             title: "measured (blue) against the fitted simulation (red)".into(),
-            measured: (
-                (sm..y.samples_m.len()).map(|j| j as f64 / fs).collect(),
-                um(y.samples_m.get(sm..).unwrap_or(&[])),
-                z.map(|z| um(z.samples_m.get(sm..).unwrap_or(&[]))),
-            ),
-            fitted: (
-                (sf..fit.len()).map(|j| fit.time(j)).collect(),
-                um(fit
+            measured: Waveform {
+                t_s: (sm..y.samples_m.len()).map(|j| j as f64 / fs).collect(),
+                y_um: um(y.samples_m.get(sm..).unwrap_or(&[])),
+                z_um: z.map(|z| um(z.samples_m.get(sm..).unwrap_or(&[]))),
+            },
+            fitted: Waveform {
+                t_s: (sf..fit.len()).map(|j| fit.time(j)).collect(),
+                y_um: um(fit
                     .channels
                     .first()
                     .and_then(|c| c.get(sf..))
                     .unwrap_or(&[])),
-                fit.channels.get(1).map(|c| um(c.get(sf..).unwrap_or(&[]))),
-            ),
-            spectra: (
-                spec(&y.samples_m, fs),
-                spec(
-                    fit.channels.first().map(|c| &c[..]).unwrap_or(&[]),
-                    fit.fs_hz,
-                ),
+                z_um: fit.channels.get(1).map(|c| um(c.get(sf..).unwrap_or(&[]))),
+            },
+            measured_lines: spec(&y.samples_m, fs),
+            fitted_lines: spec(
+                fit.channels.first().map(|c| &c[..]).unwrap_or(&[]),
+                fit.fs_hz,
             ),
         })
     }
@@ -627,7 +638,7 @@ impl crate::plot::Figure for ComparisonFigure {
                 .map(|x| x - t.first().copied().unwrap_or(0.0))
                 .collect::<Vec<f64>>()
         };
-        let (tm, tf) = (shift(&self.measured.0), shift(&self.fitted.0));
+        let (tm, tf) = (shift(&self.measured.t_s), shift(&self.fitted.t_s));
         let t_hi = tm
             .last()
             .copied()
@@ -636,9 +647,9 @@ impl crate::plot::Figure for ComparisonFigure {
             .max(1e-6);
         let all_y: Vec<f64> = self
             .measured
-            .1
+            .y_um
             .iter()
-            .chain(&self.fitted.1)
+            .chain(&self.fitted.y_um)
             .copied()
             .collect();
         let (y0, y1) = crate::plot::bounds(&all_y);
@@ -646,7 +657,7 @@ impl crate::plot::Figure for ComparisonFigure {
         ch.draw_series(LineSeries::new(
             tm.iter()
                 .copied()
-                .zip(self.measured.1.iter().copied())
+                .zip(self.measured.y_um.iter().copied())
                 .filter(|p| p.0 <= t_hi),
             BLUE,
         ))
@@ -656,7 +667,7 @@ impl crate::plot::Figure for ComparisonFigure {
         ch.draw_series(LineSeries::new(
             tf.iter()
                 .copied()
-                .zip(self.fitted.1.iter().copied())
+                .zip(self.fitted.y_um.iter().copied())
                 .filter(|p| p.0 <= t_hi),
             RED,
         ))
@@ -669,17 +680,19 @@ impl crate::plot::Figure for ComparisonFigure {
             .draw()
             .map_err(msg)?;
         let a_hi = self
-            .spectra
-            .0
+            .measured_lines
             .iter()
-            .chain(&self.spectra.1)
+            .chain(&self.fitted_lines)
             .filter(|p| p.0 <= 5.0)
             .map(|p| p.1)
             .fold(1e-9, f64::max)
             * 1.1;
         let mut ch =
             crate::plot::panel(&panels[1], 0.0..5.0, 0.0..a_hi, "order", "amplitude (µm)")?;
-        for (spec, color, dx) in [(&self.spectra.0, BLUE, -0.01), (&self.spectra.1, RED, 0.01)] {
+        for (spec, color, dx) in [
+            (&self.measured_lines, BLUE, -0.01),
+            (&self.fitted_lines, RED, 0.01),
+        ] {
             ch.draw_series(
                 spec.iter()
                     .filter(|p| p.0 <= 5.0)
@@ -687,17 +700,17 @@ impl crate::plot::Figure for ComparisonFigure {
             )
             .map_err(msg)?;
         }
-        if let (Some(zm), Some(zf)) = (&self.measured.2, &self.fitted.2) {
+        if let (Some(zm), Some(zf)) = (&self.measured.z_um, &self.fitted.z_um) {
             let all_z: Vec<f64> = zm.iter().chain(zf).copied().collect();
             let (z0, z1) = crate::plot::bounds(&all_z);
             let mut ch = crate::plot::panel(&panels[2], z0..z1, y0..y1, "z (µm)", "y (µm)")?;
             ch.draw_series(LineSeries::new(
-                zm.iter().copied().zip(self.measured.1.iter().copied()),
+                zm.iter().copied().zip(self.measured.y_um.iter().copied()),
                 BLUE,
             ))
             .map_err(msg)?;
             ch.draw_series(LineSeries::new(
-                zf.iter().copied().zip(self.fitted.1.iter().copied()),
+                zf.iter().copied().zip(self.fitted.y_um.iter().copied()),
                 RED,
             ))
             .map_err(msg)?;
