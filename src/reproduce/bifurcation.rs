@@ -63,9 +63,8 @@ impl SweepGrid {
     /// The values, `lo` and `hi` included; an error names the constraint and the values.
     pub fn values(&self) -> Result<Vec<f64>, ReproduceError> {
         let (lo, hi, n) = (self.lo, self.hi, self.points);
-        if !(lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo)
-            || !(2..=Self::MAX_POINTS).contains(&n)
-        {
+        let ok = lo.is_finite() && hi.is_finite() && lo > 0.0 && hi > lo;
+        if !(ok && (2..=Self::MAX_POINTS).contains(&n)) {
             return Err(ReproduceError::Invalid(format!(
                 "range must be LO:HI with 0 < LO < HI and points in 2..={}, got {lo}:{hi} and {n}",
                 Self::MAX_POINTS
