@@ -604,3 +604,68 @@ fn stage_errors_classify_input_and_keep_their_source() {
     let model = rotordx::diagnose::DiagnoseError::Model("broken".into());
     assert!(!rotordx::Error::from(model).is_input());
 }
+
+/// A severity model that answers fixed class probabilities.
+struct StubModel(Vec<(String, f64)>);
+
+impl rotordx::diagnose::SeverityModel for StubModel {
+    fn feature_names(&self) -> Vec<String> {
+        vec!["pp_m".into(), "nl_score".into()]
+    }
+    fn probabilities(
+        &self,
+        _features: &[f64],
+    ) -> Result<Vec<(String, f64)>, rotordx::classify::ClassifyError> {
+        Ok(self.0.clone())
+    }
+    fn describe(&self) -> String {
+        "stub".into()
+    }
+}
+
+/// The library's `diagnose` with a stub model: the severity is the most probable class
+/// after the evidence gate, typed; the line evidence of the severe example (an X/3 family)
+/// keeps the stub's looseness odds; a class that is not a severity, or none, is a model
+/// failure (not the input's).
+#[test]
+fn library_diagnose_with_a_stub_model() {
+    use rotordx::dataset::Severity;
+    use rotordx::diagnose::{default_ranges, diagnose, DiagnoseParams};
+    let path = example("severe.csv");
+    let bytes = std::fs::read(&path).unwrap();
+    let signal =
+        rotordx::signal::read_csv(&bytes, &path, &rotordx::signal::ReadOptions::default()).unwrap();
+    let ranges = default_ranges().unwrap();
+    let params = DiagnoseParams::default();
+    let probs = |p: [f64; 4]| {
+        StubModel(
+            Severity::NAMES
+                .iter()
+                .zip(p)
+                .map(|(n, p)| (n.to_string(), p))
+                .collect(),
+        )
+    };
+    let r = diagnose(&signal, &probs([0.1, 0.2, 0.6, 0.1]), &ranges, &params).unwrap();
+    assert_eq!(r.severity, Severity::Moderate);
+    assert_eq!(r.action, rotordx::diagnose::action_of(Severity::Moderate));
+    assert!(
+        r.nonlinearity.robust.present,
+        "the X/3 family is robust evidence"
+    );
+    assert!(
+        (r.loose_probability - 0.9).abs() < 1e-9,
+        "{}",
+        r.loose_probability
+    );
+    assert_eq!(r.motion_form.to_string(), "P-3");
+    assert_eq!(r.model, "stub");
+    let v = serde_json::to_value(&r).unwrap();
+    assert_eq!(v["severity"], "moderate");
+    assert_eq!(v["rpm_source"], "given");
+    for bad in [StubModel(vec![("loose".into(), 1.0)]), StubModel(vec![])] {
+        let e = diagnose(&signal, &bad, &ranges, &params).unwrap_err();
+        assert!(!e.is_input(), "{e}");
+        assert!(e.to_string().starts_with("model: "), "{e}");
+    }
+}
