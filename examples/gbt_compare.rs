@@ -99,7 +99,11 @@ fn balanced(truth: &[usize], pred: &[usize], k: usize) -> f64 {
         .filter_map(|c| {
             let n = truth.iter().filter(|&&t| t == c).count();
             (n > 0).then(|| {
-                let hit = truth.iter().zip(pred).filter(|(t, p)| **t == c && **p == c).count();
+                let hit = truth
+                    .iter()
+                    .zip(pred)
+                    .filter(|(t, p)| **t == c && **p == c)
+                    .count();
                 hit as f64 / n as f64
             })
         })
@@ -140,7 +144,12 @@ impl ExactOrdinal {
                     .zip(&d.labels)
                     .map(|(r, &c)| {
                         let label = if c > level { 1.0 } else { -1.0 };
-                        gbdt::decision_tree::Data::new_training_data(to_gbdt(&r.to_vec()), 1.0, label, None)
+                        gbdt::decision_tree::Data::new_training_data(
+                            to_gbdt(&r.to_vec()),
+                            1.0,
+                            label,
+                            None,
+                        )
                     })
                     .collect();
                 let mut b = gbdt::gradient_boost::GBDT::new(&cfg);

@@ -11,8 +11,9 @@
 //! displacement S_pp in µm, n in rev/min): A/B = 4800/√n, B/C = 9000/√n, C/D = 13200/√n.
 
 use crate::classify::{baseline_gate, gate_probabilities, RobustEvidence, ROBUST_EVIDENCE_SCORE};
+use crate::dataset::Severity;
 use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
-use crate::signal::{Signal, SpeedSource};
+use crate::signal::{MotionForm, Signal, SpeedSource};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -25,6 +26,45 @@ pub enum DiagnoseError {
     /// The model failed.
     #[error("model: {0}")]
     Model(String),
+    /// The reference dataset could not be read.
+    #[error(transparent)]
+    Dataset(crate::classify::ClassifyError),
+    /// The record could not be cut or rebuilt (a signal constraint).
+    #[error(transparent)]
+    Signal(#[from] crate::signal::SignalError),
+    /// Feature extraction failed on the record.
+    #[error(transparent)]
+    Features(#[from] crate::features::FeatureError),
+    /// The baseline record failed.
+    #[error("baseline: {0}")]
+    Baseline(#[source] Box<DiagnoseError>),
+    /// The figure could not be drawn.
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    /// The classifier failed to load or predict.
+    #[error("model: {0}")]
+    Classifier(#[source] crate::classify::ClassifyError),
+    /// The embedded reference ranges do not parse.
+    #[error("model: embedded ranges: {0}")]
+    EmbeddedRanges(#[source] serde_json::Error),
+}
+
+impl DiagnoseError {
+    /// Whether the record, the options or an input file is at fault (else the model or
+    /// the embedded data is).
+    pub fn is_input(&self) -> bool {
+        match self {
+            DiagnoseError::Input(_)
+            | DiagnoseError::Dataset(_)
+            | DiagnoseError::Signal(_)
+            | DiagnoseError::Features(_)
+            | DiagnoseError::Plot(_) => true,
+            DiagnoseError::Baseline(e) => e.is_input(),
+            DiagnoseError::Model(_)
+            | DiagnoseError::Classifier(_)
+            | DiagnoseError::EmbeddedRanges(_) => false,
+        }
+    }
 }
 
 /// A severity model: the diagnose stage needs only names and probabilities.
@@ -32,7 +72,10 @@ pub trait SeverityModel {
     /// Ordered feature names the model expects.
     fn feature_names(&self) -> Vec<String>;
     /// Class probabilities `(label, p)` for one feature vector in that order (NaN = absent).
-    fn probabilities(&self, features: &[f64]) -> Result<Vec<(String, f64)>, String>;
+    fn probabilities(
+        &self,
+        features: &[f64],
+    ) -> Result<Vec<(String, f64)>, crate::classify::ClassifyError>;
     /// Short description (algorithm, provenance) for reports.
     fn describe(&self) -> String;
 }
@@ -79,8 +122,7 @@ impl ReferenceRanges {
     /// missing or duplicate id is an error naming the file and line. Non-finite feature
     /// values and unknown speeds are left out of the statistics.
     pub fn from_dataset(dir: &std::path::Path) -> Result<Self, DiagnoseError> {
-        let data =
-            crate::classify::Dataset::load(dir).map_err(|e| DiagnoseError::Input(e.to_string()))?;
+        let data = crate::classify::Dataset::load(dir).map_err(DiagnoseError::Dataset)?;
         let header = &data.feature_names;
         let tight_label = data.label_names.iter().position(|l| l == "tight");
         let mut all: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
@@ -211,13 +253,14 @@ pub struct Nonlinearity {
 }
 
 /// The maintenance action of a severity class.
-pub fn action_of(severity: &str) -> &'static str {
+pub fn action_of(severity: Severity) -> &'static str {
     match severity {
-        "tight" => "none: no looseness indicated",
-        "slight" => "monitor: trend the vibration, check the bolt torque at the next routine stop",
-        "moderate" => "plan: retighten the pedestal bolts at the next planned stop",
-        "severe" => "act: retighten now and inspect the foundation and bolts",
-        _ => "unknown",
+        Severity::Tight => "none: no looseness indicated",
+        Severity::Slight => {
+            "monitor: trend the vibration, check the bolt torque at the next routine stop"
+        }
+        Severity::Moderate => "plan: retighten the pedestal bolts at the next planned stop",
+        Severity::Severe => "act: retighten now and inspect the foundation and bolts",
     }
 }
 
@@ -225,11 +268,17 @@ pub fn action_of(severity: &str) -> &'static str {
 pub const SUSPECT_ACTION: &str =
     "monitor: looseness suspected, not confirmed; re-measure and trend, or compare with a baseline record";
 
+/// A speed source as its kind alone (`given`, `tacho`, `estimated`); the confidence of an
+/// estimate is the report's `rpm_confidence`.
+fn serialize_speed_kind<S: serde::Serializer>(src: &SpeedSource, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(src.kind())
+}
+
 /// The diagnosis.
 #[derive(Debug, Clone, Serialize)]
 pub struct DiagnosisReport {
     /// Most probable severity class.
-    pub severity: String,
+    pub severity: Severity,
     /// The maintenance action of that class.
     pub action: String,
     /// Class probabilities.
@@ -243,11 +292,12 @@ pub struct DiagnosisReport {
     /// The comparison with a baseline record, when one was given.
     pub baseline: Option<crate::monitor::BaselineComparison>,
     /// Motion form.
-    pub motion_form: String,
+    pub motion_form: MotionForm,
     /// Speed (rev/min).
     pub rpm: f64,
-    /// `given`, `tacho` or `estimated`.
-    pub rpm_source: String,
+    /// Where the speed came from (serialised as its kind: `given`, `tacho` or `estimated`).
+    #[serde(serialize_with = "serialize_speed_kind")]
+    pub rpm_source: SpeedSource,
     /// Confidence of an estimated speed.
     pub rpm_confidence: Option<f64>,
     /// Peak-to-peak of the vertical channel (µm).
@@ -361,7 +411,7 @@ pub fn diagnose_with_baseline(
     let mut ex = extractor(params)?;
     let (signal, fv) = prepared_features(&mut ex, signal, params)?;
     let (_, fb) = prepared_features(&mut ex, baseline, params)
-        .map_err(|e| DiagnoseError::Input(format!("baseline: {e}")))?;
+        .map_err(|e| DiagnoseError::Baseline(Box::new(e)))?;
     let cmp = crate::monitor::compare(
         |n| fv.by_name(n).flatten(),
         |n| fb.by_name(n).flatten(),
@@ -378,7 +428,7 @@ fn extractor(params: &DiagnoseParams) -> Result<FeatureExtractor, DiagnoseError>
         speed_hz: params.rpm.map(|r| r / 60.0),
         ..FeatureConfig::default()
     };
-    FeatureExtractor::new(cfg).map_err(|e| DiagnoseError::Input(e.to_string()))
+    Ok(FeatureExtractor::new(cfg)?)
 }
 
 /// The analysed part of a record (`last_revs`), checked, and its features.
@@ -392,9 +442,7 @@ fn prepared_features(
         None => signal.clone(),
     };
     check_signal(&signal, params.y.as_deref())?;
-    let fv = ex
-        .extract(&signal)
-        .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    let fv = ex.extract(&signal)?;
     Ok((signal, fv))
 }
 
@@ -448,12 +496,9 @@ fn last_revolutions(signal: &Signal, n: usize, rpm: Option<f64>) -> Result<Signa
         signal.fs_hz(),
         signal.t0_s() + start as f64 / signal.fs_hz(),
         chans,
-    )
-    .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    )?;
     match signal.speed() {
-        Some(sp) => s
-            .with_speed(*sp)
-            .map_err(|e| DiagnoseError::Input(e.to_string())),
+        Some(sp) => Ok(s.with_speed(*sp)?),
         None => Ok(s),
     }
 }
@@ -478,7 +523,9 @@ fn report(
         .iter()
         .map(|n| fv.by_name(n).flatten().unwrap_or(f64::NAN))
         .collect();
-    let mut probs = model.probabilities(&values).map_err(DiagnoseError::Model)?;
+    let mut probs = model
+        .probabilities(&values)
+        .map_err(DiagnoseError::Classifier)?;
     // The physics evidence gate: no confounder-proof nonlinearity → loose odds × λ; with
     // a baseline, its comparison decides instead.
     let robust = RobustEvidence::from_features(|n| fv.by_name(n).flatten());
@@ -495,17 +542,20 @@ fn report(
             *q = v;
         }
     }
-    let severity = probs
+    let best = probs
         .iter()
         .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|p| p.0.clone())
-        .unwrap_or_default();
+        .map(|p| p.0.as_str())
+        .ok_or_else(|| DiagnoseError::Model("the model gave no class probabilities".into()))?;
+    let severity = Severity::from_name(best).ok_or_else(|| {
+        DiagnoseError::Model(format!(
+            "the model's class `{best}` is not a severity (expected {})",
+            Severity::NAMES.join(", ")
+        ))
+    })?;
     let rpm = fv.speed.rpm();
-    let (rpm_source, rpm_confidence) = match fv.speed.source {
-        SpeedSource::Given => ("given".to_string(), None),
-        SpeedSource::Tacho => ("tacho".to_string(), None),
-        SpeedSource::Estimated { confidence } => ("estimated".to_string(), Some(confidence)),
-    };
+    let rpm_source = fv.speed.source;
+    let rpm_confidence = rpm_source.confidence();
     let pp_um = fv.by_name("pp_m").flatten().unwrap_or(f64::NAN) * 1e6;
     let mut evidence: Vec<Evidence> = INDICATORS
         .iter()
@@ -592,14 +642,17 @@ fn report(
             b.baseline_rpm.unwrap_or(f64::NAN)
         ));
     }
-    if severity != "tight" && !evidence_present {
+    if severity != Severity::Tight && !evidence_present {
         warnings.push(
             "no fractional or 3X–6X line: the looseness call rests on the 1X, 2X and orbit shape \
              only (a pedestal floating in its clearance is linear); confirm with a baseline record \
              or a pedestal-to-foundation measurement"
                 .into(),
         );
-    } else if severity == "tight" && !nonlinearity.robust.present && model_loose_probability > 0.5 {
+    } else if severity == Severity::Tight
+        && !nonlinearity.robust.present
+        && model_loose_probability > 0.5
+    {
         warnings.push(format!(
             "a linear record: no fractional or 3X–6X line, so the looseness odds were lowered \
              (model alone: P(loose) {:.0} %); a pedestal floating in its clearance also responds linearly — \
@@ -607,7 +660,8 @@ fn report(
             model_loose_probability * 100.0
         ));
     }
-    if severity == "tight" && loose_probability >= 0.5 {
+    let suspect = severity == Severity::Tight && loose_probability >= 0.5;
+    if suspect {
         // The arg-max reads tight although P(loose) ≥ ½: the loose share is spread over
         // the severities (the arg-max detects better than a P(loose) threshold, measured).
         warnings.push(format!(
@@ -617,10 +671,10 @@ fn report(
             (1.0 - loose_probability) * 100.0
         ));
     }
-    let action = if severity == "tight" && loose_probability >= 0.5 {
+    let action = if suspect {
         SUSPECT_ACTION
     } else {
-        action_of(&severity)
+        action_of(severity)
     };
     Ok(DiagnosisReport {
         action: action.to_string(),
@@ -630,7 +684,7 @@ fn report(
         nonlinearity,
         baseline,
         probabilities: probs.into_iter().collect(),
-        motion_form: fv.motion_form().to_string(),
+        motion_form: fv.motion_form(),
         rpm,
         rpm_source,
         rpm_confidence,
@@ -671,7 +725,7 @@ impl DiagnosisReport {
     pub fn to_text(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
-        let _ = writeln!(s, "severity: {}", self.severity.to_uppercase());
+        let _ = writeln!(s, "severity: {}", self.severity.name().to_uppercase());
         let probs: Vec<String> = crate::dataset::Severity::NAMES
             .iter()
             .filter_map(|c| {
@@ -721,7 +775,7 @@ impl DiagnosisReport {
         let _ = writeln!(s, "motion form: {}", self.motion_form);
         let src = match self.rpm_confidence {
             Some(c) => format!("estimated from the spectrum, confidence {c:.2}"),
-            None => self.rpm_source.clone(),
+            None => self.rpm_source.kind().to_string(),
         };
         let _ = writeln!(
             s,
@@ -791,7 +845,7 @@ pub fn figure(
             report.severity,
             report
                 .probabilities
-                .get(&report.severity)
+                .get(report.severity.name())
                 .copied()
                 .unwrap_or(0.0)
                 * 100.0,
@@ -825,8 +879,7 @@ pub fn html_report(
 ) -> Result<String, DiagnoseError> {
     use std::fmt::Write;
     let fig = figure(signal, report)?;
-    let svg = crate::plot::to_svg_string(&fig, (900, 1000))
-        .map_err(|e| DiagnoseError::Input(e.to_string()))?;
+    let svg = crate::plot::to_svg_string(&fig, (900, 1000))?;
     let mut bars = String::from(
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="420" height="130" font-family="sans-serif" font-size="13">"#,
     );
@@ -856,10 +909,10 @@ pub fn html_report(
 <h2>Evidence</h2><table><tr><th>evidence</th><th>healthy range (5–95 % of tight machines)</th></tr>"#,
         src = esc(source),
         ver = env!("CARGO_PKG_VERSION"),
-        sev = esc(&report.severity),
-        form = esc(&report.motion_form),
+        sev = esc(report.severity.name()),
+        form = esc(&report.motion_form.to_string()),
         rpm = report.rpm,
-        rs = esc(&report.rpm_source),
+        rs = esc(report.rpm_source.kind()),
         pp = report.pp_um,
         zone = report.zone.zone,
         a = report.zone.limits_um[0],
@@ -927,10 +980,11 @@ impl SeverityModel for crate::classify::ModelArtifact {
         self.feature_names.clone()
     }
 
-    fn probabilities(&self, features: &[f64]) -> Result<Vec<(String, f64)>, String> {
-        self.predict(features)
-            .map(|p| p.probabilities)
-            .map_err(|e| e.to_string())
+    fn probabilities(
+        &self,
+        features: &[f64],
+    ) -> Result<Vec<(String, f64)>, crate::classify::ClassifyError> {
+        self.predict(features).map(|p| p.probabilities)
     }
 
     fn describe(&self) -> String {
@@ -955,7 +1009,7 @@ pub fn default_model() -> Result<crate::classify::ModelArtifact, DiagnoseError> 
         DEFAULT_MODEL_BYTES,
         "embedded default model",
     )
-    .map_err(|e| DiagnoseError::Model(e.to_string()))?;
+    .map_err(DiagnoseError::Classifier)?;
     check_model(&m)?;
     Ok(m)
 }
@@ -963,7 +1017,7 @@ pub fn default_model() -> Result<crate::classify::ModelArtifact, DiagnoseError> 
 /// The training data's reference ranges for the default model.
 pub fn default_ranges() -> Result<ReferenceRanges, DiagnoseError> {
     const TEXT: &str = include_str!("../models/classifiers/default.ranges.json");
-    serde_json::from_str(TEXT).map_err(|e| DiagnoseError::Model(format!("embedded ranges: {e}")))
+    serde_json::from_str(TEXT).map_err(DiagnoseError::EmbeddedRanges)
 }
 
 /// A model must expect exactly the running extractor's features (names, order, version).

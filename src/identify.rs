@@ -29,11 +29,56 @@ pub enum IdentifyError {
     /// Backend failure.
     #[error("identification model: {0}")]
     Model(String),
+    /// The dataset could not be read.
+    #[error(transparent)]
+    Dataset(#[from] ClassifyError),
+    /// The labels table could not be read or has no row for a signal.
+    #[error(transparent)]
+    Labels(#[from] crate::dataset::LabelsError),
+    /// The rotor model with the trial parameters is invalid.
+    #[error(transparent)]
+    Rotor(#[from] crate::model::ModelError),
+    /// The trial parameters cannot be applied to the rotor.
+    #[error(transparent)]
+    Overrides(crate::dynamics::DynamicsError),
+    /// A trial simulation failed.
+    #[error("identification model: {0}")]
+    Simulation(#[source] crate::dynamics::DynamicsError),
+    /// A regression forest failed to fit or predict.
+    #[error("identification model: {0}")]
+    Forest(#[from] smartcore::error::Failed),
+    /// The model could not be (de)serialised.
+    #[error("identification model: {0}")]
+    Json(#[source] serde_json::Error),
+    /// Compressing the model failed.
+    #[error("identification model: {0}")]
+    Compress(#[source] std::io::Error),
+    /// The model file could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
+    /// The model embedded in the binary does not load.
+    #[error("{0}")]
+    Embedded(#[source] Box<IdentifyError>),
 }
 
-impl From<ClassifyError> for IdentifyError {
-    fn from(e: ClassifyError) -> Self {
-        IdentifyError::Input(e.to_string())
+impl IdentifyError {
+    /// Whether a dataset, file, rotor or parameter given is at fault (else the
+    /// regression backend or a simulation failed).
+    pub fn is_input(&self) -> bool {
+        match self {
+            IdentifyError::Input(_)
+            | IdentifyError::Dataset(_)
+            | IdentifyError::Labels(_)
+            | IdentifyError::Rotor(_)
+            | IdentifyError::Overrides(_)
+            | IdentifyError::Write(_) => true,
+            IdentifyError::Model(_)
+            | IdentifyError::Simulation(_)
+            | IdentifyError::Forest(_)
+            | IdentifyError::Json(_)
+            | IdentifyError::Compress(_)
+            | IdentifyError::Embedded(_) => false,
+        }
     }
 }
 
@@ -75,21 +120,17 @@ pub struct IdentifyValidation {
 
 fn dense(x: &ndarray::Array2<f64>) -> Result<DenseMatrix<f64>, IdentifyError> {
     let (n, m) = x.dim();
-    DenseMatrix::new(n, m, x.iter().copied().collect(), false)
-        .map_err(|e| IdentifyError::Model(e.to_string()))
+    DenseMatrix::new(n, m, x.iter().copied().collect(), false).map_err(IdentifyError::from)
 }
 
 /// The log10 targets of every signal of `ids`, in that order, from the dataset's
 /// `labels.csv` (the shared reader, joined by id). A missing row or a target that is not
 /// a positive number is an error naming the file and line.
 fn read_targets(dir: &std::path::Path, ids: &[String]) -> Result<Vec<[f64; 3]>, IdentifyError> {
-    let table = crate::dataset::LabelsTable::read(&dir.join("labels.csv"))
-        .map_err(|e| IdentifyError::Input(e.to_string()))?;
+    let table = crate::dataset::LabelsTable::read(&dir.join("labels.csv"))?;
     ids.iter()
         .map(|id| {
-            let row = table
-                .get(id)
-                .map_err(|e| IdentifyError::Input(e.to_string()))?;
+            let row = table.get(id)?;
             let mut out = [0.0; 3];
             let values = [row.kb1_ratio, row.delta1_m, row.cbl_ns_m];
             for ((o, v), name) in out.iter_mut().zip(values).zip(TARGETS) {
@@ -166,11 +207,8 @@ pub fn train(
             .with_min_samples_leaf(30)
             .with_m(ds.features.ncols())
             .with_seed(seed + t as u64);
-        let forest = Forest::fit(&xf, &yt(&fit_idx), params)
-            .map_err(|e| IdentifyError::Model(e.to_string()))?;
-        let pc = forest
-            .predict(&xc)
-            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let forest = Forest::fit(&xf, &yt(&fit_idx), params)?;
+        let pc = forest.predict(&xc)?;
         let q90 = conformal_q(
             pc.iter()
                 .zip(yt(&cal_idx))
@@ -178,9 +216,7 @@ pub fn train(
                 .collect(),
             0.9,
         );
-        let pt = forest
-            .predict(&xt)
-            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let pt = forest.predict(&xt)?;
         let errs: Vec<f64> = pt
             .iter()
             .zip(yt(&test_idx))
@@ -231,15 +267,11 @@ impl IdentifyModel {
             .map(|n| fv.by_name(n).flatten().unwrap_or(f64::NAN))
             .collect();
         let z = self.scaler.transform_row(&x);
-        let m = DenseMatrix::new(1, z.len(), z, false)
-            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let m = DenseMatrix::new(1, z.len(), z, false)?;
         self.targets
             .iter()
             .map(|t| {
-                let p = t
-                    .forest
-                    .predict(&m)
-                    .map_err(|e| IdentifyError::Model(e.to_string()))?;
+                let p = t.forest.predict(&m)?;
                 let v = p.first().copied().unwrap_or(f64::NAN);
                 // k_b1/k_b ≤ 1 by definition (a loosened bolt never stiffens the link).
                 let cap = if t.name == TARGETS[0] {
@@ -261,18 +293,16 @@ impl IdentifyModel {
 
     /// Serialise (gzip when the path ends in `.gz`), atomically.
     pub fn save(&self, path: &std::path::Path) -> Result<(), IdentifyError> {
-        let json = serde_json::to_vec(self).map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let json = serde_json::to_vec(self).map_err(IdentifyError::Json)?;
         let bytes = if path.extension().is_some_and(|e| e == "gz") {
             use std::io::Write;
             let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
-            enc.write_all(&json)
-                .map_err(|e| IdentifyError::Model(e.to_string()))?;
-            enc.finish()
-                .map_err(|e| IdentifyError::Model(e.to_string()))?
+            enc.write_all(&json).map_err(IdentifyError::Compress)?;
+            enc.finish().map_err(IdentifyError::Compress)?
         } else {
             json
         };
-        crate::io::write_atomic(path, &bytes).map_err(|e| IdentifyError::Input(e.to_string()))
+        Ok(crate::io::write_atomic(path, &bytes)?)
     }
 
     /// Load from bytes (gzip or JSON).
@@ -347,15 +377,31 @@ fn fit_vector(fv: &FeatureVector) -> Vec<f64> {
         .collect()
 }
 
-/// Simulate `base` with the given looseness at `rpm` (300 settling and 60 recorded
-/// revolutions at 64 samples per revolution): the stage-2 forward model.
+/// The looseness of one stage-2 forward simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitParams {
+    /// Speed (rev/min).
+    pub rpm: f64,
+    /// k_b1/k_b.
+    pub kb1_ratio: f64,
+    /// Clearance δ1 (m).
+    pub delta1_m: f64,
+    /// Damping of the loose link c_bl (N·s/m).
+    pub cbl_ns_m: f64,
+}
+
+/// Simulate `base` with the looseness of `fit` (300 settling and 60 recorded revolutions
+/// at 64 samples per revolution): the stage-2 forward model.
 pub fn simulate_fit(
     base: &crate::model::RotorSpec,
-    rpm: f64,
-    ratio: f64,
-    delta1: f64,
-    cbl: f64,
+    fit: &FitParams,
 ) -> Result<crate::dynamics::Response, IdentifyError> {
+    let FitParams {
+        rpm,
+        kb1_ratio: ratio,
+        delta1_m: delta1,
+        cbl_ns_m: cbl,
+    } = *fit;
     let mut spec = base.clone();
     crate::dynamics::LooseOverrides {
         kb1_ratio: Some(ratio),
@@ -364,10 +410,8 @@ pub fn simulate_fit(
         ..Default::default()
     }
     .apply(&mut spec)
-    .map_err(|e| IdentifyError::Input(e.to_string()))?;
-    let model = spec
-        .validate()
-        .map_err(|e| IdentifyError::Input(e.to_string()))?;
+    .map_err(IdentifyError::Overrides)?;
+    let model = spec.validate()?;
     let p = crate::reproduce::case_sim_params(
         rpm,
         &crate::reproduce::ReproduceParams {
@@ -377,7 +421,39 @@ pub fn simulate_fit(
             ..Default::default()
         },
     );
-    crate::dynamics::simulate(&model, &p).map_err(|e| IdentifyError::Model(e.to_string()))
+    crate::dynamics::simulate(&model, &p).map_err(IdentifyError::Simulation)
+}
+
+/// Where stage 2 starts and how long it may search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefineParams {
+    /// Start k_b1/k_b (stage 1's estimate).
+    pub kb1_ratio: f64,
+    /// Start δ1 (m).
+    pub delta1_m: f64,
+    /// c_bl of every simulation (N·s/m; stage 1's estimate).
+    pub cbl_ns_m: f64,
+    /// Time budget (s), checked by [`check_budget`].
+    pub budget_s: f64,
+}
+
+impl RefineParams {
+    /// Stage 2 from the stage-1 estimates (`kb1_ratio`, `delta1_m`, `cbl_ns_m`; NaN for
+    /// one that is missing) with a time budget.
+    pub fn from_estimates(estimates: &[Estimate], budget_s: f64) -> Self {
+        let get = |n: &str| {
+            estimates
+                .iter()
+                .find(|e| e.name == n)
+                .map_or(f64::NAN, |e| e.value)
+        };
+        Self {
+            kb1_ratio: get("kb1_ratio"),
+            delta1_m: get("delta1_m"),
+            cbl_ns_m: get("cbl_ns_m"),
+            budget_s,
+        }
+    }
 }
 
 /// Stage 2: refine (k_b1/k_b, δ1) by Nelder–Mead on simulations of `base` at the measured
@@ -385,11 +461,16 @@ pub fn simulate_fit(
 pub fn refine(
     base: &crate::model::RotorSpec,
     measured: &FeatureVector,
-    start: (f64, f64),
-    cbl: f64,
-    budget_s: f64,
+    params: &RefineParams,
     progress: &dyn Fn(usize, f64),
 ) -> Result<Refinement, IdentifyError> {
+    let RefineParams {
+        kb1_ratio: start_ratio,
+        delta1_m: start_delta1,
+        cbl_ns_m: cbl,
+        budget_s,
+    } = *params;
+    let start = (start_ratio, start_delta1);
     check_budget(budget_s)?;
     let t0 = std::time::Instant::now();
     let rpm = measured.speed.speed_hz * 60.0;
@@ -400,10 +481,16 @@ pub fn refine(
         progress(evaluations.get(), t0.elapsed().as_secs_f64());
         let ratio = 10f64.powf(x[0].clamp(-4.0, 0.0));
         let delta1 = 10f64.powf(x[1].clamp(-6.0, -2.0));
-        let Ok(r) = simulate_fit(base, rpm, ratio, delta1, cbl) else {
+        let fit = FitParams {
+            rpm,
+            kb1_ratio: ratio,
+            delta1_m: delta1,
+            cbl_ns_m: cbl,
+        };
+        let Ok(r) = simulate_fit(base, &fit) else {
             return f64::INFINITY;
         };
-        let Ok(sig) = crate::dataset::to_signal(&r.channels, r.fs_hz, rpm) else {
+        let Ok(sig) = r.to_signal() else {
             return f64::INFINITY;
         };
         let Ok(mut ex) = FeatureExtractor::new(FeatureConfig::default()) else {
@@ -437,82 +524,115 @@ pub fn refine(
             }
         }
     }
-    let mut simplex = [x0, [x0[0] + 0.3, x0[1]], [x0[0], x0[1] + 0.3]];
     let residual_start = eval([start.0.max(1e-4).log10(), start.1.max(1e-6).log10()]);
-    let mut f: Vec<f64> = vec![f0, eval(simplex[1]), eval(simplex[2])];
-    while t0.elapsed().as_secs_f64() < budget_s && evaluations.get() < 400 {
-        let mut idx = [0usize, 1, 2];
-        idx.sort_by(|&a, &b| f[a].total_cmp(&f[b]));
-        let (b, m, w) = (idx[0], idx[1], idx[2]);
-        if (f[w] - f[b]).abs() < 1e-4 * f[b].abs().max(1e-9) {
-            break;
-        }
-        let c = [
-            (simplex[b][0] + simplex[m][0]) / 2.0,
-            (simplex[b][1] + simplex[m][1]) / 2.0,
-        ];
-        let at = |t: f64| {
-            [
-                c[0] + t * (simplex[w][0] - c[0]),
-                c[1] + t * (simplex[w][1] - c[1]),
-            ]
-        };
-        let xr = at(-1.0);
-        let fr = eval(xr);
-        if fr < f[b] {
-            let xe = at(-2.0);
-            let fe = eval(xe);
-            if fe < fr {
-                simplex[w] = xe;
-                f[w] = fe;
-            } else {
-                simplex[w] = xr;
-                f[w] = fr;
-            }
-        } else if fr < f[m] {
-            simplex[w] = xr;
-            f[w] = fr;
-        } else {
-            let xc = at(0.5);
-            let fc = eval(xc);
-            if fc < f[w] {
-                simplex[w] = xc;
-                f[w] = fc;
-            } else {
-                for i in [m, w] {
-                    simplex[i] = [
-                        (simplex[i][0] + simplex[b][0]) / 2.0,
-                        (simplex[i][1] + simplex[b][1]) / 2.0,
-                    ];
-                    f[i] = eval(simplex[i]);
-                }
-            }
-        }
-    }
-    let best = (0..3).min_by(|&a, &b| f[a].total_cmp(&f[b])).unwrap_or(0);
+    let mut objective = |x: [f64; 2]| eval(x);
+    let keep_going = || t0.elapsed().as_secs_f64() < budget_s && evaluations.get() < 400;
+    let best = crate::optimize::nelder_mead_2d(
+        &mut objective,
+        x0,
+        Some(f0),
+        &crate::optimize::NelderMeadOptions::default(),
+        &keep_going,
+    );
     Ok(Refinement {
-        kb1_ratio: 10f64.powf(simplex[best][0].clamp(-4.0, 0.0)),
-        delta1_m: 10f64.powf(simplex[best][1].clamp(-6.0, -2.0)),
+        kb1_ratio: 10f64.powf(best.x[0].clamp(-4.0, 0.0)),
+        delta1_m: 10f64.powf(best.x[1].clamp(-6.0, -2.0)),
         residual_start,
-        residual: f[best],
+        residual: best.f,
         evaluations: evaluations.get(),
         wall_s: t0.elapsed().as_secs_f64(),
     })
 }
 
+/// The bytes of the shipped stage-1 model (`models/classifiers/identify.json.gz`),
+/// embedded in the binary.
+pub const DEFAULT_MODEL_BYTES: &[u8] = include_bytes!("../models/classifiers/identify.json.gz");
+
+/// The shipped stage-1 model; one that does not load is an internal failure
+/// ([`IdentifyError::Embedded`]).
+pub fn default_model() -> Result<IdentifyModel, IdentifyError> {
+    IdentifyModel::from_bytes(DEFAULT_MODEL_BYTES, "embedded identification model")
+        .map_err(|e| IdentifyError::Embedded(Box::new(e)))
+}
+
 /// Spectral lines `(order, amplitude µm)`.
 pub type LineList = Vec<(f64, f64)>;
+
+/// A waveform of the comparison figure.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waveform {
+    /// Times (s).
+    pub t_s: Vec<f64>,
+    /// Vertical displacement (µm).
+    pub y_um: Vec<f64>,
+    /// Horizontal displacement (µm), when there is a second channel.
+    pub z_um: Option<Vec<f64>>,
+}
 
 /// Measured against fitted: waveform, spectrum (orders), orbit.
 pub struct ComparisonFigure {
     /// Title.
     pub title: String,
-    /// Measured (t, y µm, z µm).
-    pub measured: (Vec<f64>, Vec<f64>, Option<Vec<f64>>),
-    /// Fitted simulation (t, y µm, z µm).
-    pub fitted: (Vec<f64>, Vec<f64>, Option<Vec<f64>>),
-    /// Spectra (order, amplitude µm) of measured and fitted y.
-    pub spectra: (LineList, LineList),
+    /// Measured.
+    pub measured: Waveform,
+    /// Fitted simulation.
+    pub fitted: Waveform,
+    /// Line spectrum (order, amplitude µm) of the measured y.
+    pub measured_lines: LineList,
+    /// Line spectrum of the fitted y.
+    pub fitted_lines: LineList,
+}
+
+impl ComparisonFigure {
+    /// The measured record against the fitted simulation: the last 10 revolutions of the
+    /// measured y (and z) and of the fit's first (and second) probe, and the line spectra
+    /// of both y in orders of the measured speed.
+    pub fn new(
+        signal: &crate::signal::Signal,
+        fv: &FeatureVector,
+        fit: &crate::dynamics::Response,
+    ) -> Result<Self, IdentifyError> {
+        let f_rot = fv.speed.rpm() / 60.0;
+        let find = |n: &str| signal.channels().iter().find(|c| c.name == n);
+        let y = find(&fv.y_channel)
+            .ok_or_else(|| IdentifyError::Input("vertical channel missing".into()))?;
+        let z = fv.z_channel.as_deref().and_then(find);
+        let fs = signal.fs_hz();
+        let keep = |n: usize, fs: f64| n.saturating_sub(((10.0 / f_rot) * fs) as usize);
+        let sm = keep(y.samples_m.len(), fs);
+        let um = |v: &[f64]| v.iter().map(|x| x * 1e6).collect::<Vec<f64>>();
+        let mut planner = crate::signal::SpectrumPlanner::new();
+        let mut spec = |x: &[f64], fs: f64| {
+            planner
+                .line_spectrum(x, fs, f_rot)
+                .into_iter()
+                .map(|(f, a)| (f / f_rot, a * 1e6))
+                .collect::<Vec<_>>()
+        };
+        let sf = keep(fit.len(), fit.fs_hz);
+        Ok(ComparisonFigure {
+            title: "measured (blue) against the fitted simulation (red)".into(),
+            measured: Waveform {
+                t_s: (sm..y.samples_m.len()).map(|j| j as f64 / fs).collect(),
+                y_um: um(y.samples_m.get(sm..).unwrap_or(&[])),
+                z_um: z.map(|z| um(z.samples_m.get(sm..).unwrap_or(&[]))),
+            },
+            fitted: Waveform {
+                t_s: (sf..fit.len()).map(|j| fit.time(j)).collect(),
+                y_um: um(fit
+                    .channels
+                    .first()
+                    .and_then(|c| c.get(sf..))
+                    .unwrap_or(&[])),
+                z_um: fit.channels.get(1).map(|c| um(c.get(sf..).unwrap_or(&[]))),
+            },
+            measured_lines: spec(&y.samples_m, fs),
+            fitted_lines: spec(
+                fit.channels.first().map(|c| &c[..]).unwrap_or(&[]),
+                fit.fs_hz,
+            ),
+        })
+    }
 }
 
 impl crate::plot::Figure for ComparisonFigure {
@@ -531,7 +651,7 @@ impl crate::plot::Figure for ComparisonFigure {
                 .map(|x| x - t.first().copied().unwrap_or(0.0))
                 .collect::<Vec<f64>>()
         };
-        let (tm, tf) = (shift(&self.measured.0), shift(&self.fitted.0));
+        let (tm, tf) = (shift(&self.measured.t_s), shift(&self.fitted.t_s));
         let t_hi = tm
             .last()
             .copied()
@@ -540,9 +660,9 @@ impl crate::plot::Figure for ComparisonFigure {
             .max(1e-6);
         let all_y: Vec<f64> = self
             .measured
-            .1
+            .y_um
             .iter()
-            .chain(&self.fitted.1)
+            .chain(&self.fitted.y_um)
             .copied()
             .collect();
         let (y0, y1) = crate::plot::bounds(&all_y);
@@ -550,7 +670,7 @@ impl crate::plot::Figure for ComparisonFigure {
         ch.draw_series(LineSeries::new(
             tm.iter()
                 .copied()
-                .zip(self.measured.1.iter().copied())
+                .zip(self.measured.y_um.iter().copied())
                 .filter(|p| p.0 <= t_hi),
             BLUE,
         ))
@@ -560,7 +680,7 @@ impl crate::plot::Figure for ComparisonFigure {
         ch.draw_series(LineSeries::new(
             tf.iter()
                 .copied()
-                .zip(self.fitted.1.iter().copied())
+                .zip(self.fitted.y_um.iter().copied())
                 .filter(|p| p.0 <= t_hi),
             RED,
         ))
@@ -573,17 +693,19 @@ impl crate::plot::Figure for ComparisonFigure {
             .draw()
             .map_err(msg)?;
         let a_hi = self
-            .spectra
-            .0
+            .measured_lines
             .iter()
-            .chain(&self.spectra.1)
+            .chain(&self.fitted_lines)
             .filter(|p| p.0 <= 5.0)
             .map(|p| p.1)
             .fold(1e-9, f64::max)
             * 1.1;
         let mut ch =
             crate::plot::panel(&panels[1], 0.0..5.0, 0.0..a_hi, "order", "amplitude (µm)")?;
-        for (spec, color, dx) in [(&self.spectra.0, BLUE, -0.01), (&self.spectra.1, RED, 0.01)] {
+        for (spec, color, dx) in [
+            (&self.measured_lines, BLUE, -0.01),
+            (&self.fitted_lines, RED, 0.01),
+        ] {
             ch.draw_series(
                 spec.iter()
                     .filter(|p| p.0 <= 5.0)
@@ -591,17 +713,17 @@ impl crate::plot::Figure for ComparisonFigure {
             )
             .map_err(msg)?;
         }
-        if let (Some(zm), Some(zf)) = (&self.measured.2, &self.fitted.2) {
+        if let (Some(zm), Some(zf)) = (&self.measured.z_um, &self.fitted.z_um) {
             let all_z: Vec<f64> = zm.iter().chain(zf).copied().collect();
             let (z0, z1) = crate::plot::bounds(&all_z);
             let mut ch = crate::plot::panel(&panels[2], z0..z1, y0..y1, "z (µm)", "y (µm)")?;
             ch.draw_series(LineSeries::new(
-                zm.iter().copied().zip(self.measured.1.iter().copied()),
+                zm.iter().copied().zip(self.measured.y_um.iter().copied()),
                 BLUE,
             ))
             .map_err(msg)?;
             ch.draw_series(LineSeries::new(
-                zf.iter().copied().zip(self.fitted.1.iter().copied()),
+                zf.iter().copied().zip(self.fitted.y_um.iter().copied()),
                 RED,
             ))
             .map_err(msg)?;
@@ -626,10 +748,7 @@ pub fn validate(
     let x = dense(&model.scaler.transform(ds.features.view()))?;
     let mut targets = Vec::new();
     for (t, tm) in model.targets.iter().enumerate() {
-        let p = tm
-            .forest
-            .predict(&x)
-            .map_err(|e| IdentifyError::Model(e.to_string()))?;
+        let p = tm.forest.predict(&x)?;
         let mut errs: Vec<f64> = p.iter().zip(&y).map(|(p, y)| (p - y[t]).abs()).collect();
         let coverage =
             errs.iter().filter(|e| **e <= tm.q90).count() as f64 / errs.len().max(1) as f64;

@@ -3,15 +3,8 @@
 use super::{CliError, ModelArgs};
 use crate::cli::diagnose::SignalArgs;
 use clap::Args;
-use rotordx::identify::{self, IdentifyError, IdentifyModel};
+use rotordx::identify::{self, IdentifyModel};
 use std::path::PathBuf;
-
-fn ierr(e: IdentifyError) -> CliError {
-    match e {
-        IdentifyError::Input(_) => CliError::input(e),
-        other => CliError::Internal(other.into()),
-    }
-}
 
 /// Arguments of `rotordx train-identify`.
 #[derive(Debug, Args)]
@@ -32,8 +25,8 @@ pub struct TrainIdentifyArgs {
 
 pub fn run_train(a: TrainIdentifyArgs) -> Result<(), CliError> {
     let t = std::time::Instant::now();
-    let (m, v) = identify::train(&a.dataset, a.seed).map_err(ierr)?;
-    m.save(&a.out).map_err(ierr)?;
+    let (m, v) = identify::train(&a.dataset, a.seed)?;
+    m.save(&a.out)?;
     let mut s = format!("stage-1 regressors trained in {:.1} s; held-out test on {} signals (machines never seen):\n", t.elapsed().as_secs_f64(), v.n_test);
     for (name, med, cov) in &v.targets {
         s.push_str(&format!(
@@ -42,7 +35,7 @@ pub fn run_train(a: TrainIdentifyArgs) -> Result<(), CliError> {
         ));
     }
     for d in &a.validate {
-        let v = identify::validate(&m, d).map_err(ierr)?;
+        let v = identify::validate(&m, d)?;
         s.push_str(&format!(
             "validation on {} ({} signals):\n",
             d.display(),
@@ -84,8 +77,6 @@ pub struct IdentifyArgs {
     json: bool,
 }
 
-const EMBEDDED: &[u8] = include_bytes!("../../models/classifiers/identify.json.gz");
-
 pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
     // The library's message names the key; the option is that key with `--`.
     identify::check_budget(a.budget).map_err(|e| CliError::input(anyhow::anyhow!("--{e}")))?;
@@ -94,10 +85,9 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
             let b = std::fs::read(p).map_err(|e| {
                 CliError::input(anyhow::anyhow!("cannot read {}: {e}", p.display()))
             })?;
-            IdentifyModel::from_bytes(&b, &p.display().to_string()).map_err(ierr)?
+            IdentifyModel::from_bytes(&b, &p.display().to_string())?
         }
-        None => IdentifyModel::from_bytes(EMBEDDED, "embedded identification model")
-            .map_err(|e| CliError::Internal(e.into()))?,
+        None => identify::default_model()?,
     };
     let signal = a.input.load()?;
     let cfg = rotordx::features::FeatureConfig {
@@ -106,35 +96,29 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         speed_hz: a.input.rpm.map(|r| r / 60.0),
         ..Default::default()
     };
-    let fv = rotordx::features::extract(&signal, &cfg).map_err(CliError::input)?;
-    let est = model.predict(&fv).map_err(ierr)?;
+    let fv = rotordx::features::extract(&signal, &cfg)?;
+    let est = model.predict(&fv)?;
     let refined = if a.refine {
         let spec = a.rotor.spec()?;
-        let get = |n: &str| {
-            est.iter()
-                .find(|e| e.name == n)
-                .map(|e| e.value)
-                .unwrap_or(f64::NAN)
-        };
+        let params = identify::RefineParams::from_estimates(&est, a.budget);
         let pb = super::progress_bar(0, "simulations");
-        let r = identify::refine(
-            &spec,
-            &fv,
-            (get("kb1_ratio"), get("delta1_m")),
-            get("cbl_ns_m"),
-            a.budget,
-            &|n, _| {
-                pb.set_length(n as u64);
-                pb.set_position(n as u64);
-            },
-        )
-        .map_err(ierr)?;
+        let r = identify::refine(&spec, &fv, &params, &|n, _| {
+            pb.set_length(n as u64);
+            pb.set_position(n as u64);
+        })?;
         pb.finish_and_clear();
         if let Some(path) = &a.plot {
-            let rpm = fv.speed.rpm();
-            let fit = identify::simulate_fit(&spec, rpm, r.kb1_ratio, r.delta1_m, get("cbl_ns_m"))
-                .map_err(ierr)?;
-            plot_comparison(&signal, &fv, &fit, rpm, path)?;
+            let fit = identify::simulate_fit(
+                &spec,
+                &identify::FitParams {
+                    rpm: fv.speed.rpm(),
+                    kb1_ratio: r.kb1_ratio,
+                    delta1_m: r.delta1_m,
+                    cbl_ns_m: params.cbl_ns_m,
+                },
+            )?;
+            let fig = identify::ComparisonFigure::new(&signal, &fv, &fit)?;
+            rotordx::plot::render(&fig, path, (900, 1000))?;
         }
         Some(r)
     } else {
@@ -147,7 +131,7 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
     };
     if a.json {
         let v = serde_json::json!({ "rpm": fv.speed.rpm(), "stage1": est, "stage2": refined });
-        super::print(&serde_json::to_string_pretty(&v).map_err(|e| CliError::Internal(e.into()))?);
+        super::print(&super::to_json(&v)?);
     } else {
         let mut s = format!(
             "speed {:.0} rev/min ({})\nstage 1 (random forests, 90 % conformal intervals):\n",
@@ -174,56 +158,4 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         super::print(&s);
     }
     Ok(())
-}
-
-fn plot_comparison(
-    signal: &rotordx::signal::Signal,
-    fv: &rotordx::features::FeatureVector,
-    fit: &rotordx::dynamics::Response,
-    rpm: f64,
-    path: &std::path::Path,
-) -> Result<(), CliError> {
-    let f_rot = rpm / 60.0;
-    let find = |n: &str| signal.channels().iter().find(|c| c.name == n);
-    let y = find(&fv.y_channel)
-        .ok_or_else(|| CliError::input(anyhow::anyhow!("vertical channel missing")))?;
-    let z = fv.z_channel.as_deref().and_then(find);
-    let fs = signal.fs_hz();
-    let keep = |n: usize, fs: f64| n.saturating_sub(((10.0 / f_rot) * fs) as usize);
-    let sm = keep(y.samples_m.len(), fs);
-    let um = |v: &[f64]| v.iter().map(|x| x * 1e6).collect::<Vec<f64>>();
-    let mut planner = rotordx::signal::SpectrumPlanner::new();
-    let mut spec = |x: &[f64], fs: f64| {
-        planner
-            .line_spectrum(x, fs, f_rot)
-            .into_iter()
-            .map(|(f, a)| (f / f_rot, a * 1e6))
-            .collect::<Vec<_>>()
-    };
-    let sf = keep(fit.len(), fit.fs_hz);
-    let fig = identify::ComparisonFigure {
-        title: "measured (blue) against the fitted simulation (red)".into(),
-        measured: (
-            (sm..y.samples_m.len()).map(|j| j as f64 / fs).collect(),
-            um(y.samples_m.get(sm..).unwrap_or(&[])),
-            z.map(|z| um(z.samples_m.get(sm..).unwrap_or(&[]))),
-        ),
-        fitted: (
-            (sf..fit.len()).map(|j| fit.time(j)).collect(),
-            um(fit
-                .channels
-                .first()
-                .and_then(|c| c.get(sf..))
-                .unwrap_or(&[])),
-            fit.channels.get(1).map(|c| um(c.get(sf..).unwrap_or(&[]))),
-        ),
-        spectra: (
-            spec(&y.samples_m, fs),
-            spec(
-                fit.channels.first().map(|c| &c[..]).unwrap_or(&[]),
-                fit.fs_hz,
-            ),
-        ),
-    };
-    rotordx::plot::render(&fig, path, (900, 1000)).map_err(CliError::input)
 }

@@ -2,9 +2,7 @@
 
 use super::CliError;
 use clap::Args;
-use rotordx::classify::{
-    self, AlgoChoice, BaselineParams, ClassifyError, EvaluateParams, TrainParams,
-};
+use rotordx::classify::{self, AlgoChoice, BaselineParams, EvaluateParams, TrainParams};
 use std::path::PathBuf;
 
 /// Arguments of `rotordx train`.
@@ -56,16 +54,6 @@ pub struct EvaluateArgs {
     /// Score only records with SNR ≥ this (dB), e.g. 20 for the detection target.
     #[arg(long)]
     min_snr_db: Option<f64>,
-}
-
-impl From<ClassifyError> for CliError {
-    fn from(e: ClassifyError) -> Self {
-        if e.is_input() {
-            CliError::Input(e.into())
-        } else {
-            CliError::Internal(e.into())
-        }
-    }
 }
 
 pub fn run_train(a: TrainArgs) -> Result<(), CliError> {

@@ -22,6 +22,7 @@ mod loose;
 mod modal_map;
 mod newmark;
 mod recorder;
+pub mod signal_out;
 
 pub use harmonic::*;
 pub use link_stats::LinkStats;
@@ -65,6 +66,17 @@ pub enum DynamicsError {
     /// The modal map could not be built (e.g. a free rotor with a defective A).
     #[error("modal map unavailable: {0}")]
     ModalMap(String),
+}
+
+impl DynamicsError {
+    /// A bad parameter or probe name is input; divergence, a singular matrix or a missing
+    /// modal map is an internal failure.
+    pub fn is_input(&self) -> bool {
+        matches!(
+            self,
+            DynamicsError::Invalid { .. } | DynamicsError::UnknownProbe(..)
+        )
+    }
 }
 
 fn invalid(name: &'static str, constraint: String) -> DynamicsError {

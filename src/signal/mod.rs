@@ -74,12 +74,7 @@ impl LengthUnit {
 
     /// Parse a suffix (`m`, `mm`, `um`, `µm`, `μm`); `None` for anything else.
     pub fn from_suffix(s: &str) -> Option<Self> {
-        match s {
-            "m" => Some(LengthUnit::M),
-            "mm" => Some(LengthUnit::Mm),
-            "um" | "µm" | "μm" => Some(LengthUnit::Um),
-            _ => None,
-        }
+        crate::spelling::parse(s)
     }
 }
 
@@ -92,8 +87,12 @@ impl fmt::Display for LengthUnit {
 impl std::str::FromStr for LengthUnit {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        LengthUnit::from_suffix(s)
-            .ok_or_else(|| format!("unknown length unit `{s}` (use m, mm or um)"))
+        LengthUnit::from_suffix(s).ok_or_else(|| {
+            format!(
+                "unknown length unit `{s}` (use {})",
+                crate::spelling::one_of::<Self>("")
+            )
+        })
     }
 }
 
@@ -110,6 +109,25 @@ pub enum SpeedSource {
         /// Confidence ∈ [0, 1] (see [`SpeedEstimate::confidence`]).
         confidence: f64,
     },
+}
+
+impl SpeedSource {
+    /// The kind alone: `given`, `tacho` or `estimated`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            SpeedSource::Given => "given",
+            SpeedSource::Tacho => "tacho",
+            SpeedSource::Estimated { .. } => "estimated",
+        }
+    }
+
+    /// The confidence of an estimated speed.
+    pub fn confidence(&self) -> Option<f64> {
+        match self {
+            SpeedSource::Estimated { confidence } => Some(*confidence),
+            SpeedSource::Given | SpeedSource::Tacho => None,
+        }
+    }
 }
 
 impl fmt::Display for SpeedSource {
@@ -523,6 +541,11 @@ pub enum SignalError {
 }
 
 impl SignalError {
+    /// Every signal error is caused by the file, record or option given.
+    pub fn is_input(&self) -> bool {
+        true
+    }
+
     /// The location of a CSV error, if this is one.
     pub fn location(&self) -> Option<&Location> {
         match self {
