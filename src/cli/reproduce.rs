@@ -124,11 +124,6 @@ pub fn run_study(a: StudyArgs) -> Result<(), CliError> {
     } else {
         values
     };
-    if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
-        return Err(CliError::input(anyhow::anyhow!(
-            "--values must be ≥ 0 N·s/m, got {v}"
-        )));
-    }
     let scope = if all_links {
         DampingScope::AllPedestalLinks
     } else {

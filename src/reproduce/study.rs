@@ -23,7 +23,8 @@ pub struct StudyRow {
     pub forms: Vec<String>,
 }
 
-/// Scan c_bl values × scopes × laws; each row runs the 14 cases.
+/// Scan c_bl values × scopes × laws; each row runs the 14 cases. Every c_bl must be a
+/// finite number ≥ 0 N·s/m.
 pub fn damping_study(
     values: &[f64],
     scopes: &[DampingScope],
@@ -31,6 +32,11 @@ pub fn damping_study(
     base: &ValidReproduceParams,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<StudyRow>, ReproduceError> {
+    if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
+        return Err(ReproduceError::Invalid(format!(
+            "--values must be ≥ 0 N·s/m, got {v}"
+        )));
+    }
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
     let mut jobs = Vec::new();
