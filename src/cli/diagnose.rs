@@ -32,25 +32,14 @@ pub struct SignalArgs {
 }
 
 impl SignalArgs {
-    /// Read the signal (adding a time column first when `--fs` is given).
+    /// Read the signal (`--fs`: a file without a time column).
     pub fn load(&self) -> Result<Signal, CliError> {
         self.load_from(&self.signal)
     }
 
     /// Read another file with the same options (a baseline record).
     pub fn load_from(&self, path: &std::path::Path) -> Result<Signal, CliError> {
-        if let Some(r) = self.rpm {
-            if !(r.is_finite() && diagnose::RPM_RANGE.contains(&r)) {
-                return Err(CliError::input(anyhow::anyhow!(
-                    "--rpm must be in 100–30000 rev/min, got {r}"
-                )));
-            }
-        }
-        let opts = ReadOptions {
-            unit: self.unit,
-            max_rows: self.max_rows,
-            ..ReadOptions::default()
-        };
+        self.check_rpm()?;
         if path.is_dir() {
             return Err(CliError::input(anyhow::anyhow!(
                 "{} is a directory, not a signal file",
@@ -59,34 +48,63 @@ impl SignalArgs {
         }
         let bytes = std::fs::read(path)
             .map_err(|e| CliError::input(anyhow::anyhow!("cannot read {}: {e}", path.display())))?;
-        let bytes = match self.fs {
-            Some(fs) => with_time_column(&bytes, fs)
-                .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", path.display())))?,
-            None => bytes,
-        };
-        let signal = rotordx::signal::read_csv(&bytes, &path.display().to_string(), &opts)
-            .map_err(CliError::input)?;
-        // Without --y the vertical channel is `y`, else the first one; a horizontal one
-        // there would be diagnosed as vertical with no error, so refuse it.
-        if self.y.is_none() {
-            let chans = signal.channels();
-            let pick = chans.iter().position(|c| c.name == "y").unwrap_or(0);
-            if let Some(c) = chans.get(pick) {
-                if rotordx::signal::is_horizontal_name(&c.name) {
-                    let found: Vec<String> = chans
-                        .iter()
-                        .map(|c| format!("{}_{}", c.name, c.unit))
-                        .collect();
-                    return Err(CliError::input(anyhow::anyhow!(
-                        "{}: no vertical displacement column (found {}; `{}` is horizontal): name the vertical column with --y <name>",
-                        path.display(),
-                        found.join(", "),
-                        c.name
-                    )));
-                }
+        let signal =
+            rotordx::signal::read_csv(&bytes, &path.display().to_string(), &self.read_options())
+                .map_err(CliError::input)?;
+        let chans: Vec<(String, LengthUnit)> = signal
+            .channels()
+            .iter()
+            .map(|c| (c.name.clone(), c.unit))
+            .collect();
+        self.check_vertical(path, &chans)?;
+        Ok(signal)
+    }
+
+    /// The reader options of `--unit`, `--max-rows` and `--fs`.
+    pub fn read_options(&self) -> ReadOptions {
+        ReadOptions {
+            unit: self.unit,
+            max_rows: self.max_rows,
+            fs_hz: self.fs,
+            ..ReadOptions::default()
+        }
+    }
+
+    /// `--rpm` within [`diagnose::RPM_RANGE`].
+    pub fn check_rpm(&self) -> Result<(), CliError> {
+        if let Some(r) = self.rpm {
+            if !(r.is_finite() && diagnose::RPM_RANGE.contains(&r)) {
+                return Err(CliError::input(anyhow::anyhow!(
+                    "--rpm must be in 100–30000 rev/min, got {r}"
+                )));
             }
         }
-        Ok(signal)
+        Ok(())
+    }
+
+    /// Without --y the vertical channel is `y`, else the first one; a horizontal one
+    /// there would be diagnosed as vertical with no error, so refuse it.
+    pub fn check_vertical(
+        &self,
+        path: &std::path::Path,
+        chans: &[(String, LengthUnit)],
+    ) -> Result<(), CliError> {
+        if self.y.is_some() {
+            return Ok(());
+        }
+        let pick = chans.iter().position(|c| c.0 == "y").unwrap_or(0);
+        if let Some((name, _)) = chans.get(pick) {
+            if rotordx::signal::is_horizontal_name(name) {
+                let found: Vec<String> = chans.iter().map(|(n, u)| format!("{n}_{u}")).collect();
+                return Err(CliError::input(anyhow::anyhow!(
+                    "{}: no vertical displacement column (found {}; `{}` is horizontal): name the vertical column with --y <name>",
+                    path.display(),
+                    found.join(", "),
+                    name
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// Diagnosis parameters.
@@ -98,40 +116,6 @@ impl SignalArgs {
             last_revs,
         }
     }
-}
-
-/// Prepend `t_s = k/fs` to every data row of a CSV without a time column.
-fn with_time_column(bytes: &[u8], fs: f64) -> Result<Vec<u8>, String> {
-    if !(fs.is_finite() && fs > 0.0) {
-        return Err(format!("--fs must be > 0 Hz, got {fs}"));
-    }
-    let text = std::str::from_utf8(bytes).map_err(|_| "not UTF-8 text".to_string())?;
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut out = String::with_capacity(text.len() + text.len() / 4);
-    let mut header_seen = false;
-    let mut delim = ',';
-    let mut k = 0usize;
-    for line in text.lines() {
-        let t = line.trim();
-        if t.is_empty() || t.starts_with('#') {
-            out.push_str(line);
-        } else if !header_seen {
-            delim = if t.contains(';') { ';' } else { ',' };
-            if t.split(delim)
-                .next()
-                .is_some_and(|c| c.trim() == "t_s" || c.trim() == "time_s")
-            {
-                return Err("--fs given but the file already has a time column".into());
-            }
-            out.push_str(&format!("t_s{delim}{line}"));
-            header_seen = true;
-        } else {
-            out.push_str(&format!("{}{delim}{line}", k as f64 / fs));
-            k += 1;
-        }
-        out.push('\n');
-    }
-    Ok(out.into_bytes())
 }
 
 /// Arguments of `rotordx diagnose`.

@@ -50,6 +50,10 @@ pub struct ReadOptions {
     /// Most data rows accepted (default [`DEFAULT_MAX_ROWS`]); one more is a
     /// [`CsvProblem::TooManyRows`] error at that row's line.
     pub max_rows: usize,
+    /// Sampling rate (Hz) of a file **without** a time column (the CLI's `--fs`): every
+    /// column is a channel and the time is synthesised as `t_k = k/fs` (t0 = 0). Must be
+    /// finite and > 0; a `t_s`/`time_s` column is then an error.
+    pub fs_hz: Option<f64>,
 }
 
 /// Default [`ReadOptions::max_rows`]: 10⁸ rows (5.4 h at 5120 Hz; with three channels
@@ -67,6 +71,7 @@ impl Default for ReadOptions {
             unit: None,
             time_tolerance: 0.2,
             max_rows: DEFAULT_MAX_ROWS,
+            fs_hz: None,
         }
     }
 }
@@ -143,6 +148,7 @@ pub fn write_csv<W: Write>(
 }
 
 /// What a header column holds.
+#[derive(Clone, Debug)]
 enum Column {
     Time,
     Displacement {
@@ -155,67 +161,21 @@ enum Column {
 
 /// Read a signal from CSV bytes; `origin` names the source in errors.
 pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal, SignalError> {
-    let at = |line: u64, column: usize, problem: CsvProblem| SignalError::Csv {
-        at: Location {
-            file: origin.to_string(),
-            line,
-            column,
-        },
-        problem,
-    };
-    if !(opts.time_tolerance.is_finite() && opts.time_tolerance > 0.0) {
-        return Err(SignalError::Invalid(format!(
-            "time tolerance must be finite and > 0, got {}",
-            opts.time_tolerance
-        )));
-    }
+    let at = locator(origin);
+    check_options(opts, origin)?;
     let bytes = bytes
         .strip_prefix(b"\xEF\xBB\xBF".as_slice())
         .unwrap_or(bytes);
 
     // Comment lines (speed metadata) and delimiter detection from the first content line.
-    let mut delimiter = b',';
-    let mut speed_comment: Option<f64> = None;
-    let mut found_content = false;
+    let mut scan = PreScan::new(false, opts.max_rows);
     for (i, raw) in bytes.split(|&b| b == b'\n').enumerate() {
-        // Past the header, a line whose first non-blank byte is ASCII and not `#` is data:
-        // skip it without the UTF-8 conversion (the same answer as `str::trim` gives, as
-        // Unicode blanks start with a byte ≥ 0x80).
-        if found_content
-            && raw
-                .trim_ascii_start()
-                .first()
-                .is_some_and(|&b| b < 0x80 && b != b'#')
-        {
-            continue;
-        }
-        let line_no = i as u64 + 1;
-        let text = String::from_utf8_lossy(raw);
-        let t = text.trim();
-        if let Some(comment) = t.strip_prefix('#') {
-            if let Some(v) = parse_speed_comment(comment) {
-                match v {
-                    Ok(hz) => speed_comment = Some(hz),
-                    Err(msg) => return Err(at(line_no, 1, CsvProblem::SpeedComment(msg))),
-                }
-            }
-            continue;
-        }
-        if t.is_empty() || found_content {
-            continue;
-        }
-        found_content = true;
-        if !t.contains(',') {
-            if t.contains(';') {
-                delimiter = b';';
-            } else if t.contains('\t') {
-                delimiter = b'\t';
-            }
-        }
+        scan.line(i as u64 + 1, raw, &at)?;
     }
-    if !found_content {
+    if !scan.found_content {
         return Err(at(1, 1, CsvProblem::Empty));
     }
+    let delimiter = scan.delimiter;
 
     let mut rdr = csv_reader(bytes, delimiter);
     let mut rec = ::csv::ByteRecord::new();
@@ -228,7 +188,6 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
 
     // Header.
     let header_line;
-    let mut columns = Vec::new();
     loop {
         if !rdr.read_byte_record(&mut rec).map_err(parser_err)? {
             return Err(at(1, 1, CsvProblem::Empty));
@@ -237,46 +196,9 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
             continue;
         }
         header_line = line_of(rec.position());
-        for (j, cell) in rec.iter().enumerate() {
-            let cell = String::from_utf8_lossy(cell.trim_ascii()).to_string();
-            let col =
-                classify_header(&cell, j, opts.unit).map_err(|p| at(header_line, j + 1, p))?;
-            columns.push(col);
-        }
         break;
     }
-    let mut names: Vec<&str> = Vec::new();
-    for (j, c) in columns.iter().enumerate() {
-        if let Column::Displacement { name, .. } = c {
-            if names.contains(&name.as_str()) {
-                return Err(at(
-                    header_line,
-                    j + 1,
-                    CsvProblem::Header(format!("duplicate channel `{name}`")),
-                ));
-            }
-            names.push(name);
-        }
-    }
-    if names.is_empty() {
-        return Err(at(
-            header_line,
-            columns.len() + 1,
-            CsvProblem::Header("no displacement column (expected `t_s,<name>_<unit>,...`)".into()),
-        ));
-    }
-    if columns
-        .iter()
-        .filter(|c| matches!(c, Column::Tacho))
-        .count()
-        > 1
-    {
-        return Err(at(
-            header_line,
-            1,
-            CsvProblem::Header("more than one tacho column".into()),
-        ));
-    }
+    let columns = resolve_header(&rec, header_line, opts, &at)?;
 
     // Data: one column vector per header cell, time first. Memory: a valid row has at least
     // `2·width` bytes (a digit and a separator per cell), so sizing each column for
@@ -298,41 +220,82 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
         // Lines are counted only when needed (an error, the first row): the count is a
         // scan of the bytes in between.
         let line = || line_of(rec.position());
-        if rec.len() != width {
-            let column = rec.len().min(width) + 1;
-            return Err(at(
-                line(),
-                column,
-                CsvProblem::FieldCount {
-                    expected: width,
-                    found: rec.len(),
-                },
-            ));
-        }
-        if n == opts.max_rows {
+        if n == opts.max_rows && rec.len() == width {
             return Err(at(
                 line(),
                 1,
                 CsvProblem::TooManyRows { max: opts.max_rows },
             ));
         }
-        for (j, (cell, column)) in rec.iter().zip(data.iter_mut()).enumerate() {
-            let v = parse_number(cell, decimal_comma).map_err(|p| at(line(), j + 1, p))?;
-            column.push(v);
-        }
+        parse_row(&rec, &mut data, decimal_comma).map_err(|(c, p)| at(line(), c, p))?;
         if n == 0 {
             first_line = line();
         }
         n += 1;
     }
-    // The line of data row `k`, found by a second pass only when an error needs it.
-    let row_line = |k: usize| data_row_line(bytes, delimiter, k).unwrap_or(header_line + 1);
-    let times: &[f64] = data.first().map_or(&[], |c| c.as_slice());
     match n {
         0 => return Err(at(header_line + 1, 1, CsvProblem::NoData)),
         1 => return Err(at(first_line, 1, CsvProblem::TooFewRows)),
         _ => {}
     }
+    let (t0, dt, fs) = match opts.fs_hz {
+        // No time column: t_k = 0 + k/fs.
+        Some(fs) => (0.0, 1.0 / fs, fs),
+        None => {
+            // The line of data row `k`, found by a second pass only when an error needs it.
+            let row_line =
+                |k: usize| data_row_line(bytes, delimiter, k).unwrap_or(header_line + 1);
+            let times: &[f64] = data.first().map_or(&[], |c| c.as_slice());
+            let (t0, dt) = check_times(times, opts.time_tolerance, row_line, &at)?;
+            (t0, dt, 1.0 / dt)
+        }
+    };
+    let speed = scan.speed_hz.map(RotorSpeed::given_hz);
+    assemble(&columns, data, fs, t0, dt, speed, |j, count| {
+        at(header_line, j + 1, CsvProblem::TachoPulses(count))
+    })
+}
+
+/// `(line, column, problem) → SignalError` for a named origin.
+fn locator(origin: &str) -> impl Fn(u64, usize, CsvProblem) -> SignalError + '_ {
+    move |line: u64, column: usize, problem: CsvProblem| SignalError::Csv {
+        at: Location {
+            file: origin.to_string(),
+            line,
+            column,
+        },
+        problem,
+    }
+}
+
+/// The checks of [`ReadOptions`] every reader makes first.
+fn check_options(opts: &ReadOptions, origin: &str) -> Result<(), SignalError> {
+    if !(opts.time_tolerance.is_finite() && opts.time_tolerance > 0.0) {
+        return Err(SignalError::Invalid(format!(
+            "time tolerance must be finite and > 0, got {}",
+            opts.time_tolerance
+        )));
+    }
+    if let Some(fs) = opts.fs_hz {
+        if !(fs.is_finite() && fs > 0.0) {
+            return Err(SignalError::Invalid(format!(
+                "{origin}: --fs must be > 0 Hz, got {fs}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The in-memory time checks: strictly increasing, every interval within
+/// `2·tol·dt_median` of the median interval, every stamp within `tol·dt` of the grid
+/// `t0 + k·dt`, `dt = (t_last − t0)/(N − 1)`. Returns `(t0, dt)`.
+fn check_times(
+    times: &[f64],
+    tol: f64,
+    row_line: impl Fn(usize) -> u64,
+    at: &impl Fn(u64, usize, CsvProblem) -> SignalError,
+) -> Result<(f64, f64), SignalError> {
+    let n = times.len();
     for (k, w) in times.windows(2).enumerate() {
         let (prev, t) = (w.first().copied(), w.get(1).copied());
         let (Some(prev), Some(t)) = (prev, t) else {
@@ -360,7 +323,7 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
     };
     for (k, w) in times.windows(2).enumerate() {
         let dev = (interval(w) - dt_med).abs() / dt_med;
-        if dev > 2.0 * opts.time_tolerance {
+        if dev > 2.0 * tol {
             return Err(at(
                 row_line(k + 1),
                 1,
@@ -368,26 +331,19 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
                     t_s: w.get(1).copied().unwrap_or(f64::NAN),
                     dev,
                     dt_s: dt_med,
-                    tol: 2.0 * opts.time_tolerance,
+                    tol: 2.0 * tol,
                 },
             ));
         }
     }
     // ... then every stamp against the uniform grid (catches slow drift).
     let (Some(&t0), Some(&t_last)) = (times.first(), times.last()) else {
-        return Err(at(header_line + 1, 1, CsvProblem::NoData));
+        return Err(at(row_line(0), 1, CsvProblem::NoData));
     };
-    let dt = (t_last - t0) / (n - 1) as f64;
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(at(
-            row_line(n - 1),
-            1,
-            CsvProblem::Parser(format!("time span gives dt = {dt}")),
-        ));
-    }
+    let dt = grid_dt(t0, t_last, n).map_err(|p| at(row_line(n - 1), 1, p))?;
     for (k, &t) in times.iter().enumerate().skip(1) {
         let dev = (t - (t0 + k as f64 * dt)).abs() / dt;
-        if dev > opts.time_tolerance {
+        if dev > tol {
             return Err(at(
                 row_line(k),
                 1,
@@ -395,28 +351,150 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
                     t_s: t,
                     dev,
                     dt_s: dt,
-                    tol: opts.time_tolerance,
+                    tol,
                 },
             ));
         }
     }
-    let fs = 1.0 / dt;
+    Ok((t0, dt))
+}
 
+/// The grid interval `(t_last − t0)/(n − 1)` of `n ≥ 2` stamps; an error if not finite > 0.
+fn grid_dt(t0: f64, t_last: f64, n: usize) -> Result<f64, CsvProblem> {
+    let dt = (t_last - t0) / (n.max(2) - 1) as f64;
+    if dt.is_finite() && dt > 0.0 {
+        Ok(dt)
+    } else {
+        Err(CsvProblem::Parser(format!("time span gives dt = {dt}")))
+    }
+}
+
+/// Resolve the header record once: what each column holds, with the duplicate-channel,
+/// no-displacement and one-tacho checks. With [`ReadOptions::fs_hz`] there is no time
+/// column and a `t_s`/`time_s` cell is an error.
+fn resolve_header(
+    rec: &::csv::ByteRecord,
+    header_line: u64,
+    opts: &ReadOptions,
+    at: &impl Fn(u64, usize, CsvProblem) -> SignalError,
+) -> Result<Vec<Column>, SignalError> {
+    let mut columns = Vec::new();
+    for (j, cell) in rec.iter().enumerate() {
+        let cell = String::from_utf8_lossy(cell.trim_ascii()).to_string();
+        let col = if opts.fs_hz.is_some() {
+            let lower = cell.to_lowercase();
+            if lower == "t_s" || lower == "time_s" {
+                return Err(at(
+                    header_line,
+                    j + 1,
+                    CsvProblem::Header("--fs given but the file already has a time column".into()),
+                ));
+            }
+            if j == 0 && cell.parse::<f64>().is_ok() {
+                return Err(at(
+                    header_line,
+                    1,
+                    CsvProblem::Header(format!(
+                        "missing header: the first record `{cell},...` is numeric; expected `<name>_<unit>,...`"
+                    )),
+                ));
+            }
+            // Index ≥ 1: no column is taken for the time.
+            classify_header(&cell, j + 1, opts.unit)
+        } else {
+            classify_header(&cell, j, opts.unit)
+        };
+        columns.push(col.map_err(|p| at(header_line, j + 1, p))?);
+    }
+    let mut names: Vec<&str> = Vec::new();
+    for (j, c) in columns.iter().enumerate() {
+        if let Column::Displacement { name, .. } = c {
+            if names.contains(&name.as_str()) {
+                return Err(at(
+                    header_line,
+                    j + 1,
+                    CsvProblem::Header(format!("duplicate channel `{name}`")),
+                ));
+            }
+            names.push(name);
+        }
+    }
+    if names.is_empty() {
+        let expected = if opts.fs_hz.is_some() {
+            "no displacement column (expected `<name>_<unit>,...`)"
+        } else {
+            "no displacement column (expected `t_s,<name>_<unit>,...`)"
+        };
+        return Err(at(
+            header_line,
+            columns.len() + 1,
+            CsvProblem::Header(expected.into()),
+        ));
+    }
+    if columns
+        .iter()
+        .filter(|c| matches!(c, Column::Tacho))
+        .count()
+        > 1
+    {
+        return Err(at(
+            header_line,
+            1,
+            CsvProblem::Header("more than one tacho column".into()),
+        ));
+    }
+    Ok(columns)
+}
+
+/// Parse one data record into the column vectors (one per header cell); `Err((column,
+/// problem))` with the 1-based column.
+fn parse_row(
+    rec: &::csv::ByteRecord,
+    data: &mut [Vec<f64>],
+    decimal_comma: bool,
+) -> Result<(), (usize, CsvProblem)> {
+    let width = data.len();
+    if rec.len() != width {
+        return Err((
+            rec.len().min(width) + 1,
+            CsvProblem::FieldCount {
+                expected: width,
+                found: rec.len(),
+            },
+        ));
+    }
+    for (j, (cell, column)) in rec.iter().zip(data.iter_mut()).enumerate() {
+        column.push(parse_number(cell, decimal_comma).map_err(|p| (j + 1, p))?);
+    }
+    Ok(())
+}
+
+/// Build the signal from the parsed columns: displacement columns scaled to metres, the
+/// tacho column turned into the speed (`tacho_err(column index, pulses)` when it has < 2
+/// pulses), else `speed`.
+fn assemble(
+    columns: &[Column],
+    data: Vec<Vec<f64>>,
+    fs: f64,
+    t0: f64,
+    dt: f64,
+    mut speed: Option<RotorSpeed>,
+    tacho_err: impl Fn(usize, usize) -> SignalError,
+) -> Result<Signal, SignalError> {
     let mut channels = Vec::new();
-    let mut speed = speed_comment.map(RotorSpeed::given_hz);
-    for (j, (col, values)) in columns.into_iter().zip(data).enumerate() {
+    for (j, (col, values)) in columns.iter().zip(data).enumerate() {
         match col {
             Column::Time => {}
             Column::Displacement { name, factor, unit } => {
                 channels.push(Channel::new(
-                    name,
-                    unit,
+                    name.clone(),
+                    *unit,
                     values.into_iter().map(|v| v * factor).collect(),
                 ));
             }
             Column::Tacho => {
-                let (speed_hz, origin) = tacho_speed(&values, t0, dt)
-                    .map_err(|count| at(header_line, j + 1, CsvProblem::TachoPulses(count)))?;
+                let (speed_hz, origin) =
+                    tacho_speed(&values, t0, dt).map_err(|count| tacho_err(j, count))?;
                 speed = Some(RotorSpeed {
                     speed_hz,
                     angle_origin_s: origin,
@@ -429,6 +507,515 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
     match speed {
         Some(s) => signal.with_speed(s),
         None => Ok(signal),
+    }
+}
+
+/// The line pre-scan shared by the readers: the delimiter (from the first content line)
+/// and the last `# speed_hz =` comment; for the streaming reader also the data rows (count,
+/// first and last row, the line of the row past the limit).
+struct PreScan {
+    delimiter: u8,
+    speed_hz: Option<f64>,
+    found_content: bool,
+    count_rows: bool,
+    max_rows: usize,
+    header_line: Option<u64>,
+    rows: usize,
+    first_row: Option<(u64, Vec<u8>)>,
+    last_row: (u64, Vec<u8>),
+    over_limit_line: Option<u64>,
+}
+
+impl PreScan {
+    fn new(count_rows: bool, max_rows: usize) -> Self {
+        PreScan {
+            delimiter: b',',
+            speed_hz: None,
+            found_content: false,
+            count_rows,
+            max_rows,
+            header_line: None,
+            rows: 0,
+            first_row: None,
+            last_row: (0, Vec::new()),
+            over_limit_line: None,
+        }
+    }
+
+    /// One line (without its `\n`), 1-based `line_no`.
+    fn line(
+        &mut self,
+        line_no: u64,
+        raw: &[u8],
+        at: &impl Fn(u64, usize, CsvProblem) -> SignalError,
+    ) -> Result<(), SignalError> {
+        // Past the header, a line whose first non-blank byte is ASCII and not `#` is data:
+        // skip it without the UTF-8 conversion (the same answer as `str::trim` gives, as
+        // Unicode blanks start with a byte ≥ 0x80).
+        if self.found_content
+            && raw
+                .trim_ascii_start()
+                .first()
+                .is_some_and(|&b| b < 0x80 && b != b'#')
+        {
+            self.record(line_no, raw);
+            return Ok(());
+        }
+        let text = String::from_utf8_lossy(raw);
+        let t = text.trim();
+        if let Some(comment) = t.strip_prefix('#') {
+            if let Some(v) = parse_speed_comment(comment) {
+                match v {
+                    Ok(hz) => self.speed_hz = Some(hz),
+                    Err(msg) => return Err(at(line_no, 1, CsvProblem::SpeedComment(msg))),
+                }
+            }
+            // The parser skips a comment only when `#` is the line's first byte.
+            if self.found_content && raw.first() != Some(&b'#') {
+                self.record(line_no, raw);
+            }
+            return Ok(());
+        }
+        if t.is_empty() {
+            return Ok(());
+        }
+        if !self.found_content {
+            self.found_content = true;
+            if !t.contains(',') {
+                if t.contains(';') {
+                    self.delimiter = b';';
+                } else if t.contains('\t') {
+                    self.delimiter = b'\t';
+                }
+            }
+        }
+        self.record(line_no, raw);
+        Ok(())
+    }
+
+    /// A record line for the parser: the header (the first one with a non-empty cell)
+    /// or a data row.
+    fn record(&mut self, line_no: u64, raw: &[u8]) {
+        if !self.count_rows {
+            return;
+        }
+        if self.header_line.is_none() {
+            let d = self.delimiter;
+            if raw
+                .iter()
+                .all(|&b| b.is_ascii_whitespace() || b == d || b == b'"')
+            {
+                return;
+            }
+            self.header_line = Some(line_no);
+            return;
+        }
+        self.rows += 1;
+        if self.first_row.is_none() {
+            self.first_row = Some((line_no, raw.to_vec()));
+        }
+        if self.rows == self.max_rows.saturating_add(1) {
+            self.over_limit_line = Some(line_no);
+        }
+        self.last_row.0 = line_no;
+        self.last_row.1.clear();
+        self.last_row.1.extend_from_slice(raw);
+    }
+}
+
+/// Bytes of the pre-scan's read blocks and of the parser's buffer in [`CsvStream`].
+const STREAM_BLOCK: usize = 1 << 20;
+
+/// A signal CSV read **window by window** from a file, in memory bounded by the window
+/// (not the file): the same parser, header resolution and cell rules as [`read_csv`].
+///
+/// [`CsvStream::open`] makes one pre-scan of the file's lines (delimiter, `# speed_hz`
+/// comments anywhere in the file, the number of data rows and the first and last time
+/// stamps, so the sampling rate is the in-memory reader's `(t_last − t0)/(N − 1)`), then
+/// resolves the header once; [`CsvStream::next_window`] parses the next `n` rows.
+///
+/// Differences from [`read_csv`], both so that nothing needs the whole record:
+/// - each interval is checked against the grid interval (in memory: the median
+///   interval); the grid check of every stamp is the same;
+/// - a tacho column gives each window its **own** speed and angle origin from the
+///   pulses inside it (in memory: one speed for the whole record), as a long record's
+///   speed drifts; a window with fewer than 2 pulses is an error naming its start.
+pub struct CsvStream {
+    origin: String,
+    path: std::path::PathBuf,
+    rdr: ::csv::Reader<std::fs::File>,
+    rec: ::csv::ByteRecord,
+    columns: Vec<Column>,
+    has_time: bool,
+    decimal_comma: bool,
+    header_line: u64,
+    bom: u64,
+    fs: f64,
+    dt: f64,
+    t0: f64,
+    rows: usize,
+    read: usize,
+    prev_t: f64,
+    tolerance: f64,
+    max_rows: usize,
+    speed: Option<RotorSpeed>,
+    finished: bool,
+}
+
+impl std::fmt::Debug for CsvStream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CsvStream")
+            .field("origin", &self.origin)
+            .field("fs_hz", &self.fs)
+            .field("rows", &self.rows)
+            .field("read", &self.read)
+            .finish()
+    }
+}
+
+impl CsvStream {
+    /// Open `path` with the options of [`load_csv`] (including [`ReadOptions::fs_hz`] and
+    /// [`ReadOptions::max_rows`]): pre-scan, header, sampling rate. Errors name the file,
+    /// line and column as [`read_csv`]'s do.
+    pub fn open(path: &Path, opts: &ReadOptions) -> Result<Self, SignalError> {
+        use std::io::{Read, Seek};
+        let origin = path.display().to_string();
+        let at = locator(&origin);
+        check_options(opts, &origin)?;
+        let io = |source| SignalError::Io {
+            file: origin.clone(),
+            source,
+        };
+        let mut file = std::fs::File::open(path).map_err(io)?;
+        let mut head = [0u8; 3];
+        let mut got = 0;
+        while got < 3 {
+            let k = file.read(&mut head[got..]).map_err(io)?;
+            if k == 0 {
+                break;
+            }
+            got += k;
+        }
+        let bom: u64 = if got == 3 && head == *b"\xEF\xBB\xBF" {
+            3
+        } else {
+            0
+        };
+        file.seek(std::io::SeekFrom::Start(bom)).map_err(io)?;
+
+        // Pre-scan, block by block.
+        let mut scan = PreScan::new(true, opts.max_rows);
+        let mut buf: Vec<u8> = Vec::with_capacity(STREAM_BLOCK);
+        let mut line_no = 1u64;
+        loop {
+            let keep = buf.len();
+            buf.resize(keep + STREAM_BLOCK, 0);
+            let k = file.read(&mut buf[keep..]).map_err(io)?;
+            buf.truncate(keep + k);
+            let mut start = 0usize;
+            while let Some(p) = buf.get(start..).and_then(|b| b.iter().position(|&c| c == b'\n'))
+            {
+                let end = start + p;
+                scan.line(line_no, buf.get(start..end).unwrap_or_default(), &at)?;
+                line_no += 1;
+                start = end + 1;
+            }
+            buf.drain(..start);
+            if k == 0 {
+                if !buf.is_empty() {
+                    scan.line(line_no, &buf, &at)?;
+                }
+                break;
+            }
+        }
+        if !scan.found_content {
+            return Err(at(1, 1, CsvProblem::Empty));
+        }
+        let delimiter = scan.delimiter;
+        let decimal_comma = delimiter == b';';
+
+        // Header, through the parser.
+        file.seek(std::io::SeekFrom::Start(bom)).map_err(io)?;
+        let mut rdr = ::csv::ReaderBuilder::new()
+            .has_headers(false)
+            .delimiter(delimiter)
+            .comment(Some(b'#'))
+            .flexible(true)
+            .buffer_capacity(STREAM_BLOCK)
+            .from_reader(file);
+        let mut rec = ::csv::ByteRecord::new();
+        loop {
+            let more = rdr.read_byte_record(&mut rec).map_err(|e| {
+                let line = e
+                    .position()
+                    .map_or(1, |p| file_line_at(path, bom + p.byte()));
+                at(line, 1, CsvProblem::Parser(e.to_string()))
+            })?;
+            if !more {
+                return Err(at(1, 1, CsvProblem::Empty));
+            }
+            if !is_blank_header(&rec) {
+                break;
+            }
+        }
+        let header_line = match rec.position() {
+            Some(p) => file_line_at(path, bom + p.byte()),
+            None => scan.header_line.unwrap_or(1),
+        };
+        let columns = resolve_header(&rec, header_line, opts, &at)?;
+        let has_time = matches!(columns.first(), Some(Column::Time));
+
+        let rows = scan.rows;
+        if let Some(line) = scan.over_limit_line {
+            return Err(at(line, 1, CsvProblem::TooManyRows { max: opts.max_rows }));
+        }
+        let first = scan.first_row.take();
+        let (t0, dt, fs) = match (opts.fs_hz, &first) {
+            (_, None) => return Err(at(header_line + 1, 1, CsvProblem::NoData)),
+            (_, Some((line, _))) if rows == 1 => {
+                return Err(at(*line, 1, CsvProblem::TooFewRows))
+            }
+            (Some(fs), Some(_)) => (0.0, 1.0 / fs, fs),
+            (None, Some((first_line, first_raw))) => {
+                let t0 = first_cell(first_raw, delimiter)
+                    .map_err(|(c, p)| at(*first_line, c, p))?;
+                let (last_line, last_raw) = &scan.last_row;
+                let t_last =
+                    first_cell(last_raw, delimiter).map_err(|(c, p)| at(*last_line, c, p))?;
+                let dt = grid_dt(t0, t_last, rows).map_err(|p| at(*last_line, 1, p))?;
+                (t0, dt, 1.0 / dt)
+            }
+        };
+        Ok(CsvStream {
+            origin: origin.clone(),
+            path: path.to_path_buf(),
+            rdr,
+            rec,
+            columns,
+            has_time,
+            decimal_comma,
+            header_line,
+            bom,
+            fs,
+            dt,
+            t0,
+            rows,
+            read: 0,
+            prev_t: f64::NAN,
+            tolerance: opts.time_tolerance,
+            max_rows: opts.max_rows,
+            speed: scan.speed_hz.map(RotorSpeed::given_hz),
+            finished: false,
+        })
+    }
+
+    /// The file name used in errors.
+    pub fn origin(&self) -> &str {
+        &self.origin
+    }
+
+    /// Sampling rate (Hz): [`ReadOptions::fs_hz`], else `(N − 1)/(t_last − t0)`.
+    pub fn fs_hz(&self) -> f64 {
+        self.fs
+    }
+
+    /// Time of the first sample (s).
+    pub fn t0_s(&self) -> f64 {
+        self.t0
+    }
+
+    /// Data rows in the file (from the pre-scan).
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Data rows parsed so far.
+    pub fn rows_read(&self) -> usize {
+        self.read
+    }
+
+    /// The displacement channels (name, unit) in file order.
+    pub fn channels(&self) -> Vec<(String, LengthUnit)> {
+        self.columns
+            .iter()
+            .filter_map(|c| match c {
+                Column::Displacement { name, unit, .. } => Some((name.clone(), *unit)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Whether the file has a tacho/keyphasor column.
+    pub fn has_tacho(&self) -> bool {
+        self.columns.iter().any(|c| matches!(c, Column::Tacho))
+    }
+
+    /// Line of a parser byte offset (a second pass over the file, for errors only).
+    fn line_of(&self, pos: Option<&::csv::Position>) -> u64 {
+        pos.map_or(self.header_line, |p| {
+            file_line_at(&self.path, self.bom + p.byte())
+        })
+    }
+
+    /// The next `n ≥ 2` rows as a [`Signal`] starting at `t0 + k0/fs` (`k0` = rows before
+    /// it), or `None` when fewer than `n` rows are left: those are still parsed and
+    /// checked, then dropped. Every row is checked as it is read (cells, field count, time
+    /// order, the grid); a file that changed since [`CsvStream::open`] is an error.
+    pub fn next_window(&mut self, n: usize) -> Result<Option<Signal>, SignalError> {
+        if self.finished {
+            return Ok(None);
+        }
+        let origin = self.origin.clone();
+        let at = locator(&origin);
+        let width = self.columns.len();
+        let mut data: Vec<Vec<f64>> = (0..width).map(|_| Vec::with_capacity(n)).collect();
+        let start = self.read;
+        let mut got = 0usize;
+        while got < n {
+            let more = match self.rdr.read_byte_record(&mut self.rec) {
+                Ok(m) => m,
+                Err(e) => {
+                    let line = self.line_of(e.position());
+                    return Err(at(line, 1, CsvProblem::Parser(e.to_string())));
+                }
+            };
+            if !more {
+                self.finished = true;
+                break;
+            }
+            if is_blank_row(&self.rec) {
+                continue;
+            }
+            if self.read == self.max_rows && self.rec.len() == width {
+                let line = self.line_of(self.rec.position());
+                return Err(at(line, 1, CsvProblem::TooManyRows { max: self.max_rows }));
+            }
+            if let Err((c, p)) = parse_row(&self.rec, &mut data, self.decimal_comma) {
+                let line = self.line_of(self.rec.position());
+                return Err(at(line, c, p));
+            }
+            if self.has_time {
+                let t = data.first().and_then(|c| c.last()).copied().unwrap_or(f64::NAN);
+                self.check_time(t, &at)?;
+            }
+            self.read += 1;
+            got += 1;
+        }
+        if self.finished {
+            if self.read != self.rows {
+                return Err(at(
+                    self.header_line,
+                    1,
+                    CsvProblem::Parser(format!(
+                        "{} data lines were counted but the parser read {} records (the file \
+                         changed while it was read, or has line breaks inside quotes or bare \
+                         CR line ends)",
+                        self.rows, self.read
+                    )),
+                ));
+            }
+            return Ok(None);
+        }
+        let t0 = self.t0 + start as f64 / self.fs;
+        let window = assemble(&self.columns, data, self.fs, t0, self.dt, self.speed, |_, count| {
+            at(
+                self.header_line,
+                1,
+                CsvProblem::WindowTachoPulses { count, t0_s: t0 },
+            )
+        })?;
+        Ok(Some(window))
+    }
+
+    /// Time order and the grid for the stamp of row `self.read`.
+    fn check_time(
+        &mut self,
+        t: f64,
+        at: &impl Fn(u64, usize, CsvProblem) -> SignalError,
+    ) -> Result<(), SignalError> {
+        let k = self.read;
+        let (dt, tol) = (self.dt, self.tolerance);
+        if k > 0 {
+            let prev = self.prev_t;
+            let problem = if t < prev {
+                Some(CsvProblem::TimeBackwards {
+                    t_s: t,
+                    prev_s: prev,
+                })
+            } else if t == prev {
+                Some(CsvProblem::DuplicateTime(t))
+            } else {
+                let dev = ((t - prev) - dt).abs() / dt;
+                (dev > 2.0 * tol).then_some(CsvProblem::NonUniform {
+                    t_s: t,
+                    dev,
+                    dt_s: dt,
+                    tol: 2.0 * tol,
+                })
+            };
+            if let Some(p) = problem {
+                return Err(at(self.line_of(self.rec.position()), 1, p));
+            }
+        }
+        let dev = (t - (self.t0 + k as f64 * dt)).abs() / dt;
+        if dev > tol {
+            return Err(at(
+                self.line_of(self.rec.position()),
+                1,
+                CsvProblem::NonUniform {
+                    t_s: t,
+                    dev,
+                    dt_s: dt,
+                    tol,
+                },
+            ));
+        }
+        self.prev_t = t;
+        Ok(())
+    }
+}
+
+/// The first cell of one data line, through the parser, as a number.
+fn first_cell(raw: &[u8], delimiter: u8) -> Result<f64, (usize, CsvProblem)> {
+    let mut rdr = csv_reader(raw, delimiter);
+    let mut rec = ::csv::ByteRecord::new();
+    match rdr.read_byte_record(&mut rec) {
+        Ok(true) => parse_number(rec.get(0).unwrap_or_default(), delimiter == b';').map_err(|p| (1, p)),
+        Ok(false) => Err((1, CsvProblem::NoData)),
+        Err(e) => Err((1, CsvProblem::Parser(e.to_string()))),
+    }
+}
+
+/// 1-based line of byte offset `byte` of a file (line ends at the offset are skipped, as
+/// [`line_at`] does); a pass over the file up to there, for error messages only.
+fn file_line_at(path: &Path, byte: u64) -> u64 {
+    use std::io::Read;
+    let Ok(mut f) = std::fs::File::open(path) else {
+        return 1;
+    };
+    let mut buf = vec![0u8; STREAM_BLOCK];
+    let (mut pos, mut line) = (0u64, 1u64);
+    let mut target = byte;
+    loop {
+        let Ok(k) = f.read(&mut buf) else {
+            return line;
+        };
+        if k == 0 {
+            return line;
+        }
+        for &b in buf.get(..k).unwrap_or_default() {
+            if pos >= target {
+                if matches!(b, b'\r' | b'\n') {
+                    target += 1;
+                } else {
+                    return line;
+                }
+            }
+            if b == b'\n' {
+                line += 1;
+            }
+            pos += 1;
+        }
     }
 }
 

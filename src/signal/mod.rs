@@ -24,7 +24,9 @@ pub mod order;
 pub mod spectrum;
 pub mod speed;
 
-pub use self::csv::{load_csv, read_csv, save_csv, write_csv, ReadOptions, DEFAULT_MAX_ROWS};
+pub use self::csv::{
+    load_csv, read_csv, save_csv, write_csv, CsvStream, ReadOptions, DEFAULT_MAX_ROWS,
+};
 pub use motion::{
     classify_motion, zero_one_test, MotionConfig, MotionForm, MotionReport, PoincareSection,
 };
@@ -459,6 +461,18 @@ pub enum CsvProblem {
     /// The tacho column has fewer than two pulses.
     #[error("tacho column has {0} pulse(s); at least 2 are needed to measure the speed")]
     TachoPulses(usize),
+    /// A window of a streamed record ([`csv::CsvStream`]) whose tacho column has fewer
+    /// than two pulses.
+    #[error(
+        "tacho column has {count} pulse(s) in the window starting at t = {t0_s} s; at least \
+         2 per window are needed (use longer windows)"
+    )]
+    WindowTachoPulses {
+        /// Pulses found in the window.
+        count: usize,
+        /// Start of the window (s).
+        t0_s: f64,
+    },
     /// A `# speed_hz =` comment with a bad value.
     #[error("bad speed comment: {0}")]
     SpeedComment(String),
