@@ -47,6 +47,9 @@ pub mod monitor;
 /// Diagnosis of a measured signal.
 pub mod diagnose;
 
+/// Windowed diagnosis of long records, streamed in bounded memory.
+pub mod trend;
+
 /// Inverse identification of the looseness parameters.
 pub mod identify;
 

@@ -132,7 +132,9 @@ pub struct DiagnoseArgs {
     /// Analyse only the last N revolutions.
     #[arg(long)]
     last_revs: Option<usize>,
-    /// Analyse consecutive windows of this length (s) and report each.
+    /// Analyse consecutive windows of this length (s), streaming the file (memory bounded
+    /// by one window): a trend table (or JSON), progress on stderr, `--plot` the trend
+    /// figure.
     #[arg(long)]
     windows: Option<f64>,
     /// Baseline record of the same machine when it was tight, at the same speed (same
@@ -186,11 +188,11 @@ pub fn run(
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
 ) -> Result<(), CliError> {
+    if let Some(w) = a.windows {
+        return run_windows(&a, w, model, ranges);
+    }
     let signal = a.input.load()?;
     let params = a.input.params(a.last_revs);
-    if let Some(w) = a.windows {
-        return run_windows(&signal, w, model, ranges, &params, a.json);
-    }
     let report = match &a.baseline {
         Some(b) => {
             let base = a.input.load_from(b)?;
@@ -218,72 +220,70 @@ pub fn run(
     Ok(())
 }
 
+/// `--windows`: the record is streamed window by window ([`rotordx::trend::trend_stream`],
+/// bounded memory), progress on stderr, the trend on stdout, the trend figure at `--plot`.
 fn run_windows(
-    signal: &Signal,
+    a: &DiagnoseArgs,
     w: f64,
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
-    params: &DiagnoseParams,
-    json: bool,
 ) -> Result<(), CliError> {
-    if !(w.is_finite() && w > 0.0) {
+    if a.report.is_some() {
         return Err(CliError::input(anyhow::anyhow!(
-            "--windows must be > 0 s, got {w}"
+            "--report is not available with --windows (use --plot for the trend figure and --json for the numbers)"
         )));
     }
-    let n = (w * signal.fs_hz()).round() as usize;
-    if n < 64 || n > signal.len() {
+    let input = &a.input;
+    input.check_rpm()?;
+    let path = &input.signal;
+    if path.is_dir() {
         return Err(CliError::input(anyhow::anyhow!(
-            "--windows {w} s gives {n} samples per window; the record has {} (need 64 ≤ window ≤ record)",
-            signal.len()
+            "{} is a directory, not a signal file",
+            path.display()
         )));
     }
-    let mut out = Vec::new();
-    for (i, start) in (0..=signal.len() - n).step_by(n).enumerate() {
-        let chans = signal
-            .channels()
-            .iter()
-            .map(|c| {
-                rotordx::signal::Channel::new(
-                    c.name.clone(),
-                    c.unit,
-                    c.samples_m
-                        .get(start..start + n)
-                        .unwrap_or_default()
-                        .to_vec(),
-                )
-            })
-            .collect();
-        let mut s = Signal::new(
-            signal.fs_hz(),
-            signal.t0_s() + start as f64 / signal.fs_hz(),
-            chans,
-        )
+    let stream = rotordx::signal::CsvStream::open(path, &input.read_options())
         .map_err(CliError::input)?;
-        if let Some(sp) = signal.speed() {
-            s = s.with_speed(*sp).map_err(CliError::input)?;
+    input.check_vertical(path, &stream.channels())?;
+    let params = rotordx::trend::TrendParams {
+        window_s: w,
+        diagnose: input.params(a.last_revs),
+    };
+    let started = std::time::Instant::now();
+    let mut last = started;
+    let mut progress = |p: &rotordx::trend::Progress| {
+        let now = std::time::Instant::now();
+        let done = p.windows_done == p.windows_total;
+        if done || now.duration_since(last).as_secs_f64() >= 1.0 {
+            last = now;
+            let secs = now.duration_since(started).as_secs_f64().max(1e-9);
+            eprintln!(
+                "diagnose: {}/{} windows, {} of {} rows, {:.0} rows/s",
+                p.windows_done,
+                p.windows_total,
+                p.rows_read,
+                p.rows_total,
+                p.rows_read as f64 / secs
+            );
         }
-        let r = diagnose::diagnose(&s, model, ranges, params).map_err(derr)?;
-        out.push((i, s.t0_s(), r));
+    };
+    let trend = rotordx::trend::trend_stream(stream, model, ranges, &params, &mut progress)
+        .map_err(|e| {
+            if e.is_input() {
+                CliError::input(e)
+            } else {
+                CliError::Internal(e.into())
+            }
+        })?;
+    if let Some(p) = &a.plot {
+        rotordx::plot::trend_figure(&trend, p).map_err(CliError::input)?;
     }
-    if json {
-        let v: Vec<_> = out
-            .iter()
-            .map(|(i, t, r)| serde_json::json!({"window": i, "t0_s": t, "diagnosis": r}))
-            .collect();
-        super::print(&serde_json::to_string_pretty(&v).map_err(|e| CliError::Internal(e.into()))?);
+    if a.json {
+        super::print(
+            &serde_json::to_string_pretty(&trend).map_err(|e| CliError::Internal(e.into()))?,
+        );
     } else {
-        let mut s = String::from("window  t0 (s)   severity   p      motion   p-p (µm)\n");
-        for (i, t, r) in &out {
-            s.push_str(&format!(
-                "{i:>6}  {t:>7.2}  {:<9}  {:.2}   {:<7}  {:>8.1}\n",
-                r.severity,
-                r.probabilities.get(&r.severity).copied().unwrap_or(0.0),
-                r.motion_form,
-                r.pp_um
-            ));
-        }
-        super::print(&s);
+        super::print(&trend.to_text());
     }
     Ok(())
 }
