@@ -522,7 +522,11 @@ impl Figure for TrendFigure<'_> {
         let panels = root.split_evenly((2, 1));
         let width = tr.window_samples as f64 / tr.fs_hz;
         let t0 = tr.windows.first().map_or(0.0, |w| w.t0_s);
-        let t1 = tr.windows.last().map_or(1.0, |w| w.t0_s + width).max(t0 + 1e-9);
+        let t1 = tr
+            .windows
+            .last()
+            .map_or(1.0, |w| w.t0_s + width)
+            .max(t0 + 1e-9);
         let amps: Vec<f64> = tr.windows.iter().filter_map(|w| w.amp_1x_um).collect();
         let a_hi = amps.iter().copied().fold(0.0, f64::max).max(1e-9) * 1.1;
         let specs: [(&str, f64); 2] = [("P(loose) (%)", 100.0), ("1X amplitude (µm)", a_hi)];
@@ -547,7 +551,9 @@ impl Figure for TrendFigure<'_> {
                 .label("model alone")
                 .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.mix(0.5)));
                 ch.draw_series(LineSeries::new(
-                    tr.windows.iter().map(|w| (mid(w), w.loose_probability * 100.0)),
+                    tr.windows
+                        .iter()
+                        .map(|w| (mid(w), w.loose_probability * 100.0)),
                     BLUE.stroke_width(2),
                 ))
                 .map_err(msg)?

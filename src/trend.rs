@@ -415,7 +415,11 @@ impl Trend {
             .map(|(c, v)| format!("{} {:.0} %", c.name(), v * 100.0))
             .collect();
         let _ = writeln!(s, "windows per class: {}", shares.join(", "));
-        let warned = self.windows.iter().filter(|w| !w.warnings.is_empty()).count();
+        let warned = self
+            .windows
+            .iter()
+            .filter(|w| !w.warnings.is_empty())
+            .count();
         if warned > 0 {
             let _ = writeln!(
                 s,

@@ -20,3 +20,4 @@ mod model;
 mod reliability;
 mod reproduce;
 mod signal;
+mod trend;

@@ -242,8 +242,8 @@ fn run_windows(
             path.display()
         )));
     }
-    let stream = rotordx::signal::CsvStream::open(path, &input.read_options())
-        .map_err(CliError::input)?;
+    let stream =
+        rotordx::signal::CsvStream::open(path, &input.read_options()).map_err(CliError::input)?;
     input.check_vertical(path, &stream.channels())?;
     let params = rotordx::trend::TrendParams {
         window_s: w,

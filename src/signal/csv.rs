@@ -243,8 +243,7 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
         Some(fs) => (0.0, 1.0 / fs, fs),
         None => {
             // The line of data row `k`, found by a second pass only when an error needs it.
-            let row_line =
-                |k: usize| data_row_line(bytes, delimiter, k).unwrap_or(header_line + 1);
+            let row_line = |k: usize| data_row_line(bytes, delimiter, k).unwrap_or(header_line + 1);
             let times: &[f64] = data.first().map_or(&[], |c| c.as_slice());
             let (t0, dt) = check_times(times, opts.time_tolerance, row_line, &at)?;
             (t0, dt, 1.0 / dt)
@@ -713,7 +712,9 @@ impl CsvStream {
             let k = file.read(&mut buf[keep..]).map_err(io)?;
             buf.truncate(keep + k);
             let mut start = 0usize;
-            while let Some(p) = buf.get(start..).and_then(|b| b.iter().position(|&c| c == b'\n'))
+            while let Some(p) = buf
+                .get(start..)
+                .and_then(|b| b.iter().position(|&c| c == b'\n'))
             {
                 let end = start + p;
                 scan.line(line_no, buf.get(start..end).unwrap_or_default(), &at)?;
@@ -772,13 +773,11 @@ impl CsvStream {
         let first = scan.first_row.take();
         let (t0, dt, fs) = match (opts.fs_hz, &first) {
             (_, None) => return Err(at(header_line + 1, 1, CsvProblem::NoData)),
-            (_, Some((line, _))) if rows == 1 => {
-                return Err(at(*line, 1, CsvProblem::TooFewRows))
-            }
+            (_, Some((line, _))) if rows == 1 => return Err(at(*line, 1, CsvProblem::TooFewRows)),
             (Some(fs), Some(_)) => (0.0, 1.0 / fs, fs),
             (None, Some((first_line, first_raw))) => {
-                let t0 = first_cell(first_raw, delimiter)
-                    .map_err(|(c, p)| at(*first_line, c, p))?;
+                let t0 =
+                    first_cell(first_raw, delimiter).map_err(|(c, p)| at(*first_line, c, p))?;
                 let (last_line, last_raw) = &scan.last_row;
                 let t_last =
                     first_cell(last_raw, delimiter).map_err(|(c, p)| at(*last_line, c, p))?;
@@ -895,7 +894,11 @@ impl CsvStream {
                 return Err(at(line, c, p));
             }
             if self.has_time {
-                let t = data.first().and_then(|c| c.last()).copied().unwrap_or(f64::NAN);
+                let t = data
+                    .first()
+                    .and_then(|c| c.last())
+                    .copied()
+                    .unwrap_or(f64::NAN);
                 self.check_time(t, &at)?;
             }
             self.read += 1;
@@ -917,13 +920,21 @@ impl CsvStream {
             return Ok(None);
         }
         let t0 = self.t0 + start as f64 / self.fs;
-        let window = assemble(&self.columns, data, self.fs, t0, self.dt, self.speed, |_, count| {
-            at(
-                self.header_line,
-                1,
-                CsvProblem::WindowTachoPulses { count, t0_s: t0 },
-            )
-        })?;
+        let window = assemble(
+            &self.columns,
+            data,
+            self.fs,
+            t0,
+            self.dt,
+            self.speed,
+            |_, count| {
+                at(
+                    self.header_line,
+                    1,
+                    CsvProblem::WindowTachoPulses { count, t0_s: t0 },
+                )
+            },
+        )?;
         Ok(Some(window))
     }
 
@@ -980,7 +991,9 @@ fn first_cell(raw: &[u8], delimiter: u8) -> Result<f64, (usize, CsvProblem)> {
     let mut rdr = csv_reader(raw, delimiter);
     let mut rec = ::csv::ByteRecord::new();
     match rdr.read_byte_record(&mut rec) {
-        Ok(true) => parse_number(rec.get(0).unwrap_or_default(), delimiter == b';').map_err(|p| (1, p)),
+        Ok(true) => {
+            parse_number(rec.get(0).unwrap_or_default(), delimiter == b';').map_err(|p| (1, p))
+        }
         Ok(false) => Err((1, CsvProblem::NoData)),
         Err(e) => Err((1, CsvProblem::Parser(e.to_string()))),
     }
@@ -995,7 +1008,8 @@ fn file_line_at(path: &Path, byte: u64) -> u64 {
     };
     let mut buf = vec![0u8; STREAM_BLOCK];
     let (mut pos, mut line) = (0u64, 1u64);
-    let mut target = byte;
+    // Past `byte`: skipping line ends and comment lines (as `line_at`).
+    let (mut prev, mut in_comment) = (b'\n', false);
     loop {
         let Ok(k) = f.read(&mut buf) else {
             return line;
@@ -1004,16 +1018,18 @@ fn file_line_at(path: &Path, byte: u64) -> u64 {
             return line;
         }
         for &b in buf.get(..k).unwrap_or_default() {
-            if pos >= target {
-                if matches!(b, b'\r' | b'\n') {
-                    target += 1;
-                } else {
+            if pos >= byte && !in_comment {
+                if b == b'#' && prev == b'\n' {
+                    in_comment = true;
+                } else if !matches!(b, b'\r' | b'\n') {
                     return line;
                 }
             }
             if b == b'\n' {
                 line += 1;
+                in_comment = false;
             }
+            prev = b;
             pos += 1;
         }
     }
@@ -1054,9 +1070,19 @@ fn line_at(
     let mut byte = usize::try_from(p.byte())
         .unwrap_or(usize::MAX)
         .min(bytes.len());
-    // A record's start may point at the line end left over from the previous one.
-    while matches!(bytes.get(byte), Some(b'\r' | b'\n')) {
-        byte += 1;
+    // A record's start may point at the line end left over from the previous one, or at
+    // comment lines the parser skipped before the record.
+    loop {
+        match bytes.get(byte) {
+            Some(b'\r' | b'\n') => byte += 1,
+            Some(b'#') if byte == 0 || bytes.get(byte - 1) == Some(&b'\n') => {
+                byte += bytes
+                    .get(byte..)
+                    .and_then(|r| r.iter().position(|&b| b == b'\n'))
+                    .unwrap_or(bytes.len() - byte);
+            }
+            _ => break,
+        }
     }
     let (mut from, mut line) = cursor.get();
     if byte < from {
