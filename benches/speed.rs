@@ -1,9 +1,9 @@
-//! Benchmarks of the speed issue (#14): CSV reading, the dense eigen-decomposition and the
+//! Benchmarks of the speed issue (#14): CSV reading (in memory and streamed), the dense eigen-decomposition and the
 //! default Campbell diagram. Called from `benches/main.rs`; numbers in `benches/README.md`.
 
 use criterion::Criterion;
 use nalgebra::DMatrix;
-use rotordx::signal::{read_csv, ReadOptions};
+use rotordx::signal::{load_csv, read_csv, CsvStream, ReadOptions};
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -79,6 +79,31 @@ pub fn benches(c: &mut Criterion) {
         );
     }
     g.finish();
+
+    // The streaming reader (window by window, bounded memory) next to the in-memory reader
+    // on the same file: both read the file (page cache) and parse every row.
+    let mut g = c.benchmark_group("csv stream 100k x 2ch");
+    g.sample_size(20).measurement_time(Duration::from_secs(4));
+    let path = std::env::temp_dir().join(format!("rotordx-bench-{}.csv", std::process::id()));
+    std::fs::write(&path, csv_text(false)).expect("write the bench file");
+    g.bench_function("load_csv in memory (reference)", |b| {
+        b.iter(|| load_csv(black_box(&path), &ReadOptions::default()).expect("valid"))
+    });
+    for n in [25_600usize, 4096] {
+        g.bench_function(format!("CsvStream windows of {n}"), |b| {
+            b.iter(|| {
+                let mut s = CsvStream::open(black_box(&path), &ReadOptions::default())
+                    .expect("valid");
+                let mut k = 0;
+                while let Some(w) = s.next_window(n).expect("valid") {
+                    k += w.len();
+                }
+                k
+            })
+        });
+    }
+    g.finish();
+    let _ = std::fs::remove_file(&path);
 
     let mut g = c.benchmark_group("eigen 160x160");
     g.sample_size(10);

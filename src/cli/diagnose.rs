@@ -242,6 +242,8 @@ fn run_windows(
             path.display()
         )));
     }
+    // Rows/s from the start: the pre-scan of the file is part of the cost.
+    let started = std::time::Instant::now();
     let stream =
         rotordx::signal::CsvStream::open(path, &input.read_options()).map_err(CliError::input)?;
     input.check_vertical(path, &stream.channels())?;
@@ -249,7 +251,6 @@ fn run_windows(
         window_s: w,
         diagnose: input.params(a.last_revs),
     };
-    let started = std::time::Instant::now();
     let mut last = started;
     let mut progress = |p: &rotordx::trend::Progress| {
         let now = std::time::Instant::now();
