@@ -92,8 +92,8 @@ pub fn benches(c: &mut Criterion) {
     for n in [25_600usize, 4096] {
         g.bench_function(format!("CsvStream windows of {n}"), |b| {
             b.iter(|| {
-                let mut s = CsvStream::open(black_box(&path), &ReadOptions::default())
-                    .expect("valid");
+                let mut s =
+                    CsvStream::open(black_box(&path), &ReadOptions::default()).expect("valid");
                 let mut k = 0;
                 while let Some(w) = s.next_window(n).expect("valid") {
                     k += w.len();

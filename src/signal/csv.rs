@@ -689,7 +689,9 @@ impl CsvStream {
         let mut head = [0u8; 3];
         let mut got = 0;
         while got < 3 {
-            let k = file.read(&mut head[got..]).map_err(io)?;
+            let k = file
+                .read(head.get_mut(got..).unwrap_or_default())
+                .map_err(io)?;
             if k == 0 {
                 break;
             }
@@ -709,7 +711,9 @@ impl CsvStream {
         loop {
             let keep = buf.len();
             buf.resize(keep + STREAM_BLOCK, 0);
-            let k = file.read(&mut buf[keep..]).map_err(io)?;
+            let k = file
+                .read(buf.get_mut(keep..).unwrap_or_default())
+                .map_err(io)?;
             buf.truncate(keep + k);
             let mut start = 0usize;
             while let Some(p) = buf
