@@ -35,14 +35,14 @@ pub enum TrendError {
     #[error(transparent)]
     Signal(#[from] SignalError),
     /// The diagnosis of one window failed.
-    #[error("window {index} (t0 = {t0_s} s): {source}")]
+    #[error("window {index} (t0 = {t0_s} s): {error}")]
     Window {
         /// 0-based window index.
         index: usize,
         /// Window start (s).
         t0_s: f64,
-        /// Why.
-        source: DiagnoseError,
+        /// Why (in the message, not a `source()`, so a chain prints it once).
+        error: DiagnoseError,
     },
 }
 
@@ -51,7 +51,7 @@ impl TrendError {
     pub fn is_input(&self) -> bool {
         match self {
             TrendError::Params(_) | TrendError::Signal(_) => true,
-            TrendError::Window { source, .. } => matches!(source, DiagnoseError::Input(_)),
+            TrendError::Window { error, .. } => matches!(error, DiagnoseError::Input(_)),
         }
     }
 }
@@ -128,7 +128,7 @@ impl WindowDiagnosis {
             .ok_or_else(|| TrendError::Window {
                 index,
                 t0_s,
-                source: DiagnoseError::Model(format!("unknown severity class `{}`", r.severity)),
+                error: DiagnoseError::Model(format!("unknown severity class `{}`", r.severity)),
             })?;
         let rpm_source = match (r.rpm_source.as_str(), r.rpm_confidence) {
             ("given", _) => SpeedSource::Given,
@@ -249,10 +249,10 @@ fn diagnose_window(
     ranges: &ReferenceRanges,
     params: &DiagnoseParams,
 ) -> Result<WindowDiagnosis, TrendError> {
-    let r = diagnose::diagnose(w, model, ranges, params).map_err(|source| TrendError::Window {
+    let r = diagnose::diagnose(w, model, ranges, params).map_err(|error| TrendError::Window {
         index,
         t0_s: w.t0_s(),
-        source,
+        error,
     })?;
     WindowDiagnosis::from_report(index, w.t0_s(), &r)
 }
