@@ -410,6 +410,26 @@ fn stream_errors_name_the_file_line_and_column() {
         let m = read_csv(text.as_bytes(), "m", &ReadOptions::default()).unwrap_err();
         assert_eq!(m.location().unwrap().line, line, "case {i}: {m}");
     }
+    // A bad row right after a comment line: both readers name the row's line, not the
+    // comment's (the parser's record position points at the skipped comment).
+    let text = "# head\nt_s,y_um\n0,1\n# mid\n# mid 2\n0.001,x\n0.002,1\n";
+    let path = tmp("comment_row.csv");
+    std::fs::write(&path, text).unwrap();
+    let e = CsvStream::open(&path, &ReadOptions::default())
+        .unwrap()
+        .next_window(2)
+        .unwrap_err();
+    assert_eq!(
+        (e.location().unwrap().line, e.location().unwrap().column),
+        (6, 2),
+        "{e}"
+    );
+    let m = read_csv(text.as_bytes(), "m", &ReadOptions::default()).unwrap_err();
+    assert_eq!(
+        (m.location().unwrap().line, m.location().unwrap().column),
+        (6, 2),
+        "{m}"
+    );
     // Limits and header problems at open.
     let path = tmp("few.csv");
     std::fs::write(&path, "t_s,y_um\n0,1\n").unwrap();

@@ -25,6 +25,10 @@
 //!   `dt = (t_last − t0)/(N − 1)` (catches slow drift).
 //! - Every error names the file, the 1-based line and the 1-based column (field index).
 //!   The reader never panics, whatever the bytes (fuzzed: `fuzz/`, RELIABILITY.md).
+//! - A file without a time column is read with [`ReadOptions::fs_hz`] (the CLI's `--fs`):
+//!   every column is then a channel and `t_k = k/fs`; a `t_s` column is refused.
+//! - [`CsvStream`] reads the same format window by window in memory bounded by the window
+//!   (`rotordx diagnose --windows`); its windows equal the in-memory record cut into pieces.
 //! - At most [`ReadOptions::max_rows`] data rows (default [`DEFAULT_MAX_ROWS`]); memory
 //!   stays below 7× the file size (see [`DEFAULT_MAX_ROWS`]).
 
