@@ -38,6 +38,9 @@ pub enum Error {
     /// Diagnosis.
     #[error(transparent)]
     Diagnose(#[from] crate::diagnose::DiagnoseError),
+    /// Windowed diagnosis of a long record.
+    #[error(transparent)]
+    Trend(#[from] crate::trend::TrendError),
     /// Inverse identification.
     #[error(transparent)]
     Identify(#[from] crate::identify::IdentifyError),
@@ -68,6 +71,7 @@ impl Error {
             Error::Labels(e) => e.is_input(),
             Error::Classify(e) => e.is_input(),
             Error::Diagnose(e) => e.is_input(),
+            Error::Trend(e) => e.is_input(),
             Error::Identify(e) => e.is_input(),
             Error::Reproduce(e) => e.is_input(),
             Error::Plot(e) => e.is_input(),

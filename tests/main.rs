@@ -21,3 +21,4 @@ mod optimize;
 mod reliability;
 mod reproduce;
 mod signal;
+mod trend;

@@ -32,25 +32,14 @@ pub struct SignalArgs {
 }
 
 impl SignalArgs {
-    /// Read the signal (adding a time column first when `--fs` is given).
+    /// Read the signal (`--fs`: a file without a time column).
     pub fn load(&self) -> Result<Signal, CliError> {
         self.load_from(&self.signal)
     }
 
     /// Read another file with the same options (a baseline record).
     pub fn load_from(&self, path: &std::path::Path) -> Result<Signal, CliError> {
-        if let Some(r) = self.rpm {
-            if !(r.is_finite() && diagnose::RPM_RANGE.contains(&r)) {
-                return Err(CliError::input(anyhow::anyhow!(
-                    "--rpm must be in 100–30000 rev/min, got {r}"
-                )));
-            }
-        }
-        let opts = ReadOptions {
-            unit: self.unit,
-            max_rows: self.max_rows,
-            ..ReadOptions::default()
-        };
+        self.check_rpm()?;
         if path.is_dir() {
             return Err(CliError::input(anyhow::anyhow!(
                 "{} is a directory, not a signal file",
@@ -59,33 +48,63 @@ impl SignalArgs {
         }
         let bytes = std::fs::read(path)
             .map_err(|e| CliError::input(anyhow::anyhow!("cannot read {}: {e}", path.display())))?;
-        let bytes = match self.fs {
-            Some(fs) => with_time_column(&bytes, fs)
-                .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", path.display())))?,
-            None => bytes,
-        };
-        let signal = rotordx::signal::read_csv(&bytes, &path.display().to_string(), &opts)?;
-        // Without --y the vertical channel is `y`, else the first one; a horizontal one
-        // there would be diagnosed as vertical with no error, so refuse it.
-        if self.y.is_none() {
-            let chans = signal.channels();
-            let pick = chans.iter().position(|c| c.name == "y").unwrap_or(0);
-            if let Some(c) = chans.get(pick) {
-                if rotordx::signal::is_horizontal_name(&c.name) {
-                    let found: Vec<String> = chans
-                        .iter()
-                        .map(|c| format!("{}_{}", c.name, c.unit))
-                        .collect();
-                    return Err(CliError::input(anyhow::anyhow!(
-                        "{}: no vertical displacement column (found {}; `{}` is horizontal): name the vertical column with --y <name>",
-                        path.display(),
-                        found.join(", "),
-                        c.name
-                    )));
-                }
+        let signal =
+            rotordx::signal::read_csv(&bytes, &path.display().to_string(), &self.read_options())
+                .map_err(CliError::input)?;
+        let chans: Vec<(String, LengthUnit)> = signal
+            .channels()
+            .iter()
+            .map(|c| (c.name.clone(), c.unit))
+            .collect();
+        self.check_vertical(path, &chans)?;
+        Ok(signal)
+    }
+
+    /// The reader options of `--unit`, `--max-rows` and `--fs`.
+    pub fn read_options(&self) -> ReadOptions {
+        ReadOptions {
+            unit: self.unit,
+            max_rows: self.max_rows,
+            fs_hz: self.fs,
+            ..ReadOptions::default()
+        }
+    }
+
+    /// `--rpm` within [`diagnose::RPM_RANGE`].
+    pub fn check_rpm(&self) -> Result<(), CliError> {
+        if let Some(r) = self.rpm {
+            if !(r.is_finite() && diagnose::RPM_RANGE.contains(&r)) {
+                return Err(CliError::input(anyhow::anyhow!(
+                    "--rpm must be in 100–30000 rev/min, got {r}"
+                )));
             }
         }
-        Ok(signal)
+        Ok(())
+    }
+
+    /// Without --y the vertical channel is `y`, else the first one; a horizontal one
+    /// there would be diagnosed as vertical with no error, so refuse it.
+    pub fn check_vertical(
+        &self,
+        path: &std::path::Path,
+        chans: &[(String, LengthUnit)],
+    ) -> Result<(), CliError> {
+        if self.y.is_some() {
+            return Ok(());
+        }
+        let pick = chans.iter().position(|c| c.0 == "y").unwrap_or(0);
+        if let Some((name, _)) = chans.get(pick) {
+            if rotordx::signal::is_horizontal_name(name) {
+                let found: Vec<String> = chans.iter().map(|(n, u)| format!("{n}_{u}")).collect();
+                return Err(CliError::input(anyhow::anyhow!(
+                    "{}: no vertical displacement column (found {}; `{}` is horizontal): name the vertical column with --y <name>",
+                    path.display(),
+                    found.join(", "),
+                    name
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// Diagnosis parameters.
@@ -97,40 +116,6 @@ impl SignalArgs {
             last_revs,
         }
     }
-}
-
-/// Prepend `t_s = k/fs` to every data row of a CSV without a time column.
-fn with_time_column(bytes: &[u8], fs: f64) -> Result<Vec<u8>, String> {
-    if !(fs.is_finite() && fs > 0.0) {
-        return Err(format!("--fs must be > 0 Hz, got {fs}"));
-    }
-    let text = std::str::from_utf8(bytes).map_err(|_| "not UTF-8 text".to_string())?;
-    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
-    let mut out = String::with_capacity(text.len() + text.len() / 4);
-    let mut header_seen = false;
-    let mut delim = ',';
-    let mut k = 0usize;
-    for line in text.lines() {
-        let t = line.trim();
-        if t.is_empty() || t.starts_with('#') {
-            out.push_str(line);
-        } else if !header_seen {
-            delim = if t.contains(';') { ';' } else { ',' };
-            if t.split(delim)
-                .next()
-                .is_some_and(|c| c.trim() == "t_s" || c.trim() == "time_s")
-            {
-                return Err("--fs given but the file already has a time column".into());
-            }
-            out.push_str(&format!("t_s{delim}{line}"));
-            header_seen = true;
-        } else {
-            out.push_str(&format!("{}{delim}{line}", k as f64 / fs));
-            k += 1;
-        }
-        out.push('\n');
-    }
-    Ok(out.into_bytes())
 }
 
 /// Arguments of `rotordx diagnose`.
@@ -147,7 +132,9 @@ pub struct DiagnoseArgs {
     /// Analyse only the last N revolutions.
     #[arg(long)]
     last_revs: Option<usize>,
-    /// Analyse consecutive windows of this length (s) and report each.
+    /// Analyse consecutive windows of this length (s), streaming the file (memory bounded
+    /// by one window): a trend table (or JSON), progress on stderr, `--plot` the trend
+    /// figure.
     #[arg(long)]
     windows: Option<f64>,
     /// Baseline record of the same machine when it was tight, at the same speed (same
@@ -189,21 +176,16 @@ pub fn run_with_model(a: DiagnoseArgs) -> Result<(), CliError> {
     run(a, &model, &ranges)
 }
 
-/// The one exit-code rule (`CliError: From`), kept as a function for `map_err` callers.
-fn derr(e: diagnose::DiagnoseError) -> CliError {
-    e.into()
-}
-
 pub fn run(
     a: DiagnoseArgs,
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
 ) -> Result<(), CliError> {
+    if let Some(w) = a.windows {
+        return run_windows(&a, w, model, ranges);
+    }
     let signal = a.input.load()?;
     let params = a.input.params(a.last_revs);
-    if let Some(w) = a.windows {
-        return run_windows(&signal, w, model, ranges, &params, a.json);
-    }
     let report = match &a.baseline {
         Some(b) => {
             let base = a.input.load_from(b)?;
@@ -227,75 +209,64 @@ pub fn run(
     Ok(())
 }
 
+/// `--windows`: the record is streamed window by window ([`rotordx::trend::trend_stream`],
+/// bounded memory), progress on stderr, the trend on stdout, the trend figure at `--plot`.
 fn run_windows(
-    signal: &Signal,
+    a: &DiagnoseArgs,
     w: f64,
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
-    params: &DiagnoseParams,
-    json: bool,
 ) -> Result<(), CliError> {
-    if !(w.is_finite() && w > 0.0) {
+    if a.report.is_some() {
         return Err(CliError::input(anyhow::anyhow!(
-            "--windows must be > 0 s, got {w}"
+            "--report is not available with --windows (use --plot for the trend figure and --json for the numbers)"
         )));
     }
-    let n = (w * signal.fs_hz()).round() as usize;
-    if n < 64 || n > signal.len() {
+    let input = &a.input;
+    input.check_rpm()?;
+    let path = &input.signal;
+    if path.is_dir() {
         return Err(CliError::input(anyhow::anyhow!(
-            "--windows {w} s gives {n} samples per window; the record has {} (need 64 ≤ window ≤ record)",
-            signal.len()
+            "{} is a directory, not a signal file",
+            path.display()
         )));
     }
-    let mut out = Vec::new();
-    for (i, start) in (0..=signal.len() - n).step_by(n).enumerate() {
-        let chans = signal
-            .channels()
-            .iter()
-            .map(|c| {
-                rotordx::signal::Channel::new(
-                    c.name.clone(),
-                    c.unit,
-                    c.samples_m
-                        .get(start..start + n)
-                        .unwrap_or_default()
-                        .to_vec(),
-                )
-            })
-            .collect();
-        let mut s = Signal::new(
-            signal.fs_hz(),
-            signal.t0_s() + start as f64 / signal.fs_hz(),
-            chans,
-        )
-        .map_err(CliError::input)?;
-        if let Some(sp) = signal.speed() {
-            s = s.with_speed(*sp).map_err(CliError::input)?;
+    // Rows/s from the start: the pre-scan of the file is part of the cost.
+    let started = std::time::Instant::now();
+    let stream =
+        rotordx::signal::CsvStream::open(path, &input.read_options()).map_err(CliError::input)?;
+    input.check_vertical(path, &stream.channels())?;
+    let params = rotordx::trend::TrendParams {
+        window_s: w,
+        diagnose: input.params(a.last_revs),
+    };
+    let mut last = started;
+    let mut progress = |p: &rotordx::trend::Progress| {
+        let now = std::time::Instant::now();
+        let done = p.windows_done == p.windows_total;
+        if done || now.duration_since(last).as_secs_f64() >= 1.0 {
+            last = now;
+            let secs = now.duration_since(started).as_secs_f64().max(1e-9);
+            eprintln!(
+                "diagnose: {}/{} windows, {} of {} rows, {:.0} rows/s",
+                p.windows_done,
+                p.windows_total,
+                p.rows_read,
+                p.rows_total,
+                p.rows_read as f64 / secs
+            );
         }
-        let r = diagnose::diagnose(&s, model, ranges, params).map_err(derr)?;
-        out.push((i, s.t0_s(), r));
+    };
+    let trend = rotordx::trend::trend_stream(stream, model, ranges, &params, &mut progress)?;
+    if let Some(p) = &a.plot {
+        rotordx::plot::trend_figure(&trend, p).map_err(CliError::input)?;
     }
-    if json {
-        let v: Vec<_> = out
-            .iter()
-            .map(|(i, t, r)| serde_json::json!({"window": i, "t0_s": t, "diagnosis": r}))
-            .collect();
-        super::print(&serde_json::to_string_pretty(&v).map_err(|e| CliError::Internal(e.into()))?);
+    if a.json {
+        super::print(
+            &serde_json::to_string_pretty(&trend).map_err(|e| CliError::Internal(e.into()))?,
+        );
     } else {
-        let mut s = String::from("window  t0 (s)   severity   p      motion   p-p (µm)\n");
-        for (i, t, r) in &out {
-            s.push_str(&format!(
-                "{i:>6}  {t:>7.2}  {:<9}  {:.2}   {:<7}  {:>8.1}\n",
-                r.severity,
-                r.probabilities
-                    .get(r.severity.name())
-                    .copied()
-                    .unwrap_or(0.0),
-                r.motion_form,
-                r.pp_um
-            ));
-        }
-        super::print(&s);
+        super::print(&trend.to_text());
     }
     Ok(())
 }
