@@ -16,7 +16,7 @@
 use crate::fe::{assemble, LinkStiffness, System};
 use crate::linalg::{eig, LinalgError};
 use crate::model::{Model, ModelError, RotorSpec};
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use serde::Serialize;
 
@@ -171,6 +171,138 @@ pub fn natural_frequencies(m: &DMatrix<f64>, k: &DMatrix<f64>) -> Result<Vec<f64
         .collect();
     f.sort_by(f64::total_cmp);
     Ok(f)
+}
+
+/// Undamped modes of `K φ = ω² M φ` (symmetric part of K), ascending: the natural
+/// frequencies ω_k (rad/s, round-off negatives clamped to 0) and the mass-normalised shapes
+/// Φ (columns, `Φᵀ M Φ = I`), from the symmetric eigenproblem of `L⁻¹ K L⁻ᵀ`, `M = L Lᵀ`,
+/// `φ = L⁻ᵀ u`.
+pub fn undamped_modes(
+    m: &DMatrix<f64>,
+    k: &DMatrix<f64>,
+) -> Result<(Vec<f64>, DMatrix<f64>), ModalError> {
+    let chol = m
+        .clone()
+        .cholesky()
+        .ok_or(ModalError::Linalg(LinalgError::Singular("mass matrix")))?;
+    let l = chol.l();
+    let linv = l
+        .clone()
+        .try_inverse()
+        .ok_or(ModalError::Linalg(LinalgError::Singular(
+            "Cholesky factor of M",
+        )))?;
+    let ks = (k + k.transpose()) * 0.5;
+    let a = &linv * ks * linv.transpose();
+    let a = (&a + a.transpose()) * 0.5;
+    let se = nalgebra::SymmetricEigen::new(a);
+    let mut order: Vec<usize> = (0..se.eigenvalues.len()).collect();
+    order.sort_by(|&i, &j| se.eigenvalues[i].total_cmp(&se.eigenvalues[j]));
+    let w: Vec<f64> = order
+        .iter()
+        .map(|&i| se.eigenvalues[i].max(0.0).sqrt())
+        .collect();
+    let u = DMatrix::from_fn(m.nrows(), order.len(), |r, c| se.eigenvectors[(r, order[c])]);
+    let phi = linv.transpose() * u;
+    Ok((w, phi))
+}
+
+/// A Ritz basis of a system: the undamped modes below a cut-off plus correction vectors,
+/// mass-orthonormal (`Tᵀ M T = I`). The Galerkin projection `Tᵀ(·)T` of M, C + ΩG and K
+/// depends only on the span of T; a correction vector ψ in the span makes the projected
+/// response to its load exact (e.g. ψ = K⁻¹e: the static, residual-flexibility response of
+/// the discarded modes to a force at DOF e).
+#[derive(Debug, Clone)]
+pub struct RitzBasis {
+    /// The basis vectors as columns (n × m): modes first (ascending), then corrections.
+    pub t: DMatrix<f64>,
+    /// Natural frequencies (rad/s) of the kept modes.
+    pub omega: Vec<f64>,
+    /// Number of correction vectors kept (those not already in the span, to 1e-10 relative).
+    pub n_corrections: usize,
+    /// The cut-off (rad/s).
+    pub cutoff_rad_s: f64,
+}
+
+impl RitzBasis {
+    /// Modes of `(M, K)` with ω < `cutoff_rad_s` (at least one), then each correction vector
+    /// mass-orthogonalised against the basis (Gram–Schmidt, twice) and normalised; a vector
+    /// whose remainder is below 1e-10 of its M-norm is already in the span and is skipped.
+    pub fn new(
+        m: &DMatrix<f64>,
+        k: &DMatrix<f64>,
+        cutoff_rad_s: f64,
+        corrections: &[DVector<f64>],
+    ) -> Result<Self, ModalError> {
+        if !(cutoff_rad_s > 0.0) {
+            return Err(ModalError::Invalid(format!(
+                "reduction cut-off must be > 0 rad/s, got {cutoff_rad_s}"
+            )));
+        }
+        let (w, phi) = undamped_modes(m, k)?;
+        let n_keep = w.iter().filter(|&&x| x < cutoff_rad_s).count().max(1);
+        let mut cols: Vec<DVector<f64>> = (0..n_keep).map(|j| phi.column(j).into_owned()).collect();
+        let mut n_corr = 0;
+        for v in corrections {
+            let mnorm = |x: &DVector<f64>| x.dot(&(m * x)).max(0.0).sqrt();
+            let n0 = mnorm(v);
+            if !(n0 > 0.0 && n0.is_finite()) {
+                continue;
+            }
+            let mut x = v.clone();
+            for _ in 0..2 {
+                let mx = m * &x;
+                for c in &cols {
+                    let p = c.dot(&mx);
+                    x.axpy(-p, c, 1.0);
+                }
+            }
+            let n1 = mnorm(&x);
+            if n1 > 1e-10 * n0 {
+                cols.push(x / n1);
+                n_corr += 1;
+            }
+        }
+        Ok(Self {
+            t: DMatrix::from_columns(&cols),
+            omega: w[..n_keep].to_vec(),
+            n_corrections: n_corr,
+            cutoff_rad_s,
+        })
+    }
+
+    /// Number of basis vectors m.
+    pub fn len(&self) -> usize {
+        self.t.ncols()
+    }
+
+    /// True for an empty basis (never: at least one mode is kept).
+    pub fn is_empty(&self) -> bool {
+        self.t.ncols() == 0
+    }
+
+    /// `Tᵀ A T`.
+    pub fn project(&self, a: &DMatrix<f64>) -> DMatrix<f64> {
+        self.t.transpose() * a * &self.t
+    }
+
+    /// The projected system: M, C, G, K replaced by `Tᵀ(·)T`; no loads, no loose link, no
+    /// shaft nodes (the caller keeps the physical DOFs through T).
+    pub fn project_system(&self, sys: &System) -> System {
+        let r = self.len();
+        System {
+            m: self.project(&sys.m),
+            c: self.project(&sys.c),
+            g: self.project(&sys.g),
+            k: self.project(&sys.k),
+            f_static: DVector::zeros(r),
+            loose: None,
+            unbalances: Vec::new(),
+            harmonic_loads: Vec::new(),
+            half_bandwidth: r,
+            shaft_yz: Vec::new(),
+        }
+    }
 }
 
 /// A Campbell diagram: modes at each speed.

@@ -17,6 +17,7 @@ mod forcing;
 mod identify;
 mod linalg;
 mod model;
+mod reduced;
 mod reliability;
 mod reproduce;
 mod signal;

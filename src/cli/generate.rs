@@ -114,8 +114,10 @@ pub fn run(a: GenerateArgs) -> Result<(), CliError> {
         if summary.generated > 0 {
             let per = |s: f64| 1e3 * s / summary.generated as f64;
             super::print(&format!(
-                "per signal (CPU ms, summed over threads): simulate {:.1}, measure + features {:.1}, write {:.1}, total {:.1}",
+                "per signal (CPU ms, summed over threads): simulate {:.1} (setup {:.1}, integration {:.1}), measure + features {:.1}, write {:.1}, total {:.1}",
                 per(summary.simulate_s),
+                per(summary.setup_s),
+                per(summary.integrate_s),
                 per(summary.measure_features_s),
                 per(summary.write_s),
                 per(summary.signal_s)

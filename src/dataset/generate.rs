@@ -625,11 +625,16 @@ pub fn generate_one_timed(
 }
 
 /// CPU time of one signal's stages (s): the simulation (model build, modal map, settle
-/// and record), and the measurement chain with both feature extractions.
+/// and record; split into setup and integration), and the measurement chain with both
+/// feature extractions.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct StageTimes {
     /// Rotor model, modal map, settle and recorded integration.
     pub simulate_s: f64,
+    /// Of `simulate_s`: rotor model, assembly and the solver's setup (decomposition).
+    pub setup_s: f64,
+    /// Of `simulate_s`: the time loop (settle and record).
+    pub integrate_s: f64,
     /// Noise, confounders and the two feature extractions (clean and measured).
     pub measure_features_s: f64,
 }
@@ -663,10 +668,12 @@ pub fn generate_from_plan_timed(
         duration_s: m.record_s,
         fs_hz: m.fs_hz,
         probes: vec!["n6y".into(), "n6z".into()],
+        solver: m.solver.solver(),
         ..SimParams::default()
     };
     let r = super::confound::simulate_plan(&model, &params, &mut p, spec)?;
     let simulate_s = t_sim.elapsed().as_secs_f64();
+    let integrate_s = r.timing.integrate_s.min(simulate_s);
     let t_feat = std::time::Instant::now();
     let n_out = (params.duration_s * params.fs_hz).round().max(1.0) as usize;
     let physics = r
@@ -697,6 +704,8 @@ pub fn generate_from_plan_timed(
     measured.extend(super::confound::keyphasor(&p, samples, fs, t0));
     let times = StageTimes {
         simulate_s,
+        setup_s: simulate_s - integrate_s,
+        integrate_s,
         measure_features_s: t_feat.elapsed().as_secs_f64(),
     };
     Ok((

@@ -278,6 +278,37 @@ pub struct MeasurementSpec {
     pub runout_um: f64,
     /// Fraction of signals with the vertical channel only.
     pub y_only_fraction: f64,
+    /// Simulation path: `full` (default: the modal map, or the reference path where it is
+    /// unavailable) or `reduced` ([`crate::dynamics::Solver::Reduced`], opt-in). Left out of
+    /// the serialised spec when `full`, so existing specs keep their bytes.
+    #[serde(default, skip_serializing_if = "SpecSolver::is_full")]
+    pub solver: SpecSolver,
+}
+
+/// The simulation path of a generation spec (`measurement.solver`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SpecSolver {
+    /// The full modal map ([`crate::dynamics::Solver::Auto`]).
+    #[default]
+    Full,
+    /// The reduced basis ([`crate::dynamics::Solver::Reduced`]).
+    Reduced,
+}
+
+impl SpecSolver {
+    /// True for the default.
+    pub fn is_full(&self) -> bool {
+        *self == Self::Full
+    }
+
+    /// The dynamics solver it selects.
+    pub fn solver(self) -> crate::dynamics::Solver {
+        match self {
+            Self::Full => crate::dynamics::Solver::Auto,
+            Self::Reduced => crate::dynamics::Solver::Reduced,
+        }
+    }
 }
 
 /// A generation spec file.

@@ -72,6 +72,10 @@ pub struct GenerateSummary {
     pub signal_s: f64,
     /// Of `signal_s`: model build, modal map, settle and record.
     pub simulate_s: f64,
+    /// Of `simulate_s`: model build, assembly and the solver's setup (decomposition).
+    pub setup_s: f64,
+    /// Of `simulate_s`: the time loop.
+    pub integrate_s: f64,
     /// Of `signal_s`: measurement chain and feature extraction.
     pub measure_features_s: f64,
     /// Of `signal_s`: encoding, checksums and the atomic writes.
@@ -297,7 +301,7 @@ pub fn generate(
         .collect();
     let done = AtomicUsize::new(ids.len() - todo.len());
     progress(done.load(Ordering::Relaxed), ids.len());
-    let work = || -> Result<[f64; 4], DatasetError> {
+    let work = || -> Result<[f64; 6], DatasetError> {
         todo.par_iter()
             .map(|&id| {
                 let t = std::time::Instant::now();
@@ -327,14 +331,17 @@ pub fn generate(
                     times.simulate_s,
                     times.measure_features_s,
                     t_write.elapsed().as_secs_f64(),
+                    times.setup_s,
+                    times.integrate_s,
                 ])
             })
             .try_reduce(
-                || [0.0; 4],
-                |a, b| Ok([a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3]]),
+                || [0.0; 6],
+                |a, b| Ok(std::array::from_fn(|i| a[i] + b[i])),
             )
     };
-    let [signal_s, simulate_s, measure_features_s, write_s] = on_threads(opts.threads, work)?;
+    let [signal_s, simulate_s, measure_features_s, write_s, setup_s, integrate_s] =
+        on_threads(opts.threads, work)?;
     let finalized = if sn == 1 {
         finalize(dir, spec, opts.signals)?;
         true
@@ -349,6 +356,8 @@ pub fn generate(
         wall_s: start.elapsed().as_secs_f64(),
         signal_s,
         simulate_s,
+        setup_s,
+        integrate_s,
         measure_features_s,
         write_s,
     })

@@ -26,7 +26,7 @@ mod recorder;
 pub use harmonic::*;
 pub use link_stats::LinkStats;
 pub use loose::*;
-pub use modal_map::{LinearNewmark, ModalMap};
+pub use modal_map::{LinearNewmark, ModalMap, Reduction};
 pub use newmark::*;
 pub use recorder::*;
 
@@ -111,6 +111,10 @@ pub enum Solver {
     Reference,
     /// Diagonalised Newmark map (constant speed only).
     Modal,
+    /// The diagonalised map on a reduced basis: modes below a cut-off plus residual
+    /// flexibility at the loose DOF ([`ModalMap::reduced`], [`Reduction::default`]);
+    /// constant speed only, opt-in (never chosen by `auto`).
+    Reduced,
 }
 
 /// Simulation parameters; [`SimParams::validate`] checks them before any work.
@@ -219,10 +223,10 @@ impl SimParams {
             ));
         }
         if matches!(self.speed, SpeedProfile::Ramp { .. }) {
-            if self.solver == Solver::Modal {
+            if matches!(self.solver, Solver::Modal | Solver::Reduced) {
                 return Err(invalid(
                     "solver",
-                    "modal solver needs a constant speed".into(),
+                    "modal and reduced solvers need a constant speed".into(),
                 ));
             }
             if matches!(self.initial, InitialState::LinearSteadyState) {
@@ -304,14 +308,31 @@ pub struct Response {
     pub stats: Stats,
     /// Solver actually used.
     pub solver: Solver,
+    /// Where the run's time went (wall clock; not serialised: outputs stay deterministic).
+    #[serde(skip)]
+    pub timing: SimTiming,
+}
+
+/// Wall time of a simulation's two stages (s): setup (assembly, factorisation or
+/// eigen-decomposition, steady states) and integration (the time loop and recording).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SimTiming {
+    /// Model assembly and the solver's setup.
+    pub setup_s: f64,
+    /// The time loop.
+    pub integrate_s: f64,
 }
 
 /// Simulate a model. The loose link's nonlinear part is the force; K holds k_ref = k_b.
 pub fn simulate(model: &Model, params: &SimParams) -> Result<Response, DynamicsError> {
+    let t = std::time::Instant::now();
     let params = params.clone().validate()?;
     let sys = assemble(model, LinkStiffness::Tight);
     let probes = resolve_probes(model, &params.probes)?;
-    simulate_system(&sys, &probes, &params)
+    let assembly_s = t.elapsed().as_secs_f64();
+    let mut r = simulate_system(&sys, &probes, &params)?;
+    r.timing.setup_s += assembly_s;
+    Ok(r)
 }
 
 /// Probe channels to record: `(name, global DOF)`.
@@ -350,19 +371,33 @@ pub fn simulate_system(
     params: &SimParams,
 ) -> Result<Response, DynamicsError> {
     let constant = matches!(params.speed, SpeedProfile::Constant(_));
+    let t = std::time::Instant::now();
+    let timed = |map: ModalMap| -> Result<Response, DynamicsError> {
+        let setup_s = t.elapsed().as_secs_f64();
+        let mut r = map.run(probes, params)?;
+        r.timing = SimTiming {
+            setup_s,
+            integrate_s: t.elapsed().as_secs_f64() - setup_s,
+        };
+        Ok(r)
+    };
     let use_modal = match params.solver {
         Solver::Reference => false,
         Solver::Modal => true,
         Solver::Auto => constant,
+        Solver::Reduced => return timed(ModalMap::reduced(sys, params, &Reduction::default())?),
     };
     if use_modal {
         match ModalMap::new(sys, params) {
-            Ok(map) => return map.run(probes, params),
+            Ok(map) => return timed(map),
             Err(e) if params.solver == Solver::Modal => return Err(e),
             Err(_) => {}
         }
     }
-    run_reference(sys, probes, params)
+    // The reference path factorises inside its loop (per regime, lazily): all integration.
+    let mut r = run_reference(sys, probes, params)?;
+    r.timing.integrate_s = t.elapsed().as_secs_f64();
+    Ok(r)
 }
 
 impl Response {

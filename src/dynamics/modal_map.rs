@@ -28,12 +28,71 @@ use super::{
 use crate::dynamics::harmonic::{forcing_orders, order_phasor};
 use crate::fe::System;
 use crate::linalg::eig;
+use crate::modal::RitzBasis;
+use serde::Serialize;
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, LU};
 use num_complex::Complex64;
 
 /// Independent accumulators per dot product: lets the compiler vectorise the reductions
 /// (a single accumulator forces strict left-to-right order); padded modes are zero.
 const LANES: usize = 4;
+
+/// The truncation of [`Solver::Reduced`]: keep the undamped modes below
+/// `ω_c = factor · max(harmonics · Ω, ω_p)`, where Ω is the spin speed and
+/// `ω_p = √(K_dd / M_dd)` the loose pedestal's blocked frequency (its DOF d alone on the
+/// stiff, k_b, regime: above the stiff-regime pedestal mode it excites). The default keeps
+/// every mode below 4× the 10X line and 4× ω_p.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Reduction {
+    /// Highest excitation order H kept (the loose link's harmonics of the shaft speed).
+    pub harmonics: f64,
+    /// Safety factor κ ≥ 1 on the highest kept frequency.
+    pub factor: f64,
+    /// Static correction vectors at the loose DOF, `(K⁻¹M)^{j−1} K⁻¹ e` for j = 1…order
+    /// (1 = the residual flexibility; each further one removes the next term of the
+    /// discarded modes' error `Σ φφᵀ (ω²/ω_k²)^j / ω_k²`). At least 1.
+    pub static_order: usize,
+}
+
+impl Default for Reduction {
+    fn default() -> Self {
+        Self {
+            harmonics: 10.0,
+            factor: 4.0,
+            static_order: 2,
+        }
+    }
+}
+
+impl Reduction {
+    /// Check the parameters: H ≥ 1 and κ ≥ 1, finite.
+    pub fn validate(&self) -> Result<(), DynamicsError> {
+        if !(self.harmonics.is_finite() && self.harmonics >= 1.0) {
+            return Err(super::invalid(
+                "reduction harmonics",
+                format!("must be ≥ 1, got {}", self.harmonics),
+            ));
+        }
+        if !(1..=8).contains(&self.static_order) {
+            return Err(super::invalid(
+                "reduction static_order",
+                format!("must be in 1..=8, got {}", self.static_order),
+            ));
+        }
+        if !(self.factor.is_finite() && self.factor >= 1.0) {
+            return Err(super::invalid(
+                "reduction factor",
+                format!("must be ≥ 1, got {}", self.factor),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The cut-off ω_c (rad/s) at spin speed Ω and pedestal frequency ω_p (rad/s).
+    pub fn cutoff(&self, omega: f64, omega_p: f64) -> f64 {
+        self.factor * (self.harmonics * omega).max(omega_p)
+    }
+}
 
 /// Σ Re(a_k w_k) over padded SoA arrays, with LANES partial sums (deterministic order).
 #[inline]
@@ -88,6 +147,29 @@ pub struct ModalMap {
     static_full: DVector<f64>,
     beta1_full: Vec<Complex64>,
     x0: DVector<f64>,
+    /// Which construction built the map (reported in the response).
+    solver: Solver,
+}
+
+/// Inputs of [`ModalMap::from_parts`].
+struct Parts<'a> {
+    omega: f64,
+    dt: f64,
+    values: &'a [Complex64],
+    kept: Vec<usize>,
+    weights: Vec<f64>,
+    b0: &'a DVector<Complex64>,
+    b1: &'a DVector<Complex64>,
+    z0: &'a DVector<Complex64>,
+    v_rows: DMatrix<Complex64>,
+    loose_dof: Option<usize>,
+    link: Option<LinkInfo>,
+    y0: f64,
+    ub_full: DVector<Complex64>,
+    extra: Vec<(u32, DVector<Complex64>, Complex64)>,
+    static_full: DVector<f64>,
+    x0: DVector<f64>,
+    solver: Solver,
 }
 
 /// The linear Newmark step of a system at a fixed speed (the loose link at k_ref, no regime
@@ -162,32 +244,14 @@ impl<'a> LinearNewmark<'a> {
     }
 }
 
-fn stack(q: &DVector<f64>, v: &DVector<f64>, dt: f64) -> DVector<f64> {
-    let n = q.len();
-    let mut x = DVector::zeros(2 * n);
-    x.rows_mut(0, n).copy_from(q);
-    x.rows_mut(n, n).copy_from(&(v * dt));
-    x
-}
-
-impl ModalMap {
-    /// Build the map for a constant-speed run (fails for a defective A, e.g. a free rotor).
-    pub fn new(sys: &System, params: &SimParams) -> Result<Self, DynamicsError> {
-        let SpeedProfile::Constant(_) = params.speed else {
-            return Err(DynamicsError::ModalMap("needs a constant speed".into()));
-        };
-        let n = sys.len();
-        let dt = params.dt();
-        let (omega, _, _) = params.kinematics(0.0);
-        let st = LinearNewmark::new(sys, omega, params.newmark, dt)?;
-        let zero = DVector::zeros(n);
-        // A column by column.
-        let mut a = DMatrix::zeros(2 * n, 2 * n);
-        for j in 0..2 * n {
-            let mut x = DVector::zeros(2 * n);
-            x[j] = 1.0;
-            a.set_column(j, &st.step_state(&x, &zero, &zero));
-        }
+/// Eigen-decomposition `A = V Λ V⁻¹` of a Newmark map with its conditioning guard (the
+/// decomposition must reproduce A on two probe vectors to 1e-8 relative), and the modes kept
+/// after folding conjugate pairs (one of each pair, weight 2; real modes weight 1).
+#[allow(clippy::type_complexity)]
+fn decompose(
+    a: &DMatrix<f64>,
+) -> Result<(crate::linalg::Eigen, DMatrix<Complex64>, Vec<usize>, Vec<f64>), DynamicsError> {
+    let nn = a.nrows();
         let e = eig(&a).map_err(|e| DynamicsError::ModalMap(e.to_string()))?;
         let vinv = e.vectors.clone().try_inverse().ok_or_else(|| {
             DynamicsError::ModalMap("eigenvector matrix is singular (defective A)".into())
@@ -197,14 +261,14 @@ impl ModalMap {
         let resid = {
             let mut worst: f64 = 0.0;
             for seed in 1..=2u64 {
-                let x = DVector::from_fn(2 * n, |i, _| {
+                let x = DVector::from_fn(nn, |i, _| {
                     (((i as u64 + 1) * seed * 2_654_435_761) % 1000) as f64 / 500.0 - 1.0
                 });
-                let ax = &a * &x;
+                let ax = a * &x;
                 let zx = &vinv * x.map(|v| Complex64::new(v, 0.0));
-                let lz = DVector::from_fn(2 * n, |k, _| e.values[k] * zx[k]);
+                let lz = DVector::from_fn(nn, |k, _| e.values[k] * zx[k]);
                 let vx = &e.vectors * lz;
-                let err = (0..2 * n)
+                let err = (0..nn)
                     .map(|i| (vx[i] - ax[i]).norm())
                     .fold(0.0, f64::max);
                 worst = worst.max(err / ax.amax().max(1e-300));
@@ -243,6 +307,36 @@ impl ModalMap {
                 "eigenvalues do not pair into conjugates".into(),
             ));
         }
+        Ok((e, vinv, kept, weights))
+}
+
+fn stack(q: &DVector<f64>, v: &DVector<f64>, dt: f64) -> DVector<f64> {
+    let n = q.len();
+    let mut x = DVector::zeros(2 * n);
+    x.rows_mut(0, n).copy_from(q);
+    x.rows_mut(n, n).copy_from(&(v * dt));
+    x
+}
+
+impl ModalMap {
+    /// Build the map for a constant-speed run (fails for a defective A, e.g. a free rotor).
+    pub fn new(sys: &System, params: &SimParams) -> Result<Self, DynamicsError> {
+        let SpeedProfile::Constant(_) = params.speed else {
+            return Err(DynamicsError::ModalMap("needs a constant speed".into()));
+        };
+        let n = sys.len();
+        let dt = params.dt();
+        let (omega, _, _) = params.kinematics(0.0);
+        let st = LinearNewmark::new(sys, omega, params.newmark, dt)?;
+        let zero = DVector::zeros(n);
+        // A column by column.
+        let mut a = DMatrix::zeros(2 * n, 2 * n);
+        for j in 0..2 * n {
+            let mut x = DVector::zeros(2 * n);
+            x[j] = 1.0;
+            a.set_column(j, &st.step_state(&x, &zero, &zero));
+        }
+        let (e, vinv, kept, weights) = decompose(&a)?;
         let link = link_info(sys);
         let loose_dof = link.map(|l| l.dof);
         let mut eload = DVector::zeros(n);
@@ -315,20 +409,223 @@ impl ModalMap {
         let z0 = &vinv * xt.map(|v| Complex64::new(v, 0.0));
         let y0 = loose_dof.map(|d| x0[d]).unwrap_or(0.0);
 
+        let v_rows = DMatrix::from_fn(n, kept.len(), |i, j| e.vectors[(i, kept[j])] * weights[j]);
+        Ok(Self::from_parts(Parts {
+            omega,
+            dt,
+            values: &e.values,
+            kept,
+            weights,
+            b0: &b0,
+            b1: &b1,
+            z0: &z0,
+            v_rows,
+            loose_dof,
+            link,
+            y0,
+            ub_full,
+            extra,
+            static_full,
+            x0,
+            solver: Solver::Modal,
+        }))
+    }
+
+    /// Build the map on a reduced (Ritz) basis: [`Solver::Reduced`].
+    ///
+    /// The basis T ([`RitzBasis`]) holds the undamped modes below the cut-off
+    /// ω_c = κ·max(H·Ω, ω_p) ([`Reduction`]) and four correction vectors: the static
+    /// residual flexibility K⁻¹e and the one-step Newmark flexibility S⁻¹e at the loose
+    /// DOF e (S = a₀M + a₁(C + ΩG) + K: the regime solve's scalar b = eᵀS⁻¹e is then exact),
+    /// and the initial transient's displacement and velocity. The Galerkin projection
+    /// `M_r = TᵀMT`, `D_r = Tᵀ(C + ΩG)T`, `K_r = TᵀKT` carries the transient x̃ and the
+    /// loose-link force; the forcing's steady states stay exact and full-size, solved directly
+    /// for the discrete map at z = e^{ihΩdt}:
+    /// ```text
+    /// (s_a M + s_v D + K) Q = F,   V = s_v Q,
+    /// s_a = (z−1)² / (dt² d),  s_v = p (z−1) / (dt d),
+    /// p = (1−γ) + γz,  d = p + ((½−β) + βz)(z−1)
+    /// ```
+    /// (z = 1 gives the static deflection K Q = f_s; for β = ¼, γ = ½, s_v = (2/dt)(z−1)/(z+1)
+    /// and s_a = s_v²). Probes read `T[dof, ·]` times the reduced state. Only the error of the
+    /// discarded modes' *dynamics* remains; tests/reduced.rs bounds it against the full map.
+    pub fn reduced(
+        sys: &System,
+        params: &SimParams,
+        red: &Reduction,
+    ) -> Result<Self, DynamicsError> {
+        let SpeedProfile::Constant(_) = params.speed else {
+            return Err(DynamicsError::ModalMap("needs a constant speed".into()));
+        };
+        red.validate()?;
+        let n = sys.len();
+        let dt = params.dt();
+        let (omega, _, _) = params.kinematics(0.0);
+        let link = link_info(sys);
+        let loose_dof = link.map(|l| l.dof);
+        let d = &sys.c + &sys.g * omega;
+        let (beta, gamma) = (params.newmark.beta, params.newmark.gamma);
+        let cplx = |x: &DVector<f64>| x.map(|v| Complex64::new(v, 0.0));
+        // Exact discrete steady state of the full map under F e^{ihΩt_n}: [Q; dt·V].
+        let steady = |order: u32, f: &DVector<Complex64>| -> Result<DVector<Complex64>, DynamicsError> {
+            let one = Complex64::new(1.0, 0.0);
+            let z = Complex64::from_polar(1.0, order as f64 * omega * dt);
+            let p = (1.0 - gamma) + gamma * z;
+            let den = p + ((0.5 - beta) + beta * z) * (z - one);
+            let sa = (z - one) * (z - one) / (den * dt * dt);
+            let sv = p * (z - one) / (den * dt);
+            let s = DMatrix::from_fn(n, n, |i, j| {
+                sa * sys.m[(i, j)] + sv * d[(i, j)] + Complex64::new(sys.k[(i, j)], 0.0)
+            });
+            let q = s.lu().solve(f).ok_or_else(|| {
+                DynamicsError::ModalMap(format!(
+                    "the discrete {order}X steady state is singular (an undamped mode at resonance)"
+                ))
+            })?;
+            let mut x = DVector::from_element(2 * n, Complex64::new(0.0, 0.0));
+            x.rows_mut(0, n).copy_from(&q);
+            x.rows_mut(n, n).copy_from(&(&q * (sv * dt)));
+            Ok(x)
+        };
+        let ub_full = steady(1, &order_phasor(sys, omega, 1))?;
+        let mut extra = Vec::new();
+        for order in forcing_orders(sys).into_iter().filter(|&h| h != 1) {
+            let x = steady(order, &order_phasor(sys, omega, order))?;
+            let at_loose = loose_dof.map(|d| x[d]).unwrap_or_default();
+            extra.push((order, x, at_loose));
+        }
+        let fs = sys.f_static.clone();
+        let static_full = if fs.iter().any(|v| *v != 0.0) {
+            steady(0, &cplx(&fs))?.map(|z| z.re)
+        } else {
+            DVector::zeros(2 * n)
+        };
+        let (q0, v0) = initial_state(sys, params)?;
+        let x0 = stack(&q0, &v0, dt);
+        let mut xt = &x0 - ub_full.map(|z| z.re) - &static_full;
+        for (_, x, _) in &extra {
+            xt -= x.map(|z| z.re);
+        }
+        let y0 = loose_dof.map(|d| x0[d]).unwrap_or(0.0);
+        // Correction vectors and the basis.
+        let mut corrections = Vec::new();
+        let mut eload = DVector::zeros(n);
+        if let Some(dof) = loose_dof {
+            eload[dof] = 1.0;
+            let c = Coef::new(params.newmark, dt);
+            let s_eff = &sys.m * c.a[0] + &d * c.a[1] + &sys.k;
+            let k_lu = sys.k.clone().lu();
+            let singular =
+                |what: &str| DynamicsError::Singular(format!("{what} (residual flexibility)"));
+            let mut psi = k_lu.solve(&eload).ok_or_else(|| singular("stiffness matrix"))?;
+            for _ in 1..red.static_order {
+                let next = k_lu
+                    .solve(&(&sys.m * &psi))
+                    .ok_or_else(|| singular("stiffness matrix"))?;
+                corrections.push(std::mem::replace(&mut psi, next));
+            }
+            corrections.push(psi);
+            let s_psi = s_eff
+                .lu()
+                .solve(&eload)
+                .ok_or_else(|| singular("effective Newmark matrix"))?;
+            corrections.push(s_psi);
+        }
+        corrections.push(xt.rows(0, n).into_owned());
+        corrections.push(xt.rows(n, n).into_owned());
+        let wp = loose_dof
+            .map(|dof| (sys.k[(dof, dof)] / sys.m[(dof, dof)]).max(0.0).sqrt())
+            .unwrap_or(0.0);
+        let cutoff = red.cutoff(omega, wp);
+        let basis = RitzBasis::new(&sys.m, &sys.k, cutoff, &corrections)
+            .map_err(|e| DynamicsError::ModalMap(e.to_string()))?;
+        let t = &basis.t;
+        let m = basis.len();
+        let sys_r = basis.project_system(sys);
+        let st = LinearNewmark::new(&sys_r, omega, params.newmark, dt)?;
+        let zero = DVector::zeros(m);
+        let mut a = DMatrix::zeros(2 * m, 2 * m);
+        for j in 0..2 * m {
+            let mut x = DVector::zeros(2 * m);
+            x[j] = 1.0;
+            a.set_column(j, &st.step_state(&x, &zero, &zero));
+        }
+        let (e, vinv, kept, weights) = decompose(&a)?;
+        let er = t.transpose() * &eload;
+        let z2 = DVector::zeros(2 * m);
+        let b0 = &vinv * cplx(&st.step_state(&z2, &er, &zero));
+        let b1 = &vinv * cplx(&st.step_state(&z2, &zero, &er));
+        // Initial reduced state: the M-orthogonal projection (exact: x̃₀ is in the span).
+        let mt = t.transpose() * &sys.m;
+        let mut xr = DVector::zeros(2 * m);
+        xr.rows_mut(0, m).copy_from(&(&mt * xt.rows(0, n)));
+        xr.rows_mut(m, m).copy_from(&(&mt * xt.rows(n, n)));
+        let z0 = &vinv * cplx(&xr);
+        // Physical displacement rows of the kept modes: T · V_q.
+        let vq = DMatrix::from_fn(m, kept.len(), |i, j| e.vectors[(i, kept[j])] * weights[j]);
+        let v_rows = t.map(|v| Complex64::new(v, 0.0)) * vq;
+        Ok(Self::from_parts(Parts {
+            omega,
+            dt,
+            values: &e.values,
+            kept,
+            weights,
+            b0: &b0,
+            b1: &b1,
+            z0: &z0,
+            v_rows,
+            loose_dof,
+            link,
+            y0,
+            ub_full,
+            extra,
+            static_full,
+            x0,
+            solver: Solver::Reduced,
+        }))
+    }
+
+    /// Which construction built the map ([`Solver::Modal`] or [`Solver::Reduced`]).
+    pub fn solver(&self) -> Solver {
+        self.solver
+    }
+
+    /// The per-mode arrays of the map from a decomposition (shared by the full and the
+    /// reduced construction; `v_rows` holds the weighted physical rows of the kept modes).
+    fn from_parts(p: Parts<'_>) -> Self {
+        let Parts {
+            omega,
+            dt,
+            values,
+            kept,
+            weights,
+            b0,
+            b1,
+            z0,
+            v_rows,
+            loose_dof,
+            link,
+            y0,
+            ub_full,
+            extra,
+            static_full,
+            x0,
+            solver,
+        } = p;
+        let nm = values.len();
         let pick = |v: &DVector<Complex64>| -> (Vec<f64>, Vec<f64>) {
             (
                 kept.iter().map(|&k| v[k].re).collect(),
                 kept.iter().map(|&k| v[k].im).collect(),
             )
         };
-        let lam = DVector::from_vec(e.values.clone());
+        let lam = DVector::from_vec(values.to_vec());
         let (lr, li) = pick(&lam);
-        let gam = DVector::from_fn(2 * n, |k, _| lam[k] * b1[k] + b0[k]);
+        let gam = DVector::from_fn(nm, |k, _| lam[k] * b1[k] + b0[k]);
         let (gr, gi) = pick(&gam);
-        let lz0 = DVector::from_fn(2 * n, |k, _| lam[k] * z0[k]);
+        let lz0 = DVector::from_fn(nm, |k, _| lam[k] * z0[k]);
         let (z0r, z0i) = pick(&lz0);
-        let (b0r, b0i) = pick(&b0);
-        let v_rows = DMatrix::from_fn(n, kept.len(), |i, j| e.vectors[(i, kept[j])] * weights[j]);
+        let (b0r, b0i) = pick(b0);
         let crow = |dof: usize| -> (Vec<f64>, Vec<f64>) {
             (
                 (0..kept.len()).map(|j| v_rows[(dof, j)].re).collect(),
@@ -351,7 +648,7 @@ impl ModalMap {
         };
         let (lr, li, gr, gi, cr, ci) = (pad(lr), pad(li), pad(gr), pad(gi), pad(cr), pad(ci));
         let (z0r, z0i, b0r, b0i) = (pad(z0r), pad(z0i), pad(b0r), pad(b0i));
-        Ok(Self {
+        Self {
             omega,
             dt,
             lr,
@@ -377,7 +674,8 @@ impl ModalMap {
             static_full,
             beta1_full,
             x0,
-        })
+            solver,
+        }
     }
 
     /// Initial displacement of a DOF (the state the run starts from).
@@ -578,7 +876,8 @@ impl ModalMap {
             contact: self.link.map(|l| max_y > l.law.delta1),
             link_stats: self.link.and_then(|_| link_acc.finish()),
             stats,
-            solver: Solver::Modal,
+            solver: self.solver,
+            timing: super::SimTiming::default(),
         })
     }
 }

@@ -379,5 +379,6 @@ pub fn run_reference(
         link_stats: link.and_then(|_| acc.finish()),
         stats,
         solver: Solver::Reference,
+        timing: super::SimTiming::default(),
     })
 }
