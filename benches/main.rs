@@ -88,6 +88,22 @@ fn integration(c: &mut Criterion) {
         };
         b.iter(|| simulate(black_box(&model), &p).expect("sim"))
     });
+    // Issue #14: the reduced basis next to the full map above (same run, same case).
+    let pr = SimParams {
+        solver: Solver::Reduced,
+        ..params.clone()
+    };
+    g.bench_function("reduced map (total, incl. setup)", |b| {
+        b.iter(|| simulate(black_box(&model), &pr).expect("sim"))
+    });
+    let red = rotordx::dynamics::Reduction::default();
+    g.bench_function("reduced map (setup only)", |b| {
+        b.iter(|| rotordx::dynamics::ModalMap::reduced(black_box(&sys), &pr, &red).expect("map"))
+    });
+    let rmap = rotordx::dynamics::ModalMap::reduced(&sys, &pr, &red).expect("map");
+    g.bench_function("reduced map (time loop only)", |b| {
+        b.iter(|| rmap.run(black_box(&probes), &pr).expect("run"))
+    });
     g.finish();
 }
 

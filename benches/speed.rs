@@ -97,11 +97,18 @@ pub fn benches(c: &mut Criterion) {
     let model = rotordx::model::presets::ma2011();
     let mut g = c.benchmark_group("modal default Campbell (81 speeds)");
     g.sample_size(10);
-    g.bench_function("analyse", |b| {
+    g.bench_function("analyse (reduced basis, the default)", |b| {
         b.iter(|| {
             rotordx::modal::analyse(black_box(&model), &rotordx::modal::ModalParams::default())
                 .expect("modal")
         })
+    });
+    let full = rotordx::modal::ModalParams {
+        method: rotordx::modal::ModalMethod::Full,
+        ..Default::default()
+    };
+    g.bench_function("analyse (full decomposition, reference)", |b| {
+        b.iter(|| rotordx::modal::analyse(black_box(&model), &full).expect("modal"))
     });
     g.finish();
 }

@@ -119,6 +119,194 @@ pub fn modes(sys: &System, omega: f64) -> Result<Vec<Mode>, ModalError> {
     Ok(out)
 }
 
+/// A basis for the modes below `f_max_hz` ([`modes_reduced`]): the undamped modes below
+/// `factor · f_max` and the static responses `K⁻¹ c_j` to every non-zero column j of the
+/// damping matrix C (the bearings' and links' forces on the discarded modes, quasi-statically
+/// exact).
+pub fn modal_basis(sys: &System, f_max_hz: f64, factor: f64) -> Result<RitzBasis, ModalError> {
+    if !(f_max_hz > 0.0 && f_max_hz.is_finite() && factor >= 1.0 && factor.is_finite()) {
+        return Err(ModalError::Invalid(format!(
+            "modal basis needs f_max > 0 and factor ≥ 1, got {f_max_hz} Hz and {factor}"
+        )));
+    }
+    let lu = sys.k.clone().lu();
+    let mut corr = Vec::new();
+    for j in 0..sys.len() {
+        let c = sys.c.column(j);
+        if c.iter().any(|v| *v != 0.0) {
+            let psi =
+                lu.solve(&c.into_owned())
+                    .ok_or(ModalError::Linalg(LinalgError::Singular(
+                        "stiffness matrix",
+                    )))?;
+            corr.push(psi);
+        }
+    }
+    RitzBasis::new(
+        &sys.m,
+        &sys.k,
+        factor * 2.0 * std::f64::consts::PI * f_max_hz,
+        &corr,
+    )
+}
+
+/// Refine an eigenpair `(λ, x)` of `(λ²M + λD + K) x = 0`, D = C + ΩG, by nonlinear inverse
+/// iteration (quadratic convergence from a close guess):
+/// ```text
+/// y = Q(λ)⁻¹ Q′(λ) x,   λ ← λ − (xᴴx)/(xᴴy),   x ← y/‖y‖,
+/// Q(λ) = λ²M + λD + K,  Q′(λ) = 2λM + D
+/// ```
+/// until |Δλ| ≤ 1e-14|λ| (at most 6 steps). Returns the refined pair.
+pub fn refine_mode(
+    sys: &System,
+    omega: f64,
+    lambda: Complex64,
+    x: &DVector<Complex64>,
+) -> (Complex64, DVector<Complex64>) {
+    let n = sys.len();
+    let d = &sys.c + &sys.g * omega;
+    let (mut l, mut x) = (lambda, x.clone());
+    for _ in 0..6 {
+        let q = DMatrix::from_fn(n, n, |i, j| {
+            l * l * sys.m[(i, j)] + l * d[(i, j)] + Complex64::new(sys.k[(i, j)], 0.0)
+        });
+        let dq = DMatrix::from_fn(n, n, |i, j| l * 2.0 * sys.m[(i, j)] + d[(i, j)]);
+        let Some(y) = q.lu().solve(&(dq * &x)) else {
+            break; // λ is an eigenvalue to working precision
+        };
+        let den = x.dotc(&y);
+        if den.norm() == 0.0 || !den.is_finite() {
+            break;
+        }
+        let step = x.dotc(&x) / den;
+        l -= step;
+        let ny = y.norm();
+        if ny > 0.0 && ny.is_finite() {
+            x = y / Complex64::new(ny, 0.0);
+        }
+        if step.norm() <= 1e-14 * l.norm() {
+            break;
+        }
+    }
+    (l, x)
+}
+
+/// Whirl of a physical mode shape (module doc).
+fn whirl_of(sys: &System, v: impl Fn(usize) -> Complex64) -> (Whirl, f64) {
+    let (mut sf, mut sb) = (0.0, 0.0);
+    for &(y, z) in &sys.shaft_yz {
+        let (yy, zz) = (v(y), v(z));
+        let i = Complex64::new(0.0, 1.0);
+        sf += (yy + i * zz).norm_sqr();
+        sb += (yy - i * zz).norm_sqr();
+    }
+    let ff = sf / (sf + sb).max(f64::MIN_POSITIVE);
+    (
+        if sf >= sb {
+            Whirl::Forward
+        } else {
+            Whirl::Backward
+        },
+        ff,
+    )
+}
+
+/// A system's reduced modal model: a [`modal_basis`] for the modes below `f_max_hz` and the
+/// projected system `Tᵀ(·)T`, built once for every speed.
+#[derive(Debug, Clone)]
+pub struct ReducedModal {
+    /// The basis.
+    pub basis: RitzBasis,
+    /// The projected system.
+    pub projected: System,
+    /// Highest frequency reported (Hz).
+    pub f_max_hz: f64,
+}
+
+impl ReducedModal {
+    /// Build the basis ([`modal_basis`], cut-off `factor · f_max_hz`) and the projection.
+    pub fn new(sys: &System, f_max_hz: f64, factor: f64) -> Result<Self, ModalError> {
+        let basis = modal_basis(sys, f_max_hz, factor)?;
+        let projected = basis.project_system(sys);
+        Ok(Self {
+            basis,
+            projected,
+            f_max_hz,
+        })
+    }
+
+    /// The modes with 0 < ω_d ≤ 2π·f_max at speed Ω, ascending; `refine` polishes each with
+    /// [`refine_mode`] on the full system `sys` (the one the basis was built from).
+    pub fn modes(&self, sys: &System, omega: f64, refine: bool) -> Result<Vec<Mode>, ModalError> {
+        let m = self.projected.len();
+        let e = eig(&state_matrix(&self.projected, omega)?)?;
+        let w_max = 2.0 * std::f64::consts::PI * self.f_max_hz;
+        let tc = self.basis.t.map(|v| Complex64::new(v, 0.0));
+        let mut out = Vec::new();
+        for (k, lambda) in e.values.iter().enumerate() {
+            // A margin so that a mode the refinement moves across w_max is still seen.
+            if lambda.im <= 1e-9 * lambda.norm().max(1.0) || lambda.im > w_max * 1.001 {
+                continue;
+            }
+            let mut x = &tc * e.vectors.column(k).rows(0, m);
+            let mut lam = *lambda;
+            if refine {
+                (lam, x) = refine_mode(sys, omega, lam, &x);
+            }
+            if !(lam.im > 0.0 && lam.im <= w_max) {
+                continue;
+            }
+            let (whirl, ff) = whirl_of(sys, |i| x[i]);
+            out.push(Mode {
+                omega_d: lam.im,
+                damping_ratio: -lam.re / lam.norm(),
+                whirl,
+                forward_fraction: ff,
+            });
+        }
+        out.sort_by(|a, b| a.omega_d.total_cmp(&b.omega_d));
+        Ok(out)
+    }
+
+    /// Damped frequencies ω_d (rad/s) of the modes with ζ < [`CRITICAL_DAMPING_CUTOFF`] and
+    /// ω_d ≤ 2π·f_max, ascending (eigenvalues only).
+    pub fn light_freqs(&self, omega: f64) -> Result<Vec<f64>, ModalError> {
+        let w_max = 2.0 * std::f64::consts::PI * self.f_max_hz;
+        let mut f: Vec<f64> = state_matrix(&self.projected, omega)?
+            .complex_eigenvalues()
+            .iter()
+            .filter(|l| {
+                l.im > 1e-9 * l.norm().max(1.0)
+                    && l.im <= w_max
+                    && -l.re / l.norm() < CRITICAL_DAMPING_CUTOFF
+            })
+            .map(|l| l.im)
+            .collect();
+        f.sort_by(f64::total_cmp);
+        Ok(f)
+    }
+}
+
+/// [`campbell`] on a reduced basis ([`ReducedModal`], built once): the modes below
+/// `f_max_hz` at each speed, from the projected system's eigenvalues (not refined).
+pub fn campbell_reduced(
+    sys: &System,
+    rpm: &[f64],
+    f_max_hz: f64,
+    factor: f64,
+) -> Result<Campbell, ModalError> {
+    use rayon::prelude::*;
+    let red = ReducedModal::new(sys, f_max_hz, factor)?;
+    let modes: Result<Vec<_>, _> = rpm
+        .par_iter()
+        .map(|&r| red.modes(sys, rpm_to_rad_s(r), false))
+        .collect();
+    Ok(Campbell {
+        rpm: rpm.to_vec(),
+        modes: modes?,
+    })
+}
+
 /// The state matrix A at spin speed Ω (rad/s).
 pub fn state_matrix(sys: &System, omega: f64) -> Result<DMatrix<f64>, ModalError> {
     let n = sys.len();
@@ -202,7 +390,9 @@ pub fn undamped_modes(
         .iter()
         .map(|&i| se.eigenvalues[i].max(0.0).sqrt())
         .collect();
-    let u = DMatrix::from_fn(m.nrows(), order.len(), |r, c| se.eigenvectors[(r, order[c])]);
+    let u = DMatrix::from_fn(m.nrows(), order.len(), |r, c| {
+        se.eigenvectors[(r, order[c])]
+    });
     let phi = linv.transpose() * u;
     Ok((w, phi))
 }
@@ -339,19 +529,47 @@ pub fn critical_speeds(
     rpm_hi: f64,
     step: f64,
 ) -> Result<Vec<CriticalSpeed>, ModalError> {
+    critical_speeds_in(sys, None, rpm_lo, rpm_hi, step)
+}
+
+/// [`critical_speeds`] with the eigenvalues of a [`ReducedModal`] of `sys` (its modes below
+/// f_max; f_max must exceed `rpm_hi`/60 Hz), or of the full state matrix for `None`.
+pub fn critical_speeds_in(
+    sys: &System,
+    reduced: Option<&ReducedModal>,
+    rpm_lo: f64,
+    rpm_hi: f64,
+    step: f64,
+) -> Result<Vec<CriticalSpeed>, ModalError> {
     if !(rpm_lo >= 0.0 && rpm_hi > rpm_lo && step > 0.0) {
         return Err(ModalError::Invalid(format!(
             "speed range must satisfy 0 ≤ lo < hi and step > 0, got {rpm_lo}:{rpm_hi}:{step}"
         )));
     }
+    if let Some(red) = reduced {
+        if red.f_max_hz * 60.0 < rpm_hi {
+            return Err(ModalError::Invalid(format!(
+                "reduced modal basis valid to {:.0} Hz, below the speed range's {:.0} Hz",
+                red.f_max_hz,
+                rpm_hi / 60.0
+            )));
+        }
+    }
+    let all_modes = |w: f64| match reduced {
+        Some(red) => red.modes(sys, w, false),
+        None => modes(sys, w),
+    };
     let light = |r: f64| -> Result<Vec<Mode>, ModalError> {
-        Ok(modes(sys, rpm_to_rad_s(r))?
+        Ok(all_modes(rpm_to_rad_s(r))?
             .into_iter()
             .filter(|m| m.damping_ratio < CRITICAL_DAMPING_CUTOFF)
             .collect())
     };
     // Bisection needs frequencies only: the real Schur form is ~10× cheaper than eigenvectors.
     let light_freqs = |r: f64| -> Result<Vec<f64>, ModalError> {
+        if let Some(red) = reduced {
+            return red.light_freqs(rpm_to_rad_s(r));
+        }
         let a = state_matrix(sys, rpm_to_rad_s(r))?;
         let mut f: Vec<f64> = a
             .complex_eigenvalues()
@@ -544,7 +762,26 @@ pub struct ModalParams {
     pub rpm_step: f64,
     /// Which stiffness the loose link takes.
     pub link: LinkStiffness,
+    /// Full state-space eigen-decompositions, or a reduced basis (the default).
+    pub method: ModalMethod,
 }
+
+/// How [`analyse`] computes the modes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum ModalMethod {
+    /// Every mode from the full 2n×2n state matrix at each speed (the reference).
+    Full,
+    /// A [`ReducedModal`] valid to `f_max = 4 · rpm_hi / 60` (the Campbell figure's range),
+    /// cut-off `factor · f_max`: the Campbell diagram lists the modes below f_max only.
+    Reduced {
+        /// Cut-off over f_max (≥ 1).
+        factor: f64,
+    },
+}
+
+/// The reduced method's default cut-off factor (tests/modal_reduced.rs: frequencies within
+/// 1e-4 of the full decomposition, critical speeds within 1e-5).
+pub const REDUCED_MODAL_FACTOR: f64 = 4.0;
 
 impl Default for ModalParams {
     fn default() -> Self {
@@ -553,6 +790,9 @@ impl Default for ModalParams {
             rpm_hi: 8000.0,
             rpm_step: 100.0,
             link: LinkStiffness::Tight,
+            method: ModalMethod::Reduced {
+                factor: REDUCED_MODAL_FACTOR,
+            },
         }
     }
 }
@@ -602,28 +842,51 @@ pub struct ModalReport {
     pub damped_critical_speeds: Vec<CriticalSpeed>,
     /// The Campbell diagram.
     pub campbell: Campbell,
+    /// With the reduced method: the Campbell diagram lists only the modes below this
+    /// frequency (Hz), where the basis is valid.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub campbell_f_max_hz: Option<f64>,
 }
 
 /// Run the modal analysis of a model.
 pub fn analyse(model: &Model, params: &ModalParams) -> Result<ModalReport, ModalError> {
     let sys = assemble(model, params.link);
     let grid = params.grid();
+    let (lo, hi, step) = (params.rpm_lo, params.rpm_hi, params.rpm_step);
+    let ModalMethod::Reduced { factor } = params.method else {
+        return Ok(ModalReport {
+            model: model.name.clone(),
+            natural_frequencies_hz: undamped_natural_frequencies(&sys)?,
+            critical_speeds: critical_speeds(&sys.undamped(), lo, hi, step)?,
+            damped_critical_speeds: critical_speeds(&sys, lo, hi, step)?,
+            campbell: campbell(&sys, &grid)?,
+            campbell_f_max_hz: None,
+        });
+    };
+    let f_max = 4.0 * hi / 60.0;
+    let undamped = sys.undamped();
+    let (red_u, red) = (
+        ReducedModal::new(&undamped, f_max, factor)?,
+        ReducedModal::new(&sys, f_max, factor)?,
+    );
+    let campbell = {
+        use rayon::prelude::*;
+        let modes: Result<Vec<_>, _> = grid
+            .par_iter()
+            .map(|&r| red.modes(&sys, rpm_to_rad_s(r), false))
+            .collect();
+        Campbell {
+            rpm: grid.clone(),
+            modes: modes?,
+        }
+    };
     Ok(ModalReport {
         model: model.name.clone(),
         natural_frequencies_hz: undamped_natural_frequencies(&sys)?,
-        critical_speeds: critical_speeds(
-            &sys.undamped(),
-            params.rpm_lo,
-            params.rpm_hi,
-            params.rpm_step,
-        )?,
-        damped_critical_speeds: critical_speeds(
-            &sys,
-            params.rpm_lo,
-            params.rpm_hi,
-            params.rpm_step,
-        )?,
-        campbell: campbell(&sys, &grid)?,
+        critical_speeds: critical_speeds_in(&undamped, Some(&red_u), lo, hi, step)?,
+        damped_critical_speeds: critical_speeds_in(&sys, Some(&red), lo, hi, step)?,
+        campbell,
+        campbell_f_max_hz: Some(f_max),
     })
 }
 
@@ -633,6 +896,12 @@ impl ModalReport {
         use std::fmt::Write;
         let mut s = String::new();
         let _ = writeln!(s, "rotor: {}", self.model);
+        if let Some(f) = self.campbell_f_max_hz {
+            let _ = writeln!(
+                s,
+                "(reduced modal basis: modes below {f:.0} Hz; `--full` for every mode)"
+            );
+        }
         let _ = writeln!(s, "\nundamped natural frequencies at 0 rev/min (Hz):");
         for (i, f) in self.natural_frequencies_hz.iter().take(10).enumerate() {
             let _ = writeln!(s, "  {:>2}  {:>10.2}", i + 1, f);

@@ -16,6 +16,7 @@ mod features;
 mod forcing;
 mod identify;
 mod linalg;
+mod modal_reduced;
 mod model;
 mod reduced;
 mod reliability;

@@ -52,7 +52,10 @@ fn reduced_with_every_mode_kept_is_the_full_map() {
         ..SimParams::default()
     };
     let probes = resolve_probes(&model, &params.probes).unwrap();
-    let full = ModalMap::new(&sys, &params).unwrap().run(&probes, &params).unwrap();
+    let full = ModalMap::new(&sys, &params)
+        .unwrap()
+        .run(&probes, &params)
+        .unwrap();
     let all = Reduction {
         harmonics: 1.0,
         factor: 1e6,
@@ -71,11 +74,7 @@ fn reduced_with_every_mode_kept_is_the_full_map() {
 }
 
 /// (p-p relative error, full form, reduced form, full modes, reduced modes).
-fn compare(
-    model: &rotordx::model::Model,
-    params: &SimParams,
-    spr: usize,
-) -> (f64, String, String) {
+fn compare(model: &rotordx::model::Model, params: &SimParams, spr: usize) -> (f64, String, String) {
     let full = simulate(
         model,
         &SimParams {
@@ -106,7 +105,10 @@ fn compare(
         .unwrap();
         let spread = (reference.peak_to_peak(0) - pf).abs() / pf;
         eprintln!("  {ff}: reference LU vs full map p-p spread {spread:.3e}");
-        assert!(spread > 5e-4, "a non-periodic case with a round-off-stable p-p: {spread:.2e}");
+        assert!(
+            spread > 5e-4,
+            "a non-periodic case with a round-off-stable p-p: {spread:.2e}"
+        );
     }
     ((pr - pf).abs() / pf, ff.to_string(), fr.to_string())
 }
@@ -167,7 +169,10 @@ fn reduced_matches_the_full_map_on_training_machines() {
             let model = plan_rotor(&fams[k].rotor, &pl).unwrap().validate().unwrap();
             let (e, ff, fr) = compare(&model, &case_sim_params(pl.rpm, &rp), rp.samples_per_rev);
             (
-                format!("signal {id} ({}, {:.0} rev/min, kb1/kb {:.2e})", fams[k].label, pl.rpm, pl.kb1_ratio),
+                format!(
+                    "signal {id} ({}, {:.0} rev/min, kb1/kb {:.2e})",
+                    fams[k].label, pl.rpm, pl.kb1_ratio
+                ),
                 e,
                 ff,
                 fr,

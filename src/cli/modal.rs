@@ -3,7 +3,7 @@
 use super::{parse_range, CliError, ModelArgs};
 use clap::Args;
 use rotordx::fe::LinkStiffness;
-use rotordx::modal::{analyse, ModalParams};
+use rotordx::modal::{analyse, ModalMethod, ModalParams, REDUCED_MODAL_FACTOR};
 use std::path::PathBuf;
 
 /// Arguments of `rotordx modal`.
@@ -17,6 +17,10 @@ pub struct ModalArgs {
     /// Linearise the loose link with its soft stiffness k_b1 instead of k_b.
     #[arg(long)]
     soft: bool,
+    /// Every mode from the full state-space eigen-decomposition at each speed (the
+    /// reference; slower) instead of the reduced basis valid to 4× the top speed.
+    #[arg(long)]
+    full: bool,
     /// Print JSON instead of a table.
     #[arg(long)]
     json: bool,
@@ -37,6 +41,13 @@ pub fn run(a: ModalArgs) -> Result<(), CliError> {
             LinkStiffness::Soft
         } else {
             LinkStiffness::Tight
+        },
+        method: if a.full {
+            ModalMethod::Full
+        } else {
+            ModalMethod::Reduced {
+                factor: REDUCED_MODAL_FACTOR,
+            }
         },
     }
     .validate()?;

@@ -29,9 +29,9 @@ use crate::dynamics::harmonic::{forcing_orders, order_phasor};
 use crate::fe::System;
 use crate::linalg::eig;
 use crate::modal::RitzBasis;
-use serde::Serialize;
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn, LU};
 use num_complex::Complex64;
+use serde::Serialize;
 
 /// Independent accumulators per dot product: lets the compiler vectorise the reductions
 /// (a single accumulator forces strict left-to-right order); padded modes are zero.
@@ -250,64 +250,70 @@ impl<'a> LinearNewmark<'a> {
 #[allow(clippy::type_complexity)]
 fn decompose(
     a: &DMatrix<f64>,
-) -> Result<(crate::linalg::Eigen, DMatrix<Complex64>, Vec<usize>, Vec<f64>), DynamicsError> {
+) -> Result<
+    (
+        crate::linalg::Eigen,
+        DMatrix<Complex64>,
+        Vec<usize>,
+        Vec<f64>,
+    ),
+    DynamicsError,
+> {
     let nn = a.nrows();
-        let e = eig(&a).map_err(|e| DynamicsError::ModalMap(e.to_string()))?;
-        let vinv = e.vectors.clone().try_inverse().ok_or_else(|| {
-            DynamicsError::ModalMap("eigenvector matrix is singular (defective A)".into())
-        })?;
-        // Conditioning guard: the decomposition must reproduce A on probe vectors
-        // (O(n²) per vector instead of an O(n³) reconstruction).
-        let resid = {
-            let mut worst: f64 = 0.0;
-            for seed in 1..=2u64 {
-                let x = DVector::from_fn(nn, |i, _| {
-                    (((i as u64 + 1) * seed * 2_654_435_761) % 1000) as f64 / 500.0 - 1.0
-                });
-                let ax = a * &x;
-                let zx = &vinv * x.map(|v| Complex64::new(v, 0.0));
-                let lz = DVector::from_fn(nn, |k, _| e.values[k] * zx[k]);
-                let vx = &e.vectors * lz;
-                let err = (0..nn)
-                    .map(|i| (vx[i] - ax[i]).norm())
-                    .fold(0.0, f64::max);
-                worst = worst.max(err / ax.amax().max(1e-300));
-            }
-            worst
-        };
-        if resid.is_nan() || resid > 1e-8 {
-            return Err(DynamicsError::ModalMap(format!(
+    let e = eig(&a).map_err(|e| DynamicsError::ModalMap(e.to_string()))?;
+    let vinv = e.vectors.clone().try_inverse().ok_or_else(|| {
+        DynamicsError::ModalMap("eigenvector matrix is singular (defective A)".into())
+    })?;
+    // Conditioning guard: the decomposition must reproduce A on probe vectors
+    // (O(n²) per vector instead of an O(n³) reconstruction).
+    let resid = {
+        let mut worst: f64 = 0.0;
+        for seed in 1..=2u64 {
+            let x = DVector::from_fn(nn, |i, _| {
+                (((i as u64 + 1) * seed * 2_654_435_761) % 1000) as f64 / 500.0 - 1.0
+            });
+            let ax = a * &x;
+            let zx = &vinv * x.map(|v| Complex64::new(v, 0.0));
+            let lz = DVector::from_fn(nn, |k, _| e.values[k] * zx[k]);
+            let vx = &e.vectors * lz;
+            let err = (0..nn).map(|i| (vx[i] - ax[i]).norm()).fold(0.0, f64::max);
+            worst = worst.max(err / ax.amax().max(1e-300));
+        }
+        worst
+    };
+    if resid.is_nan() || resid > 1e-8 {
+        return Err(DynamicsError::ModalMap(format!(
                 "eigen-decomposition of the Newmark map is ill-conditioned (relative residual {resid:.1e})"
             )));
+    }
+    // Fold conjugate pairs.
+    let scale = e
+        .values
+        .iter()
+        .map(|z| z.norm())
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    let tol = 1e-9 * scale;
+    let (mut kept, mut weights) = (Vec::new(), Vec::new());
+    let (mut pos, mut neg) = (0, 0);
+    for (k, l) in e.values.iter().enumerate() {
+        if l.im > tol {
+            kept.push(k);
+            weights.push(2.0);
+            pos += 1;
+        } else if l.im < -tol {
+            neg += 1;
+        } else {
+            kept.push(k);
+            weights.push(1.0);
         }
-        // Fold conjugate pairs.
-        let scale = e
-            .values
-            .iter()
-            .map(|z| z.norm())
-            .fold(0.0, f64::max)
-            .max(1e-300);
-        let tol = 1e-9 * scale;
-        let (mut kept, mut weights) = (Vec::new(), Vec::new());
-        let (mut pos, mut neg) = (0, 0);
-        for (k, l) in e.values.iter().enumerate() {
-            if l.im > tol {
-                kept.push(k);
-                weights.push(2.0);
-                pos += 1;
-            } else if l.im < -tol {
-                neg += 1;
-            } else {
-                kept.push(k);
-                weights.push(1.0);
-            }
-        }
-        if pos != neg {
-            return Err(DynamicsError::ModalMap(
-                "eigenvalues do not pair into conjugates".into(),
-            ));
-        }
-        Ok((e, vinv, kept, weights))
+    }
+    if pos != neg {
+        return Err(DynamicsError::ModalMap(
+            "eigenvalues do not pair into conjugates".into(),
+        ));
+    }
+    Ok((e, vinv, kept, weights))
 }
 
 fn stack(q: &DVector<f64>, v: &DVector<f64>, dt: f64) -> DVector<f64> {
@@ -467,26 +473,27 @@ impl ModalMap {
         let (beta, gamma) = (params.newmark.beta, params.newmark.gamma);
         let cplx = |x: &DVector<f64>| x.map(|v| Complex64::new(v, 0.0));
         // Exact discrete steady state of the full map under F e^{ihΩt_n}: [Q; dt·V].
-        let steady = |order: u32, f: &DVector<Complex64>| -> Result<DVector<Complex64>, DynamicsError> {
-            let one = Complex64::new(1.0, 0.0);
-            let z = Complex64::from_polar(1.0, order as f64 * omega * dt);
-            let p = (1.0 - gamma) + gamma * z;
-            let den = p + ((0.5 - beta) + beta * z) * (z - one);
-            let sa = (z - one) * (z - one) / (den * dt * dt);
-            let sv = p * (z - one) / (den * dt);
-            let s = DMatrix::from_fn(n, n, |i, j| {
-                sa * sys.m[(i, j)] + sv * d[(i, j)] + Complex64::new(sys.k[(i, j)], 0.0)
-            });
-            let q = s.lu().solve(f).ok_or_else(|| {
-                DynamicsError::ModalMap(format!(
+        let steady =
+            |order: u32, f: &DVector<Complex64>| -> Result<DVector<Complex64>, DynamicsError> {
+                let one = Complex64::new(1.0, 0.0);
+                let z = Complex64::from_polar(1.0, order as f64 * omega * dt);
+                let p = (1.0 - gamma) + gamma * z;
+                let den = p + ((0.5 - beta) + beta * z) * (z - one);
+                let sa = (z - one) * (z - one) / (den * dt * dt);
+                let sv = p * (z - one) / (den * dt);
+                let s = DMatrix::from_fn(n, n, |i, j| {
+                    sa * sys.m[(i, j)] + sv * d[(i, j)] + Complex64::new(sys.k[(i, j)], 0.0)
+                });
+                let q = s.lu().solve(f).ok_or_else(|| {
+                    DynamicsError::ModalMap(format!(
                     "the discrete {order}X steady state is singular (an undamped mode at resonance)"
                 ))
-            })?;
-            let mut x = DVector::from_element(2 * n, Complex64::new(0.0, 0.0));
-            x.rows_mut(0, n).copy_from(&q);
-            x.rows_mut(n, n).copy_from(&(&q * (sv * dt)));
-            Ok(x)
-        };
+                })?;
+                let mut x = DVector::from_element(2 * n, Complex64::new(0.0, 0.0));
+                x.rows_mut(0, n).copy_from(&q);
+                x.rows_mut(n, n).copy_from(&(&q * (sv * dt)));
+                Ok(x)
+            };
         let ub_full = steady(1, &order_phasor(sys, omega, 1))?;
         let mut extra = Vec::new();
         for order in forcing_orders(sys).into_iter().filter(|&h| h != 1) {
@@ -517,7 +524,9 @@ impl ModalMap {
             let k_lu = sys.k.clone().lu();
             let singular =
                 |what: &str| DynamicsError::Singular(format!("{what} (residual flexibility)"));
-            let mut psi = k_lu.solve(&eload).ok_or_else(|| singular("stiffness matrix"))?;
+            let mut psi = k_lu
+                .solve(&eload)
+                .ok_or_else(|| singular("stiffness matrix"))?;
             for _ in 1..red.static_order {
                 let next = k_lu
                     .solve(&(&sys.m * &psi))
