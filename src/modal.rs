@@ -424,7 +424,7 @@ impl RitzBasis {
         cutoff_rad_s: f64,
         corrections: &[DVector<f64>],
     ) -> Result<Self, ModalError> {
-        if !(cutoff_rad_s > 0.0) {
+        if cutoff_rad_s.is_nan() || cutoff_rad_s <= 0.0 {
             return Err(ModalError::Invalid(format!(
                 "reduction cut-off must be > 0 rad/s, got {cutoff_rad_s}"
             )));

@@ -335,7 +335,15 @@ pub fn generate(
                     times.integrate_s,
                 ])
             })
-            .try_reduce(|| [0.0; 6], |a, b| Ok(std::array::from_fn(|i| a[i] + b[i])))
+            .try_reduce(
+                || [0.0; 6],
+                |mut a, b| {
+                    for (x, y) in a.iter_mut().zip(b) {
+                        *x += y;
+                    }
+                    Ok(a)
+                },
+            )
     };
     let [signal_s, simulate_s, measure_features_s, write_s, setup_s, integrate_s] =
         on_threads(opts.threads, work)?;

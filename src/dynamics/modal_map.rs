@@ -260,7 +260,7 @@ fn decompose(
     DynamicsError,
 > {
     let nn = a.nrows();
-    let e = eig(&a).map_err(|e| DynamicsError::ModalMap(e.to_string()))?;
+    let e = eig(a).map_err(|e| DynamicsError::ModalMap(e.to_string()))?;
     let vinv = e.vectors.clone().try_inverse().ok_or_else(|| {
         DynamicsError::ModalMap("eigenvector matrix is singular (defective A)".into())
     })?;
