@@ -22,3 +22,4 @@ mod reduced;
 mod reliability;
 mod reproduce;
 mod signal;
+mod speed_options;

@@ -1,7 +1,7 @@
 //! Time integration of `M q̈ + (C + ΩG) q̇ + K q = f_unbalance(t) + f_static − e·r(y)`,
 //! where r(y) = F(y) − k_ref·y is the loose link's nonlinear remainder at its DOF e.
 //!
-//! Two solvers integrate the *same* discrete Newmark-β map:
+//! Three solvers integrate the *same* discrete Newmark-β map (the third on a reduced basis):
 //! - [`Solver::Reference`]: the displacement-form Newmark step with a dense LU of the effective
 //!   matrix per stiffness regime (cached), iterating on the regime until it is consistent.
 //!   Handles speed ramps (refactorising per step) and any model.
@@ -10,6 +10,11 @@
 //!   the unbalance and static parts are the map's exact discrete steady state, and the loose
 //!   link enters as a scalar force solved exactly each step. Same result to round-off, ~10×
 //!   faster.
+//! - [`Solver::Reduced`] (opt-in): the same map on a Ritz basis — the undamped modes below a
+//!   cut-off tied to the excitation and the pedestal frequency plus the residual flexibility
+//!   at the loose DOF ([`ModalMap::reduced`]); the forcing steady states stay exact. About 5×
+//!   faster than the full map on the 2 s ma2011 case; node-6 p-p within 0.5 % of it on the
+//!   periodic paper cases and training machines (tests/reduced.rs, benches/README.md).
 //!
 //! The loose link is always implicit and exact: the step's regime is the self-consistent one.
 //! Synchronous fault forces ([`crate::fe::HarmonicLoad`], e.g. a 2X misalignment force) are
