@@ -150,12 +150,26 @@ fn reduced_matches_the_full_map_on_the_paper_cases() {
 
 #[test]
 fn reduced_matches_the_full_map_on_training_machines() {
-    use rayon::prelude::*;
     let text = std::fs::read_to_string("datasets/specs/train.toml").unwrap();
     let spec = GenerationSpec::from_toml_str(&text, "train.toml").unwrap();
     let fams = families(&spec, Path::new("datasets/specs")).unwrap();
     // Ten machines (one fault state each), seeded: signal ids 4·(37 j + 5) + j mod 4.
     let ids: Vec<usize> = (0..10).map(|j| 4 * (37 * j + 5) + j % 4).collect();
+    check_machines(&spec, &fams, &ids);
+}
+
+#[test]
+fn reduced_meets_the_bound_on_a_stiff_pedestal() {
+    // datasets/specs/tiny.toml signal 16: ma2011, 2788 rev/min, k_b = 2.1e8 N/m, P-1 — the
+    // machine that showed 0.63 % with κ = 4 (the switching rings modes above the cut-off).
+    let text = std::fs::read_to_string("datasets/specs/tiny.toml").unwrap();
+    let spec = GenerationSpec::from_toml_str(&text, "tiny.toml").unwrap();
+    let fams = families(&spec, Path::new("datasets/specs")).unwrap();
+    check_machines(&spec, &fams, &[16]);
+}
+
+fn check_machines(spec: &GenerationSpec, fams: &[rotordx::dataset::Family], ids: &[usize]) {
+    use rayon::prelude::*;
     let rp = ReproduceParams {
         settle_revs: 400,
         steps_per_rev: 256,
@@ -164,7 +178,7 @@ fn reduced_matches_the_full_map_on_training_machines() {
     let rows: Vec<_> = ids
         .par_iter()
         .map(|&id| {
-            let pl = plan(&spec, &fams, id).unwrap();
+            let pl = plan(spec, fams, id).unwrap();
             let k = pl.machine.as_ref().map_or(0, |m| m.family_index);
             let model = plan_rotor(&fams[k].rotor, &pl).unwrap().validate().unwrap();
             let (e, ff, fr) = compare(&model, &case_sim_params(pl.rpm, &rp), rp.samples_per_rev);

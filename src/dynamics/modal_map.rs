@@ -41,7 +41,9 @@ const LANES: usize = 4;
 /// `ω_c = factor · max(harmonics · Ω, ω_p)`, where Ω is the spin speed and
 /// `ω_p = √(K_dd / M_dd)` the loose pedestal's blocked frequency (its DOF d alone on the
 /// stiff, k_b, regime: above the stiff-regime pedestal mode it excites). The default keeps
-/// every mode below 4× the 10X line and 4× ω_p.
+/// every mode below 8× the 10X line and 8× ω_p: κ = 4 leaves 0.63 % p-p error on a stiff
+/// pedestal (k_b = 2.1e8 N/m, 2788 rev/min, P-1), whose stiffness switching rings modes above
+/// the cut-off (the error halves per doubling of κ; benches/README.md).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Reduction {
     /// Highest excitation order H kept (the loose link's harmonics of the shaft speed).
@@ -58,7 +60,7 @@ impl Default for Reduction {
     fn default() -> Self {
         Self {
             harmonics: 10.0,
-            factor: 4.0,
+            factor: 8.0,
             static_order: 2,
         }
     }
