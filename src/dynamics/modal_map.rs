@@ -96,6 +96,9 @@ impl Reduction {
     }
 }
 
+/// Steps between exact re-anchorings of the reduced path's rotating forcing phasor.
+const ROTATION_ANCHOR: usize = 256;
+
 /// Σ Re(a_k w_k) over padded SoA arrays, with LANES partial sums (deterministic order).
 #[inline]
 fn re_dot(ar: &[f64], ai: &[f64], wr: &[f64], wi: &[f64]) -> f64 {
@@ -793,9 +796,22 @@ impl ModalMap {
             rec.push(0, &vals);
         }
         let w = self.omega;
+        // The reduced path turns e^{iΩt} by e^{iΩdt} per step (one complex product instead of
+        // a sin/cos), re-anchored on the exact value every ROTATION_ANCHOR steps (drift
+        // ≤ ~1e-14); the full map keeps its exact sin/cos (its outputs are pinned).
+        let rotate = self.solver == Solver::Reduced;
+        let turn = Complex64::from_polar(1.0, w * dt);
+        let mut rot = Complex64::new(1.0, 0.0);
         for step in 0..n_steps {
             let t1 = (step + 1) as f64 * dt;
-            let (s1, c1) = (w * t1).sin_cos();
+            let (s1, c1) = if rotate && (step + 1) % ROTATION_ANCHOR != 0 {
+                rot *= turn;
+                (rot.im, rot.re)
+            } else {
+                let sc = (w * t1).sin_cos();
+                rot = Complex64::new(sc.1, sc.0);
+                sc
+            };
             let forcing = |p: Complex64| p.re * c1 - p.im * s1;
             // e^{ihΩt} = (e^{iΩt})^h of each fault-force order: products, no extra sin/cos.
             for (k, (order, _, _)) in self.extra.iter().enumerate() {
