@@ -183,9 +183,35 @@ pub struct DiagnoseParams {
 /// record, faster ones are beyond every rotor the model was trained on by a wide margin.
 pub const RPM_RANGE: std::ops::RangeInclusive<f64> = 100.0..=30000.0;
 
+/// Checked [`DiagnoseParams`], the only form the diagnosis functions accept (linfa's
+/// `Params → check() → ValidParams` pattern): made by [`DiagnoseParams::validate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidDiagnoseParams(DiagnoseParams);
+
+impl ValidDiagnoseParams {
+    /// The checked parameters.
+    pub fn params(&self) -> &DiagnoseParams {
+        &self.0
+    }
+}
+
+impl std::ops::Deref for ValidDiagnoseParams {
+    type Target = DiagnoseParams;
+    fn deref(&self) -> &DiagnoseParams {
+        &self.0
+    }
+}
+
+impl Default for ValidDiagnoseParams {
+    /// The default parameters (no speed, no window), valid by construction.
+    fn default() -> Self {
+        ValidDiagnoseParams(DiagnoseParams::default())
+    }
+}
+
 impl DiagnoseParams {
     /// Check the parameters: `rpm` in [`RPM_RANGE`], `last_revs` ≥ 1.
-    pub fn validate(&self) -> Result<(), DiagnoseError> {
+    pub fn validate(self) -> Result<ValidDiagnoseParams, DiagnoseError> {
         if let Some(r) = self.rpm {
             if !(r.is_finite() && RPM_RANGE.contains(&r)) {
                 return Err(DiagnoseError::Input(format!(
@@ -198,7 +224,7 @@ impl DiagnoseParams {
         if self.last_revs == Some(0) {
             return Err(DiagnoseError::Input("last_revs must be ≥ 1".into()));
         }
-        Ok(())
+        Ok(ValidDiagnoseParams(self))
     }
 }
 
@@ -387,9 +413,8 @@ pub fn diagnose(
     signal: &Signal,
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
-    params: &DiagnoseParams,
+    params: &ValidDiagnoseParams,
 ) -> Result<DiagnosisReport, DiagnoseError> {
-    params.validate()?;
     let mut ex = extractor(params)?;
     let (signal, fv) = prepared_features(&mut ex, signal, params)?;
     report(&signal, &fv, model, ranges, None)
@@ -405,9 +430,8 @@ pub fn diagnose_with_baseline(
     baseline: &Signal,
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
-    params: &DiagnoseParams,
+    params: &ValidDiagnoseParams,
 ) -> Result<DiagnosisReport, DiagnoseError> {
-    params.validate()?;
     let mut ex = extractor(params)?;
     let (signal, fv) = prepared_features(&mut ex, signal, params)?;
     let (_, fb) = prepared_features(&mut ex, baseline, params)
@@ -421,7 +445,7 @@ pub fn diagnose_with_baseline(
 }
 
 /// The feature extractor of a diagnosis (channels and speed from `params`).
-fn extractor(params: &DiagnoseParams) -> Result<FeatureExtractor, DiagnoseError> {
+fn extractor(params: &ValidDiagnoseParams) -> Result<FeatureExtractor, DiagnoseError> {
     let cfg = FeatureConfig {
         y_channel: params.y.clone(),
         z_channel: params.z.clone(),
@@ -435,7 +459,7 @@ fn extractor(params: &DiagnoseParams) -> Result<FeatureExtractor, DiagnoseError>
 fn prepared_features(
     ex: &mut FeatureExtractor,
     signal: &Signal,
-    params: &DiagnoseParams,
+    params: &ValidDiagnoseParams,
 ) -> Result<(Signal, FeatureVector), DiagnoseError> {
     let signal = match params.last_revs {
         Some(n) => last_revolutions(signal, n, params.rpm)?,

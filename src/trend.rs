@@ -17,7 +17,9 @@
 //! hundred bytes) per window, independent of the file length otherwise.
 
 use crate::dataset::Severity;
-use crate::diagnose::{self, DiagnoseError, DiagnoseParams, DiagnosisReport, ReferenceRanges};
+use crate::diagnose::{
+    self, DiagnoseError, DiagnoseParams, DiagnosisReport, ReferenceRanges, ValidDiagnoseParams,
+};
 use crate::signal::{Channel, CsvStream, MotionForm, Signal, SignalError, SpeedSource};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -76,9 +78,7 @@ impl TrendParams {
                 "--windows must be > 0 s, got {w}"
             )));
         }
-        self.diagnose
-            .validate()
-            .map_err(|e| TrendError::Params(e.to_string()))?;
+        self.valid_diagnose()?;
         let n = (w * fs_hz).round();
         if !(n >= MIN_WINDOW_SAMPLES as f64 && n <= rows as f64) {
             return Err(TrendError::Params(format!(
@@ -86,6 +86,16 @@ impl TrendParams {
             )));
         }
         Ok(n as usize)
+    }
+}
+
+impl TrendParams {
+    /// The checked parameters of each window's diagnosis.
+    pub fn valid_diagnose(&self) -> Result<ValidDiagnoseParams, TrendError> {
+        self.diagnose
+            .clone()
+            .validate()
+            .map_err(|e| TrendError::Params(e.to_string()))
     }
 }
 
@@ -234,7 +244,7 @@ fn diagnose_window(
     w: &Signal,
     model: &dyn diagnose::SeverityModel,
     ranges: &ReferenceRanges,
-    params: &DiagnoseParams,
+    params: &ValidDiagnoseParams,
 ) -> Result<WindowDiagnosis, TrendError> {
     let r = diagnose::diagnose(w, model, ranges, params).map_err(|error| TrendError::Window {
         index,
@@ -254,6 +264,7 @@ pub fn trend_of_signal(
     params: &TrendParams,
 ) -> Result<Trend, TrendError> {
     let n = params.window_samples(signal.fs_hz(), signal.len())?;
+    let dp = params.valid_diagnose()?;
     let mut windows = Vec::new();
     for (i, start) in (0..=signal.len() - n).step_by(n).enumerate() {
         let chans = signal
@@ -278,7 +289,7 @@ pub fn trend_of_signal(
         if let Some(sp) = signal.speed() {
             s = s.with_speed(*sp)?;
         }
-        windows.push(diagnose_window(i, &s, model, ranges, &params.diagnose)?);
+        windows.push(diagnose_window(i, &s, model, ranges, &dp)?);
     }
     let summary = TrendSummary::of(&windows);
     Ok(Trend {
@@ -304,11 +315,12 @@ pub fn trend_stream(
 ) -> Result<Trend, TrendError> {
     let rows = stream.rows();
     let n = params.window_samples(stream.fs_hz(), rows)?;
+    let dp = params.valid_diagnose()?;
     let total = rows / n;
     let mut windows = Vec::with_capacity(total);
     while let Some(w) = stream.next_window(n)? {
         let i = windows.len();
-        windows.push(diagnose_window(i, &w, model, ranges, &params.diagnose)?);
+        windows.push(diagnose_window(i, &w, model, ranges, &dp)?);
         progress(&Progress {
             windows_done: windows.len(),
             windows_total: total,

@@ -636,7 +636,7 @@ fn library_diagnose_with_a_stub_model() {
     let signal =
         rotordx::signal::read_csv(&bytes, &path, &rotordx::signal::ReadOptions::default()).unwrap();
     let ranges = default_ranges().unwrap();
-    let params = DiagnoseParams::default();
+    let params = DiagnoseParams::default().validate().unwrap();
     let probs = |p: [f64; 4]| {
         StubModel(
             Severity::NAMES

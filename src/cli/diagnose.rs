@@ -185,7 +185,7 @@ pub fn run(
         return run_windows(&a, w, model, ranges);
     }
     let signal = a.input.load()?;
-    let params = a.input.params(a.last_revs);
+    let params = a.input.params(a.last_revs).validate()?;
     let report = match &a.baseline {
         Some(b) => {
             let base = a.input.load_from(b)?;
