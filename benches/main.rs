@@ -48,7 +48,9 @@ fn integration(c: &mut Criterion) {
         let p = SimParams {
             solver: Solver::Modal,
             ..params.clone()
-        };
+        }
+        .validate()
+        .expect("valid");
         b.iter(|| simulate(black_box(&model), &p).expect("sim"))
     });
     let sys = assemble(&model, LinkStiffness::Tight);
@@ -85,14 +87,18 @@ fn integration(c: &mut Criterion) {
         let p = SimParams {
             solver: Solver::Reference,
             ..params.clone()
-        };
+        }
+        .validate()
+        .expect("valid");
         b.iter(|| simulate(black_box(&model), &p).expect("sim"))
     });
     // Issue #14: the reduced basis next to the full map above (same run, same case).
     let pr = SimParams {
         solver: Solver::Reduced,
         ..params.clone()
-    };
+    }
+    .validate()
+    .expect("valid");
     g.bench_function("reduced map (total, incl. setup)", |b| {
         b.iter(|| simulate(black_box(&model), &pr).expect("sim"))
     });

@@ -124,14 +124,19 @@ pub fn benches(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("analyse (reduced basis, the default)", |b| {
         b.iter(|| {
-            rotordx::modal::analyse(black_box(&model), &rotordx::modal::ModalParams::default())
-                .expect("modal")
+            rotordx::modal::analyse(
+                black_box(&model),
+                &rotordx::modal::ValidModalParams::default(),
+            )
+            .expect("modal")
         })
     });
     let full = rotordx::modal::ModalParams {
         method: rotordx::modal::ModalMethod::Full,
         ..Default::default()
-    };
+    }
+    .validate()
+    .expect("valid");
     g.bench_function("analyse (full decomposition, reference)", |b| {
         b.iter(|| rotordx::modal::analyse(black_box(&model), &full).expect("modal"))
     });

@@ -421,6 +421,7 @@ pub fn simulate_fit(
             ..Default::default()
         },
     );
+    let p = p.validate().map_err(IdentifyError::Simulation)?;
     crate::dynamics::simulate(&model, &p).map_err(IdentifyError::Simulation)
 }
 

@@ -804,9 +804,28 @@ impl Default for ModalParams {
     }
 }
 
+/// Checked [`ModalParams`], the form [`analyse`] accepts: made by
+/// [`ModalParams::validate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ValidModalParams(ModalParams);
+
+impl std::ops::Deref for ValidModalParams {
+    type Target = ModalParams;
+    fn deref(&self) -> &ModalParams {
+        &self.0
+    }
+}
+
+impl Default for ValidModalParams {
+    /// The default speed range and method, valid by construction (tested).
+    fn default() -> Self {
+        ValidModalParams(ModalParams::default())
+    }
+}
+
 impl ModalParams {
     /// Check the speed range.
-    pub fn validate(self) -> Result<Self, ModalError> {
+    pub fn validate(self) -> Result<ValidModalParams, ModalError> {
         if !(self.rpm_lo.is_finite() && self.rpm_hi.is_finite() && self.rpm_step.is_finite()) {
             return Err(ModalError::Invalid("speed range must be finite".into()));
         }
@@ -822,7 +841,7 @@ impl ModalParams {
                 self.rpm_lo, self.rpm_hi, self.rpm_step
             )));
         }
-        Ok(self)
+        Ok(ValidModalParams(self))
     }
 
     /// The speed grid (rev/min).
@@ -856,7 +875,7 @@ pub struct ModalReport {
 }
 
 /// Run the modal analysis of a model.
-pub fn analyse(model: &Model, params: &ModalParams) -> Result<ModalReport, ModalError> {
+pub fn analyse(model: &Model, params: &ValidModalParams) -> Result<ModalReport, ModalError> {
     let sys = assemble(model, params.link);
     let grid = params.grid();
     let (lo, hi, step) = (params.rpm_lo, params.rpm_hi, params.rpm_step);

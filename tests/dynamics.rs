@@ -3,6 +3,8 @@
 
 use nalgebra::{DMatrix, DVector};
 use rotordx::dynamics::*;
+// Validate-then-simulate, shadowing the glob import.
+use crate::common::{simulate, simulate_system};
 use rotordx::fe::{assemble, LinkStiffness, LooseLink, System};
 use rotordx::model::{presets, LooseLaw};
 use std::f64::consts::PI;

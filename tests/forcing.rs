@@ -4,6 +4,8 @@
 //! link law `LoosePedestal::force` applied to the recorded pedestal trajectory.
 
 use rotordx::dynamics::*;
+// Validate-then-simulate, shadowing the glob import.
+use crate::common::simulate_system;
 use rotordx::fe::{assemble, HarmonicLoad, LinkStiffness, System};
 use rotordx::model::{presets, Dir, Model};
 use std::f64::consts::PI;

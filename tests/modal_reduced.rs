@@ -10,7 +10,7 @@ use rotordx::modal::*;
 fn reduced_campbell_and_critical_speeds_match_the_full_decomposition() {
     let model = rotordx::model::presets::ma2011();
     let sys = assemble(&model, LinkStiffness::Tight);
-    let params = ModalParams::default();
+    let params = ModalParams::default().validate().unwrap();
     assert!(matches!(params.method, ModalMethod::Reduced { .. }));
     let red = analyse(&model, &params).unwrap();
     let f_max = red.campbell_f_max_hz.unwrap();
@@ -100,7 +100,9 @@ fn full_method_is_the_reference_path() {
         rpm_step: 1000.0,
         method: ModalMethod::Full,
         ..ModalParams::default()
-    };
+    }
+    .validate()
+    .unwrap();
     let r = analyse(&model, &p).unwrap();
     assert!(r.campbell_f_max_hz.is_none());
     let sys = assemble(&model, LinkStiffness::Tight);
@@ -109,4 +111,18 @@ fn full_method_is_the_reference_path() {
     // A basis below the speed range is refused with a clear error.
     let red = ReducedModal::new(&sys, 10.0, 2.0).unwrap();
     assert!(critical_speeds_in(&sys, Some(&red), 0.0, 8000.0, 100.0).is_err());
+}
+
+/// The default parameters pass their own check, so `ValidModalParams::default()` is valid.
+#[test]
+fn default_modal_params_are_valid() {
+    assert_eq!(
+        ModalParams::default().validate().unwrap(),
+        rotordx::modal::ValidModalParams::default()
+    );
+    let bad = ModalParams {
+        rpm_step: 0.0,
+        ..ModalParams::default()
+    };
+    assert!(bad.validate().is_err());
 }

@@ -13,6 +13,8 @@
 
 use rotordx::dataset::{families, plan, plan_rotor, GenerationSpec};
 use rotordx::dynamics::*;
+// Validate-then-simulate, shadowing the glob import.
+use crate::common::simulate;
 use rotordx::fe::{assemble, LinkStiffness};
 use rotordx::model::presets;
 use rotordx::reproduce::{case_sim_params, case_spec, cases, motion_of, ReproduceParams};

@@ -7,8 +7,9 @@
 //! Kinds of reference: (a) an independent method — an uninterrupted run is the reference
 //! for a killed-and-resumed one, one thread the reference for two; no golden files.
 
+use crate::common::simulate;
 use crate::common::{bin, repo, Rng};
-use rotordx::dynamics::{simulate, DynamicsError, SimParams, SpeedProfile};
+use rotordx::dynamics::{DynamicsError, SimParams, SpeedProfile};
 use rotordx::model::{presets, RotorSpec};
 use rotordx::signal::{read_csv, CsvProblem, ReadOptions, SignalError};
 use std::collections::BTreeMap;

@@ -382,7 +382,8 @@ fn speed_estimate_finds_the_speed_of_every_motion_form_without_rpm() {
 /// estimate without a given speed is within 0.1 % on (y, z) and on y alone.
 #[test]
 fn speed_estimate_finds_the_speed_of_simulated_subharmonic_responses() {
-    use rotordx::dynamics::{simulate, SimParams, SpeedProfile};
+    use crate::common::simulate;
+    use rotordx::dynamics::{SimParams, SpeedProfile};
     use rotordx::reproduce::{case_spec, cases, Reading, ReproduceParams};
     let p = ReproduceParams::default();
     let mut planner = SpectrumPlanner::new();

@@ -363,7 +363,7 @@ pub fn simulate_plan(
     let (id, rpm) = (p.id, p.rpm);
     let sim_err = |e| DatasetError::Simulation { id, source: e };
     let Some(c) = p.confounders.as_mut() else {
-        return simulate(model, params).map_err(sim_err);
+        return simulate(model, &params.clone().validate().map_err(sim_err)?).map_err(sim_err);
     };
     let mut params = params.clone();
     params.duration_s += 2.0 * c.margin_s(params.fs_hz);

@@ -173,9 +173,29 @@ impl Default for SimParams {
     }
 }
 
+/// Checked [`SimParams`], the only form [`simulate`] and [`simulate_system`] accept
+/// (linfa's `Params → check() → ValidParams`): made by [`SimParams::validate`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct ValidSimParams(SimParams);
+
+impl std::ops::Deref for ValidSimParams {
+    type Target = SimParams;
+    fn deref(&self) -> &SimParams {
+        &self.0
+    }
+}
+
+impl ValidSimParams {
+    /// The parameters, to derive others from (which must be checked again).
+    pub fn into_inner(self) -> SimParams {
+        self.0
+    }
+}
+
 impl SimParams {
     /// Check every parameter; errors name it and its constraint.
-    pub fn validate(self) -> Result<Self, DynamicsError> {
+    pub fn validate(self) -> Result<ValidSimParams, DynamicsError> {
         self.newmark.validate()?;
         let check_rpm = |name: &'static str, r: f64| {
             if r.is_finite() && r > 0.0 && r <= 200_000.0 {
@@ -253,7 +273,7 @@ impl SimParams {
                 ));
             }
         }
-        Ok(self)
+        Ok(ValidSimParams(self))
     }
 
     /// Highest speed of the profile (rad/s).
@@ -341,13 +361,12 @@ pub struct SimTiming {
 }
 
 /// Simulate a model. The loose link's nonlinear part is the force; K holds k_ref = k_b.
-pub fn simulate(model: &Model, params: &SimParams) -> Result<Response, DynamicsError> {
+pub fn simulate(model: &Model, params: &ValidSimParams) -> Result<Response, DynamicsError> {
     let t = std::time::Instant::now();
-    let params = params.clone().validate()?;
     let sys = assemble(model, LinkStiffness::Tight);
     let probes = resolve_probes(model, &params.probes)?;
     let assembly_s = t.elapsed().as_secs_f64();
-    let mut r = simulate_system(&sys, &probes, &params)?;
+    let mut r = simulate_system(&sys, &probes, params)?;
     r.timing.setup_s += assembly_s;
     Ok(r)
 }
@@ -385,7 +404,7 @@ pub fn resolve_probes(
 pub fn simulate_system(
     sys: &System,
     probes: &[(String, usize)],
-    params: &SimParams,
+    params: &ValidSimParams,
 ) -> Result<Response, DynamicsError> {
     let constant = matches!(params.speed, SpeedProfile::Constant(_));
     let t = std::time::Instant::now();

@@ -107,7 +107,7 @@ pub fn bifurcation(
                 BifParam::Delta1 => case.delta1 = v,
             }
             let model = case_spec(&case, p)?.validate()?;
-            let r = simulate(&model, &case_sim_params(case.rpm, p))?;
+            let r = simulate(&model, &case_sim_params(case.rpm, p).validate()?)?;
             let (form, _) = motion_of(&r, p.samples_per_rev)?;
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, values.len());
             Ok(BifColumn {

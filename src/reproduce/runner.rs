@@ -212,7 +212,7 @@ pub fn run_case(
     p: &ReproduceParams,
 ) -> Result<(CaseResult, Response), ReproduceError> {
     let model = case_spec(case, p)?.validate()?;
-    let r = simulate(&model, &case_sim_params(case.rpm, p))?;
+    let r = simulate(&model, &case_sim_params(case.rpm, p).validate()?)?;
     let (form, k01) = motion_of(&r, p.samples_per_rev)?;
     let pp_um = r.peak_to_peak(0) * 1e6;
     let f_rot = case.rpm / 60.0;

@@ -61,7 +61,7 @@ pub fn damping_study(
                 ..ReproduceParams::clone(base)
             };
             let model = case_spec(c, &p)?.validate()?;
-            let r = simulate(&model, &case_sim_params(c.rpm, &p))?;
+            let r = simulate(&model, &case_sim_params(c.rpm, &p).validate()?)?;
             let (form, _) = motion_of(&r, p.samples_per_rev)?;
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
             Ok((*i, form.to_string(), form_matches(c.paper_form, form)))

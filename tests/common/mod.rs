@@ -189,3 +189,21 @@ pub fn write_dataset(dir: &Path, data: &rotordx::classify::Dataset) {
     });
     std::fs::write(dir.join("manifest.json"), manifest.to_string()).unwrap();
 }
+
+/// [`rotordx::dynamics::simulate`] of unchecked parameters: validate, then simulate (the
+/// tests build parameters field by field; a bad one fails here with the library's error).
+pub fn simulate(
+    model: &rotordx::model::Model,
+    p: &rotordx::dynamics::SimParams,
+) -> Result<rotordx::dynamics::Response, rotordx::dynamics::DynamicsError> {
+    rotordx::dynamics::simulate(model, &p.clone().validate()?)
+}
+
+/// [`rotordx::dynamics::simulate_system`] of unchecked parameters.
+pub fn simulate_system(
+    sys: &rotordx::fe::System,
+    probes: &[(String, usize)],
+    p: &rotordx::dynamics::SimParams,
+) -> Result<rotordx::dynamics::Response, rotordx::dynamics::DynamicsError> {
+    rotordx::dynamics::simulate_system(sys, probes, &p.clone().validate()?)
+}
