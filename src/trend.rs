@@ -33,6 +33,9 @@ pub enum TrendError {
     /// A bad parameter (window length): user input.
     #[error("{0}")]
     Params(String),
+    /// A bad diagnosis parameter (speed, revolutions): user input.
+    #[error(transparent)]
+    Diagnose(Box<DiagnoseError>),
     /// Reading the record failed (file, line and column in the message): user input.
     #[error(transparent)]
     Signal(#[from] SignalError),
@@ -53,7 +56,7 @@ impl TrendError {
     /// Whether the error comes from the input (file, parameters) rather than the program.
     pub fn is_input(&self) -> bool {
         match self {
-            TrendError::Params(_) | TrendError::Signal(_) => true,
+            TrendError::Params(_) | TrendError::Signal(_) | TrendError::Diagnose(_) => true,
             TrendError::Window { error, .. } => error.is_input(),
         }
     }
@@ -95,7 +98,7 @@ impl TrendParams {
         self.diagnose
             .clone()
             .validate()
-            .map_err(|e| TrendError::Params(e.to_string()))
+            .map_err(|e| TrendError::Diagnose(Box::new(e)))
     }
 }
 

@@ -71,6 +71,12 @@ pub enum DynamicsError {
     /// The modal map could not be built (e.g. a free rotor with a defective A).
     #[error("modal map unavailable: {0}")]
     ModalMap(String),
+    /// The eigen-decomposition behind the modal map failed.
+    #[error("modal map unavailable: {0}")]
+    Eigen(#[source] crate::linalg::LinalgError),
+    /// The reduced basis could not be built.
+    #[error("modal map unavailable: {0}")]
+    Basis(#[source] Box<crate::modal::ModalError>),
 }
 
 impl DynamicsError {

@@ -265,7 +265,7 @@ fn decompose(
     DynamicsError,
 > {
     let nn = a.nrows();
-    let e = eig(a).map_err(|e| DynamicsError::ModalMap(e.to_string()))?;
+    let e = eig(a).map_err(DynamicsError::Eigen)?;
     let vinv = e.vectors.clone().try_inverse().ok_or_else(|| {
         DynamicsError::ModalMap("eigenvector matrix is singular (defective A)".into())
     })?;
@@ -552,7 +552,7 @@ impl ModalMap {
             .unwrap_or(0.0);
         let cutoff = red.cutoff(omega, wp);
         let basis = RitzBasis::new(&sys.m, &sys.k, cutoff, &corrections)
-            .map_err(|e| DynamicsError::ModalMap(e.to_string()))?;
+            .map_err(|e| DynamicsError::Basis(Box::new(e)))?;
         let t = &basis.t;
         let m = basis.len();
         let sys_r = basis.project_system(sys);
