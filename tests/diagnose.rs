@@ -669,3 +669,48 @@ fn library_diagnose_with_a_stub_model() {
         assert!(e.to_string().starts_with("model: "), "{e}");
     }
 }
+
+/// A record whose class reads tight while P(loose) ≥ ½ (the loose share spread over the
+/// three severities) is reported as suspect: a warning and the monitoring action, not
+/// "none". Below ½ it is plainly tight. (The severe example carries line evidence, so the
+/// gate leaves the stub's probabilities as they are.)
+#[test]
+fn tight_class_with_p_loose_above_one_half_is_suspect() {
+    use rotordx::dataset::Severity;
+    use rotordx::diagnose::{action_of, default_ranges, diagnose, DiagnoseParams, SUSPECT_ACTION};
+    let path = example("severe.csv");
+    let bytes = std::fs::read(&path).unwrap();
+    let signal =
+        rotordx::signal::read_csv(&bytes, &path, &rotordx::signal::ReadOptions::default()).unwrap();
+    let ranges = default_ranges().unwrap();
+    let params = DiagnoseParams::default().validate().unwrap();
+    let stub = |p: [f64; 4]| {
+        StubModel(
+            Severity::NAMES
+                .iter()
+                .zip(p)
+                .map(|(n, p)| (n.to_string(), p))
+                .collect(),
+        )
+    };
+    let r = diagnose(&signal, &stub([0.37, 0.14, 0.21, 0.28]), &ranges, &params).unwrap();
+    assert_eq!(r.severity, Severity::Tight);
+    assert!((r.loose_probability - 0.63).abs() < 1e-9);
+    assert_eq!(r.action, SUSPECT_ACTION);
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.starts_with("suspect: P(loose) 63 %")),
+        "{:?}",
+        r.warnings
+    );
+
+    let r = diagnose(&signal, &stub([0.6, 0.1, 0.2, 0.1]), &ranges, &params).unwrap();
+    assert_eq!(r.severity, Severity::Tight);
+    assert_eq!(r.action, action_of(Severity::Tight));
+    assert!(
+        !r.warnings.iter().any(|w| w.starts_with("suspect")),
+        "{:?}",
+        r.warnings
+    );
+}
