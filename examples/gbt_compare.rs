@@ -9,7 +9,9 @@
 //! ```
 //! Temperature calibration is left out for both, so the comparison is of the learners.
 
-use rotordx::classify::{grouped_holdout, Dataset, GbtKind, GbtModel, GbtParams};
+use rotordx::classify::{
+    grouped_holdout, loose_vs_tight, Dataset, GbtKind, GbtModel, GbtParams, Metrics,
+};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -21,11 +23,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let data = Dataset::load(train_dir.as_ref())?.select_features(&inputs)?;
     let heldout = Dataset::load(heldout_dir.as_ref())?.select_features(&inputs)?;
     let k = data.n_classes();
-    let tight = data
-        .label_names
-        .iter()
-        .position(|n| n == "tight")
-        .ok_or("no `tight` class")?;
     let fold = grouped_holdout(&data.labels, &data.groups, k, 0.2, 42)?;
     let (train, test) = (data.subset(&fold.train), data.subset(&fold.test));
     let params = GbtParams::default();
@@ -56,66 +53,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let exact_s = t0.elapsed().as_secs_f64();
 
     println!("learner                 fit s   hold-out 4-class  loose/tight   held-out 4-class  loose/tight");
-    for (name, secs, predict) in [
+    for (name, secs, proba) in [
         (
             "forust-ml (shipped)",
             forust_s,
-            Box::new(|d: &Dataset| predict_rows(d, |r| forust.probabilities(r)))
-                as Box<dyn Fn(&Dataset) -> Vec<usize>>,
+            Box::new(|r: &[f64]| forust.probabilities(r)) as Box<dyn Fn(&[f64]) -> Vec<f64>>,
         ),
         (
             "gbdt 0.1 (exact)",
             exact_s,
-            Box::new(|d: &Dataset| predict_rows(d, |r| exact.probabilities(r))),
+            Box::new(|r: &[f64]| exact.probabilities(r)),
         ),
     ] {
-        let (a, b) = (predict(&test), predict(&heldout));
+        let (a, b) = (scores(&test, &proba), scores(&heldout, &proba));
         println!(
             "{name:<22} {secs:>6.1}   {:>16.3}  {:>11.3}   {:>16.3}  {:>11.3}",
-            balanced(&test.labels, &a, k),
-            detection(&test.labels, &a, tight),
-            balanced(&heldout.labels, &b, k),
-            detection(&heldout.labels, &b, tight),
+            a.balanced_accuracy,
+            loose_vs_tight(&a).0,
+            b.balanced_accuracy,
+            loose_vs_tight(&b).0,
         );
     }
     Ok(())
 }
 
-/// Argmax class of every row.
-fn predict_rows(d: &Dataset, proba: impl Fn(&[f64]) -> Vec<f64>) -> Vec<usize> {
-    d.features
-        .rows()
-        .into_iter()
-        .map(|r| {
-            let p = proba(&r.to_vec());
-            (0..p.len()).fold(0, |best, i| if p[i] > p[best] { i } else { best })
-        })
-        .collect()
-}
-
-/// Mean per-class recall over the classes present.
-fn balanced(truth: &[usize], pred: &[usize], k: usize) -> f64 {
-    let recalls: Vec<f64> = (0..k)
-        .filter_map(|c| {
-            let n = truth.iter().filter(|&&t| t == c).count();
-            (n > 0).then(|| {
-                let hit = truth
-                    .iter()
-                    .zip(pred)
-                    .filter(|(t, p)| **t == c && **p == c)
-                    .count();
-                hit as f64 / n as f64
-            })
-        })
-        .collect();
-    recalls.iter().sum::<f64>() / recalls.len() as f64
-}
-
-/// Balanced accuracy of "loose" (any class but tight) against tight.
-fn detection(truth: &[usize], pred: &[usize], tight: usize) -> f64 {
-    let t: Vec<usize> = truth.iter().map(|&c| usize::from(c != tight)).collect();
-    let p: Vec<usize> = pred.iter().map(|&c| usize::from(c != tight)).collect();
-    balanced(&t, &p, 2)
+/// The library's metrics (arg-max class; "loose/tight" = the tight class against the
+/// three loose classes, balanced) of a learner's probabilities on a dataset.
+fn scores(d: &Dataset, proba: &dyn Fn(&[f64]) -> Vec<f64>) -> Metrics {
+    let k = d.n_classes();
+    let mut p = ndarray::Array2::<f64>::zeros((d.len(), k));
+    for (mut out, row) in p.rows_mut().into_iter().zip(d.features.rows()) {
+        out.assign(&ndarray::Array1::from(proba(&row.to_vec())));
+    }
+    Metrics::compute(&d.labels, p.view(), &d.label_names, &d.snr_db, &d.rpm)
 }
 
 /// K − 1 cumulative boosters P(class > k) fitted by the `gbdt` crate (log-likelihood

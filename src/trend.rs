@@ -72,33 +72,32 @@ pub struct TrendParams {
 }
 
 impl TrendParams {
-    /// Samples per window at `fs_hz` for a record of `rows` samples: an error unless
-    /// `window_s` is finite > 0 and 64 ≤ n ≤ rows; the diagnosis parameters are checked too.
-    pub fn window_samples(&self, fs_hz: f64, rows: usize) -> Result<usize, TrendError> {
+    /// Check the parameters for a record of `rows` samples at `fs_hz`: the samples per
+    /// window n = round(`window_s` · fs), an error unless `window_s` is finite > 0 and
+    /// 64 ≤ n ≤ rows, and the checked diagnosis parameters of every window.
+    pub fn check(
+        &self,
+        fs_hz: f64,
+        rows: usize,
+    ) -> Result<(usize, ValidDiagnoseParams), TrendError> {
         let w = self.window_s;
         if !(w.is_finite() && w > 0.0) {
             return Err(TrendError::Params(format!(
                 "--windows must be > 0 s, got {w}"
             )));
         }
-        self.valid_diagnose()?;
+        let diagnose = self
+            .diagnose
+            .clone()
+            .validate()
+            .map_err(|e| TrendError::Diagnose(Box::new(e)))?;
         let n = (w * fs_hz).round();
         if !(n >= MIN_WINDOW_SAMPLES as f64 && n <= rows as f64) {
             return Err(TrendError::Params(format!(
                 "--windows {w} s gives {n} samples per window; the record has {rows} (need {MIN_WINDOW_SAMPLES} ≤ window ≤ record)"
             )));
         }
-        Ok(n as usize)
-    }
-}
-
-impl TrendParams {
-    /// The checked parameters of each window's diagnosis.
-    pub fn valid_diagnose(&self) -> Result<ValidDiagnoseParams, TrendError> {
-        self.diagnose
-            .clone()
-            .validate()
-            .map_err(|e| TrendError::Diagnose(Box::new(e)))
+        Ok((n as usize, diagnose))
     }
 }
 
@@ -266,8 +265,7 @@ pub fn trend_of_signal(
     ranges: &ReferenceRanges,
     params: &TrendParams,
 ) -> Result<Trend, TrendError> {
-    let n = params.window_samples(signal.fs_hz(), signal.len())?;
-    let dp = params.valid_diagnose()?;
+    let (n, dp) = params.check(signal.fs_hz(), signal.len())?;
     let mut windows = Vec::new();
     for (i, start) in (0..=signal.len() - n).step_by(n).enumerate() {
         let chans = signal
@@ -317,8 +315,7 @@ pub fn trend_stream(
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Trend, TrendError> {
     let rows = stream.rows();
-    let n = params.window_samples(stream.fs_hz(), rows)?;
-    let dp = params.valid_diagnose()?;
+    let (n, dp) = params.check(stream.fs_hz(), rows)?;
     let total = rows / n;
     let mut windows = Vec::with_capacity(total);
     while let Some(w) = stream.next_window(n)? {

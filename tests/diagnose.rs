@@ -623,6 +623,37 @@ impl rotordx::diagnose::SeverityModel for StubModel {
     }
 }
 
+impl StubModel {
+    /// A stub answering the four severities with `p` (tight, slight, moderate, severe).
+    fn severities(p: [f64; 4]) -> Self {
+        StubModel(
+            rotordx::dataset::Severity::NAMES
+                .iter()
+                .zip(p)
+                .map(|(n, p)| (n.to_string(), p))
+                .collect(),
+        )
+    }
+}
+
+/// The severe example (an X/3 family: robust line evidence, so the gate keeps a stub's
+/// probabilities), the shipped reference ranges and the default checked parameters.
+fn severe_example_setup() -> (
+    rotordx::signal::Signal,
+    rotordx::diagnose::ReferenceRanges,
+    rotordx::diagnose::ValidDiagnoseParams,
+) {
+    let path = example("severe.csv");
+    let bytes = std::fs::read(&path).unwrap();
+    let signal =
+        rotordx::signal::read_csv(&bytes, &path, &rotordx::signal::ReadOptions::default()).unwrap();
+    let ranges = rotordx::diagnose::default_ranges().unwrap();
+    let params = rotordx::diagnose::DiagnoseParams::default()
+        .validate()
+        .unwrap();
+    (signal, ranges, params)
+}
+
 /// The library's `diagnose` with a stub model: the severity is the most probable class
 /// after the evidence gate, typed; the line evidence of the severe example (an X/3 family)
 /// keeps the stub's looseness odds; a class that is not a severity, or none, is a model
@@ -630,23 +661,15 @@ impl rotordx::diagnose::SeverityModel for StubModel {
 #[test]
 fn library_diagnose_with_a_stub_model() {
     use rotordx::dataset::Severity;
-    use rotordx::diagnose::{default_ranges, diagnose, DiagnoseParams};
-    let path = example("severe.csv");
-    let bytes = std::fs::read(&path).unwrap();
-    let signal =
-        rotordx::signal::read_csv(&bytes, &path, &rotordx::signal::ReadOptions::default()).unwrap();
-    let ranges = default_ranges().unwrap();
-    let params = DiagnoseParams::default().validate().unwrap();
-    let probs = |p: [f64; 4]| {
-        StubModel(
-            Severity::NAMES
-                .iter()
-                .zip(p)
-                .map(|(n, p)| (n.to_string(), p))
-                .collect(),
-        )
-    };
-    let r = diagnose(&signal, &probs([0.1, 0.2, 0.6, 0.1]), &ranges, &params).unwrap();
+    use rotordx::diagnose::diagnose;
+    let (signal, ranges, params) = severe_example_setup();
+    let r = diagnose(
+        &signal,
+        &StubModel::severities([0.1, 0.2, 0.6, 0.1]),
+        &ranges,
+        &params,
+    )
+    .unwrap();
     assert_eq!(r.severity, Severity::Moderate);
     assert_eq!(r.action, rotordx::diagnose::action_of(Severity::Moderate));
     assert!(
@@ -677,22 +700,9 @@ fn library_diagnose_with_a_stub_model() {
 #[test]
 fn tight_class_with_p_loose_above_one_half_is_suspect() {
     use rotordx::dataset::Severity;
-    use rotordx::diagnose::{action_of, default_ranges, diagnose, DiagnoseParams, SUSPECT_ACTION};
-    let path = example("severe.csv");
-    let bytes = std::fs::read(&path).unwrap();
-    let signal =
-        rotordx::signal::read_csv(&bytes, &path, &rotordx::signal::ReadOptions::default()).unwrap();
-    let ranges = default_ranges().unwrap();
-    let params = DiagnoseParams::default().validate().unwrap();
-    let stub = |p: [f64; 4]| {
-        StubModel(
-            Severity::NAMES
-                .iter()
-                .zip(p)
-                .map(|(n, p)| (n.to_string(), p))
-                .collect(),
-        )
-    };
+    use rotordx::diagnose::{action_of, diagnose, SUSPECT_ACTION};
+    let (signal, ranges, params) = severe_example_setup();
+    let stub = StubModel::severities;
     let r = diagnose(&signal, &stub([0.37, 0.14, 0.21, 0.28]), &ranges, &params).unwrap();
     assert_eq!(r.severity, Severity::Tight);
     assert!((r.loose_probability - 0.63).abs() < 1e-9);

@@ -115,6 +115,21 @@ fn compare(model: &rotordx::model::Model, params: &SimParams, spr: usize) -> (f6
     ((pr - pf).abs() / pf, ff.to_string(), fr.to_string())
 }
 
+/// Print every row (name, p-p error, full-map form, reduced form) and the worst error,
+/// then assert each within [`bound`] and with the same motion form.
+fn assert_within_bounds(rows: &[(String, f64, String, String)]) {
+    let mut worst: f64 = 0.0;
+    for (name, e, ff, fr) in rows {
+        eprintln!("{name}: p-p error {e:.3e}, form {ff} / {fr}");
+        worst = worst.max(*e);
+    }
+    eprintln!("worst p-p error {worst:.3e}");
+    for (name, e, ff, fr) in rows {
+        assert!(*e < bound(ff), "{name}: p-p error {e:.2e}");
+        assert_eq!(ff, fr, "{name}: motion form");
+    }
+}
+
 /// The p-p bound: 0.5 %, or 2 % for a chaotic or quasi-periodic response (module doc).
 fn bound(form: &str) -> f64 {
     if form == "chaos" || form == "QP" {
@@ -138,16 +153,7 @@ fn reduced_matches_the_full_map_on_the_paper_cases() {
             (format!("table {} {}", c.table, c.case), e, ff, fr)
         })
         .collect();
-    let mut worst: f64 = 0.0;
-    for (name, e, ff, fr) in &rows {
-        eprintln!("{name}: p-p error {:.3e}, form {ff} / {fr}", e);
-        worst = worst.max(*e);
-    }
-    eprintln!("worst p-p error {worst:.3e}");
-    for (name, e, ff, fr) in &rows {
-        assert!(*e < bound(ff), "{name}: p-p error {e:.2e}");
-        assert_eq!(ff, fr, "{name}: motion form");
-    }
+    assert_within_bounds(&rows);
 }
 
 #[test]
@@ -195,14 +201,5 @@ fn check_machines(spec: &GenerationSpec, fams: &[rotordx::dataset::Family], ids:
             )
         })
         .collect();
-    let mut worst: f64 = 0.0;
-    for (name, e, ff, fr) in &rows {
-        eprintln!("{name}: p-p error {:.3e}, form {ff} / {fr}", e);
-        worst = worst.max(*e);
-    }
-    eprintln!("worst p-p error {worst:.3e}");
-    for (name, e, ff, fr) in &rows {
-        assert!(*e < bound(ff), "{name}: p-p error {e:.2e}");
-        assert_eq!(ff, fr, "{name}: motion form");
-    }
+    assert_within_bounds(&rows);
 }

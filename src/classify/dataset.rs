@@ -269,11 +269,12 @@ impl Dataset {
                 "the minimum SNR must be a finite number of dB, got {min_db}"
             )));
         }
+        // A noise-free record has SNR = ∞ and passes; an unknown SNR (NaN) is kept too.
         let idx: Vec<usize> = (0..self.len())
             .filter(|&i| {
                 self.snr_db
                     .get(i)
-                    .is_none_or(|s| !s.is_finite() || *s >= min_db)
+                    .is_none_or(|s| s.is_nan() || *s >= min_db)
             })
             .collect();
         if idx.is_empty() {

@@ -741,6 +741,14 @@ fn detection_from_proba(
         .map(|i| RobustEvidence::from_features(|name| col(name).map(|j| data.features[[i, j]])))
         .collect();
     let model_alone: Vec<bool> = (0..n).map(|i| loose_call(&proba.row(i).to_vec())).collect();
+    // The shipped gate, applied once: the τ study and the gated metrics read it.
+    let gated: Vec<Vec<f64>> = (0..n)
+        .map(|i| {
+            let mut row = proba.row(i).to_vec();
+            gate_probabilities_with(&mut row, tight, &evidence[i], NO_EVIDENCE_ODDS);
+            row
+        })
+        .collect();
     let mut scores = vec![DetectionScore::compute("model alone", &model_alone, k, c)];
     for (lambda, name) in GATE_STUDY {
         let called: Vec<bool> = (0..n)
@@ -763,12 +771,9 @@ fn detection_from_proba(
         ));
     }
     for tau in [0.6, 0.7, 0.8] {
-        let called: Vec<bool> = (0..n)
-            .map(|i| {
-                let mut row = proba.row(i).to_vec();
-                gate_probabilities_with(&mut row, tight, &evidence[i], NO_EVIDENCE_ODDS);
-                super::decide_at(&row, Some(tight), tau) != tight
-            })
+        let called: Vec<bool> = gated
+            .iter()
+            .map(|row| super::decide_at(row, Some(tight), tau) != tight)
             .collect();
         scores.push(DetectionScore::compute(
             &format!("gate 1/9, P(loose) ≥ {tau}"),
@@ -800,9 +805,7 @@ fn detection_from_proba(
             c,
         ));
     }
-    for i in 0..n {
-        let mut row = proba.row(i).to_vec();
-        gate_probabilities_with(&mut row, tight, &evidence[i], NO_EVIDENCE_ODDS);
+    for (i, row) in gated.into_iter().enumerate() {
         for (j, p) in row.into_iter().enumerate() {
             proba[[i, j]] = p;
         }
