@@ -329,6 +329,51 @@ fn stack(q: &DVector<f64>, v: &DVector<f64>, dt: f64) -> DVector<f64> {
     x
 }
 
+/// The one-step map A of a linear Newmark stepper on `dim` DOFs, built column by column:
+/// A e_j = step(e_j, 0, 0).
+fn step_matrix(st: &LinearNewmark, dim: usize) -> DMatrix<f64> {
+    let zero = DVector::zeros(dim);
+    let mut a = DMatrix::zeros(2 * dim, 2 * dim);
+    for j in 0..2 * dim {
+        let mut x = DVector::zeros(2 * dim);
+        x[j] = 1.0;
+        a.set_column(j, &st.step_state(&x, &zero, &zero));
+    }
+    a
+}
+
+/// A forcing order's steady state with its value at the loose DOF.
+type OrderState = (u32, DVector<Complex64>, Complex64);
+
+/// The steady states of the forcing orders other than 1X (`steady(h)` solves one).
+fn other_orders(
+    sys: &System,
+    loose_dof: Option<usize>,
+    mut steady: impl FnMut(u32) -> Result<DVector<Complex64>, DynamicsError>,
+) -> Result<Vec<OrderState>, DynamicsError> {
+    let mut extra = Vec::new();
+    for order in forcing_orders(sys).into_iter().filter(|&h| h != 1) {
+        let x = steady(order)?;
+        let at_loose = loose_dof.map(|d| x[d]).unwrap_or_default();
+        extra.push((order, x, at_loose));
+    }
+    Ok(extra)
+}
+
+/// The transient part of the initial state: x₀ minus every forced steady state.
+fn transient_start(
+    x0: &DVector<f64>,
+    ub_full: &DVector<Complex64>,
+    static_full: &DVector<f64>,
+    extra: &[OrderState],
+) -> DVector<f64> {
+    let mut xt = x0 - ub_full.map(|z| z.re) - static_full;
+    for (_, x, _) in extra {
+        xt -= x.map(|z| z.re);
+    }
+    xt
+}
+
 impl ModalMap {
     /// Build the map for a constant-speed run (fails for a defective A, e.g. a free rotor).
     pub fn new(sys: &System, params: &SimParams) -> Result<Self, DynamicsError> {
@@ -340,14 +385,7 @@ impl ModalMap {
         let (omega, _, _) = params.kinematics(0.0);
         let st = LinearNewmark::new(sys, omega, params.newmark, dt)?;
         let zero = DVector::zeros(n);
-        // A column by column.
-        let mut a = DMatrix::zeros(2 * n, 2 * n);
-        for j in 0..2 * n {
-            let mut x = DVector::zeros(2 * n);
-            x[j] = 1.0;
-            a.set_column(j, &st.step_state(&x, &zero, &zero));
-        }
-        let (e, vinv, kept, weights) = decompose(&a)?;
+        let (e, vinv, kept, weights) = decompose(&step_matrix(&st, n))?;
         let link = link_info(sys);
         let loose_dof = link.map(|l| l.dof);
         let mut eload = DVector::zeros(n);
@@ -391,12 +429,7 @@ impl ModalMap {
             Ok(&e.vectors * xm)
         };
         let ub_full = steady(1)?;
-        let mut extra = Vec::new();
-        for order in forcing_orders(sys).into_iter().filter(|&h| h != 1) {
-            let x = steady(order)?;
-            let at_loose = loose_dof.map(|d| x[d]).unwrap_or_default();
-            extra.push((order, x, at_loose));
-        }
+        let extra = other_orders(sys, loose_dof, steady)?;
         // Static part.
         let fs = sys.f_static.clone();
         let static_full = if fs.iter().any(|v| *v != 0.0) {
@@ -413,10 +446,7 @@ impl ModalMap {
         // Initial modal state.
         let (q0, v0) = initial_state(sys, params)?;
         let x0 = stack(&q0, &v0, dt);
-        let mut xt = &x0 - ub_full.map(|z| z.re) - &static_full;
-        for (_, x, _) in &extra {
-            xt -= x.map(|z| z.re);
-        }
+        let xt = transient_start(&x0, &ub_full, &static_full, &extra);
         let z0 = &vinv * xt.map(|v| Complex64::new(v, 0.0));
         let y0 = loose_dof.map(|d| x0[d]).unwrap_or(0.0);
 
@@ -500,12 +530,7 @@ impl ModalMap {
                 Ok(x)
             };
         let ub_full = steady(1, &order_phasor(sys, omega, 1))?;
-        let mut extra = Vec::new();
-        for order in forcing_orders(sys).into_iter().filter(|&h| h != 1) {
-            let x = steady(order, &order_phasor(sys, omega, order))?;
-            let at_loose = loose_dof.map(|d| x[d]).unwrap_or_default();
-            extra.push((order, x, at_loose));
-        }
+        let extra = other_orders(sys, loose_dof, |h| steady(h, &order_phasor(sys, omega, h)))?;
         let fs = sys.f_static.clone();
         let static_full = if fs.iter().any(|v| *v != 0.0) {
             steady(0, &cplx(&fs))?.map(|z| z.re)
@@ -514,10 +539,7 @@ impl ModalMap {
         };
         let (q0, v0) = initial_state(sys, params)?;
         let x0 = stack(&q0, &v0, dt);
-        let mut xt = &x0 - ub_full.map(|z| z.re) - &static_full;
-        for (_, x, _) in &extra {
-            xt -= x.map(|z| z.re);
-        }
+        let xt = transient_start(&x0, &ub_full, &static_full, &extra);
         let y0 = loose_dof.map(|d| x0[d]).unwrap_or(0.0);
         // Correction vectors and the basis.
         let mut corrections = Vec::new();
@@ -558,13 +580,7 @@ impl ModalMap {
         let sys_r = basis.project_system(sys);
         let st = LinearNewmark::new(&sys_r, omega, params.newmark, dt)?;
         let zero = DVector::zeros(m);
-        let mut a = DMatrix::zeros(2 * m, 2 * m);
-        for j in 0..2 * m {
-            let mut x = DVector::zeros(2 * m);
-            x[j] = 1.0;
-            a.set_column(j, &st.step_state(&x, &zero, &zero));
-        }
-        let (e, vinv, kept, weights) = decompose(&a)?;
+        let (e, vinv, kept, weights) = decompose(&step_matrix(&st, m))?;
         let er = t.transpose() * &eload;
         let z2 = DVector::zeros(2 * m);
         let b0 = &vinv * cplx(&st.step_state(&z2, &er, &zero));
