@@ -417,7 +417,66 @@ pub fn diagnose(
 ) -> Result<DiagnosisReport, DiagnoseError> {
     let mut ex = extractor(params)?;
     let (signal, fv) = prepared_features(&mut ex, signal, params)?;
-    report(&signal, &fv, model, ranges, None)
+    let first = report(&signal, &fv, model, ranges, None)?;
+    match ex.speed_alternative() {
+        Some((alt_hz, ratio))
+            if ratio >= ALTERNATIVE_SPEED_MIN_SCORE && first.severity != Severity::Tight =>
+        {
+            second_reading(&mut ex, &signal, first, alt_hz, model, ranges)
+        }
+        _ => Ok(first),
+    }
+}
+
+/// Least score ratio of the estimator's runner-up speed (at an integer ratio of the chosen
+/// one) for [`diagnose`] to read the record at that speed too. Chosen on 2,000 records of
+/// the training spec (`examples/diagnose_survey.rs`, `reports/detection/`): 0.1, 0.3 and 0.5
+/// gave loose-vs-healthy 0.865, 0.861 and 0.862 against 0.837 without the second reading.
+pub const ALTERNATIVE_SPEED_MIN_SCORE: f64 = 0.1;
+
+/// An estimated speed that the spectrum cannot tell from an integer multiple or fraction
+/// of it (a healthy machine's strong 2X read as its 1X makes the true 1X look like an X/2
+/// subharmonic): when the record reads loose at the chosen speed, read it at the
+/// alternative too, and keep the alternative when it reads tight there with a lower P(loose). Only a
+/// *loose* verdict is ever withdrawn this way, never a tight one.
+fn second_reading(
+    ex: &mut FeatureExtractor,
+    signal: &Signal,
+    first: DiagnosisReport,
+    alt_hz: f64,
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+) -> Result<DiagnosisReport, DiagnoseError> {
+    let speed = crate::signal::RotorSpeed {
+        speed_hz: alt_hz,
+        angle_origin_s: 0.0,
+        source: first.rpm_source,
+    };
+    let Ok(alt_signal) = signal.clone().with_speed(speed) else {
+        return Ok(first);
+    };
+    // The alternative may be unreadable (too few revolutions, undersampled): keep the first.
+    let Ok(fv) = ex.extract(&alt_signal) else {
+        return Ok(first);
+    };
+    let mut second = report(&alt_signal, &fv, model, ranges, None)?;
+    if second.severity == Severity::Tight && second.loose_probability < first.loose_probability {
+        second.warnings.insert(
+            0,
+            format!(
+                "speed ambiguous: the spectrum fits {:.0} and {:.0} rev/min; at {:.0} the record reads {} (P(loose) {:.2}), at {:.0} it shows no looseness, which is reported; give --rpm or a tacho column to settle it",
+                first.rpm,
+                second.rpm,
+                first.rpm,
+                first.severity,
+                first.loose_probability,
+                second.rpm
+            ),
+        );
+        Ok(second)
+    } else {
+        Ok(first)
+    }
 }
 
 /// [`diagnose`] against a baseline record of the same machine when it was tight, at the

@@ -724,3 +724,59 @@ fn tight_class_with_p_loose_above_one_half_is_suspect() {
         r.warnings
     );
 }
+
+/// Reference: physics and the construction of the record. A linear machine driven at 1X
+/// (unbalance) and 2X (misalignment) has no looseness, and its speed is the 1X by
+/// construction. When its 2X is as strong as (or stronger than) its 1X on both channels, a
+/// spectrum alone fits the speed 2X as well, and read there the true 1X looks like an X/2
+/// subharmonic. `diagnose` without `--rpm` must read it tight at the true speed and say
+/// the speed was ambiguous (before the second reading it read *slight* at 8000 rev/min).
+#[test]
+fn a_healthy_record_with_a_strong_2x_reads_tight_without_rpm() {
+    use crate::common::synth::{add_noise, line, sig_yz, synth};
+    use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
+    let model = default_model().unwrap();
+    let ranges = default_ranges().unwrap();
+    let params = DiagnoseParams::default().validate().unwrap();
+    let (fs, speed) = (5120.0, 4000.0 / 60.0);
+    let n = (2.0 * fs) as usize;
+    for (i, a2) in [0.3, 0.6, 1.2, 2.0].into_iter().enumerate() {
+        let um = 1e-6;
+        let mut y = synth(
+            fs,
+            speed,
+            n,
+            &[line(1.0, 1.0, 0.8 * um, 0.0), line(2.0, 1.0, a2 * um, 0.7)],
+        );
+        let mut z = synth(
+            fs,
+            speed,
+            n,
+            &[
+                line(1.0, 1.0, 0.5 * um, -std::f64::consts::FRAC_PI_2),
+                line(2.0, 1.0, 0.8 * a2 * um, 2.0),
+            ],
+        );
+        add_noise(&mut y, 30.0, 40 + i as u64);
+        add_noise(&mut z, 30.0, 80 + i as u64);
+        let r = diagnose(&sig_yz(fs, y, z), &model, &ranges, &params).unwrap();
+        assert_eq!(
+            r.severity,
+            rotordx::dataset::Severity::Tight,
+            "2X/1X {a2}: {:?}",
+            r.warnings
+        );
+        assert!(
+            (r.rpm / 4000.0 - 1.0).abs() < 1e-3,
+            "2X/1X {a2}: read at {} rev/min",
+            r.rpm
+        );
+        if a2 >= 1.0 {
+            assert!(
+                r.warnings.iter().any(|w| w.starts_with("speed ambiguous")),
+                "2X/1X {a2}: {:?}",
+                r.warnings
+            );
+        }
+    }
+}

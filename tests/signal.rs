@@ -1093,3 +1093,37 @@ fn from_str_spellings_are_the_cli_spellings() {
     assert_eq!(LengthUnit::from_suffix("µm"), Some(LengthUnit::Um));
     assert_eq!(LengthUnit::from_suffix("UM"), None);
 }
+
+/// Reference: the speed the synthetic signal was built at. A P-1 record with a 2X at 0.3
+/// of its 1X vertically and 0.15 horizontally, and weak 3X: on the vertical channel alone
+/// the 2X stands 4× above its octave and passes as a 1X with an X/2 tooth, but the
+/// horizontal channel's 1X is its strongest line, so the estimate is the 1X, and the 2X
+/// reading is reported as the alternative (ratio 2).
+#[test]
+fn speed_estimate_does_not_take_a_strong_2x_for_the_speed_on_two_channels() {
+    let (fs, speed) = (10_240.0, 5000.0 / 60.0);
+    let n = 1 << 15;
+    let mut y = synth(
+        fs,
+        speed,
+        n,
+        &[
+            line(1.0, 1.0, 1.0, 0.0),
+            line(2.0, 1.0, 0.3, 1.0),
+            line(3.0, 1.0, 0.03, 2.0),
+        ],
+    );
+    let mut z = synth(
+        fs,
+        speed,
+        n,
+        &[line(1.0, 1.0, 0.04, 0.3), line(2.0, 1.0, 0.006, 0.1)],
+    );
+    add_noise(&mut y, 30.0, 3);
+    add_noise(&mut z, 30.0, 4);
+    let mut planner = SpectrumPlanner::new();
+    let e = estimate_speed(&mut planner, &[&y, &z], fs, &SpeedSearch::default()).unwrap();
+    assert!((e.speed_hz / speed - 1.0).abs() < 1e-4, "{e:?}");
+    let (alt, _) = e.alternative.expect("the 2X reading is the alternative");
+    assert!((alt / speed - 2.0).abs() < 2e-3, "{e:?}");
+}

@@ -159,6 +159,9 @@ pub struct FeatureExtractor {
     work: Analysis,
     power: Vec<f64>,
     spec: Vec<num_complex::Complex64>,
+    /// The estimator's runner-up speed of the last signal (Hz, score ratio), when the
+    /// speed was estimated.
+    speed_alternative: Option<(f64, f64)>,
 }
 
 impl Analysis {
@@ -225,6 +228,7 @@ impl FeatureExtractor {
             work: Analysis::empty(),
             power: Vec::new(),
             spec: Vec::new(),
+            speed_alternative: None,
         })
     }
 
@@ -272,6 +276,13 @@ impl FeatureExtractor {
         Ok(self.work.clone())
     }
 
+    /// When the last signal's speed was estimated: the estimator's runner-up reading at an
+    /// integer ratio of the chosen speed, as (Hz, score over the chosen one's); see
+    /// [`crate::signal::SpeedEstimate::alternative`].
+    pub fn speed_alternative(&self) -> Option<(f64, f64)> {
+        self.speed_alternative
+    }
+
     /// Extract the feature vector of `signal` (no large allocation once the extractor is
     /// warm: all buffers of the previous call are reused).
     pub fn extract(&mut self, signal: &Signal) -> Result<FeatureVector, FeatureError> {
@@ -282,6 +293,7 @@ impl FeatureExtractor {
     /// Fill `self.work`.
     fn run(&mut self, signal: &Signal) -> Result<(), FeatureError> {
         let (yi, zi) = self.channels(signal)?;
+        self.speed_alternative = None;
         let speed = if let Some(hz) = self.cfg.speed_hz {
             RotorSpeed::given_hz(hz)
         } else if let Some(s) = signal.speed() {
@@ -297,6 +309,7 @@ impl FeatureExtractor {
                 signal.fs_hz(),
                 &self.cfg.speed_search,
             )?;
+            self.speed_alternative = est.alternative;
             RotorSpeed {
                 speed_hz: est.speed_hz,
                 angle_origin_s: 0.0,

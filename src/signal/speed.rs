@@ -13,9 +13,12 @@
 //!    D(f)   = A(f) / max{A_i : f < f_i ≤ 2f}                      (octave dominance)
 //!    q(f)   = 1            if a ≥ ρ  or  (a ≥ ρ_sub and D ≥ c)
 //!           = a/ρ          otherwise                              ρ = 0.5, ρ_sub = 0.2, c = 4
-//!    score  = E(f) · q(f)
+//!    h(f)   = min over the channels c ≥ 2 of min(1, (A_c(f)/A_c,max)/ρ)   (1 on one channel)
+//!    score  = E(f) · q(f) · h(f)
 //!    ```
 //!    A_c(f)/A_c,max is the line's amplitude in channel c over that channel's strongest line.
+//!    The first channel is the vertical one (the loose direction); h(f) asks the others for
+//!    a full-strength 1X, with no octave exception.
 //!    The family k·f/n contains the subharmonic teeth, so a candidate at X explains strong
 //!    X/2 … X/6 lines; a candidate at X/n explains everything too, which is why, among the
 //!    candidates scoring within 5 % of the best, the **highest** frequency is chosen.
@@ -35,6 +38,21 @@
 //!   line below 1X, but the fractional lines between X and 2X stay weak (≤ 0.25 of 1X in
 //!   the simulations, while 1X may be as low as 0.33 of the X/2 line); `D ≥ c` with
 //!   `a ≥ ρ_sub` accepts such a 1X on one channel.
+//!
+//! - *The horizontal 1X is full strength.* The octave exception is for the vertical
+//!   channel, where a subharmonic resonance lives. Without h(f) a P-1 record whose 2X is
+//!   0.3 of its 1X vertically and 0.15 horizontally was read at 2X (the 2X passes
+//!   a ≥ ρ_sub, D ≥ c on the geometric mean); with it, the horizontal channel vetoes that
+//!   reading. On the held-out datasets (`examples/speed_survey.rs`) the share of records
+//!   read within 0.1 % rose from 90.5 to 93.2 % (`heldout`) and from 48.2 to 54.0 %
+//!   (`heldout_confounders`, where 2X forcing and runout act in both directions).
+//!
+//! **Alternative.** The best-scoring other candidate at an integer ratio m or 1/m
+//! (m = 2 … 6) of the chosen speed is returned with its score ratio. `diagnose` reads a
+//! record that looks loose at the chosen speed at the alternative too (see
+//! `diagnose::second_reading`): a 2X that beats the 1X in every direction, which no rule
+//! on the spectrum can tell from a P-2 response at twice the speed, then does not raise a
+//! false alarm.
 //!
 //! **Limit.** On one channel, a P-1 record whose 2X exceeds ρ = ½ of its 1X, or exceeds
 //! ρ_sub = 0.2 of it while standing c = 4× above every line between 2X and 4X, is read at
@@ -87,6 +105,10 @@ pub struct SpeedEstimate {
     pub explained_fraction: f64,
     /// Number of spectral lines found.
     pub lines: usize,
+    /// The runner-up reading at an integer ratio m or 1/m (m = 2 … 6) of the chosen speed,
+    /// as (speed in Hz, its score over the chosen one's); `None` when no such candidate
+    /// scored. A ratio near 1 means the spectrum cannot tell the two speeds apart.
+    pub alternative: Option<(f64, f64)>,
 }
 
 /// Speed (Hz) and angle origin (s) from once-per-revolution pulse times (least-squares
@@ -225,6 +247,23 @@ pub fn estimate_speed(
             .sum();
         (log_sum / per_channel.len().max(1) as f64).exp()
     };
+    // h(f) = min(1, a_h(f)/ρ): the weakest relative strength over the channels after the
+    // first (the directions the loose link does not act in), where the unbalance 1X is the
+    // strongest line; no octave exception there (module docs). 1 on one channel.
+    let cross = |f: f64| -> f64 {
+        per_channel
+            .iter()
+            .zip(&channel_max)
+            .skip(1)
+            .map(|(pc, &m)| {
+                if m > 0.0 {
+                    ((at(pc, f) / m).sqrt() / search.min_line_ratio).min(1.0)
+                } else {
+                    1.0
+                }
+            })
+            .fold(1.0, f64::min)
+    };
     // D(f): the line over the strongest line in (f, 2f].
     let dominance = |l: &Line| -> f64 {
         let above = lines
@@ -272,7 +311,7 @@ pub fn estimate_speed(
         } else {
             (a / search.min_line_ratio).min(1.0)
         };
-        (e * q, e)
+        (e * q * cross(l.f), e)
     };
     let mut cands: Vec<(f64, f64, f64)> = lines
         .iter()
@@ -325,7 +364,18 @@ pub fn estimate_speed(
     };
     let f1 = refine(f0, &tol);
     let speed_hz = refine(f1, &|f: f64| 0.5 * df + 5e-4 * f);
+    let related = |g: f64| -> bool {
+        let (hi, lo) = if g > f0 { (g, f0) } else { (f0, g) };
+        let m = (hi / lo).round();
+        (2.0..=MAX_DENOMINATOR as f64).contains(&m) && (hi - m * lo).abs() <= tol(hi)
+    };
+    let alternative = cands
+        .iter()
+        .filter(|c| c.1 > 0.0 && related(c.0))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|c| (refine(c.0, &tol), if s0 > 0.0 { c.1 / s0 } else { 0.0 }));
     Ok(SpeedEstimate {
+        alternative,
         speed_hz,
         confidence: confidence.clamp(0.0, 1.0),
         explained_fraction: e0,
