@@ -11,6 +11,7 @@ use rotordx::dataset::{parse_npy, SignalRecord};
 use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
 use rotordx::dynamics::signal_out::yz_signal;
 use rotordx::signal::{estimate_speed, SpectrumPlanner, SpeedSearch};
+use std::io::Write;
 use std::path::Path;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -38,6 +39,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(i) = args.iter().position(|a| a == "--every") {
         every = args.remove(i + 1).parse()?;
         args.remove(i);
+    }
+    // --dump FILE: one CSV row per record (truth, verdict, physics labels).
+    let mut dump: Option<std::fs::File> = None;
+    if let Some(i) = args.iter().position(|a| a == "--dump") {
+        let path = args.remove(i + 1);
+        args.remove(i);
+        let mut f = std::fs::File::create(path)?;
+        writeln!(f, "dataset,id,family,truth,kb1_ratio,said,p_loose,p_model,rpm,rpm_read,snr_db,channels,motion_form,soft_fraction,contact_fraction,stiffness_loss,delta1_um,max_yb_um")?;
+        dump = Some(f);
     }
     let model = default_model()?;
     let ranges = default_ranges()?;
@@ -105,6 +115,29 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             };
             if (r.rpm / rec.plan.rpm - 1.0).abs() > 0.01 {
                 misread += 1;
+            }
+            if let Some(f) = dump.as_mut() {
+                writeln!(
+                    f,
+                    "{dir},{},{},{},{},{},{:.4},{:.4},{:.1},{:.1},{:.1},{},{},{:.4},{:.4},{:.4},{:.2},{:.2}",
+                    rec.plan.id,
+                    rec.plan.family.as_deref().unwrap_or("-"),
+                    rec.plan.severity,
+                    rec.plan.kb1_ratio,
+                    r.severity,
+                    r.loose_probability,
+                    r.model_loose_probability,
+                    rec.plan.rpm,
+                    r.rpm,
+                    rec.plan.snr_db,
+                    chans.len(),
+                    rec.motion_form,
+                    rec.physics.soft_fraction,
+                    rec.physics.contact_fraction,
+                    rec.physics.stiffness_loss,
+                    rec.plan.delta1_m * 1e6,
+                    rec.max_yb_um
+                )?;
             }
             let truth = rec.plan.severity as usize;
             let said = r.severity as usize;

@@ -47,6 +47,12 @@
 //!   read within 0.1 % rose from 90.5 to 93.2 % (`heldout`) and from 48.2 to 54.0 %
 //!   (`heldout_confounders`, where 2X forcing and runout act in both directions).
 //!
+//! - *A lower line that beats it everywhere.* Among the near-best candidates the highest
+//!   is chosen, unless a candidate at f/m (m = 2 … 6) is the stronger line in every
+//!   channel (two or more channels): f is then read as that line's harmonic. Chosen on
+//!   2,000 records of the training spec (`examples/diagnose_survey.rs`): speeds misread
+//!   by more than 1 % fell from 159 to 137, false alarms from 2.4 to 2.0 %.
+//!
 //! **Alternative.** The best-scoring other candidate at an integer ratio m or 1/m
 //! (m = 2 … 6) of the chosen speed is returned with its score ratio. `diagnose` reads a
 //! record that looks loose at the chosen speed at the alternative too (see
@@ -329,7 +335,25 @@ pub fn estimate_speed(
     }
     cands.sort_by(|a, b| a.0.total_cmp(&b.0));
     let best = cands.iter().map(|c| c.1).fold(0.0, f64::max);
-    let Some(&(f0, s0, e0)) = cands.iter().rev().find(|c| c.1 >= 0.95 * best) else {
+    // Among the near-best candidates the highest wins, unless a lower one at f/m
+    // (m = 2 … 6) is the stronger line in every channel (two or more channels): then f is
+    // taken for that line's harmonic (2X forcing, runout), not for the speed.
+    let ties: Vec<(f64, f64, f64)> = cands
+        .iter()
+        .copied()
+        .filter(|c| c.1 >= 0.95 * best)
+        .collect();
+    let under = |g: f64, f: f64| -> bool {
+        let m = (f / g).round();
+        (2.0..=MAX_DENOMINATOR as f64).contains(&m)
+            && (f - m * g).abs() <= tol(f)
+            && per_channel.iter().all(|pc| at(pc, g) > at(pc, f))
+    };
+    let Some(&(f0, s0, e0)) = ties
+        .iter()
+        .rev()
+        .find(|c| per_channel.len() < 2 || !ties.iter().any(|g| g.0 < c.0 && under(g.0, c.0)))
+    else {
         return Err(SignalError::NoSpeed("no candidate scored".into()));
     };
     let alt = cands
