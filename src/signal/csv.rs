@@ -1258,7 +1258,7 @@ fn classify_header(
             )))
         } else {
             Err(CsvProblem::Header(format!(
-                "first column must be `t_s` (time in seconds), got `{cell}`"
+                "first column must be `t_s` (time in seconds), got `{cell}`; rename it `t_s` if it is a time in seconds, or give the sampling rate (`--fs <Hz>`) for a file without a time column"
             )))
         };
     }
