@@ -13,11 +13,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (fs, f, n) = (10_000.0, 4000.0 / 60.0, 1usize << 16);
     let wave = |i: usize, ph: f64| {
         let th = TAU * f * i as f64 / fs + ph;
-        1e-5 * (th.cos() + 0.6 * (0.5 * th + 0.3).cos() + 0.3 * (2.0 * th).cos() + 0.1 * (1.5 * th).cos())
+        1e-5 * (th.cos()
+            + 0.6 * (0.5 * th + 0.3).cos()
+            + 0.3 * (2.0 * th).cos()
+            + 0.1 * (1.5 * th).cos())
     };
     let y = (0..n).map(|i| wave(i, 0.0)).collect();
     let z = (0..n).map(|i| wave(i, -1.3)).collect();
-    let mut s = Signal::new(fs, 0.0, vec![Channel::new("y", LengthUnit::Um, y), Channel::new("z", LengthUnit::Um, z)])?;
+    let mut s = Signal::new(
+        fs,
+        0.0,
+        vec![
+            Channel::new("y", LengthUnit::Um, y),
+            Channel::new("z", LengthUnit::Um, z),
+        ],
+    )?;
     if given {
         s = s.with_speed(RotorSpeed::given_hz(f))?;
     }
@@ -26,6 +36,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for _ in 0..iters {
         std::hint::black_box(ex.extract(&s)?);
     }
-    println!("{:.3} ms per extraction", t.elapsed().as_secs_f64() * 1e3 / iters as f64);
+    println!(
+        "{:.3} ms per extraction",
+        t.elapsed().as_secs_f64() * 1e3 / iters as f64
+    );
     Ok(())
 }

@@ -516,3 +516,38 @@ fn recorder_resamples_with_fourth_order_accuracy() {
         assert!((v - (2.0 * PI * f * t).sin()).abs() < 1e-6, "sample {j}");
     }
 }
+
+/// Reference: `simulate` of each model on its own (its own eigen-decomposition). One map
+/// shared across k_b1/k_b and δ1 values (`LawSweep`) gives the same samples bit for bit; a
+/// model with another c_bl (a different linear part) falls back to a fresh simulation.
+#[test]
+fn law_sweep_shares_one_map_and_matches_simulate() {
+    let base = presets::spec("ma2011").unwrap();
+    let p = params(4000.0, 256, 0.2, 0.1, 5000.0).validate().unwrap();
+    let sweep = LawSweep::new(&base.clone().validate().unwrap(), &p).expect("a modal map");
+    for (ratio, delta1, cbl) in [
+        (0.3, None, None),
+        (0.0055, None, None),
+        (0.02, Some(5e-5), None),
+        (0.02, None, Some(3e3)),
+    ] {
+        let mut spec = base.clone();
+        let kb = spec.pedestals[0].ky_n_m;
+        let l = spec.pedestals[0].looseness.as_mut().unwrap();
+        l.kb1_n_m = ratio * kb;
+        if let Some(d) = delta1 {
+            l.delta1_m = d;
+        }
+        if let Some(c) = cbl {
+            l.cbl_ns_m = c;
+        }
+        let model = spec.validate().unwrap();
+        assert_eq!(sweep.reuses(&model), cbl.is_none(), "c_bl {cbl:?}");
+        let shared = sweep.simulate(&model, &p).unwrap();
+        let own = rotordx::dynamics::simulate(&model, &p).unwrap();
+        assert_eq!(
+            shared.channels, own.channels,
+            "k_b1/k_b {ratio}, δ1 {delta1:?}, c_bl {cbl:?}"
+        );
+    }
+}

@@ -377,6 +377,82 @@ pub fn simulate(model: &Model, params: &ValidSimParams) -> Result<Response, Dyna
     Ok(r)
 }
 
+/// One constant-speed modal map reused across the loose-link laws of one machine: sweeps
+/// over k_b1/k_b or δ1 (the fault states of a bifurcation diagram) change only the law,
+/// and [`ModalMap::set_law`] is exact for any law on the same linear part, so one
+/// eigen-decomposition serves every value.
+///
+/// [`LawSweep::simulate`] gives the same bytes as [`simulate`] (the map is the one
+/// `simulate` would build); a model whose linear part differs from the base (another k_b,
+/// c_bl, speed or machine) is simulated from scratch.
+#[derive(Debug, Clone)]
+pub struct LawSweep {
+    sys: System,
+    map: ModalMap,
+}
+
+impl LawSweep {
+    /// The map of `base` under `params`; `None` when [`simulate`] would not take the modal
+    /// map for it (a speed ramp, the reference or the reduced solver, or a map that cannot
+    /// be built), so the caller simulates each value as usual.
+    pub fn new(base: &Model, params: &ValidSimParams) -> Option<Self> {
+        let modal = match params.solver {
+            Solver::Modal => true,
+            Solver::Auto => matches!(params.speed, SpeedProfile::Constant(_)),
+            Solver::Reference | Solver::Reduced => false,
+        };
+        if !modal {
+            return None;
+        }
+        let sys = assemble(base, LinkStiffness::Tight);
+        sys.loose?;
+        let map = ModalMap::new(&sys, params).ok()?;
+        Some(Self { sys, map })
+    }
+
+    /// Whether `model` has the base's linear part (M, C, G, K, loads, the link's DOF and
+    /// k_ref), so that [`LawSweep::simulate`] reuses the map for it.
+    pub fn reuses(&self, model: &Model) -> bool {
+        self.same_linear_part(&assemble(model, LinkStiffness::Tight))
+    }
+
+    fn same_linear_part(&self, a: &System) -> bool {
+        let b = &self.sys;
+        a.m == b.m
+            && a.c == b.c
+            && a.g == b.g
+            && a.k == b.k
+            && a.f_static == b.f_static
+            && a.unbalances == b.unbalances
+            && a.harmonic_loads == b.harmonic_loads
+            && a.loose.map(|l| (l.dof, l.k_in_matrix)) == b.loose.map(|l| (l.dof, l.k_in_matrix))
+    }
+
+    /// Simulate `model`: with the shared map and the model's own law when its linear part
+    /// is the base's, else with [`simulate`].
+    pub fn simulate(
+        &self,
+        model: &Model,
+        params: &ValidSimParams,
+    ) -> Result<Response, DynamicsError> {
+        let t = std::time::Instant::now();
+        let sys = assemble(model, LinkStiffness::Tight);
+        let (Some(info), true) = (newmark::link_info(&sys), self.same_linear_part(&sys)) else {
+            return simulate(model, params);
+        };
+        let probes = resolve_probes(model, &params.probes)?;
+        let mut map = self.map.clone();
+        map.set_law(info.law)?;
+        let setup_s = t.elapsed().as_secs_f64();
+        let mut r = map.run(&probes, params)?;
+        r.timing = SimTiming {
+            setup_s,
+            integrate_s: t.elapsed().as_secs_f64() - setup_s,
+        };
+        Ok(r)
+    }
+}
+
 /// Probe channels to record: `(name, global DOF)`.
 pub fn resolve_probes(
     model: &Model,

@@ -95,19 +95,37 @@ pub fn bifurcation(
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
     let done = AtomicUsize::new(0);
+    let case_at = |v: f64| {
+        let mut case = cases(p.reading)[5].clone(); // Table 3 / 4000 rev/min baseline
+        case.rpm = rpm;
+        match param {
+            BifParam::Kb1Ratio => case.kb1 = v * case.kb,
+            BifParam::Rpm => case.rpm = v,
+            BifParam::Kb => case.kb = v.max(case.kb1),
+            BifParam::Delta1 => case.delta1 = v,
+        }
+        case
+    };
+    // k_b1 and δ1 change only the loose link's law: one eigen-decomposition serves the
+    // whole sweep (LawSweep falls back per value if a linear part ever differs).
+    let shared = match (param, values.first()) {
+        (BifParam::Kb1Ratio | BifParam::Delta1, Some(&v0)) => {
+            let case = case_at(v0);
+            let model = case_spec(&case, p)?.validate()?;
+            crate::dynamics::LawSweep::new(&model, &case_sim_params(case.rpm, p).validate()?)
+        }
+        _ => None,
+    };
     values
         .par_iter()
         .map(|&v| {
-            let mut case = cases(p.reading)[5].clone(); // Table 3 / 4000 rev/min baseline
-            case.rpm = rpm;
-            match param {
-                BifParam::Kb1Ratio => case.kb1 = v * case.kb,
-                BifParam::Rpm => case.rpm = v,
-                BifParam::Kb => case.kb = v.max(case.kb1),
-                BifParam::Delta1 => case.delta1 = v,
-            }
+            let case = case_at(v);
             let model = case_spec(&case, p)?.validate()?;
-            let r = simulate(&model, &case_sim_params(case.rpm, p).validate()?)?;
+            let sim = case_sim_params(case.rpm, p).validate()?;
+            let r = match &shared {
+                Some(sweep) => sweep.simulate(&model, &sim)?,
+                None => simulate(&model, &sim)?,
+            };
             let (form, _) = motion_of(&r, p.samples_per_rev)?;
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, values.len());
             Ok(BifColumn {
