@@ -1127,3 +1127,36 @@ fn speed_estimate_does_not_take_a_strong_2x_for_the_speed_on_two_channels() {
     let (alt, _) = e.alternative.expect("the 2X reading is the alternative");
     assert!((alt / speed - 2.0).abs() < 2e-3, "{e:?}");
 }
+
+/// Reference: the speed the synthetic signal was built at (5600 rev/min, 93.3 Hz). A
+/// healthy record whose 60 Hz mains pickup and its 2nd and 3rd harmonics are stronger than
+/// its 1X: the pickup comb explains itself, but it is no rotor line, and the speed is the
+/// 1X family's (before: read at 3600 rev/min, the 1X then looked like a 14/9 line).
+#[test]
+fn speed_estimate_is_not_taken_by_mains_pickup() {
+    let (fs, speed) = (5120.0, 5600.0 / 60.0);
+    let n = 10_240;
+    let mains = |f: f64, a: f64, ph: f64| line(f / speed, 1.0, a, ph);
+    let lines_y = [
+        line(1.0, 1.0, 0.65, 0.0),
+        line(2.0, 1.0, 0.45, 1.0),
+        line(3.0, 1.0, 0.17, 2.0),
+        mains(60.0, 1.0, 0.3),
+        mains(120.0, 0.5, 0.9),
+        mains(180.0, 0.33, 1.7),
+    ];
+    let lines_z = [
+        line(1.0, 1.0, 0.7, 1.2),
+        line(2.0, 1.0, 0.5, 0.4),
+        mains(60.0, 1.0, 0.3),
+        mains(120.0, 0.5, 0.9),
+        mains(180.0, 0.33, 1.7),
+    ];
+    let mut y = synth(fs, speed, n, &lines_y);
+    let mut z = synth(fs, speed, n, &lines_z);
+    add_noise(&mut y, 30.0, 21);
+    add_noise(&mut z, 30.0, 22);
+    let mut planner = SpectrumPlanner::new();
+    let e = estimate_speed(&mut planner, &[&y, &z], fs, &SpeedSearch::default()).unwrap();
+    assert!((e.speed_hz / speed - 1.0).abs() < 1e-3, "{e:?}");
+}

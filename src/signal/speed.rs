@@ -16,6 +16,9 @@
 //!    h(f)   = min over the channels c ≥ 2 of min(1, (A_c(f)/A_c,max)/ρ)   (1 on one channel)
 //!    score  = E(f) · q(f) · h(f)
 //!    ```
+//!    For a candidate off mains, E(f) is taken over the lines off mains (within 0.05 Hz of
+//!    50, 60 Hz and their 2nd and 3rd harmonics: pickup, no rotor line); a candidate at mains
+//!    (a synchronous machine at exactly 3000/3600 rev/min) is scored over every line.
 //!    A_c(f)/A_c,max is the line's amplitude in channel c over that channel's strongest line.
 //!    The first channel is the vertical one (the loose direction); h(f) asks the others for
 //!    a full-strength 1X, with no octave exception.
@@ -144,6 +147,11 @@ struct Line {
     f: f64,
     a2: f64,
 }
+
+/// Mains pickup lines (Hz): 50 and 60 Hz and their 2nd and 3rd harmonics.
+const MAINS_LINES_HZ: [f64; 6] = [50.0, 60.0, 100.0, 120.0, 150.0, 180.0];
+/// A line this close to a mains line (Hz) is taken for pickup.
+const MAINS_TOLERANCE_HZ: f64 = 0.05;
 
 /// Largest subharmonic denominator n of the family k·f/n.
 const MAX_DENOMINATOR: usize = 6;
@@ -302,13 +310,22 @@ pub fn estimate_speed(
         }
         best.map(|b| (b.0, b.1))
     };
+    // E(f) of a candidate off mains is taken over the lines off mains (pickup is no rotor
+    // line); a candidate at mains is scored over every line.
+    let at_mains = |f: f64| {
+        MAINS_LINES_HZ
+            .iter()
+            .any(|m| (f - m).abs() <= MAINS_TOLERANCE_HZ)
+    };
+    let total_off_mains: f64 = lines.iter().filter(|o| !at_mains(o.f)).map(|o| o.a2).sum();
     let score = |l: &Line| -> (f64, f64) {
+        let off = !at_mains(l.f) && total_off_mains > 0.0;
         let explained: f64 = lines
             .iter()
-            .filter(|o| comb(l.f, o, tol(o.f)).is_some())
+            .filter(|o| !(off && at_mains(o.f)) && comb(l.f, o, tol(o.f)).is_some())
             .map(|o| o.a2)
             .sum();
-        let e = explained / total;
+        let e = explained / if off { total_off_mains } else { total };
         let a = strength(l.f);
         let q = if a >= search.min_line_ratio
             || (a >= search.sub_line_ratio && dominance(l) >= search.dominance)
