@@ -437,8 +437,8 @@ pub const ALTERNATIVE_SPEED_MIN_SCORE: f64 = 0.1;
 /// An estimated speed that the spectrum cannot tell from an integer multiple or fraction
 /// of it (a healthy machine's strong 2X read as its 1X makes the true 1X look like an X/2
 /// subharmonic): when the record reads loose at the chosen speed, read it at the
-/// alternative too, and keep the alternative when it reads tight there with a lower P(loose). Only a
-/// *loose* verdict is ever withdrawn this way, never a tight one.
+/// alternative too, and keep the alternative when it reads tight there with a lower
+/// P(loose). Only a *loose* verdict is ever withdrawn this way, never a tight one.
 fn second_reading(
     ex: &mut FeatureExtractor,
     signal: &Signal,

@@ -47,9 +47,8 @@ pub const MAX_DENOMINATOR: usize = 6;
 /// Largest line order.
 pub const MAX_ORDER: usize = 6;
 
-/// Mains frequencies (Hz) whose lines are not tested: 50 and 60 Hz and their 2nd and 3rd
-/// harmonics.
-pub const MAINS_HZ: [f64; 6] = [50.0, 60.0, 100.0, 120.0, 150.0, 180.0];
+/// Mains frequencies (Hz) whose lines are not tested (the speed estimator's list).
+pub use crate::signal::MAINS_HZ;
 
 /// Flatness (power per harmonic over 7X…12X relative to 3X…6X) from which the upper
 /// harmonics are read as a once-per-revolution probe glitch, not as a nonlinearity.

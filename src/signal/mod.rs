@@ -32,7 +32,7 @@ pub use motion::{
 };
 pub use order::{AngleDomain, OrderSpectrum};
 pub use spectrum::{FullSpectrum, Spectrum, SpectrumPlanner, Window};
-pub use speed::{estimate_speed, speed_from_pulses, SpeedEstimate, SpeedSearch};
+pub use speed::{estimate_speed, speed_from_pulses, SpeedEstimate, SpeedSearch, MAINS_HZ};
 
 use serde::{Deserialize, Serialize};
 use std::fmt;

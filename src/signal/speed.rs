@@ -148,10 +148,18 @@ struct Line {
     a2: f64,
 }
 
-/// Mains pickup lines (Hz): 50 and 60 Hz and their 2nd and 3rd harmonics.
-const MAINS_LINES_HZ: [f64; 6] = [50.0, 60.0, 100.0, 120.0, 150.0, 180.0];
-/// A line this close to a mains line (Hz) is taken for pickup.
+/// Mains frequencies (Hz): 50 and 60 Hz and their 2nd and 3rd harmonics. A line there is
+/// taken for electrical pickup, not for a rotor line (here and in the line tests of
+/// `features`).
+pub const MAINS_HZ: [f64; 6] = [50.0, 60.0, 100.0, 120.0, 150.0, 180.0];
+/// A spectral line this close to a mains frequency (Hz) is taken for pickup.
 const MAINS_TOLERANCE_HZ: f64 = 0.05;
+
+/// Whether `hi ≈ m·lo` for an integer m = 2 … [`MAX_DENOMINATOR`], within `tol_hi` (Hz).
+fn integer_multiple(hi: f64, lo: f64, tol_hi: f64) -> bool {
+    let m = (hi / lo).round();
+    (2.0..=MAX_DENOMINATOR as f64).contains(&m) && (hi - m * lo).abs() <= tol_hi
+}
 
 /// Largest subharmonic denominator n of the family k·f/n.
 const MAX_DENOMINATOR: usize = 6;
@@ -312,11 +320,7 @@ pub fn estimate_speed(
     };
     // E(f) of a candidate off mains is taken over the lines off mains (pickup is no rotor
     // line); a candidate at mains is scored over every line.
-    let at_mains = |f: f64| {
-        MAINS_LINES_HZ
-            .iter()
-            .any(|m| (f - m).abs() <= MAINS_TOLERANCE_HZ)
-    };
+    let at_mains = |f: f64| MAINS_HZ.iter().any(|m| (f - m).abs() <= MAINS_TOLERANCE_HZ);
     let total_off_mains: f64 = lines.iter().filter(|o| !at_mains(o.f)).map(|o| o.a2).sum();
     let score = |l: &Line| -> (f64, f64) {
         let off = !at_mains(l.f) && total_off_mains > 0.0;
@@ -361,10 +365,7 @@ pub fn estimate_speed(
         .filter(|c| c.1 >= 0.95 * best)
         .collect();
     let under = |g: f64, f: f64| -> bool {
-        let m = (f / g).round();
-        (2.0..=MAX_DENOMINATOR as f64).contains(&m)
-            && (f - m * g).abs() <= tol(f)
-            && per_channel.iter().all(|pc| at(pc, g) > at(pc, f))
+        integer_multiple(f, g, tol(f)) && per_channel.iter().all(|pc| at(pc, g) > at(pc, f))
     };
     let Some(&(f0, s0, e0)) = ties
         .iter()
@@ -407,8 +408,7 @@ pub fn estimate_speed(
     let speed_hz = refine(f1, &|f: f64| 0.5 * df + 5e-4 * f);
     let related = |g: f64| -> bool {
         let (hi, lo) = if g > f0 { (g, f0) } else { (f0, g) };
-        let m = (hi / lo).round();
-        (2.0..=MAX_DENOMINATOR as f64).contains(&m) && (hi - m * lo).abs() <= tol(hi)
+        integer_multiple(hi, lo, tol(hi))
     };
     let alternative = cands
         .iter()
