@@ -96,6 +96,12 @@ impl Reduction {
     }
 }
 
+/// Magnitude below which a modal coordinate is set to zero (see [`ModalMap::run`]).
+const FLUSH_TO_ZERO: f64 = 1e-200;
+/// Steps between the flushes: a mode would need |λ| < 10^(−108/16) ≈ 2·10⁻⁷ per step to
+/// fall from 1e-200 below the normal range (2.2e-308) in between.
+const FLUSH_EVERY: usize = 16;
+
 /// Steps between exact re-anchorings of the reduced path's rotating forcing phasor.
 const ROTATION_ANCHOR: usize = 256;
 
@@ -903,6 +909,17 @@ impl ModalMap {
                 }
             }
             dot_c = acc.iter().sum();
+            // Every FLUSH_EVERY steps a decayed mode is set to exact zero before it turns
+            // subnormal: subnormal arithmetic made a tight record (g ≡ 0, every mode
+            // decaying) 10× slower, and below 1e-200 a mode adds nothing that rounding
+            // keeps in outputs of ≥ 1e-22 m (outputs are byte-identical).
+            if step % FLUSH_EVERY == 0 {
+                for (r, i) in wr.iter_mut().zip(wi.iter_mut()) {
+                    if r.abs() < FLUSH_TO_ZERO && i.abs() < FLUSH_TO_ZERO {
+                        (*r, *i) = (0.0, 0.0);
+                    }
+                }
+            }
         }
         // The given value, not rad_s_to_rpm(Ω) (which reads 4000 back as 3999.9999999999995).
         let rpm = match params.speed {
