@@ -1160,3 +1160,28 @@ fn speed_estimate_is_not_taken_by_mains_pickup() {
     let e = estimate_speed(&mut planner, &[&y, &z], fs, &SpeedSearch::default()).unwrap();
     assert!((e.speed_hz / speed - 1.0).abs() < 1e-3, "{e:?}");
 }
+
+/// Reference: the naming conventions themselves (y/v vertical, z/h horizontal, x the shaft
+/// axis). Without `--y`/`--z` the vertical and horizontal channels are found by name, in
+/// any column order, and a third channel does not hide the horizontal one.
+#[test]
+fn channels_are_found_by_their_names_in_any_order() {
+    use rotordx::signal::default_channels;
+    assert_eq!(default_channels(&["y", "z"]), (0, Some(1)));
+    assert_eq!(default_channels(&["z", "y"]), (1, Some(0)));
+    assert_eq!(default_channels(&["h", "v"]), (1, Some(0)));
+    assert_eq!(default_channels(&["horizontal", "vertical"]), (1, Some(0)));
+    assert_eq!(default_channels(&["x", "y"]), (1, Some(0)));
+    assert_eq!(
+        default_channels(&["n6y", "n6z", "ped_left_y"]),
+        (0, Some(1))
+    );
+    assert_eq!(
+        default_channels(&["ped_z", "brg_l_y", "brg_l_z"]),
+        (1, Some(2))
+    );
+    assert_eq!(default_channels(&["a", "b"]), (0, Some(1)));
+    assert_eq!(default_channels(&["a", "b", "c"]), (0, None));
+    // A horizontal channel alone is still the only pick (the CLI refuses it without --y).
+    assert_eq!(default_channels(&["z"]), (0, None));
+}

@@ -82,8 +82,8 @@ impl SignalArgs {
         Ok(())
     }
 
-    /// Without --y the vertical channel is `y`, else the first one; a horizontal one
-    /// there would be diagnosed as vertical with no error, so refuse it.
+    /// Without --y the vertical channel is picked by name ([`rotordx::signal::default_channels`]);
+    /// a horizontal one there would be diagnosed as vertical with no error, so refuse it.
     pub fn check_vertical(
         &self,
         path: &std::path::Path,
@@ -92,7 +92,8 @@ impl SignalArgs {
         if self.y.is_some() {
             return Ok(());
         }
-        let pick = chans.iter().position(|c| c.0 == "y").unwrap_or(0);
+        let names: Vec<&str> = chans.iter().map(|c| c.0.as_str()).collect();
+        let pick = rotordx::signal::default_channels(&names).0;
         if let Some((name, _)) = chans.get(pick) {
             if rotordx::signal::is_horizontal_name(name) {
                 let found: Vec<String> = chans.iter().map(|(n, u)| format!("{n}_{u}")).collect();

@@ -252,20 +252,31 @@ impl FeatureExtractor {
                         .join(", "),
                 })
         };
+        let names: Vec<&str> = chans.iter().map(|c| c.name.as_str()).collect();
+        let (auto_y, auto_z) = crate::signal::default_channels(&names);
         let y = match &self.cfg.y_channel {
             Some(n) => find(n)?,
-            None => chans.iter().position(|c| c.name == "y").unwrap_or(0),
+            None => auto_y,
         };
         let z = if !self.cfg.use_z {
             None
         } else if let Some(n) = &self.cfg.z_channel {
             Some(find(n)?)
-        } else if let Some(i) = chans.iter().position(|c| c.name == "z") {
-            Some(i)
-        } else if chans.len() == 2 {
-            Some(1 - y.min(1))
+        } else if self.cfg.y_channel.is_some() {
+            // y was named: the horizontal one is `z`, a horizontal-looking name, or the
+            // other of two (as without a name, but around the named y).
+            chans
+                .iter()
+                .position(|c| c.name == "z")
+                .or_else(|| {
+                    names
+                        .iter()
+                        .enumerate()
+                        .position(|(i, n)| i != y && crate::signal::is_horizontal_name(n))
+                })
+                .or((chans.len() == 2).then(|| 1 - y.min(1)))
         } else {
-            None
+            auto_z
         };
         Ok((y, z.filter(|&z| z != y)))
     }

@@ -185,17 +185,71 @@ impl RotorSpeed {
     }
 }
 
-/// Whether a channel name reads as a horizontal displacement: `z`, or a name ending in `z`
-/// after `_`, `-`, `.` or a digit (`n6z`, `brg_l_z`), case-insensitive.
-pub fn is_horizontal_name(name: &str) -> bool {
-    let lower = name.to_ascii_lowercase();
-    match lower.strip_suffix('z') {
+/// Whether a lower-case name is `axis` alone or ends in `axis` after `_`, `-`, `.` or a digit.
+fn ends_in_axis(lower: &str, axis: char) -> bool {
+    match lower.strip_suffix(axis) {
         Some("") => true,
         Some(rest) => {
             rest.ends_with(['_', '-', '.']) || rest.ends_with(|c: char| c.is_ascii_digit())
         }
         None => false,
     }
+}
+
+/// Whether a channel name reads as a horizontal displacement: `z` or `h`, a name ending in
+/// `z` after `_`, `-`, `.` or a digit (`n6z`, `brg_l_z`), or starting with `hor`
+/// (`horizontal`), case-insensitive. (`x` is the shaft axis here, so it is neither.)
+pub fn is_horizontal_name(name: &str) -> bool {
+    let lower = name.to_ascii_lowercase();
+    ends_in_axis(&lower, 'z') || lower == "h" || lower.starts_with("hor")
+}
+
+/// Whether a channel name reads as a vertical displacement: `y` or `v`, a name ending in
+/// `y` after `_`, `-`, `.` or a digit (`n6y`, `brg_l_y`), or starting with `vert`
+/// (`vertical`), case-insensitive.
+pub fn is_vertical_name(name: &str) -> bool {
+    let lower = name.to_ascii_lowercase();
+    ends_in_axis(&lower, 'y') || lower == "v" || lower.starts_with("vert")
+}
+
+/// The vertical and the horizontal channel of a record when none is named: vertical is the
+/// channel named `y`, else the first vertical-looking name ([`is_vertical_name`]), else the
+/// first channel that is not horizontal-looking, else the first; horizontal is the channel
+/// named `z`, else the vertical name's partner (`brg_l_y` → `brg_l_z`), else the first
+/// horizontal-looking one, else the other of exactly two.
+pub fn default_channels(names: &[&str]) -> (usize, Option<usize>) {
+    let y = names
+        .iter()
+        .position(|n| *n == "y")
+        .or_else(|| names.iter().position(|n| is_vertical_name(n)))
+        .or_else(|| names.iter().position(|n| !is_horizontal_name(n)))
+        .unwrap_or(0);
+    // The vertical name's own partner first: `brg_l_y` → `brg_l_z`, `vert…` → `hor…`.
+    let partner = names.get(y).and_then(|n| {
+        let lower = n.to_ascii_lowercase();
+        if ends_in_axis(&lower, 'y') {
+            Some(format!("{}z", &lower[..lower.len() - 1]))
+        } else {
+            None
+        }
+    });
+    let z = names
+        .iter()
+        .position(|n| *n == "z")
+        .or_else(|| {
+            partner
+                .as_ref()
+                .and_then(|p| names.iter().position(|n| n.to_ascii_lowercase() == *p))
+        })
+        .or_else(|| {
+            names
+                .iter()
+                .enumerate()
+                .position(|(i, n)| i != y && is_horizontal_name(n))
+        })
+        .or((names.len() == 2).then(|| 1 - y.min(1)))
+        .filter(|&z| z != y);
+    (y, z)
 }
 
 /// Rev/min of a speed in Hz, as the shortest decimal that converts back exactly.
