@@ -82,7 +82,7 @@ impl SignalArgs {
         Ok(())
     }
 
-    /// Without --y the vertical channel is picked by name ([`rotordx::signal::default_channels`]);
+    /// Without --y the vertical channel is picked by name ([`rotordx::signal::default_vertical`]);
     /// a horizontal one there would be diagnosed as vertical with no error, so refuse it.
     pub fn check_vertical(
         &self,
@@ -93,7 +93,7 @@ impl SignalArgs {
             return Ok(());
         }
         let names: Vec<&str> = chans.iter().map(|c| c.0.as_str()).collect();
-        let pick = rotordx::signal::default_channels(&names).0;
+        let pick = rotordx::signal::default_vertical(&names);
         if let Some((name, _)) = chans.get(pick) {
             if rotordx::signal::is_horizontal_name(name) {
                 let found: Vec<String> = chans.iter().map(|(n, u)| format!("{n}_{u}")).collect();

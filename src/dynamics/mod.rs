@@ -396,12 +396,7 @@ impl LawSweep {
     /// map for it (a speed ramp, the reference or the reduced solver, or a map that cannot
     /// be built), so the caller simulates each value as usual.
     pub fn new(base: &Model, params: &ValidSimParams) -> Option<Self> {
-        let modal = match params.solver {
-            Solver::Modal => true,
-            Solver::Auto => matches!(params.speed, SpeedProfile::Constant(_)),
-            Solver::Reference | Solver::Reduced => false,
-        };
-        if !modal {
+        if !takes_full_modal_map(params) {
             return None;
         }
         let sys = assemble(base, LinkStiffness::Tight);
@@ -443,13 +438,7 @@ impl LawSweep {
         let probes = resolve_probes(model, &params.probes)?;
         let mut map = self.map.clone();
         map.set_law(info.law)?;
-        let setup_s = t.elapsed().as_secs_f64();
-        let mut r = map.run(&probes, params)?;
-        r.timing = SimTiming {
-            setup_s,
-            integrate_s: t.elapsed().as_secs_f64() - setup_s,
-        };
-        Ok(r)
+        run_timed(&map, &probes, params, t)
     }
 }
 
@@ -482,30 +471,44 @@ pub fn resolve_probes(
         .collect()
 }
 
+/// Whether [`simulate_system`] runs the full modal map for these parameters (`modal`, or
+/// `auto` at a constant speed); the reference path otherwise, or if the map cannot be built.
+fn takes_full_modal_map(params: &SimParams) -> bool {
+    match params.solver {
+        Solver::Modal => true,
+        Solver::Auto => matches!(params.speed, SpeedProfile::Constant(_)),
+        Solver::Reference | Solver::Reduced => false,
+    }
+}
+
+/// Run a built map, timing setup (since `t`) and integration.
+fn run_timed(
+    map: &ModalMap,
+    probes: &[(String, usize)],
+    params: &ValidSimParams,
+    t: std::time::Instant,
+) -> Result<Response, DynamicsError> {
+    let setup_s = t.elapsed().as_secs_f64();
+    let mut r = map.run(probes, params)?;
+    r.timing = SimTiming {
+        setup_s,
+        integrate_s: t.elapsed().as_secs_f64() - setup_s,
+    };
+    Ok(r)
+}
+
 /// Simulate an assembled system (K must hold k_b at the loose DOF).
 pub fn simulate_system(
     sys: &System,
     probes: &[(String, usize)],
     params: &ValidSimParams,
 ) -> Result<Response, DynamicsError> {
-    let constant = matches!(params.speed, SpeedProfile::Constant(_));
     let t = std::time::Instant::now();
-    let timed = |map: ModalMap| -> Result<Response, DynamicsError> {
-        let setup_s = t.elapsed().as_secs_f64();
-        let mut r = map.run(probes, params)?;
-        r.timing = SimTiming {
-            setup_s,
-            integrate_s: t.elapsed().as_secs_f64() - setup_s,
-        };
-        Ok(r)
-    };
-    let use_modal = match params.solver {
-        Solver::Reference => false,
-        Solver::Modal => true,
-        Solver::Auto => constant,
-        Solver::Reduced => return timed(ModalMap::reduced(sys, params, &Reduction::default())?),
-    };
-    if use_modal {
+    let timed = |map: ModalMap| run_timed(&map, probes, params, t);
+    if params.solver == Solver::Reduced {
+        return timed(ModalMap::reduced(sys, params, &Reduction::default())?);
+    }
+    if takes_full_modal_map(params) {
         match ModalMap::new(sys, params) {
             Ok(map) => return timed(map),
             Err(e) if params.solver == Solver::Modal => return Err(e),

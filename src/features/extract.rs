@@ -253,30 +253,16 @@ impl FeatureExtractor {
                 })
         };
         let names: Vec<&str> = chans.iter().map(|c| c.name.as_str()).collect();
-        let (auto_y, auto_z) = crate::signal::default_channels(&names);
         let y = match &self.cfg.y_channel {
             Some(n) => find(n)?,
-            None => auto_y,
+            None => crate::signal::default_vertical(&names),
         };
         let z = if !self.cfg.use_z {
             None
         } else if let Some(n) = &self.cfg.z_channel {
             Some(find(n)?)
-        } else if self.cfg.y_channel.is_some() {
-            // y was named: the horizontal one is `z`, a horizontal-looking name, or the
-            // other of two (as without a name, but around the named y).
-            chans
-                .iter()
-                .position(|c| c.name == "z")
-                .or_else(|| {
-                    names
-                        .iter()
-                        .enumerate()
-                        .position(|(i, n)| i != y && crate::signal::is_horizontal_name(n))
-                })
-                .or((chans.len() == 2).then(|| 1 - y.min(1)))
         } else {
-            auto_z
+            crate::signal::default_horizontal(&names, y)
         };
         Ok((y, z.filter(|&z| z != y)))
     }

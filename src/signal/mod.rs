@@ -212,28 +212,27 @@ pub fn is_vertical_name(name: &str) -> bool {
     ends_in_axis(&lower, 'y') || lower == "v" || lower.starts_with("vert")
 }
 
-/// The vertical and the horizontal channel of a record when none is named: vertical is the
-/// channel named `y`, else the first vertical-looking name ([`is_vertical_name`]), else the
-/// first channel that is not horizontal-looking, else the first; horizontal is the channel
-/// named `z`, else the vertical name's partner (`brg_l_y` → `brg_l_z`), else the first
-/// horizontal-looking one, else the other of exactly two.
-pub fn default_channels(names: &[&str]) -> (usize, Option<usize>) {
-    let y = names
+/// The vertical channel of a record when none is named: the channel named `y`, else the
+/// first vertical-looking name ([`is_vertical_name`]), else the first channel that is not
+/// horizontal-looking, else the first.
+pub fn default_vertical(names: &[&str]) -> usize {
+    names
         .iter()
         .position(|n| *n == "y")
         .or_else(|| names.iter().position(|n| is_vertical_name(n)))
         .or_else(|| names.iter().position(|n| !is_horizontal_name(n)))
-        .unwrap_or(0);
-    // The vertical name's own partner first: `brg_l_y` → `brg_l_z`, `vert…` → `hor…`.
+        .unwrap_or(0)
+}
+
+/// The horizontal channel beside vertical channel `y` when none is named: the channel named
+/// `z`, else the vertical name's partner (`brg_l_y` → `brg_l_z`), else the first
+/// horizontal-looking one, else the other of exactly two; never `y` itself.
+pub fn default_horizontal(names: &[&str], y: usize) -> Option<usize> {
     let partner = names.get(y).and_then(|n| {
         let lower = n.to_ascii_lowercase();
-        if ends_in_axis(&lower, 'y') {
-            Some(format!("{}z", &lower[..lower.len() - 1]))
-        } else {
-            None
-        }
+        ends_in_axis(&lower, 'y').then(|| format!("{}z", &lower[..lower.len() - 1]))
     });
-    let z = names
+    names
         .iter()
         .position(|n| *n == "z")
         .or_else(|| {
@@ -248,8 +247,13 @@ pub fn default_channels(names: &[&str]) -> (usize, Option<usize>) {
                 .position(|(i, n)| i != y && is_horizontal_name(n))
         })
         .or((names.len() == 2).then(|| 1 - y.min(1)))
-        .filter(|&z| z != y);
-    (y, z)
+        .filter(|&z| z != y)
+}
+
+/// Both channels when none is named: [`default_vertical`], then [`default_horizontal`].
+pub fn default_channels(names: &[&str]) -> (usize, Option<usize>) {
+    let y = default_vertical(names);
+    (y, default_horizontal(names, y))
 }
 
 /// Rev/min of a speed in Hz, as the shortest decimal that converts back exactly.
