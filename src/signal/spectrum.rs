@@ -298,6 +298,49 @@ impl SpectrumPlanner {
         })
     }
 
+    /// Squared single-sided amplitude spectrum of `x` less its mean, windowed: squaring
+    /// [`SpectrumPlanner::amplitude_spectrum`] of the centred `x` gives the same numbers to
+    /// round-off, without the square root per bin or the intermediate vectors. Returns the
+    /// bin width (Hz); `out` gets N/2 + 1 values.
+    ///
+    /// ```text
+    /// P_k = (g_k |X_k| / Σ w)²,  X = DFT(w · (x − x̄)),  g_k = 1 at k = 0 and N/2, else 2
+    /// ```
+    pub fn centred_power_spectrum_into(
+        &mut self,
+        x: &[f64],
+        fs_hz: f64,
+        window: Window,
+        out: &mut Vec<f64>,
+    ) -> Result<f64, SignalError> {
+        check_input(x, fs_hz)?;
+        let n = x.len();
+        let mean = x.iter().sum::<f64>() / n as f64;
+        let plan = self.forward_plan(n);
+        let mut input = std::mem::take(&mut self.input);
+        input.clear();
+        let (coeffs, sum) = self.window(n, window);
+        input.extend(x.iter().zip(coeffs).map(|(v, w)| (v - mean) * w));
+        let mut spec = std::mem::take(&mut self.spec);
+        spec.clear();
+        spec.resize(n / 2 + 1, Complex64::new(0.0, 0.0));
+        let need = plan.get_scratch_len();
+        if self.scratch.len() < need {
+            self.scratch.resize(need, Complex64::new(0.0, 0.0));
+        }
+        let _ = plan.process_with_scratch(&mut input, &mut spec, &mut self.scratch[..need]);
+        // |X|² directly: no hypot per bin (a third of the estimator's time before).
+        let (inner, edge) = ((2.0 / sum).powi(2), (1.0 / sum).powi(2));
+        out.clear();
+        out.extend(spec.iter().enumerate().map(|(k, c)| {
+            let at_edge = k == 0 || (n.is_multiple_of(2) && k == n / 2);
+            c.norm_sqr() * if at_edge { edge } else { inner }
+        }));
+        self.input = input;
+        self.spec = spec;
+        Ok(fs_hz / n as f64)
+    }
+
     /// Single-sided amplitude spectrum (0-peak) of `x` sampled at `fs_hz` over the last whole
     /// number of periods of `f_ref_hz`, rectangular window, mean removed: a line at
     /// k·f_ref/n with n dividing the number of periods R falls exactly on a bin, so its

@@ -185,11 +185,9 @@ pub fn estimate_speed(
     let mut per_channel: Vec<Vec<f64>> = Vec::with_capacity(channels.len());
     let mut df = 0.0;
     for x in channels {
-        let mean = x.iter().sum::<f64>() / x.len().max(1) as f64;
-        let centred: Vec<f64> = x.iter().map(|v| v - mean).collect();
-        let s = planner.amplitude_spectrum(&centred, fs_hz, Window::Hann)?;
-        df = s.df_hz;
-        per_channel.push(s.amplitudes.iter().map(|a| a * a).collect());
+        let mut p = Vec::new();
+        df = planner.centred_power_spectrum_into(x, fs_hz, Window::Hann, &mut p)?;
+        per_channel.push(p);
     }
     let mut power = vec![0.0; per_channel.first().map_or(0, Vec::len)];
     for pc in &per_channel {
