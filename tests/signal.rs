@@ -728,7 +728,7 @@ fn csv_errors_name_file_line_and_column() {
         CsvProblem::Header(_)
     ));
     assert!(matches!(
-        err_at("time,y_um\n0,1\n", 1, 1),
+        err_at("rev,y_um\n0,1\n", 1, 1),
         CsvProblem::Header(_)
     ));
     assert!(matches!(
@@ -1184,4 +1184,44 @@ fn channels_are_found_by_their_names_in_any_order() {
     assert_eq!(default_channels(&["a", "b", "c"]), (0, None));
     // A horizontal channel alone is still the only pick (the CLI refuses it without --y).
     assert_eq!(default_channels(&["z"]), (0, None));
+}
+
+#[test]
+fn time_and_unit_headers_in_common_spellings_read_as_the_canonical_ones() {
+    let body = "0,1.5,-2\n0.001,2.5,-1\n0.002,0.5,3\n";
+    let canonical = read(&format!("t_s,y_um,z_um\n{body}")).unwrap();
+    for header in [
+        "t,y_um,z_um",
+        "time,y_um,z_um",
+        "Time_s,y_um,z_um",
+        "time [s],y [um],z [um]",
+        "t (s),y (µm),z (um)",
+        "seconds,y_um,z_um",
+    ] {
+        let s = read(&format!("{header}\n{body}")).unwrap_or_else(|e| panic!("{header}: {e}"));
+        assert_eq!(s.fs_hz(), canonical.fs_hz(), "{header}");
+        let names: Vec<&str> = s.channels().iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["y", "z"], "{header}");
+        for (a, b) in s.channels().iter().zip(canonical.channels()) {
+            assert_eq!(a.samples_m, b.samples_m, "{header}");
+        }
+    }
+    // 1.5 µm read in millimetres is 1.5e-3 m: the bracketed unit is honoured, not ignored.
+    let mm = read(&format!("t_s,y [mm],z [mm]\n{body}")).unwrap();
+    assert_eq!(mm.channels()[0].samples_m[0], 1.5e-3);
+}
+
+#[test]
+fn a_time_column_in_milliseconds_is_refused_with_its_unit_named() {
+    for header in ["t_ms,y_um", "time [ms],y_um", "time (us),y_um"] {
+        match err_at(&format!("{header}\n0,1\n1,2\n2,3\n"), 1, 1) {
+            CsvProblem::Header(m) => assert!(m.contains("in ms") || m.contains("in us"), "{m}"),
+            other => panic!("{header}: {other:?}"),
+        }
+    }
+    // A name that is no time at all keeps the rename / --fs advice.
+    match err_at("angle,y_um\n0,1\n1,2\n", 1, 1) {
+        CsvProblem::Header(m) => assert!(m.contains("--fs"), "{m}"),
+        other => panic!("{other:?}"),
+    }
 }

@@ -7,7 +7,9 @@
 //! 0.0001,12.7,-2.9[,5]
 //! ```
 //!
-//! - The header is required. The first column is the time `t_s` (alias `time_s`) in seconds.
+//! - The header is required. The first column is the time in seconds: `t_s` (aliases
+//!   `time_s`, `t`, `time`, `t_sec`, `time_sec`, `seconds`). A unit in brackets is read as a
+//!   suffix (`time [s]`, `y (um)`); a time in ms or µs is refused with a message.
 //! - Every other column is `<name>_<unit>` with unit `m`, `mm` or `um` (`µm` accepted);
 //!   samples are converted to metres. [`ReadOptions::unit`] (the CLI's `--unit`) overrides
 //!   the suffix: the numbers are then taken to be in that unit and an unknown or missing
@@ -385,8 +387,8 @@ fn resolve_header(
     for (j, cell) in rec.iter().enumerate() {
         let cell = String::from_utf8_lossy(cell.trim_ascii()).to_string();
         let col = if opts.fs_hz.is_some() {
-            let lower = cell.to_lowercase();
-            if lower == "t_s" || lower == "time_s" {
+            let lower = bracketed_unit_as_suffix(&cell).to_lowercase();
+            if is_time_header(&lower) || time_in_other_unit(&lower).is_some() {
                 return Err(at(
                     header_line,
                     j + 1,
@@ -1243,15 +1245,52 @@ fn parse_number(cell: &[u8], decimal_comma: bool) -> Result<f64, CsvProblem> {
     }
 }
 
+/// A header cell with its unit in brackets, `y [um]` or `time (s)`, as `y_um` / `time_s`;
+/// any other cell unchanged.
+fn bracketed_unit_as_suffix(cell: &str) -> std::borrow::Cow<'_, str> {
+    let cell = cell.trim();
+    for (open, close) in [('[', ']'), ('(', ')')] {
+        if let Some(inner) = cell.strip_suffix(close) {
+            if let Some(p) = inner.rfind(open) {
+                let (name, unit) = (inner[..p].trim(), inner[p + 1..].trim());
+                if !name.is_empty() && !unit.is_empty() {
+                    return format!("{name}_{unit}").into();
+                }
+            }
+        }
+    }
+    cell.into()
+}
+
+/// Header names taken for a time column in seconds (lower case, brackets as suffix).
+const TIME_HEADERS: [&str; 7] = ["t_s", "time_s", "t", "time", "t_sec", "time_sec", "seconds"];
+
+/// Whether a (lower-case) header names a time column in seconds.
+fn is_time_header(lower: &str) -> bool {
+    TIME_HEADERS.contains(&lower)
+}
+
+/// A time column in another unit (`t_ms`, `time [us]`): its unit, so the error can say so.
+fn time_in_other_unit(lower: &str) -> Option<&str> {
+    let (name, unit) = lower.rsplit_once('_')?;
+    (matches!(name, "t" | "time") && matches!(unit, "ms" | "us" | "µs" | "μs" | "ns" | "min"))
+        .then_some(unit)
+}
+
 fn classify_header(
     cell: &str,
     index: usize,
     unit_override: Option<LengthUnit>,
 ) -> Result<Column, CsvProblem> {
+    let cell = &*bracketed_unit_as_suffix(cell);
     let lower = cell.to_lowercase();
     if index == 0 {
-        return if lower == "t_s" || lower == "time_s" {
+        return if is_time_header(&lower) {
             Ok(Column::Time)
+        } else if let Some(unit) = time_in_other_unit(&lower) {
+            Err(CsvProblem::Header(format!(
+                "the time column `{cell}` is in {unit}; give the time in seconds (`t_s`), or drop the column and give the sampling rate (`--fs <Hz>`)"
+            )))
         } else if cell.parse::<f64>().is_ok() {
             Err(CsvProblem::Header(format!(
                 "missing header: the first record `{cell},...` is numeric; expected `t_s,<name>_<unit>,...`"
