@@ -40,6 +40,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         every = args.remove(i + 1).parse()?;
         args.remove(i);
     }
+    // --negate y|yz: flip the sign of the vertical (and horizontal) channel, as a probe
+    // mounted the other way round reads it.
+    let mut negate = 0usize;
+    if let Some(i) = args.iter().position(|a| a == "--negate") {
+        negate = match args.remove(i + 1).as_str() {
+            "y" => 1,
+            "yz" => 2,
+            other => return Err(format!("--negate y|yz, got {other}").into()),
+        };
+        args.remove(i);
+    }
     // --dump FILE: one CSV row per record (truth, verdict, physics labels).
     let mut dump: Option<std::fs::File> = None;
     if let Some(i) = args.iter().position(|a| a == "--dump") {
@@ -64,7 +75,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for rp in &records {
             let rec: SignalRecord = serde_json::from_str(&std::fs::read_to_string(rp)?)?;
             let sp = Path::new(dir).join(format!("signals/{:06}.npy", rec.plan.id));
-            let chans = parse_npy(&std::fs::read(&sp)?)?;
+            let mut chans = parse_npy(&std::fs::read(&sp)?)?;
+            for c in chans.iter_mut().take(negate) {
+                c.iter_mut().for_each(|v| *v = -*v);
+            }
             let mut sig = yz_signal(&chans, rec.fs_hz, rec.plan.rpm)?;
             if estimate {
                 sig = sig.without_speed();

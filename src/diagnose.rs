@@ -418,13 +418,95 @@ pub fn diagnose(
     let mut ex = extractor(params)?;
     let (signal, fv) = prepared_features(&mut ex, signal, params)?;
     let first = report(&signal, &fv, model, ranges, None)?;
-    match ex.speed_alternative() {
+    let first = match ex.speed_alternative() {
         Some((alt_hz, ratio))
             if ratio >= ALTERNATIVE_SPEED_MIN_SCORE && first.severity != Severity::Tight =>
         {
-            second_reading(&mut ex, &signal, first, alt_hz, model, ranges)
+            second_reading(&mut ex, &signal, first, alt_hz, model, ranges)?
         }
-        _ => Ok(first),
+        _ => first,
+    };
+    let feature = |n: &str| first.features.get(n).copied().flatten();
+    let backward = feature("orbit_precession").is_some_and(|p| p < 0.0)
+        && feature("orbit_ellipticity").is_some_and(|e| e >= MIRROR_MIN_ELLIPTICITY);
+    // Only a record without confounder-proof lines: a mirrored healthy machine is linear,
+    // and a loose one that shows fractional or 3X–6X lines keeps its verdict.
+    let reads_loose = first.severity != Severity::Tight || first.loose_probability >= 0.5;
+    if backward && reads_loose && !first.nonlinearity.robust.present {
+        mirror_reading(&mut ex, &signal, first, model, ranges)
+    } else {
+        Ok(first)
+    }
+}
+
+/// Least 1X ellipticity b/a for [`diagnose`] to read a backward-whirling record mirrored.
+/// With the training machines' spin sense a backward 1X whirl comes with a thin ellipse
+/// (median b/a 0.05 on the training spec, 90 % below 0.25), while a healthy machine of the
+/// other spin sense shows its forward ellipse backward (63 % above 0.3). Chosen on every
+/// 10th record of the training spec (`examples/diagnose_survey.rs --negate y`): 0.15, 0.2
+/// and 0.3 gave 4.7, 4.7 and 5.5 % false alarms mirrored (7.5 % without the rule) at a
+/// loose recall of 74.6, 74.7 and 74.9 % as recorded (74.9 % without).
+pub const MIRROR_MIN_ELLIPTICITY: f64 = 0.2;
+
+/// A record whose 1X orbit whirls backward (from +z towards +y), without confounder-proof
+/// lines, that reads loose or suspect (P(loose) ≥ ½): read it
+/// mirrored too (z negated, as for a rotor spinning the other way, or a horizontal probe
+/// counted the other way), and keep the mirrored reading when it is tight with a lower
+/// P(loose). The training machines spin from +y towards +z, where a backward 1X whirl is a
+/// looseness cue (a soft vertical support puts the speed between the two criticals); on a
+/// machine of the other spin sense that cue fires on healthy records (4–13 % false alarms on the
+/// held-out families mirrored, before this re-reading). Measured in
+/// `reports/detection/` ("Spin sense"). Only a loose verdict is ever withdrawn.
+fn mirror_reading(
+    ex: &mut FeatureExtractor,
+    signal: &Signal,
+    first: DiagnosisReport,
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+) -> Result<DiagnosisReport, DiagnoseError> {
+    let Some(z_name) = first.channels.get(1) else {
+        return Ok(first);
+    };
+    let channels = signal
+        .channels()
+        .iter()
+        .map(|c| {
+            let mut c = c.clone();
+            if &c.name == z_name {
+                c.samples_m.iter_mut().for_each(|v| *v = -*v);
+            }
+            c
+        })
+        .collect();
+    // At the speed the first reading used (the estimator's, or its runner-up's).
+    let speed = signal
+        .speed()
+        .copied()
+        .unwrap_or(crate::signal::RotorSpeed {
+            speed_hz: first.rpm / 60.0,
+            angle_origin_s: 0.0,
+            source: first.rpm_source,
+        });
+    let mirrored = Signal::new(signal.fs_hz(), signal.t0_s(), channels)?.with_speed(speed)?;
+    let Ok(fv) = ex.extract(&mirrored) else {
+        return Ok(first);
+    };
+    let mut second = report(&mirrored, &fv, model, ranges, None)?;
+    if second.severity == Severity::Tight && second.loose_probability < first.loose_probability {
+        second.warnings.insert(
+            0,
+            format!(
+                "spin sense: the 1X orbit whirls from +{z} towards +{y}; read as it stands the record is {} (P(loose) {:.2}), read with {z} mirrored (a rotor spinning from +{y} towards +{z}, as the training machines do) it shows no looseness, which is reported; if the rotor does spin from +{y} towards +{z}, the backward whirl itself points to a soft support: check with --baseline",
+                first.severity,
+                first.loose_probability,
+                y = first.channels[0],
+                z = z_name,
+            ),
+        );
+        second.channels.clone_from(&first.channels);
+        Ok(second)
+    } else {
+        Ok(first)
     }
 }
 

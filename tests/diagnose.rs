@@ -780,3 +780,63 @@ fn a_healthy_record_with_a_strong_2x_reads_tight_without_rpm() {
         }
     }
 }
+
+/// Reference: mirror symmetry. A healthy machine spinning the other way (its horizontal
+/// probe read with the opposite sign) is still a linear, healthy machine; its 1X orbit
+/// whirls backward in the y→z sense, which on the training machines' spin sense is a
+/// looseness cue. Read as it stands, the mirrored record was "suspect" (P(loose) 0.58);
+/// `diagnose` now also reads it mirrored back and reports that reading, with a warning.
+#[test]
+fn a_healthy_machine_of_the_other_spin_sense_is_not_suspected() {
+    let out = tmp("spin_tight.csv");
+    let sim = bin()
+        .args([
+            "simulate",
+            "--rpm",
+            "3000",
+            "--kb1-ratio",
+            "1",
+            "--settle",
+            "1",
+        ])
+        .args(["--probes", "n6y,n6z", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        sim.status.success(),
+        "{}",
+        String::from_utf8_lossy(&sim.stderr)
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mirrored: String = text
+        .lines()
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            match cells.as_slice() {
+                [t, y, z] if z.parse::<f64>().is_ok() => {
+                    format!("{t},{y},{}\n", -z.parse::<f64>().unwrap())
+                }
+                _ => format!("{l}\n"),
+            }
+        })
+        .collect();
+    let mirror = tmp("spin_tight_mirrored.csv");
+    std::fs::write(&mirror, mirrored).unwrap();
+    let args = ["--y", "n6y", "--z", "n6z", "--rpm", "3000"];
+    let p = out.to_str().unwrap();
+    let d = diagnose_json(&[&[p][..], &args[..]].concat());
+    assert_eq!(d["severity"], "tight");
+    assert_eq!(d["features"]["orbit_precession"], 1.0);
+    let m = mirror.to_str().unwrap();
+    let d = diagnose_json(&[&[m][..], &args[..]].concat());
+    assert_eq!(d["severity"], "tight", "{}", d["probabilities"]);
+    assert!(
+        d["loose_probability"].as_f64().unwrap() < 0.5,
+        "{}",
+        d["loose_probability"]
+    );
+    let warnings = d["warnings"].to_string();
+    assert!(warnings.contains("spin sense"), "{warnings}");
+    assert_eq!(d["channels"], serde_json::json!(["n6y", "n6z"]));
+}
