@@ -177,6 +177,23 @@ pub struct DiagnoseParams {
     pub rpm: Option<f64>,
     /// Analyse only the last N revolutions.
     pub last_revs: Option<usize>,
+    /// The rotor's spin sense relative to the channels.
+    pub spin: SpinSense,
+}
+
+/// The rotor's spin sense relative to the y (vertical) and z (horizontal) channels. The
+/// training machines turn from +y towards +z.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum SpinSense {
+    /// Unknown: a loose or suspect reading of a backward-whirling record (1X ellipse
+    /// b/a ≥ 0.2) is also read mirrored, and withdrawn when the mirror image is tight.
+    #[default]
+    Auto,
+    /// From +y towards +z, as the training machines: a backward 1X whirl is taken as it
+    /// stands (a looseness cue).
+    YToZ,
+    /// From +z towards +y: z is negated before the analysis.
+    ZToY,
 }
 
 /// Speeds (rev/min) a diagnosis accepts: slower machines give too few revolutions per
@@ -426,6 +443,9 @@ pub fn diagnose(
         }
         _ => first,
     };
+    if params.spin != SpinSense::Auto {
+        return Ok(first);
+    }
     let feature = |n: &str| first.features.get(n).copied().flatten();
     let backward = feature("orbit_precession").is_some_and(|p| p < 0.0)
         && feature("orbit_ellipticity").is_some_and(|e| e >= MIRROR_MIN_ELLIPTICITY);
@@ -467,17 +487,9 @@ fn mirror_reading(
     let Some(z_name) = first.channels.get(1) else {
         return Ok(first);
     };
-    let channels = signal
-        .channels()
-        .iter()
-        .map(|c| {
-            let mut c = c.clone();
-            if &c.name == z_name {
-                c.samples_m.iter_mut().for_each(|v| *v = -*v);
-            }
-            c
-        })
-        .collect();
+    let Some(z) = signal.channels().iter().position(|c| &c.name == z_name) else {
+        return Ok(first);
+    };
     // At the speed the first reading used (the estimator's, or its runner-up's).
     let speed = signal
         .speed()
@@ -487,7 +499,9 @@ fn mirror_reading(
             angle_origin_s: 0.0,
             source: first.rpm_source,
         });
-    let mirrored = Signal::new(signal.fs_hz(), signal.t0_s(), channels)?.with_speed(speed)?;
+    let mirrored = mirror_channel(signal, z)?
+        .without_speed()
+        .with_speed(speed)?;
     let Ok(fv) = ex.extract(&mirrored) else {
         return Ok(first);
     };
@@ -496,7 +510,7 @@ fn mirror_reading(
         second.warnings.insert(
             0,
             format!(
-                "spin sense: the 1X orbit whirls from +{z} towards +{y}; read as it stands the record is {} (P(loose) {:.2}), read with {z} mirrored (a rotor spinning from +{y} towards +{z}, as the training machines do) it shows no looseness, which is reported; if the rotor does spin from +{y} towards +{z}, the backward whirl itself points to a soft support: check with --baseline",
+                "spin sense: the 1X orbit whirls from +{z} towards +{y}; read as it stands the record is {} (P(loose) {:.2}), read with {z} mirrored (a rotor spinning from +{y} towards +{z}, as the training machines do) it shows no looseness, which is reported; if the rotor does spin from +{y} towards +{z}, the backward whirl itself points to a soft support: give --spin y-to-z, or check with --baseline",
                 first.severity,
                 first.loose_probability,
                 y = first.channels[0],
@@ -607,8 +621,48 @@ fn prepared_features(
         None => signal.clone(),
     };
     check_signal(&signal, params.y.as_deref())?;
+    let signal = if params.spin == SpinSense::ZToY {
+        let names: Vec<&str> = signal.channels().iter().map(|c| c.name.as_str()).collect();
+        let z = match &params.z {
+            Some(z) => names.iter().position(|n| n == z),
+            None => {
+                let y = match &params.y {
+                    Some(y) => names.iter().position(|n| n == y),
+                    None => Some(crate::signal::default_vertical(&names)),
+                };
+                y.and_then(|y| crate::signal::default_horizontal(&names, y))
+            }
+        };
+        match z {
+            Some(z) => mirror_channel(&signal, z)?,
+            None => signal,
+        }
+    } else {
+        signal
+    };
     let fv = ex.extract(&signal)?;
     Ok((signal, fv))
+}
+
+/// `signal` with channel `index` negated (the mirror image of the orbit), speed kept.
+fn mirror_channel(signal: &Signal, index: usize) -> Result<Signal, DiagnoseError> {
+    let channels = signal
+        .channels()
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let mut c = c.clone();
+            if i == index {
+                c.samples_m.iter_mut().for_each(|v| *v = -*v);
+            }
+            c
+        })
+        .collect();
+    let mirrored = Signal::new(signal.fs_hz(), signal.t0_s(), channels)?;
+    Ok(match signal.speed() {
+        Some(s) => mirrored.with_speed(*s)?,
+        None => mirrored,
+    })
 }
 
 /// Refuse a constant (e.g. all-zero) or absurd (> 10 cm) displacement record.

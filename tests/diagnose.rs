@@ -785,7 +785,8 @@ fn a_healthy_record_with_a_strong_2x_reads_tight_without_rpm() {
 /// probe read with the opposite sign) is still a linear, healthy machine; its 1X orbit
 /// whirls backward in the y→z sense, which on the training machines' spin sense is a
 /// looseness cue. Read as it stands, the mirrored record was "suspect" (P(loose) 0.58);
-/// `diagnose` now also reads it mirrored back and reports that reading, with a warning.
+/// `diagnose` now also reads it mirrored back and reports that reading, with a warning;
+/// `--spin z-to-y` reads it exactly as the unmirrored record.
 #[test]
 fn a_healthy_machine_of_the_other_spin_sense_is_not_suspected() {
     let out = tmp("spin_tight.csv");
@@ -839,4 +840,14 @@ fn a_healthy_machine_of_the_other_spin_sense_is_not_suspected() {
     let warnings = d["warnings"].to_string();
     assert!(warnings.contains("spin sense"), "{warnings}");
     assert_eq!(d["channels"], serde_json::json!(["n6y", "n6z"]));
+    // Told the spin sense, the mirrored file is read as the original: the same features.
+    let told = diagnose_json(&[&[m][..], &args[..], &["--spin", "z-to-y"][..]].concat());
+    let original = diagnose_json(&[&[p][..], &args[..]].concat());
+    assert_eq!(told["features"], original["features"]);
+    assert_eq!(told["probabilities"], original["probabilities"]);
+    assert!(!told["warnings"].to_string().contains("spin sense"));
+    // Told the training sense, the backward whirl is taken as it stands, with no re-reading.
+    let as_is = diagnose_json(&[&[m][..], &args[..], &["--spin", "y-to-z"][..]].concat());
+    assert_eq!(as_is["features"]["orbit_precession"], -1.0);
+    assert!(!as_is["warnings"].to_string().contains("spin sense"));
 }

@@ -109,12 +109,13 @@ impl SignalArgs {
     }
 
     /// Diagnosis parameters.
-    pub fn params(&self, last_revs: Option<usize>) -> DiagnoseParams {
+    pub fn params(&self, last_revs: Option<usize>, spin: diagnose::SpinSense) -> DiagnoseParams {
         DiagnoseParams {
             y: self.y.clone(),
             z: self.z.clone(),
             rpm: self.rpm,
             last_revs,
+            spin,
         }
     }
 }
@@ -133,6 +134,11 @@ pub struct DiagnoseArgs {
     /// Analyse only the last N revolutions.
     #[arg(long)]
     last_revs: Option<usize>,
+    /// The rotor's spin sense: y-to-z (from +y towards +z, as the training machines),
+    /// z-to-y (z is negated first), or auto (a backward-whirling loose reading is also read
+    /// mirrored)
+    #[arg(long, value_enum, default_value = "auto")]
+    spin: diagnose::SpinSense,
     /// Analyse consecutive windows of this length (s), streaming the file (memory bounded
     /// by one window): a trend table (or JSON), progress on stderr, `--plot` the trend
     /// figure.
@@ -186,7 +192,7 @@ pub fn run(
         return run_windows(&a, w, model, ranges);
     }
     let signal = a.input.load()?;
-    let params = a.input.params(a.last_revs).validate()?;
+    let params = a.input.params(a.last_revs, a.spin).validate()?;
     let report = match &a.baseline {
         Some(b) => {
             let base = a.input.load_from(b)?;
@@ -239,7 +245,7 @@ fn run_windows(
     input.check_vertical(path, &stream.channels())?;
     let params = rotordx::trend::TrendParams {
         window_s: w,
-        diagnose: input.params(a.last_revs),
+        diagnose: input.params(a.last_revs, a.spin),
     };
     let mut last = started;
     let mut progress = |p: &rotordx::trend::Progress| {
