@@ -277,12 +277,28 @@ fn generate_killed_at_random_points_resumes_to_the_uninterrupted_dataset() {
             .args(["--threads", "2"]);
         c
     };
+    // Kill times are fractions of one uninterrupted run, timed here: fixed times stopped
+    // interrupting once generation got faster. Five kills at ≤ 20 % each cannot finish it.
+    let timing = scratch("generate-kill-timing").join("ds");
+    let t = Instant::now();
+    run_ok(
+        bin()
+            .arg("generate")
+            .arg(tiny_spec())
+            .arg("--out")
+            .arg(&timing)
+            .args(["--threads", "2"]),
+    );
+    let full = t.elapsed();
     let mut killed = 0;
     for _ in 0..5 {
-        let ms = rng.range(50.0, 600.0) as u64;
-        killed += usize::from(kill_after(&mut gen(), Duration::from_millis(ms)));
+        let after = full.mul_f64(rng.range(0.05, 0.2));
+        killed += usize::from(kill_after(&mut gen(), after));
     }
-    assert!(killed >= 3, "only {killed} runs were interrupted");
+    assert!(
+        killed >= 3,
+        "only {killed} runs were interrupted (one run: {full:?})"
+    );
     run_ok(&mut gen());
     run_ok(bin().args(["dataset", "verify"]).arg(&dir));
     let (temps, files): (BTreeMap<_, _>, BTreeMap<_, _>) =
