@@ -790,3 +790,24 @@ fn line_test_subsets_are_calibrated_and_blind_to_a_2x_force() {
     assert!(get(&v, Feature::NlFracScore) > 20.0);
     assert!(get(&v, Feature::NlUpperScore) < 3.0);
 }
+
+/// Whole multiples of 6 revolutions are analysed (so every k/n line, n ≤ 6, falls on a bin):
+/// a record of 11 revolutions is refused with the length that is enough named, and a record of
+/// that length is accepted.
+#[test]
+fn a_short_record_is_refused_with_the_length_that_is_enough() {
+    let (fs, f) = (1280.0, 20.0); // 64 samples per revolution
+                                  // N samples span (N − 1)/fs: one more sample than 64 per revolution closes the last one.
+    let rec = |revs: usize| {
+        let y = synth(fs, f, revs * 64 + 1, &[line(1.0, 1.0, 1e-5, 0.3)]);
+        given(sig_y(fs, y), f)
+    };
+    let e = extract(&rec(11), &FeatureConfig::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("≥ 12 whole revolutions"), "{e}");
+    assert!(!e.contains("transient"), "no transient cut by default: {e}");
+    if let Err(e) = extract(&rec(12), &FeatureConfig::default()) {
+        panic!("12 whole revolutions refused: {e}");
+    }
+}

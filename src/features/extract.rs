@@ -321,8 +321,18 @@ impl FeatureExtractor {
             .resample_from(signal, &idx, &speed, self.cfg.transient_s)?;
         let need = 1 + self.cfg.motion.min_pairs;
         if w.angle.revolutions < need {
+            // Whole multiples of 6 (12, 60) revolutions are analysed, so that every k/n line
+            // falls on a bin: name the record length that is enough.
+            let enough = (need..)
+                .find(|&a| crate::signal::order::choose_revolutions(a) >= need)
+                .unwrap_or(need);
+            let cut = if self.cfg.transient_s > 0.0 {
+                " after the transient cut"
+            } else {
+                ""
+            };
             return Err(SignalError::TooShort(format!(
-                "{} whole revolutions after the transient cut; features need ≥ {need} (≥ 60 recommended)",
+                "{} whole revolutions usable{cut}; features need ≥ {need}, which takes a record of ≥ {enough} whole revolutions (≥ 60 recommended)",
                 w.angle.revolutions
             ))
             .into());
