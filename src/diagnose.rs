@@ -469,14 +469,15 @@ pub fn diagnose(
 pub const MIRROR_MIN_ELLIPTICITY: f64 = 0.2;
 
 /// A record whose 1X orbit whirls backward (from +z towards +y), without confounder-proof
-/// lines, that reads loose or suspect (P(loose) ≥ ½): read it
-/// mirrored too (z negated, as for a rotor spinning the other way, or a horizontal probe
-/// counted the other way), and keep the mirrored reading when it is tight with a lower
-/// P(loose). The training machines spin from +y towards +z, where a backward 1X whirl is a
-/// looseness cue (a soft vertical support puts the speed between the two criticals); on a
-/// machine of the other spin sense that cue fires on healthy records (4–13 % false alarms on the
-/// held-out families mirrored, before this re-reading). Measured in
-/// `reports/detection/` ("Spin sense"). Only a loose verdict is ever withdrawn.
+/// lines, that reads loose or suspect (P(loose) ≥ ½): read it mirrored too (z negated, as
+/// for a rotor spinning the other way or a horizontal probe counted the other way), and keep
+/// the mirrored reading when it is tight with a lower P(loose).
+///
+/// The training machines spin from +y towards +z, where a backward 1X whirl is a looseness
+/// cue (a soft vertical support puts the speed between the two criticals). On a machine of
+/// the other spin sense that cue fires on healthy records: 4–13 % false alarms on the
+/// held-out families mirrored, before this re-reading (`reports/detection/`, "Spin sense").
+/// Only a loose or suspect verdict is ever withdrawn.
 fn mirror_reading(
     ex: &mut FeatureExtractor,
     signal: &Signal,
