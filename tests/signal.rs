@@ -1180,6 +1180,14 @@ fn channels_are_found_by_their_names_in_any_order() {
         default_channels(&["ped_z", "brg_l_y", "brg_l_z"]),
         (1, Some(2))
     );
+    // The axis as a word of the name, anywhere in it.
+    assert_eq!(default_channels(&["z_left", "y_left"]), (1, Some(0)));
+    assert_eq!(default_channels(&["Z1", "Y1"]), (1, Some(0)));
+    assert_eq!(
+        default_channels(&["speed", "probe z", "probe y"]),
+        (2, Some(1))
+    );
+    assert!(!is_vertical_name("yaw") && !is_horizontal_name("zone") && !is_horizontal_name("xyz"));
     assert_eq!(default_channels(&["a", "b"]), (0, Some(1)));
     assert_eq!(default_channels(&["a", "b", "c"]), (0, None));
     // A horizontal channel alone is still the only pick (the CLI refuses it without --y).

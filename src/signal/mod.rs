@@ -196,20 +196,36 @@ fn ends_in_axis(lower: &str, axis: char) -> bool {
     }
 }
 
+/// Whether a lower-case name has a word (split at `_`, `-`, `.`, space) that is `axis`
+/// alone or `axis` and digits: `y_left`, `left-y`, `y1`, `probe y`.
+fn has_axis_word(lower: &str, axis: char) -> bool {
+    lower.split(['_', '-', '.', ' ']).any(|w| {
+        w.strip_prefix(axis)
+            .is_some_and(|rest| rest.chars().all(|c| c.is_ascii_digit()))
+    })
+}
+
 /// Whether a channel name reads as a horizontal displacement: `z` or `h`, a name ending in
-/// `z` after `_`, `-`, `.` or a digit (`n6z`, `brg_l_z`), or starting with `hor`
-/// (`horizontal`), case-insensitive. (`x` is the shaft axis here, so it is neither.)
+/// `z` after `_`, `-`, `.` or a digit (`n6z`, `brg_l_z`), a word `z` or `z1` in it (`z_left`),
+/// or starting with `hor` (`horizontal`), case-insensitive. (`x` is the shaft axis here, so
+/// it is neither.)
 pub fn is_horizontal_name(name: &str) -> bool {
     let lower = name.to_ascii_lowercase();
-    ends_in_axis(&lower, 'z') || lower == "h" || lower.starts_with("hor")
+    ends_in_axis(&lower, 'z')
+        || has_axis_word(&lower, 'z')
+        || lower == "h"
+        || lower.starts_with("hor")
 }
 
 /// Whether a channel name reads as a vertical displacement: `y` or `v`, a name ending in
-/// `y` after `_`, `-`, `.` or a digit (`n6y`, `brg_l_y`), or starting with `vert`
-/// (`vertical`), case-insensitive.
+/// `y` after `_`, `-`, `.` or a digit (`n6y`, `brg_l_y`), a word `y` or `y1` in it
+/// (`y_left`), or starting with `vert` (`vertical`), case-insensitive.
 pub fn is_vertical_name(name: &str) -> bool {
     let lower = name.to_ascii_lowercase();
-    ends_in_axis(&lower, 'y') || lower == "v" || lower.starts_with("vert")
+    ends_in_axis(&lower, 'y')
+        || has_axis_word(&lower, 'y')
+        || lower == "v"
+        || lower.starts_with("vert")
 }
 
 /// The vertical channel of a record when none is named: the channel named `y`, else the
