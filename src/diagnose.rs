@@ -622,27 +622,44 @@ fn prepared_features(
         None => signal.clone(),
     };
     check_signal(&signal, params.y.as_deref())?;
-    let signal = if params.spin == SpinSense::ZToY {
-        let names: Vec<&str> = signal.channels().iter().map(|c| c.name.as_str()).collect();
-        let z = match &params.z {
-            Some(z) => names.iter().position(|n| n == z),
-            None => {
-                let y = match &params.y {
-                    Some(y) => names.iter().position(|n| n == y),
-                    None => Some(crate::signal::default_vertical(&names)),
-                };
-                y.and_then(|y| crate::signal::default_horizontal(&names, y))
-            }
-        };
-        match z {
-            Some(z) => mirror_channel(&signal, z)?,
-            None => signal,
-        }
-    } else {
-        signal
-    };
+    let signal = with_spin(
+        &signal,
+        params.y.as_deref(),
+        params.z.as_deref(),
+        params.spin,
+    )?;
     let fv = ex.extract(&signal)?;
     Ok((signal, fv))
+}
+
+/// `signal` in the training machines' spin sense: with [`SpinSense::ZToY`] its horizontal
+/// channel (`z`, else the default beside the vertical `y`, see
+/// [`crate::signal::default_channels`]) negated; otherwise, or without a horizontal
+/// channel, unchanged.
+pub fn with_spin(
+    signal: &Signal,
+    y: Option<&str>,
+    z: Option<&str>,
+    spin: SpinSense,
+) -> Result<Signal, DiagnoseError> {
+    if spin != SpinSense::ZToY {
+        return Ok(signal.clone());
+    }
+    let names: Vec<&str> = signal.channels().iter().map(|c| c.name.as_str()).collect();
+    let zi = match z {
+        Some(z) => names.iter().position(|n| *n == z),
+        None => {
+            let yi = match y {
+                Some(y) => names.iter().position(|n| *n == y),
+                None => Some(crate::signal::default_vertical(&names)),
+            };
+            yi.and_then(|yi| crate::signal::default_horizontal(&names, yi))
+        }
+    };
+    match zi {
+        Some(zi) => mirror_channel(signal, zi),
+        None => Ok(signal.clone()),
+    }
 }
 
 /// `signal` with channel `index` negated (the mirror image of the orbit), speed kept.

@@ -75,6 +75,10 @@ pub struct IdentifyArgs {
     /// JSON output.
     #[arg(long)]
     json: bool,
+    /// The rotor's spin sense: z-to-y negates z first (the training machines turn from +y
+    /// towards +z); y-to-z and auto read the record as it stands
+    #[arg(long, value_enum, default_value = "auto")]
+    spin: rotordx::diagnose::SpinSense,
 }
 
 pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
@@ -89,7 +93,12 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         }
         None => identify::default_model()?,
     };
-    let signal = a.input.load()?;
+    let signal = rotordx::diagnose::with_spin(
+        &a.input.load()?,
+        a.input.y.as_deref(),
+        a.input.z.as_deref(),
+        a.spin,
+    )?;
     let cfg = rotordx::features::FeatureConfig {
         y_channel: a.input.y.clone(),
         z_channel: a.input.z.clone(),
