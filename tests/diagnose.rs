@@ -851,3 +851,43 @@ fn a_healthy_machine_of_the_other_spin_sense_is_not_suspected() {
     assert_eq!(as_is["features"]["orbit_precession"], -1.0);
     assert!(!as_is["warnings"].to_string().contains("spin sense"));
 }
+
+/// Reference: scale invariance. Every model input is scale-free, so a file whose columns
+/// carry no unit suffix, read as µm with a note, gets the class and probabilities of the same
+/// file with `_um` suffixes; a suffix that is no known unit (`_mils`) is still refused.
+#[test]
+fn a_file_without_unit_suffixes_is_read_in_um_with_a_note() {
+    let text = std::fs::read_to_string(example("severe.csv")).unwrap();
+    let with_header = |h: &str| -> String {
+        text.lines()
+            .map(|l| {
+                if l.starts_with("t_s") {
+                    format!("{h}\n")
+                } else {
+                    format!("{l}\n")
+                }
+            })
+            .collect()
+    };
+    let (bare, mils) = (tmp("no_units.csv"), tmp("mils.csv"));
+    std::fs::write(&bare, with_header("time,y,z")).unwrap();
+    std::fs::write(&mils, with_header("t_s,y_mils,z_mils")).unwrap();
+    let want = diagnose_json(&[&example("severe.csv"), "--rpm", "4000"]);
+    let out = bin()
+        .arg("diagnose")
+        .arg(&bare)
+        .args(["--rpm", "4000", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no unit suffix"));
+    let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(got["severity"], want["severity"]);
+    assert_eq!(got["probabilities"], want["probabilities"]);
+    assert_eq!(got["pp_um"], want["pp_um"]);
+    expect_exit_2(&mils, &[], "unknown unit `mils`");
+}

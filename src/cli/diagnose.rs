@@ -6,6 +6,23 @@ use rotordx::diagnose::{self, DiagnoseParams, ReferenceRanges, SeverityModel};
 use rotordx::signal::{LengthUnit, ReadOptions, Signal};
 use std::path::PathBuf;
 
+/// Whether a read failed only because a displacement column has no unit suffix at all
+/// (`y` rather than `y_um`); a suffix that is no known unit (`y_mils`) stays an error.
+fn lacks_unit_suffix(e: &rotordx::signal::SignalError) -> bool {
+    matches!(
+        e.csv_problem(),
+        Some(rotordx::signal::CsvProblem::UnknownUnit { unit, .. }) if unit.is_empty()
+    )
+}
+
+/// A file without unit suffixes is read in µm, and the user is told so (stderr). Every model
+/// input is scale-free, so the class does not depend on the unit; the p-p and the zone do.
+fn note_read_as_um(origin: &str) {
+    eprintln!(
+        "note: {origin}: a displacement column has no unit suffix, so every displacement column is read as µm; the class does not depend on the unit, the p-p and the vibration zone do: give --unit m|mm|um or name the columns <name>_<unit>"
+    );
+}
+
 /// Signal input options shared by `diagnose` and `features`.
 #[derive(Debug, Clone, Args)]
 pub struct SignalArgs {
@@ -48,9 +65,16 @@ impl SignalArgs {
         }
         let bytes = std::fs::read(path)
             .map_err(|e| CliError::input(anyhow::anyhow!("cannot read {}: {e}", path.display())))?;
-        let signal =
-            rotordx::signal::read_csv(&bytes, &path.display().to_string(), &self.read_options())
-                .map_err(CliError::input)?;
+        let origin = path.display().to_string();
+        let read = |opts: &ReadOptions| rotordx::signal::read_csv(&bytes, &origin, opts);
+        let signal = match read(&self.read_options()) {
+            Err(e) if self.unit.is_none() && lacks_unit_suffix(&e) => {
+                let s = read(&self.read_options_in_um()).map_err(CliError::input)?;
+                note_read_as_um(&origin);
+                s
+            }
+            r => r.map_err(CliError::input)?,
+        };
         let chans: Vec<(String, LengthUnit)> = signal
             .channels()
             .iter()
@@ -67,6 +91,15 @@ impl SignalArgs {
             max_rows: self.max_rows,
             fs_hz: self.fs,
             ..ReadOptions::default()
+        }
+    }
+
+    /// [`SignalArgs::read_options`] with every displacement column read as µm (the retry
+    /// for a file whose columns carry no unit suffix).
+    pub fn read_options_in_um(&self) -> ReadOptions {
+        ReadOptions {
+            unit: Some(LengthUnit::Um),
+            ..self.read_options()
         }
     }
 
@@ -240,8 +273,16 @@ fn run_windows(
     }
     // Rows/s from the start: the pre-scan of the file is part of the cost.
     let started = std::time::Instant::now();
-    let stream =
-        rotordx::signal::CsvStream::open(path, &input.read_options()).map_err(CliError::input)?;
+    let origin = path.display().to_string();
+    let stream = match rotordx::signal::CsvStream::open(path, &input.read_options()) {
+        Err(e) if input.unit.is_none() && lacks_unit_suffix(&e) => {
+            let s = rotordx::signal::CsvStream::open(path, &input.read_options_in_um())
+                .map_err(CliError::input)?;
+            note_read_as_um(&origin);
+            s
+        }
+        r => r.map_err(CliError::input)?,
+    };
     input.check_vertical(path, &stream.channels())?;
     let params = rotordx::trend::TrendParams {
         window_s: w,
