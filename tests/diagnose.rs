@@ -854,7 +854,8 @@ fn a_healthy_machine_of_the_other_spin_sense_is_not_suspected() {
 
 /// Reference: scale invariance. Every model input is scale-free, so a file whose columns
 /// carry no unit suffix, read as µm with a note, gets the class and probabilities of the same
-/// file with `_um` suffixes; a suffix that is no known unit (`_mils`) is still refused.
+/// file with `_um` suffixes; a suffix that is no length unit (`_V`, a probe's raw volts) is
+/// still refused.
 #[test]
 fn a_file_without_unit_suffixes_is_read_in_um_with_a_note() {
     let text = std::fs::read_to_string(example("severe.csv")).unwrap();
@@ -869,9 +870,9 @@ fn a_file_without_unit_suffixes_is_read_in_um_with_a_note() {
             })
             .collect()
     };
-    let (bare, mils) = (tmp("no_units.csv"), tmp("mils.csv"));
+    let (bare, volts) = (tmp("no_units.csv"), tmp("volts.csv"));
     std::fs::write(&bare, with_header("time,y,z")).unwrap();
-    std::fs::write(&mils, with_header("t_s,y_mils,z_mils")).unwrap();
+    std::fs::write(&volts, with_header("t_s,y_V,z_V")).unwrap();
     let want = diagnose_json(&[&example("severe.csv"), "--rpm", "4000"]);
     let out = bin()
         .arg("diagnose")
@@ -889,5 +890,5 @@ fn a_file_without_unit_suffixes_is_read_in_um_with_a_note() {
     assert_eq!(got["severity"], want["severity"]);
     assert_eq!(got["probabilities"], want["probabilities"]);
     assert_eq!(got["pp_um"], want["pp_um"]);
-    expect_exit_2(&mils, &[], "unknown unit `mils`");
+    expect_exit_2(&volts, &[], "unknown unit `V`");
 }

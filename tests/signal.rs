@@ -1214,6 +1214,16 @@ fn time_and_unit_headers_in_common_spellings_read_as_the_canonical_ones() {
             assert_eq!(a.samples_m, b.samples_m, "{header}");
         }
     }
+    // Mils (a thousandth of an inch, 25.4 µm by definition), as US probe readouts give them.
+    for header in [
+        "t_s,y_mil,z_mil",
+        "t_s,y_mils,z_mils",
+        "t_s,y [mil],z [mil]",
+    ] {
+        let s = read(&format!("{header}\n{body}")).unwrap_or_else(|e| panic!("{header}: {e}"));
+        assert_eq!(s.channels()[0].samples_m[0], 1.5 * 25.4e-6, "{header}");
+        assert_eq!(s.channels()[0].unit, LengthUnit::Mil, "{header}");
+    }
     // 1.5 µm read in millimetres is 1.5e-3 m: the bracketed unit is honoured, not ignored.
     let mm = read(&format!("t_s,y [mm],z [mm]\n{body}")).unwrap();
     assert_eq!(mm.channels()[0].samples_m[0], 1.5e-3);

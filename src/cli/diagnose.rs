@@ -26,7 +26,7 @@ fn note_read_as_um(origin: &str) {
 /// Signal input options shared by `diagnose` and `features`.
 #[derive(Debug, Clone, Args)]
 pub struct SignalArgs {
-    /// Signal CSV: `t_s,<name>_<unit>,…` (units m, mm, um); `,` or `;`, `#` comments.
+    /// Signal CSV: `t_s,<name>_<unit>,…` (units m, mm, um, mil); `,` or `;`, `#` comments.
     pub signal: PathBuf,
     /// Vertical displacement column (name without unit suffix).
     #[arg(long)]

@@ -10,7 +10,7 @@
 //! - The header is required. The first column is the time in seconds: `t_s` (aliases
 //!   `time_s`, `t`, `time`, `t_sec`, `time_sec`, `seconds`). A unit in brackets is read as a
 //!   suffix (`time [s]`, `y (um)`); a time in ms or µs is refused with a message.
-//! - Every other column is `<name>_<unit>` with unit `m`, `mm` or `um` (`µm` accepted);
+//! - Every other column is `<name>_<unit>` with unit `m`, `mm`, `um` (`µm` accepted) or `mil`;
 //!   samples are converted to metres. [`ReadOptions::unit`] (the CLI's `--unit`) overrides
 //!   the suffix: the numbers are then taken to be in that unit and an unknown or missing
 //!   suffix becomes part of the name.

@@ -38,7 +38,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// Length unit of a displacement channel as written in a CSV header suffix (CLI names:
-/// `m`, `mm`, `um`, also `µm`).
+/// `m`, `mm`, `um`, also `µm`, and `mil`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 pub enum LengthUnit {
     /// metre (`_m`).
@@ -53,6 +53,10 @@ pub enum LengthUnit {
     #[serde(rename = "um")]
     #[value(name = "um", alias = "µm", alias = "μm")]
     Um,
+    /// mil, a thousandth of an inch: 25.4 µm (`_mil`, also `_mils`; US probe readouts).
+    #[serde(rename = "mil")]
+    #[value(name = "mil", alias = "mils")]
+    Mil,
 }
 
 impl LengthUnit {
@@ -62,6 +66,7 @@ impl LengthUnit {
             LengthUnit::M => 1.0,
             LengthUnit::Mm => 1e-3,
             LengthUnit::Um => 1e-6,
+            LengthUnit::Mil => 25.4e-6,
         }
     }
 
@@ -71,10 +76,11 @@ impl LengthUnit {
             LengthUnit::M => "m",
             LengthUnit::Mm => "mm",
             LengthUnit::Um => "um",
+            LengthUnit::Mil => "mil",
         }
     }
 
-    /// Parse a suffix (`m`, `mm`, `um`, `µm`, `μm`); `None` for anything else.
+    /// Parse a suffix (`m`, `mm`, `um`, `µm`, `μm`, `mil`, `mils`); `None` for anything else.
     pub fn from_suffix(s: &str) -> Option<Self> {
         crate::spelling::parse(s)
     }
