@@ -1089,7 +1089,7 @@ fn from_str_spellings_are_the_cli_spellings() {
     check::<LooseLaw>("must be `continuous` or `secant`, got `nope`");
     check::<BifParam>("must be kb1-ratio, rpm, kb or delta1, got `nope`");
     check::<SignalFormat>("must be npy, csv or none, got `nope`");
-    check::<LengthUnit>("unknown length unit `nope` (use m, mm or um)");
+    check::<LengthUnit>("unknown length unit `nope` (use m, mm, um or mil)");
     assert_eq!(LengthUnit::from_suffix("µm"), Some(LengthUnit::Um));
     assert_eq!(LengthUnit::from_suffix("UM"), None);
 }

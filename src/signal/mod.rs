@@ -495,7 +495,9 @@ pub enum CsvProblem {
     #[error("bad header: {0}")]
     Header(String),
     /// A unit suffix that is not a length.
-    #[error("column `{column}`: unknown unit `{unit}` (use m, mm or um, or pass a unit override)")]
+    #[error(
+        "column `{column}`: unknown unit `{unit}` (use m, mm, um or mil, or pass a unit override)"
+    )]
     UnknownUnit {
         /// Header cell.
         column: String,
