@@ -622,43 +622,25 @@ fn prepared_features(
         None => signal.clone(),
     };
     check_signal(&signal, params.y.as_deref())?;
-    let signal = with_spin(
-        &signal,
-        params.y.as_deref(),
-        params.z.as_deref(),
-        params.spin,
-    )?;
+    let signal = with_spin(signal, ex.config(), params.spin)?;
     let fv = ex.extract(&signal)?;
     Ok((signal, fv))
 }
 
-/// `signal` in the training machines' spin sense: with [`SpinSense::ZToY`] its horizontal
-/// channel (`z`, else the default beside the vertical `y`, see
-/// [`crate::signal::default_channels`]) negated; otherwise, or without a horizontal
-/// channel, unchanged.
+/// `signal` in the training machines' spin sense: with [`SpinSense::ZToY`] the horizontal
+/// channel that `cfg` selects ([`crate::features::channel_indices`], the one the features
+/// will read) negated; otherwise, or without a horizontal channel, unchanged.
 pub fn with_spin(
-    signal: &Signal,
-    y: Option<&str>,
-    z: Option<&str>,
+    signal: Signal,
+    cfg: &FeatureConfig,
     spin: SpinSense,
 ) -> Result<Signal, DiagnoseError> {
     if spin != SpinSense::ZToY {
-        return Ok(signal.clone());
+        return Ok(signal);
     }
-    let names: Vec<&str> = signal.channels().iter().map(|c| c.name.as_str()).collect();
-    let zi = match z {
-        Some(z) => names.iter().position(|n| *n == z),
-        None => {
-            let yi = match y {
-                Some(y) => names.iter().position(|n| *n == y),
-                None => Some(crate::signal::default_vertical(&names)),
-            };
-            yi.and_then(|yi| crate::signal::default_horizontal(&names, yi))
-        }
-    };
-    match zi {
-        Some(zi) => mirror_channel(signal, zi),
-        None => Ok(signal.clone()),
+    match crate::features::channel_indices(&signal, cfg)? {
+        (_, Some(z)) => mirror_channel(&signal, z),
+        (_, None) => Ok(signal),
     }
 }
 

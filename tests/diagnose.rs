@@ -1,7 +1,10 @@
 //! `rotordx diagnose` end to end on the shipped examples and on bad input (exit codes,
 //! located messages, no panics, nothing half-written).
 
-use crate::common::{bin, example, scratch, tmp_file, write_dataset, Rng};
+use crate::common::{
+    bin, example, scratch, simulate_node6, stdout_of, tmp_file, write_dataset, write_z_mirrored,
+    Rng,
+};
 use rotordx::diagnose::ReferenceRanges;
 use std::path::PathBuf;
 
@@ -10,18 +13,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn diagnose_json(args: &[&str]) -> serde_json::Value {
-    let out = bin()
-        .arg("diagnose")
-        .args(args)
-        .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    serde_json::from_slice(&stdout_of(bin().arg("diagnose").args(args).arg("--json"))).unwrap()
 }
 
 /// The examples are simulated at known fault states (reference: the simulator's labels).
@@ -789,41 +781,9 @@ fn a_healthy_record_with_a_strong_2x_reads_tight_without_rpm() {
 /// `--spin z-to-y` reads it exactly as the unmirrored record.
 #[test]
 fn a_healthy_machine_of_the_other_spin_sense_is_not_suspected() {
-    let out = tmp("spin_tight.csv");
-    let sim = bin()
-        .args([
-            "simulate",
-            "--rpm",
-            "3000",
-            "--kb1-ratio",
-            "1",
-            "--settle",
-            "1",
-        ])
-        .args(["--probes", "n6y,n6z", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        sim.status.success(),
-        "{}",
-        String::from_utf8_lossy(&sim.stderr)
-    );
-    let text = std::fs::read_to_string(&out).unwrap();
-    let mirrored: String = text
-        .lines()
-        .map(|l| {
-            let cells: Vec<&str> = l.split(',').collect();
-            match cells.as_slice() {
-                [t, y, z] if z.parse::<f64>().is_ok() => {
-                    format!("{t},{y},{}\n", -z.parse::<f64>().unwrap())
-                }
-                _ => format!("{l}\n"),
-            }
-        })
-        .collect();
-    let mirror = tmp("spin_tight_mirrored.csv");
-    std::fs::write(&mirror, mirrored).unwrap();
+    let (out, mirror) = (tmp("spin_tight.csv"), tmp("spin_tight_mirrored.csv"));
+    simulate_node6(&out, "3000", "1");
+    write_z_mirrored(&out, &mirror);
     let args = ["--y", "n6y", "--z", "n6z", "--rpm", "3000"];
     let p = out.to_str().unwrap();
     let d = diagnose_json(&[&[p][..], &args[..]].concat());

@@ -1,7 +1,7 @@
 //! Inverse identification (reference: the simulator's known parameters, and what of them
 //! the physics makes identifiable).
 
-use crate::common::{bin, example};
+use crate::common::{bin, example, simulate_node6, stdout_of, write_z_mirrored};
 use rotordx::identify::{simulate_fit, FitParams};
 use rotordx::model::presets;
 
@@ -124,50 +124,17 @@ fn identify_rejects_a_bad_budget() {
 fn identify_with_spin_z_to_y_reads_a_mirrored_record_as_the_original() {
     let dir = crate::common::scratch("identify", "spin");
     let (orig, mirrored) = (dir.join("loose.csv"), dir.join("loose_mirrored.csv"));
-    let sim = bin()
-        .args([
-            "simulate",
-            "--rpm",
-            "3000",
-            "--kb1-ratio",
-            "0.01",
-            "--settle",
-            "1",
-        ])
-        .args(["--probes", "n6y,n6z", "--out"])
-        .arg(&orig)
-        .output()
-        .unwrap();
-    assert!(
-        sim.status.success(),
-        "{}",
-        String::from_utf8_lossy(&sim.stderr)
-    );
-    let text = std::fs::read_to_string(&orig).unwrap();
-    let flipped: String = text
-        .lines()
-        .map(|l| match l.split(',').collect::<Vec<_>>().as_slice() {
-            [t, y, z] if z.parse::<f64>().is_ok() => {
-                format!("{t},{y},{}\n", -z.parse::<f64>().unwrap())
-            }
-            _ => format!("{l}\n"),
-        })
-        .collect();
-    std::fs::write(&mirrored, flipped).unwrap();
+    simulate_node6(&orig, "3000", "0.01");
+    write_z_mirrored(&orig, &mirrored);
     let run = |file: &std::path::Path, extra: &[&str]| {
-        let out = bin()
-            .arg("identify")
-            .arg(file)
-            .args(["--rpm", "3000", "--json"])
-            .args(extra)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+        let out = stdout_of(
+            bin()
+                .arg("identify")
+                .arg(file)
+                .args(["--rpm", "3000", "--json"])
+                .args(extra),
         );
-        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()["stage1"].clone()
+        serde_json::from_slice::<serde_json::Value>(&out).unwrap()["stage1"].clone()
     };
     let want = run(&orig, &[]);
     assert_eq!(run(&mirrored, &["--spin", "z-to-y"]), want);

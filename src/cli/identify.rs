@@ -93,18 +93,13 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         }
         None => identify::default_model()?,
     };
-    let signal = rotordx::diagnose::with_spin(
-        &a.input.load()?,
-        a.input.y.as_deref(),
-        a.input.z.as_deref(),
-        a.spin,
-    )?;
     let cfg = rotordx::features::FeatureConfig {
         y_channel: a.input.y.clone(),
         z_channel: a.input.z.clone(),
         speed_hz: a.input.rpm.map(|r| r / 60.0),
         ..Default::default()
     };
+    let signal = rotordx::diagnose::with_spin(a.input.load()?, &cfg, a.spin)?;
     let fv = rotordx::features::extract(&signal, &cfg)?;
     let est = model.predict(&fv)?;
     let refined = if a.refine {

@@ -210,6 +210,42 @@ pub fn extract(signal: &Signal, cfg: &FeatureConfig) -> Result<FeatureVector, Fe
     FeatureExtractor::new(cfg.clone())?.extract(signal)
 }
 
+/// Indices of the y (vertical) and z (horizontal) channels of `signal` that `cfg` selects:
+/// the named ones (an error lists the channels when a name is missing), else the defaults by
+/// name ([`crate::signal::default_channels`]); z only when `cfg.use_z`.
+pub fn channel_indices(
+    signal: &Signal,
+    cfg: &FeatureConfig,
+) -> Result<(usize, Option<usize>), FeatureError> {
+    let chans = signal.channels();
+    let find = |name: &str| {
+        chans
+            .iter()
+            .position(|c| c.name == name)
+            .ok_or_else(|| FeatureError::MissingChannel {
+                name: name.to_string(),
+                available: chans
+                    .iter()
+                    .map(|c| c.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    };
+    let names: Vec<&str> = chans.iter().map(|c| c.name.as_str()).collect();
+    let y = match &cfg.y_channel {
+        Some(n) => find(n)?,
+        None => crate::signal::default_vertical(&names),
+    };
+    let z = if !cfg.use_z {
+        None
+    } else if let Some(n) = &cfg.z_channel {
+        Some(find(n)?)
+    } else {
+        crate::signal::default_horizontal(&names, y)
+    };
+    Ok((y, z.filter(|&z| z != y)))
+}
+
 fn gcd(a: usize, b: usize) -> usize {
     if b == 0 {
         a
@@ -237,36 +273,6 @@ impl FeatureExtractor {
         &self.cfg
     }
 
-    fn channels(&self, signal: &Signal) -> Result<(usize, Option<usize>), FeatureError> {
-        let chans = signal.channels();
-        let find = |name: &str| {
-            chans
-                .iter()
-                .position(|c| c.name == name)
-                .ok_or_else(|| FeatureError::MissingChannel {
-                    name: name.to_string(),
-                    available: chans
-                        .iter()
-                        .map(|c| c.name.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                })
-        };
-        let names: Vec<&str> = chans.iter().map(|c| c.name.as_str()).collect();
-        let y = match &self.cfg.y_channel {
-            Some(n) => find(n)?,
-            None => crate::signal::default_vertical(&names),
-        };
-        let z = if !self.cfg.use_z {
-            None
-        } else if let Some(n) = &self.cfg.z_channel {
-            Some(find(n)?)
-        } else {
-            crate::signal::default_horizontal(&names, y)
-        };
-        Ok((y, z.filter(|&z| z != y)))
-    }
-
     /// Resample, analyse and classify (everything but the feature arithmetic).
     pub fn analyse(&mut self, signal: &Signal) -> Result<Analysis, FeatureError> {
         self.run(signal)?;
@@ -289,7 +295,7 @@ impl FeatureExtractor {
 
     /// Fill `self.work`.
     fn run(&mut self, signal: &Signal) -> Result<(), FeatureError> {
-        let (yi, zi) = self.channels(signal)?;
+        let (yi, zi) = channel_indices(signal, &self.cfg)?;
         self.speed_alternative = None;
         let speed = if let Some(hz) = self.cfg.speed_hz {
             RotorSpeed::given_hz(hz)

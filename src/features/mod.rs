@@ -43,7 +43,9 @@ mod vector;
 mod vector_serde;
 mod waveform;
 
-pub use extract::{entropy_and_centroid, extract, Analysis, FeatureConfig, FeatureExtractor};
+pub use extract::{
+    channel_indices, entropy_and_centroid, extract, Analysis, FeatureConfig, FeatureExtractor,
+};
 pub use table::{definitions, Feature, FeatureDef, FEATURES};
 pub use vector::FeatureVector;
 

@@ -218,6 +218,18 @@ impl SpectrumPlanner {
     }
 
     fn transform(&mut self, x: &[f64], window: Option<Window>, out: &mut Vec<Complex64>) {
+        self.transform_about(x, 0.0, window, out);
+    }
+
+    /// [`SpectrumPlanner::transform`] of `x − mean` (`mean = 0`: of `x` itself, no
+    /// subtraction on the order-spectrum path).
+    fn transform_about(
+        &mut self,
+        x: &[f64],
+        mean: f64,
+        window: Option<Window>,
+        out: &mut Vec<Complex64>,
+    ) {
         let n = x.len();
         out.clear();
         if n == 0 {
@@ -226,11 +238,16 @@ impl SpectrumPlanner {
         let plan = self.forward_plan(n);
         let mut input = std::mem::take(&mut self.input);
         input.clear();
-        match window {
-            None | Some(Window::Rectangular) => input.extend_from_slice(x),
-            Some(w) => {
+        match (window, mean == 0.0) {
+            (None | Some(Window::Rectangular), true) => input.extend_from_slice(x),
+            (None | Some(Window::Rectangular), false) => input.extend(x.iter().map(|a| a - mean)),
+            (Some(w), centred) => {
                 let (coeffs, _) = self.window(n, w);
-                input.extend(x.iter().zip(coeffs).map(|(a, b)| a * b));
+                if centred {
+                    input.extend(x.iter().zip(coeffs).map(|(a, b)| a * b));
+                } else {
+                    input.extend(x.iter().zip(coeffs).map(|(a, b)| (a - mean) * b));
+                }
             }
         }
         out.resize(n / 2 + 1, Complex64::new(0.0, 0.0));
@@ -316,19 +333,9 @@ impl SpectrumPlanner {
         check_input(x, fs_hz)?;
         let n = x.len();
         let mean = x.iter().sum::<f64>() / n as f64;
-        let plan = self.forward_plan(n);
-        let mut input = std::mem::take(&mut self.input);
-        input.clear();
-        let (coeffs, sum) = self.window(n, window);
-        input.extend(x.iter().zip(coeffs).map(|(v, w)| (v - mean) * w));
+        let sum = self.window_sum(n, window);
         let mut spec = std::mem::take(&mut self.spec);
-        spec.clear();
-        spec.resize(n / 2 + 1, Complex64::new(0.0, 0.0));
-        let need = plan.get_scratch_len();
-        if self.scratch.len() < need {
-            self.scratch.resize(need, Complex64::new(0.0, 0.0));
-        }
-        let _ = plan.process_with_scratch(&mut input, &mut spec, &mut self.scratch[..need]);
+        self.transform_about(x, mean, Some(window), &mut spec);
         // |X|² directly: no hypot per bin (a third of the estimator's time before).
         let (inner, edge) = ((2.0 / sum).powi(2), (1.0 / sum).powi(2));
         out.clear();
@@ -336,7 +343,6 @@ impl SpectrumPlanner {
             let at_edge = k == 0 || (n.is_multiple_of(2) && k == n / 2);
             c.norm_sqr() * if at_edge { edge } else { inner }
         }));
-        self.input = input;
         self.spec = spec;
         Ok(fs_hz / n as f64)
     }

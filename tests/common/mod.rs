@@ -19,6 +19,52 @@ pub fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_rotordx"))
 }
 
+/// Run `cmd` and return its stdout, failing the test with its stderr when it fails.
+pub fn stdout_of(cmd: &mut Command) -> Vec<u8> {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{cmd:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out.stdout
+}
+
+/// `rotordx simulate` of the default (`ma2011`) rotor, node 6 y and z after 1 s of settling,
+/// into the CSV `out`.
+pub fn simulate_node6(out: &Path, rpm: &str, kb1_ratio: &str) {
+    stdout_of(
+        bin()
+            .args([
+                "simulate",
+                "--rpm",
+                rpm,
+                "--kb1-ratio",
+                kb1_ratio,
+                "--settle",
+                "1",
+            ])
+            .args(["--probes", "n6y,n6z", "--out"])
+            .arg(out),
+    );
+}
+
+/// The CSV `src` (`t_s,y,z` rows) with z negated into `dst`: the mirror image of the orbit,
+/// as a rotor spinning the other way gives it. Comment and header lines are kept.
+pub fn write_z_mirrored(src: &Path, dst: &Path) {
+    let text = std::fs::read_to_string(src).unwrap();
+    let mirrored: String = text
+        .lines()
+        .map(|l| match l.split(',').collect::<Vec<_>>().as_slice() {
+            [t, y, z] if z.parse::<f64>().is_ok() => {
+                format!("{t},{y},{}\n", -z.parse::<f64>().unwrap())
+            }
+            _ => format!("{l}\n"),
+        })
+        .collect();
+    std::fs::write(dst, mirrored).unwrap();
+}
+
 /// A path inside the repository.
 pub fn repo(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
