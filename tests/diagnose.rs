@@ -852,3 +852,48 @@ fn a_file_without_unit_suffixes_is_read_in_um_with_a_note() {
     assert_eq!(got["pp_um"], want["pp_um"]);
     expect_exit_2(&volts, &[], "unknown unit `V`");
 }
+
+/// Reference: the unit definitions. The same record written without unit suffixes in metres
+/// (a simulator writing SI) and in millimetres is recognised by its magnitude: the p-p in µm
+/// equals the `_um` file's to the 4 significant digits written, and the note names the unit.
+#[test]
+fn an_unlabelled_file_in_metres_or_mm_is_recognised_by_its_magnitude() {
+    let text = std::fs::read_to_string(example("severe.csv")).unwrap();
+    let scaled = |factor: f64| -> String {
+        let mut out = String::from("time,y,z\n");
+        for l in text
+            .lines()
+            .filter(|l| !l.starts_with('#') && !l.starts_with("t_s"))
+        {
+            let v: Vec<f64> = l.split(',').map(|c| c.parse().unwrap()).collect();
+            out += &format!("{},{:.6e},{:.6e}\n", v[0], v[1] * factor, v[2] * factor);
+        }
+        out
+    };
+    let want = diagnose_json(&[&example("severe.csv"), "--rpm", "4000"]);
+    let want_pp = want["pp_um"].as_f64().unwrap();
+    for (name, factor, unit) in [("in_m.csv", 1e-6, "as m,"), ("in_mm.csv", 1e-3, "as mm,")] {
+        let path = tmp(name);
+        std::fs::write(&path, scaled(factor)).unwrap();
+        let out = bin()
+            .arg("diagnose")
+            .arg(&path)
+            .args(["--rpm", "4000", "--json"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let note = String::from_utf8_lossy(&out.stderr);
+        assert!(note.contains(unit), "{name}: {note}");
+        let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let pp = got["pp_um"].as_f64().unwrap();
+        assert!(
+            (pp - want_pp).abs() <= 1e-4 * want_pp,
+            "{name}: {pp} vs {want_pp}"
+        );
+        assert_eq!(got["severity"], want["severity"], "{name}");
+    }
+}

@@ -1243,3 +1243,18 @@ fn a_time_column_in_milliseconds_is_refused_with_its_unit_named() {
         other => panic!("{other:?}"),
     }
 }
+
+/// Reference: the rule's own bounds, 1 mm and 100 µm of motion. Numbers whose p-p is below
+/// 10⁻³ are metres, below 0.1 millimetres, else µm; no motion at all (or NaN) stays µm.
+#[test]
+fn an_unlabelled_unit_follows_the_magnitude_of_the_motion() {
+    use rotordx::signal::{unit_of_unlabelled, LengthUnit};
+    assert_eq!(unit_of_unlabelled(13.6e-6), LengthUnit::M);
+    assert_eq!(unit_of_unlabelled(0.99e-3), LengthUnit::M);
+    assert_eq!(unit_of_unlabelled(1e-3), LengthUnit::Mm);
+    assert_eq!(unit_of_unlabelled(0.0136), LengthUnit::Mm);
+    assert_eq!(unit_of_unlabelled(0.1), LengthUnit::Um);
+    assert_eq!(unit_of_unlabelled(13.6), LengthUnit::Um);
+    assert_eq!(unit_of_unlabelled(0.0), LengthUnit::Um);
+    assert_eq!(unit_of_unlabelled(f64::NAN), LengthUnit::Um);
+}

@@ -15,12 +15,42 @@ fn lacks_unit_suffix(e: &rotordx::signal::SignalError) -> bool {
     )
 }
 
-/// A file without unit suffixes is read in µm, and the user is told so (stderr). Every model
-/// input is scale-free, so the class does not depend on the unit; the p-p and the zone do.
-fn note_read_as_um(origin: &str) {
+/// A file without unit suffixes is read in `unit`, and the user is told so and why (stderr).
+/// Every model input is scale-free, so the class does not depend on the unit; the p-p and the
+/// zone do.
+fn note_read_as(origin: &str, unit: LengthUnit) {
+    let why = match unit {
+        LengthUnit::M => format!(
+            "as m, since its largest p-p is below {} (under 1 nm if it were µm)",
+            rotordx::signal::UNLABELLED_METRES_MAX_PP
+        ),
+        LengthUnit::Mm => format!(
+            "as mm, since its largest p-p is below {} (under 100 nm if it were µm)",
+            rotordx::signal::UNLABELLED_MM_MAX_PP
+        ),
+        _ => "as µm".to_string(),
+    };
     eprintln!(
-        "note: {origin}: a displacement column has no unit suffix, so every displacement column is read as µm; the class does not depend on the unit, the p-p and the vibration zone do: give --unit m|mm|um or name the columns <name>_<unit>"
+        "note: {origin}: a displacement column has no unit suffix, so every displacement column is read {why}; the class does not depend on the unit, the p-p and the vibration zone do: give --unit m|mm|um or name the columns <name>_<unit>"
     );
+}
+
+/// Largest peak-to-peak over the channels of `signal`, in `unit`.
+fn largest_pp_in(signal: &Signal, unit: LengthUnit) -> f64 {
+    signal
+        .channels()
+        .iter()
+        .map(|c| {
+            let (lo, hi) = c
+                .samples_m
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                    (lo.min(x), hi.max(x))
+                });
+            (hi - lo) / unit.to_metres()
+        })
+        .filter(|pp| pp.is_finite())
+        .fold(0.0, f64::max)
 }
 
 /// Signal input options shared by `diagnose` and `features`.
@@ -69,9 +99,14 @@ impl SignalArgs {
         let read = |opts: &ReadOptions| rotordx::signal::read_csv(&bytes, &origin, opts);
         let signal = match read(&self.read_options()) {
             Err(e) if self.unit.is_none() && lacks_unit_suffix(&e) => {
-                let s = read(&self.read_options_in_um()).map_err(CliError::input)?;
-                note_read_as_um(&origin);
-                s
+                let s = read(&self.read_options_in(LengthUnit::Um)).map_err(CliError::input)?;
+                let unit = rotordx::signal::unit_of_unlabelled(largest_pp_in(&s, LengthUnit::Um));
+                note_read_as(&origin, unit);
+                if unit == LengthUnit::Um {
+                    s
+                } else {
+                    read(&self.read_options_in(unit)).map_err(CliError::input)?
+                }
             }
             r => r.map_err(CliError::input)?,
         };
@@ -94,11 +129,11 @@ impl SignalArgs {
         }
     }
 
-    /// [`SignalArgs::read_options`] with every displacement column read as µm (the retry
-    /// for a file whose columns carry no unit suffix).
-    pub fn read_options_in_um(&self) -> ReadOptions {
+    /// [`SignalArgs::read_options`] with every displacement column read in `unit` (the
+    /// retry for a file whose columns carry no unit suffix).
+    pub fn read_options_in(&self, unit: LengthUnit) -> ReadOptions {
         ReadOptions {
-            unit: Some(LengthUnit::Um),
+            unit: Some(unit),
             ..self.read_options()
         }
     }
@@ -276,9 +311,9 @@ fn run_windows(
     let origin = path.display().to_string();
     let stream = match rotordx::signal::CsvStream::open(path, &input.read_options()) {
         Err(e) if input.unit.is_none() && lacks_unit_suffix(&e) => {
-            let s = rotordx::signal::CsvStream::open(path, &input.read_options_in_um())
+            let s = rotordx::signal::CsvStream::open(path, &input.read_options_in(LengthUnit::Um))
                 .map_err(CliError::input)?;
-            note_read_as_um(&origin);
+            note_read_as(&origin, LengthUnit::Um);
             s
         }
         r => r.map_err(CliError::input)?,

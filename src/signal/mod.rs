@@ -104,6 +104,39 @@ impl std::str::FromStr for LengthUnit {
     }
 }
 
+/// Largest peak-to-peak, in the file's own numbers, that an unlabelled displacement record
+/// may show and still be read as metres by [`unit_of_unlabelled`]: 10⁻³ (1 mm of motion).
+pub const UNLABELLED_METRES_MAX_PP: f64 = 1e-3;
+
+/// Largest peak-to-peak, in the file's own numbers, that an unlabelled displacement record
+/// may show and still be read as millimetres by [`unit_of_unlabelled`]: 0.1 (100 µm).
+pub const UNLABELLED_MM_MAX_PP: f64 = 0.1;
+
+/// The unit of a record whose displacement columns carry no unit suffix, from the largest
+/// channel peak-to-peak `pp` in the file's own numbers (the DC gap drops out):
+///
+/// ```text
+/// unit = m    if 0 < pp < 10⁻³
+///        mm   if 10⁻³ ≤ pp < 0.1
+///        µm   otherwise
+/// ```
+///
+/// Read as µm, a p-p under 0.1 would be a motion under 100 nm, below what a shaft probe
+/// resolves, whereas the same numbers are ordinary shaft vibration in metres (a simulator
+/// writing SI) or in millimetres (1–100 µm). Proximity-probe logs in µm carry larger
+/// numbers. What this gets wrong is a record in mm with under 1 µm of motion (taken for
+/// metres) or in metres with over 1 mm (taken for mm): the caller says which unit it chose,
+/// so the user can override it.
+pub fn unit_of_unlabelled(pp: f64) -> LengthUnit {
+    if pp > 0.0 && pp < UNLABELLED_METRES_MAX_PP {
+        LengthUnit::M
+    } else if pp > 0.0 && pp < UNLABELLED_MM_MAX_PP {
+        LengthUnit::Mm
+    } else {
+        LengthUnit::Um
+    }
+}
+
 /// Where the rotor speed of a [`Signal`] came from.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
