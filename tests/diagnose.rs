@@ -897,3 +897,47 @@ fn an_unlabelled_file_in_metres_or_mm_is_recognised_by_its_magnitude() {
         assert_eq!(got["severity"], want["severity"], "{name}");
     }
 }
+
+/// Reference: the same numbers. A file holding several nodes of a simulated rotor is read at
+/// node 6 (the left bearing, the model's probe), whatever the column order: the features and
+/// probabilities equal those of the node-6 file, and a note names the column taken.
+#[test]
+fn a_file_with_several_nodes_is_read_at_node_6() {
+    let text = std::fs::read_to_string(example("severe.csv")).unwrap();
+    let mut out = String::from("t_s,n1y_um,n1z_um,n6y_um,n6z_um,n15y_um\n");
+    for l in text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("t_s"))
+    {
+        let c: Vec<&str> = l.split(',').collect();
+        let y: f64 = c[1].parse().unwrap();
+        out += &format!(
+            "{},{:.4},{:.4},{},{},{:.4}\n",
+            c[0],
+            0.3 * y,
+            -y,
+            c[1],
+            c[2],
+            2.0 * y
+        );
+    }
+    let path = tmp("several_nodes.csv");
+    std::fs::write(&path, out).unwrap();
+    let got = bin()
+        .arg("diagnose")
+        .arg(&path)
+        .args(["--rpm", "4000", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        got.status.success(),
+        "{}",
+        String::from_utf8_lossy(&got.stderr)
+    );
+    assert!(String::from_utf8_lossy(&got.stderr).contains("`n6y` is analysed"));
+    let got: serde_json::Value = serde_json::from_slice(&got.stdout).unwrap();
+    let want = diagnose_json(&[&example("severe.csv"), "--rpm", "4000"]);
+    assert_eq!(got["channels"], serde_json::json!(["n6y", "n6z"]));
+    assert_eq!(got["features"], want["features"]);
+    assert_eq!(got["probabilities"], want["probabilities"]);
+}

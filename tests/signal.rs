@@ -1258,3 +1258,22 @@ fn an_unlabelled_unit_follows_the_magnitude_of_the_motion() {
     assert_eq!(unit_of_unlabelled(0.0), LengthUnit::Um);
     assert_eq!(unit_of_unlabelled(f64::NAN), LengthUnit::Um);
 }
+
+/// Reference: the naming of node 6 (the left bearing journal). Among several nodes' columns
+/// the vertical one of node 6 is taken, and its horizontal partner beside it.
+#[test]
+fn node6_is_preferred_among_several_vertical_columns() {
+    for n in ["n6y", "N6_Y", "node6y", "node_6_y", "n6-y"] {
+        assert!(is_node6_vertical_name(n), "{n}");
+    }
+    for n in ["n16y", "n6z", "n60y", "y", "node6", "n1y"] {
+        assert!(!is_node6_vertical_name(n), "{n}");
+    }
+    let names = ["n1y", "n1z", "n6y", "n6z", "n15y", "n15z"];
+    assert_eq!(default_channels(&names), (2, Some(3)));
+    // Without node 6 the first vertical column is still the choice.
+    assert_eq!(
+        default_channels(&["n1y", "n1z", "n15y", "n15z"]),
+        (0, Some(1))
+    );
+}

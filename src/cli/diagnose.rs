@@ -162,6 +162,19 @@ impl SignalArgs {
         }
         let names: Vec<&str> = chans.iter().map(|c| c.0.as_str()).collect();
         let pick = rotordx::signal::default_vertical(&names);
+        let verticals: Vec<&str> = names
+            .iter()
+            .copied()
+            .filter(|n| rotordx::signal::is_vertical_name(n))
+            .collect();
+        if verticals.len() > 1 {
+            eprintln!(
+                "note: {}: several vertical columns ({}); `{}` is analysed (node 6, the left bearing, is preferred: the model's training probe); name another with --y <name>",
+                path.display(),
+                verticals.join(", "),
+                names[pick]
+            );
+        }
         if let Some((name, _)) = chans.get(pick) {
             if rotordx::signal::is_horizontal_name(name) {
                 let found: Vec<String> = chans.iter().map(|(n, u)| format!("{n}_{u}")).collect();

@@ -267,13 +267,30 @@ pub fn is_vertical_name(name: &str) -> bool {
         || lower.starts_with("vert")
 }
 
-/// The vertical channel of a record when none is named: the channel named `y`, else the
+/// Whether a vertical channel name is that of node 6, the left bearing journal where the
+/// model's training probe sits: `n6y`, `n6_y`, `node6y`, `node_6_y`, `N6-Y` (case and the
+/// separators `_`, `-`, `.`, space ignored).
+pub fn is_node6_vertical_name(name: &str) -> bool {
+    let lower = name.to_ascii_lowercase();
+    if !ends_in_axis(&lower, 'y') {
+        return false;
+    }
+    let stem: String = lower[..lower.len() - 1]
+        .chars()
+        .filter(|c| !matches!(c, '_' | '-' | '.' | ' '))
+        .collect();
+    stem == "n6" || stem == "node6"
+}
+
+/// The vertical channel of a record when none is named: the channel named `y`, else node 6's
+/// ([`is_node6_vertical_name`]: a file holding several nodes of a simulated rotor), else the
 /// first vertical-looking name ([`is_vertical_name`]), else the first channel that is not
 /// horizontal-looking, else the first.
 pub fn default_vertical(names: &[&str]) -> usize {
     names
         .iter()
         .position(|n| *n == "y")
+        .or_else(|| names.iter().position(|n| is_node6_vertical_name(n)))
         .or_else(|| names.iter().position(|n| is_vertical_name(n)))
         .or_else(|| names.iter().position(|n| !is_horizontal_name(n)))
         .unwrap_or(0)
