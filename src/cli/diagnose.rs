@@ -172,7 +172,7 @@ impl SignalArgs {
                 "note: {}: several vertical columns ({}); `{}` is analysed (node 6, the left bearing, is preferred: the model's training probe); name another with --y <name>",
                 path.display(),
                 verticals.join(", "),
-                names[pick]
+                names.get(pick).copied().unwrap_or("?")
             );
         }
         if let Some((name, _)) = chans.get(pick) {
