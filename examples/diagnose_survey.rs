@@ -57,7 +57,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let path = args.remove(i + 1);
         args.remove(i);
         let mut f = std::fs::File::create(path)?;
-        writeln!(f, "dataset,id,family,truth,kb1_ratio,said,p_loose,p_model,rpm,rpm_read,snr_db,channels,motion_form,soft_fraction,contact_fraction,stiffness_loss,delta1_um,max_yb_um")?;
+        writeln!(f, "dataset,id,family,truth,kb1_ratio,said,p_loose,p_model,rpm,rpm_read,snr_db,channels,motion_form,soft_fraction,contact_fraction,stiffness_loss,delta1_um,max_yb_um,p_tight,p_slight,p_moderate,p_severe,evidence")?;
         dump = Some(f);
     }
     let model = default_model()?;
@@ -133,7 +133,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             if let Some(f) = dump.as_mut() {
                 writeln!(
                     f,
-                    "{dir},{},{},{},{},{},{:.4},{:.4},{:.1},{:.1},{:.1},{},{},{:.4},{:.4},{:.4},{:.2},{:.2}",
+                    "{dir},{},{},{},{},{},{:.4},{:.4},{:.1},{:.1},{:.1},{},{},{:.4},{:.4},{:.4},{:.2},{:.2},{:.5},{:.5},{:.5},{:.5},{}",
                     rec.plan.id,
                     rec.plan.family.as_deref().unwrap_or("-"),
                     rec.plan.severity,
@@ -150,7 +150,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     rec.physics.contact_fraction,
                     rec.physics.stiffness_loss,
                     rec.plan.delta1_m * 1e6,
-                    rec.max_yb_um
+                    rec.max_yb_um,
+                    r.probabilities.get("tight").copied().unwrap_or(f64::NAN),
+                    r.probabilities.get("slight").copied().unwrap_or(f64::NAN),
+                    r.probabilities.get("moderate").copied().unwrap_or(f64::NAN),
+                    r.probabilities.get("severe").copied().unwrap_or(f64::NAN),
+                    r.nonlinearity.robust.present
                 )?;
             }
             let truth = rec.plan.severity as usize;

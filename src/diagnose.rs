@@ -805,7 +805,11 @@ fn report(
     }
     if let Some(c) = rpm_confidence {
         if c < 0.6 {
-            warnings.push(format!("speed uncertain: estimated {rpm:.0} rev/min with confidence {c:.2}; give --rpm or a tacho column"));
+            // The search stops where a revolution would have fewer samples than the order
+            // analysis needs; a faster machine can only be read at a harmonic below that.
+            let ceiling_rpm =
+                60.0 * signal.fs_hz() / crate::signal::order::MIN_SAMPLES_PER_REV as f64;
+            warnings.push(format!("speed uncertain: estimated {rpm:.0} rev/min with confidence {c:.2} (this sampling rate allows speeds up to {ceiling_rpm:.0} rev/min, {} samples per revolution); give --rpm or a tacho column", crate::signal::order::MIN_SAMPLES_PER_REV));
         }
     }
     if fv.z_channel.is_none() {

@@ -941,3 +941,38 @@ fn a_file_with_several_nodes_is_read_at_node_6() {
     assert_eq!(got["features"], want["features"]);
     assert_eq!(got["probabilities"], want["probabilities"]);
 }
+
+/// Reference: the sampling theorem of the order analysis (24 samples per revolution). The
+/// README example (4000 rev/min, 5120 Hz) kept every 4th sample has 1280 Hz: only speeds up
+/// to 1280·60/24 = 3200 rev/min can be searched, so the estimate is uncertain, and the warning
+/// says how fast a machine this sampling rate can read.
+#[test]
+fn an_uncertain_speed_names_the_fastest_speed_the_sampling_rate_allows() {
+    let text = std::fs::read_to_string(example("severe.csv")).unwrap();
+    let mut out = String::new();
+    let mut fs_hz = 0.0;
+    let mut t: Vec<f64> = Vec::new();
+    for l in text.lines().filter(|l| !l.starts_with('#')) {
+        if l.starts_with("t_s") {
+            out += &format!("{l}\n");
+            continue;
+        }
+        t.push(l.split(',').next().unwrap().parse().unwrap());
+        if (t.len() - 1).is_multiple_of(4) {
+            out += &format!("{l}\n");
+        }
+    }
+    let kept: Vec<f64> = t.iter().step_by(4).copied().collect();
+    if let (Some(a), Some(b)) = (kept.first(), kept.last()) {
+        fs_hz = (kept.len() - 1) as f64 / (b - a);
+    }
+    let path = tmp("every_4th.csv");
+    std::fs::write(&path, out).unwrap();
+    let d = diagnose_json(&[path.to_str().unwrap()]);
+    let ceiling = format!("up to {:.0} rev/min", 60.0 * fs_hz / 24.0);
+    let w = d["warnings"].to_string();
+    assert!(
+        w.contains("speed uncertain") && w.contains(&ceiling),
+        "{ceiling}: {w}"
+    );
+}
