@@ -35,6 +35,9 @@ fn note_read_as(origin: &str, unit: LengthUnit) {
     );
 }
 
+/// Rows a streamed record without unit suffixes is probed on for its unit.
+const UNIT_PROBE_ROWS: usize = 4096;
+
 /// Largest peak-to-peak over the channels of `signal`, in `unit`.
 fn largest_pp_in(signal: &Signal, unit: LengthUnit) -> f64 {
     signal
@@ -324,10 +327,24 @@ fn run_windows(
     let origin = path.display().to_string();
     let stream = match rotordx::signal::CsvStream::open(path, &input.read_options()) {
         Err(e) if input.unit.is_none() && lacks_unit_suffix(&e) => {
-            let s = rotordx::signal::CsvStream::open(path, &input.read_options_in(LengthUnit::Um))
-                .map_err(CliError::input)?;
-            note_read_as(&origin, LengthUnit::Um);
-            s
+            let open = |unit| {
+                rotordx::signal::CsvStream::open(path, &input.read_options_in(unit))
+                    .map_err(CliError::input)
+            };
+            // The unit from the magnitude of the first rows (the bands are a factor 100
+            // apart, so a few revolutions tell them), then the stream from the start.
+            let mut probe = open(LengthUnit::Um)?;
+            let unit = match probe
+                .next_window(UNIT_PROBE_ROWS)
+                .map_err(CliError::input)?
+            {
+                Some(first) => {
+                    rotordx::signal::unit_of_unlabelled(largest_pp_in(&first, LengthUnit::Um))
+                }
+                None => LengthUnit::Um,
+            };
+            note_read_as(&origin, unit);
+            open(unit)?
         }
         r => r.map_err(CliError::input)?,
     };
