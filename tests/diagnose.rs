@@ -851,6 +851,12 @@ fn a_file_without_unit_suffixes_is_read_in_um_with_a_note() {
     assert_eq!(got["probabilities"], want["probabilities"]);
     assert_eq!(got["pp_um"], want["pp_um"]);
     expect_exit_2(&volts, &[], "unknown unit `V`");
+    // An axis as the last word (`disp_y`) is a name without a unit, not a unit `y`.
+    let worded = tmp("axis_words.csv");
+    std::fs::write(&worded, with_header("time,disp_y,disp_z")).unwrap();
+    let got = diagnose_json(&[worded.to_str().unwrap(), "--rpm", "4000"]);
+    assert_eq!(got["channels"], serde_json::json!(["disp_y", "disp_z"]));
+    assert_eq!(got["probabilities"], want["probabilities"]);
 }
 
 /// Reference: the unit definitions. The same record written without unit suffixes in metres

@@ -1333,15 +1333,26 @@ fn classify_header(
             factor: unit.to_metres(),
             unit,
         }),
-        (Some((name, suffix)), None) if !name.is_empty() => Err(CsvProblem::UnknownUnit {
-            column: cell.to_string(),
-            unit: suffix.to_string(),
-        }),
+        // `disp_y`: the last word is the axis, not a unit, so the name carries no unit.
+        (Some((name, suffix)), None) if !name.is_empty() && !is_axis_word(suffix) => {
+            Err(CsvProblem::UnknownUnit {
+                column: cell.to_string(),
+                unit: suffix.to_string(),
+            })
+        }
         _ => Err(CsvProblem::UnknownUnit {
             column: cell.to_string(),
             unit: String::new(),
         }),
     }
+}
+
+/// Whether a header word names an axis rather than a unit: `x`, `y` or `z`, alone or with
+/// digits (`y1`, `z6`), case-insensitive. (`v` and `h` are not taken: `_V` is volts.)
+fn is_axis_word(word: &str) -> bool {
+    let lower = word.to_ascii_lowercase();
+    let mut chars = lower.chars();
+    matches!(chars.next(), Some('x' | 'y' | 'z')) && chars.all(|c| c.is_ascii_digit())
 }
 
 /// Detect velocity / acceleration headers: `Some((quantity, unit))`.
