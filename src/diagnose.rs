@@ -485,10 +485,10 @@ fn mirror_reading(
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
 ) -> Result<DiagnosisReport, DiagnoseError> {
-    let Some(z_name) = first.channels.get(1) else {
+    let Some(z_name) = first.channels.get(1).cloned() else {
         return Ok(first);
     };
-    let Some(z) = signal.channels().iter().position(|c| &c.name == z_name) else {
+    let Some(z) = signal.channels().iter().position(|c| c.name == z_name) else {
         return Ok(first);
     };
     // At the speed the first reading used (the estimator's, or its runner-up's).
@@ -503,26 +503,13 @@ fn mirror_reading(
     let mirrored = mirror_channel(signal, z)?
         .without_speed()
         .with_speed(speed)?;
-    let Ok(fv) = ex.extract(&mirrored) else {
-        return Ok(first);
-    };
-    let mut second = report(&mirrored, &fv, model, ranges, None)?;
-    if second.severity == Severity::Tight && second.loose_probability < first.loose_probability {
-        second.warnings.insert(
-            0,
-            format!(
-                "spin sense: the 1X orbit whirls from +{z} towards +{y}; read as it stands the record is {} (P(loose) {:.2}), read with {z} mirrored (a rotor spinning from +{y} towards +{z}, as the training machines do) it shows no looseness, which is reported; if the rotor does spin from +{y} towards +{z}, the backward whirl itself points to a soft support: give --spin y-to-z, or check with --baseline",
-                first.severity,
-                first.loose_probability,
-                y = first.channels[0],
-                z = z_name,
-            ),
-        );
-        second.channels.clone_from(&first.channels);
-        Ok(second)
-    } else {
-        Ok(first)
-    }
+    keep_if_tight(ex, &mirrored, first, model, ranges, |first, _| {
+        let (y, z) = (&first.channels[0], &z_name);
+        format!(
+            "spin sense: the 1X orbit whirls from +{z} towards +{y}; read as it stands the record is {} (P(loose) {:.2}), read with {z} mirrored (a rotor spinning from +{y} towards +{z}, as the training machines do) it shows no looseness, which is reported; if the rotor does spin from +{y} towards +{z}, the backward whirl itself points to a soft support: give --spin y-to-z, or check with --baseline",
+            first.severity, first.loose_probability,
+        )
+    })
 }
 
 /// Least score ratio of the estimator's runner-up speed (at an integer ratio of the chosen
@@ -553,23 +540,34 @@ fn second_reading(
         return Ok(first);
     };
     // The alternative may be unreadable (too few revolutions, undersampled): keep the first.
-    let Ok(fv) = ex.extract(&alt_signal) else {
+    keep_if_tight(ex, &alt_signal, first, model, ranges, |first, second| {
+        format!(
+            "speed ambiguous: the spectrum fits {:.0} and {:.0} rev/min; at {:.0} the record reads {} (P(loose) {:.2}), at {:.0} it shows no looseness, which is reported; give --rpm or a tacho column to settle it",
+            first.rpm, second.rpm, first.rpm, first.severity, first.loose_probability, second.rpm
+        )
+    })
+}
+
+/// The second reading shared by the speed and spin-sense re-readings: read `alt` (the
+/// record taken another way) and report it, with the warning `why(first, second)` in
+/// front, when it is tight with a lower P(loose) than `first`; else keep `first`. A record
+/// whose features cannot be extracted that way keeps `first`. Only a loose or suspect
+/// verdict is ever withdrawn.
+fn keep_if_tight(
+    ex: &mut FeatureExtractor,
+    alt: &Signal,
+    first: DiagnosisReport,
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+    why: impl FnOnce(&DiagnosisReport, &DiagnosisReport) -> String,
+) -> Result<DiagnosisReport, DiagnoseError> {
+    let Ok(fv) = ex.extract(alt) else {
         return Ok(first);
     };
-    let mut second = report(&alt_signal, &fv, model, ranges, None)?;
+    let mut second = report(alt, &fv, model, ranges, None)?;
     if second.severity == Severity::Tight && second.loose_probability < first.loose_probability {
-        second.warnings.insert(
-            0,
-            format!(
-                "speed ambiguous: the spectrum fits {:.0} and {:.0} rev/min; at {:.0} the record reads {} (P(loose) {:.2}), at {:.0} it shows no looseness, which is reported; give --rpm or a tacho column to settle it",
-                first.rpm,
-                second.rpm,
-                first.rpm,
-                first.severity,
-                first.loose_probability,
-                second.rpm
-            ),
-        );
+        let warning = why(&first, &second);
+        second.warnings.insert(0, warning);
         Ok(second)
     } else {
         Ok(first)

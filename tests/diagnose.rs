@@ -2,11 +2,11 @@
 //! located messages, no panics, nothing half-written).
 
 use crate::common::{
-    bin, example, scratch, simulate_node6, stdout_of, tmp_file, write_dataset, write_z_mirrored,
-    Rng,
+    bin, example, output_of, scratch, simulate_node6, stdout_of, tmp_file, write_dataset,
+    write_z_mirrored, Rng,
 };
 use rotordx::diagnose::ReferenceRanges;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn tmp(name: &str) -> PathBuf {
     tmp_file("diag", name)
@@ -14,6 +14,22 @@ fn tmp(name: &str) -> PathBuf {
 
 fn diagnose_json(args: &[&str]) -> serde_json::Value {
     serde_json::from_slice(&stdout_of(bin().arg("diagnose").args(args).arg("--json"))).unwrap()
+}
+
+/// `diagnose PATH ARGS --json`: the report and the notes on stderr.
+fn diagnose_noted(path: &Path, args: &[&str]) -> (serde_json::Value, String) {
+    let (stdout, notes) = output_of(bin().arg("diagnose").arg(path).args(args).arg("--json"));
+    (serde_json::from_slice(&stdout).unwrap(), notes)
+}
+
+/// The data rows of the README example `severe.csv` (t_s, n6y_um, n6z_um), as cells.
+fn severe_rows() -> Vec<Vec<String>> {
+    std::fs::read_to_string(example("severe.csv"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.starts_with("t_s"))
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect()
 }
 
 /// The examples are simulated at known fault states (reference: the simulator's labels).
@@ -834,19 +850,8 @@ fn a_file_without_unit_suffixes_is_read_in_um_with_a_note() {
     std::fs::write(&bare, with_header("time,y,z")).unwrap();
     std::fs::write(&volts, with_header("t_s,y_V,z_V")).unwrap();
     let want = diagnose_json(&[&example("severe.csv"), "--rpm", "4000"]);
-    let out = bin()
-        .arg("diagnose")
-        .arg(&bare)
-        .args(["--rpm", "4000", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("no unit suffix"));
-    let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (got, notes) = diagnose_noted(&bare, &["--rpm", "4000"]);
+    assert!(notes.contains("no unit suffix"), "{notes}");
     assert_eq!(got["severity"], want["severity"]);
     assert_eq!(got["probabilities"], want["probabilities"]);
     assert_eq!(got["pp_um"], want["pp_um"]);
@@ -864,14 +869,11 @@ fn a_file_without_unit_suffixes_is_read_in_um_with_a_note() {
 /// equals the `_um` file's to the 4 significant digits written, and the note names the unit.
 #[test]
 fn an_unlabelled_file_in_metres_or_mm_is_recognised_by_its_magnitude() {
-    let text = std::fs::read_to_string(example("severe.csv")).unwrap();
+    let rows = severe_rows();
     let scaled = |factor: f64| -> String {
         let mut out = String::from("time,y,z\n");
-        for l in text
-            .lines()
-            .filter(|l| !l.starts_with('#') && !l.starts_with("t_s"))
-        {
-            let v: Vec<f64> = l.split(',').map(|c| c.parse().unwrap()).collect();
+        for c in &rows {
+            let v: Vec<f64> = c.iter().map(|c| c.parse().unwrap()).collect();
             out += &format!("{},{:.6e},{:.6e}\n", v[0], v[1] * factor, v[2] * factor);
         }
         out
@@ -881,26 +883,25 @@ fn an_unlabelled_file_in_metres_or_mm_is_recognised_by_its_magnitude() {
     for (name, factor, unit) in [("in_m.csv", 1e-6, "as m,"), ("in_mm.csv", 1e-3, "as mm,")] {
         let path = tmp(name);
         std::fs::write(&path, scaled(factor)).unwrap();
-        let out = bin()
-            .arg("diagnose")
-            .arg(&path)
-            .args(["--rpm", "4000", "--json"])
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let note = String::from_utf8_lossy(&out.stderr);
+        let (got, note) = diagnose_noted(&path, &["--rpm", "4000"]);
         assert!(note.contains(unit), "{name}: {note}");
-        let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let pp = got["pp_um"].as_f64().unwrap();
         assert!(
             (pp - want_pp).abs() <= 1e-4 * want_pp,
             "{name}: {pp} vs {want_pp}"
         );
         assert_eq!(got["severity"], want["severity"], "{name}");
+        // Streamed window by window, the unit comes from the first rows: the same note, and
+        // every window's p-p in µm (the record is 1.5 s, three windows of 0.5 s).
+        let (got, note) = diagnose_noted(&path, &["--rpm", "4000", "--windows", "0.5"]);
+        assert!(note.contains(unit), "{name} streamed: {note}");
+        for w in got["windows"].as_array().unwrap() {
+            let pp = w["pp_um"].as_f64().unwrap();
+            assert!(
+                (pp / want_pp - 1.0).abs() < 0.1,
+                "{name} window: {pp} vs {want_pp}"
+            );
+        }
     }
 }
 
@@ -909,13 +910,8 @@ fn an_unlabelled_file_in_metres_or_mm_is_recognised_by_its_magnitude() {
 /// probabilities equal those of the node-6 file, and a note names the column taken.
 #[test]
 fn a_file_with_several_nodes_is_read_at_node_6() {
-    let text = std::fs::read_to_string(example("severe.csv")).unwrap();
     let mut out = String::from("t_s,n1y_um,n1z_um,n6y_um,n6z_um,n15y_um\n");
-    for l in text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.starts_with("t_s"))
-    {
-        let c: Vec<&str> = l.split(',').collect();
+    for c in severe_rows() {
         let y: f64 = c[1].parse().unwrap();
         out += &format!(
             "{},{:.4},{:.4},{},{},{:.4}\n",
@@ -929,19 +925,8 @@ fn a_file_with_several_nodes_is_read_at_node_6() {
     }
     let path = tmp("several_nodes.csv");
     std::fs::write(&path, out).unwrap();
-    let got = bin()
-        .arg("diagnose")
-        .arg(&path)
-        .args(["--rpm", "4000", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        got.status.success(),
-        "{}",
-        String::from_utf8_lossy(&got.stderr)
-    );
-    assert!(String::from_utf8_lossy(&got.stderr).contains("`n6y` is analysed"));
-    let got: serde_json::Value = serde_json::from_slice(&got.stdout).unwrap();
+    let (got, notes) = diagnose_noted(&path, &["--rpm", "4000"]);
+    assert!(notes.contains("`n6y` is analysed"), "{notes}");
     let want = diagnose_json(&[&example("severe.csv"), "--rpm", "4000"]);
     assert_eq!(got["channels"], serde_json::json!(["n6y", "n6z"]));
     assert_eq!(got["features"], want["features"]);
@@ -954,24 +939,13 @@ fn a_file_with_several_nodes_is_read_at_node_6() {
 /// says how fast a machine this sampling rate can read.
 #[test]
 fn an_uncertain_speed_names_the_fastest_speed_the_sampling_rate_allows() {
-    let text = std::fs::read_to_string(example("severe.csv")).unwrap();
-    let mut out = String::new();
-    let mut fs_hz = 0.0;
-    let mut t: Vec<f64> = Vec::new();
-    for l in text.lines().filter(|l| !l.starts_with('#')) {
-        if l.starts_with("t_s") {
-            out += &format!("{l}\n");
-            continue;
-        }
-        t.push(l.split(',').next().unwrap().parse().unwrap());
-        if (t.len() - 1).is_multiple_of(4) {
-            out += &format!("{l}\n");
-        }
+    let kept: Vec<Vec<String>> = severe_rows().into_iter().step_by(4).collect();
+    let mut out = String::from("t_s,n6y_um,n6z_um\n");
+    for c in &kept {
+        out += &format!("{}\n", c.join(","));
     }
-    let kept: Vec<f64> = t.iter().step_by(4).copied().collect();
-    if let (Some(a), Some(b)) = (kept.first(), kept.last()) {
-        fs_hz = (kept.len() - 1) as f64 / (b - a);
-    }
+    let t = |c: &[String]| -> f64 { c[0].parse().unwrap() };
+    let fs_hz = (kept.len() - 1) as f64 / (t(&kept[kept.len() - 1]) - t(&kept[0]));
     let path = tmp("every_4th.csv");
     std::fs::write(&path, out).unwrap();
     let d = diagnose_json(&[path.to_str().unwrap()]);

@@ -43,15 +43,7 @@ fn largest_pp_in(signal: &Signal, unit: LengthUnit) -> f64 {
     signal
         .channels()
         .iter()
-        .map(|c| {
-            let (lo, hi) = c
-                .samples_m
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
-                    (lo.min(x), hi.max(x))
-                });
-            (hi - lo) / unit.to_metres()
-        })
+        .map(|c| c.peak_to_peak_m() / unit.to_metres())
         .filter(|pp| pp.is_finite())
         .fold(0.0, f64::max)
 }

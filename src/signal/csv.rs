@@ -1351,8 +1351,9 @@ fn classify_header(
 /// digits (`y1`, `z6`), case-insensitive. (`v` and `h` are not taken: `_V` is volts.)
 fn is_axis_word(word: &str) -> bool {
     let lower = word.to_ascii_lowercase();
-    let mut chars = lower.chars();
-    matches!(chars.next(), Some('x' | 'y' | 'z')) && chars.all(|c| c.is_ascii_digit())
+    ['x', 'y', 'z']
+        .iter()
+        .any(|&a| super::is_axis_token(&lower, a))
 }
 
 /// Detect velocity / acceleration headers: `Some((quantity, unit))`.

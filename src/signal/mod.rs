@@ -235,13 +235,25 @@ fn ends_in_axis(lower: &str, axis: char) -> bool {
     }
 }
 
-/// Whether a lower-case name has a word (split at `_`, `-`, `.`, space) that is `axis`
-/// alone or `axis` and digits: `y_left`, `left-y`, `y1`, `probe y`.
-fn has_axis_word(lower: &str, axis: char) -> bool {
-    lower.split(['_', '-', '.', ' ']).any(|w| {
-        w.strip_prefix(axis)
-            .is_some_and(|rest| rest.chars().all(|c| c.is_ascii_digit()))
-    })
+/// Whether a lower-case word is the letter `axis` alone or followed by digits: `y`, `y1`,
+/// `z6`.
+pub(crate) fn is_axis_token(word: &str, axis: char) -> bool {
+    word.strip_prefix(axis)
+        .is_some_and(|rest| rest.chars().all(|c| c.is_ascii_digit()))
+}
+
+/// Whether a channel name reads as a displacement along `axis`: the name ending in `axis`
+/// after `_`, `-`, `.` or a digit, a word (split at `_`, `-`, `.`, space) that is an
+/// [axis token](is_axis_token), the one-letter name `letter`, or a name starting with
+/// `prefix`; case-insensitive.
+fn is_axis_name(name: &str, axis: char, letter: &str, prefix: &str) -> bool {
+    let lower = name.to_ascii_lowercase();
+    ends_in_axis(&lower, axis)
+        || lower
+            .split(['_', '-', '.', ' '])
+            .any(|w| is_axis_token(w, axis))
+        || lower == letter
+        || lower.starts_with(prefix)
 }
 
 /// Whether a channel name reads as a horizontal displacement: `z` or `h`, a name ending in
@@ -249,22 +261,14 @@ fn has_axis_word(lower: &str, axis: char) -> bool {
 /// or starting with `hor` (`horizontal`), case-insensitive. (`x` is the shaft axis here, so
 /// it is neither.)
 pub fn is_horizontal_name(name: &str) -> bool {
-    let lower = name.to_ascii_lowercase();
-    ends_in_axis(&lower, 'z')
-        || has_axis_word(&lower, 'z')
-        || lower == "h"
-        || lower.starts_with("hor")
+    is_axis_name(name, 'z', "h", "hor")
 }
 
 /// Whether a channel name reads as a vertical displacement: `y` or `v`, a name ending in
 /// `y` after `_`, `-`, `.` or a digit (`n6y`, `brg_l_y`), a word `y` or `y1` in it
 /// (`y_left`), or starting with `vert` (`vertical`), case-insensitive.
 pub fn is_vertical_name(name: &str) -> bool {
-    let lower = name.to_ascii_lowercase();
-    ends_in_axis(&lower, 'y')
-        || has_axis_word(&lower, 'y')
-        || lower == "v"
-        || lower.starts_with("vert")
+    is_axis_name(name, 'y', "v", "vert")
 }
 
 /// Whether a vertical channel name is that of node 6, the left bearing journal where the
@@ -363,6 +367,21 @@ pub struct Channel {
 }
 
 impl Channel {
+    /// Peak-to-peak of the samples (m): max − min; 0 for an empty channel.
+    pub fn peak_to_peak_m(&self) -> f64 {
+        let (lo, hi) = self
+            .samples_m
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                (lo.min(x), hi.max(x))
+            });
+        if hi >= lo {
+            hi - lo
+        } else {
+            0.0
+        }
+    }
+
     /// A channel from samples already in metres.
     pub fn new(name: impl Into<String>, unit: LengthUnit, samples_m: Vec<f64>) -> Self {
         Channel {

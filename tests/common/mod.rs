@@ -21,13 +21,16 @@ pub fn bin() -> Command {
 
 /// Run `cmd` and return its stdout, failing the test with its stderr when it fails.
 pub fn stdout_of(cmd: &mut Command) -> Vec<u8> {
+    output_of(cmd).0
+}
+
+/// Run `cmd` and return its stdout and stderr (the notes), failing the test with its stderr
+/// when it fails.
+pub fn output_of(cmd: &mut Command) -> (Vec<u8>, String) {
     let out = cmd.output().unwrap();
-    assert!(
-        out.status.success(),
-        "{cmd:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out.stdout
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{cmd:?}: {stderr}");
+    (out.stdout, stderr)
 }
 
 /// `rotordx simulate` of the default (`ma2011`) rotor, node 6 y and z after 1 s of settling,
