@@ -5,9 +5,9 @@ use super::{
     ellipse, line_stats, shape, stats, truncation, Feature, FeatureError, FeatureVector, FEATURES,
 };
 use crate::signal::{
-    classify_motion, estimate_speed, AngleDomain, MotionConfig, MotionForm, MotionReport,
-    OrderSpectrum, PoincareSection, RotorSpeed, Signal, SignalError, SpectrumPlanner, SpeedSearch,
-    SpeedSource,
+    classify_motion, estimate_speed_in, AngleDomain, MotionConfig, MotionForm, MotionReport,
+    OrderSpectrum, PoincareSection, RotorSpeed, Signal, SignalError, SpectrumPlanner, SpeedScratch,
+    SpeedSearch, SpeedSource,
 };
 use serde::{Deserialize, Serialize};
 
@@ -159,6 +159,8 @@ pub struct FeatureExtractor {
     work: Analysis,
     power: Vec<f64>,
     spec: Vec<num_complex::Complex64>,
+    /// The speed estimator's spectra, reused.
+    speed_scratch: SpeedScratch,
     /// The estimator's runner-up speed of the last signal (Hz, score ratio), when the
     /// speed was estimated.
     speed_alternative: Option<(f64, f64)>,
@@ -264,6 +266,7 @@ impl FeatureExtractor {
             work: Analysis::empty(),
             power: Vec::new(),
             spec: Vec::new(),
+            speed_scratch: SpeedScratch::default(),
             speed_alternative: None,
         })
     }
@@ -306,8 +309,9 @@ impl FeatureExtractor {
             if let Some(z) = zi {
                 xs.push(&signal.channels()[z].samples_m);
             }
-            let est = estimate_speed(
+            let est = estimate_speed_in(
                 &mut self.planner,
+                &mut self.speed_scratch,
                 &xs,
                 signal.fs_hz(),
                 &self.cfg.speed_search,

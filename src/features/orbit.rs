@@ -15,6 +15,7 @@
 //! PCA aspect = √(λ_min/λ_max) of the 2×2 covariance of (y, z)
 //! ```
 
+use crate::signal::reduce;
 use num_complex::Complex64;
 
 /// The 1X ellipse.
@@ -87,26 +88,48 @@ pub fn shape(y: &[f64], z: &[f64], revolutions: usize) -> Shape {
     if n < 3 || revolutions == 0 {
         return zero;
     }
-    let my = y[..n].iter().sum::<f64>() / n as f64;
-    let mz = z[..n].iter().sum::<f64>() / n as f64;
-    let (mut syy, mut szz, mut syz) = (0.0, 0.0, 0.0);
-    let (mut sum_h, mut sum_abs, mut hmax) = (0.0, 0.0, 0.0f64);
+    let (y, z) = (&y[..n], &z[..n]);
+    let my = reduce::sum(y) / n as f64;
+    let mz = reduce::sum(z) / n as f64;
     // h_m = y'_m z'_{m+1} − y'_{m+1} z'_m on the centred orbit, cyclic (m = n−1 wraps to 0).
     let h_of = |m: usize, k: usize| (y[m] - my) * (z[k] - mz) - (y[k] - my) * (z[m] - mz);
-    let mut acc = |a: f64, b: f64, h: f64| {
-        syy += a * a;
-        szz += b * b;
-        syz += a * b;
-        sum_h += h;
-        sum_abs += h.abs();
-        if h.abs() > hmax {
-            hmax = h.abs();
-        }
+    // Sums in four interleaved lanes (fixed order, [`crate::signal::reduce`]):
+    // [Σy'², Σz'², Σy'z', Σh, Σ|h|] × lane, and max|h| per lane.
+    let mut acc = [[0.0f64; 4]; 5];
+    let mut hmax = [0.0f64; 4];
+    let mut add = |lane: usize, (a, b): (f64, f64), (a1, b1): (f64, f64)| {
+        let h = a * b1 - a1 * b;
+        acc[0][lane] += a * a;
+        acc[1][lane] += b * b;
+        acc[2][lane] += a * b;
+        acc[3][lane] += h;
+        acc[4][lane] += h.abs();
+        hmax[lane] = hmax[lane].max(h.abs());
     };
-    for m in 0..n - 1 {
-        acc(y[m] - my, z[m] - mz, h_of(m, m + 1));
+    let at = |m: usize| (y[m] - my, z[m] - mz);
+    let body = n - 1; // points m with m + 1 < n; the last one wraps to 0
+    let blocks = body / 4;
+    for blk in 0..blocks {
+        let m0 = 4 * blk;
+        let (yb, zb) = (&y[m0..m0 + 5], &z[m0..m0 + 5]);
+        let p: [(f64, f64); 5] = std::array::from_fn(|j| (yb[j] - my, zb[j] - mz));
+        for lane in 0..4 {
+            add(lane, p[lane], p[lane + 1]);
+        }
     }
-    acc(y[n - 1] - my, z[n - 1] - mz, h_of(n - 1, 0));
+    for m in 4 * blocks..body {
+        add(m % 4, at(m), at(m + 1));
+    }
+    add((n - 1) % 4, at(n - 1), at(0));
+    let hmax = hmax[0].max(hmax[1]).max(hmax[2].max(hmax[3]));
+    let total = reduce::combine;
+    let (syy, szz, syz, sum_h, sum_abs) = (
+        total(acc[0]),
+        total(acc[1]),
+        total(acc[2]),
+        total(acc[3]),
+        total(acc[4]),
+    );
     let thr = 0.05 * hmax;
     // Cyclic count of hysteresis sign changes: every change of the decided sign (the
     // first decided sample's sign closes the cycle).

@@ -1,5 +1,7 @@
 //! Waveform statistics and the truncation index.
 
+use crate::signal::reduce;
+
 /// Moments and shape factors of a waveform (module docs of [`super`] give the formulas).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WaveformStats {
@@ -31,23 +33,40 @@ pub(crate) fn ratio(a: f64, b: f64) -> f64 {
 }
 
 /// Statistics of `y` (empty input gives zeros).
+///
+/// The sums run in four interleaved lanes ([`crate::signal::reduce`]): a fixed order, the
+/// same on every machine and thread count, and four independent chains instead of one. `max|y − ȳ| = max(max − ȳ, ȳ − min)` exactly,
+/// since rounding is monotone.
 pub fn stats(y: &[f64]) -> WaveformStats {
     let n = y.len().max(1) as f64;
     let (lo, hi) = min_max(y);
-    let mean = y.iter().sum::<f64>() / n;
-    let (mut m2, mut m3, mut m4, mut mabs, mut peak) = (0.0, 0.0, 0.0, 0.0, 0.0f64);
-    for &v in y {
+    let mean = reduce::sum(y) / n;
+    let peak = if y.is_empty() {
+        0.0
+    } else {
+        (hi - mean).max(mean - lo)
+    };
+    let mut acc = [[0.0f64; 4]; 4]; // [m2, m3, m4, mabs] × lane
+    let moments = |acc: &mut [[f64; 4]; 4], lane: usize, v: f64| {
         let d = v - mean;
         let d2 = d * d;
-        m2 += d2;
-        m3 += d2 * d;
-        m4 += d2 * d2;
-        mabs += d.abs();
-        if d.abs() > peak {
-            peak = d.abs();
+        acc[0][lane] += d2;
+        acc[1][lane] += d2 * d;
+        acc[2][lane] += d2 * d2;
+        acc[3][lane] += d.abs();
+    };
+    let chunks = y.chunks_exact(4);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for (lane, &v) in c.iter().enumerate() {
+            moments(&mut acc, lane, v);
         }
     }
-    let (m2, m3, m4, mabs) = (m2 / n, m3 / n, m4 / n, mabs / n);
+    for (lane, &v) in tail.iter().enumerate() {
+        moments(&mut acc, lane, v);
+    }
+    let total = |l: [f64; 4]| reduce::combine(l) / n;
+    let (m2, m3, m4, mabs) = (total(acc[0]), total(acc[1]), total(acc[2]), total(acc[3]));
     let rms = m2.sqrt();
     WaveformStats {
         pp: if y.is_empty() { 0.0 } else { hi - lo },
@@ -62,16 +81,7 @@ pub fn stats(y: &[f64]) -> WaveformStats {
 }
 
 pub(crate) fn min_max(y: &[f64]) -> (f64, f64) {
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for &v in y {
-        if v < lo {
-            lo = v;
-        }
-        if v > hi {
-            hi = v;
-        }
-    }
-    (lo, hi)
+    reduce::min_max(y)
 }
 
 /// The three parts of the truncation index.
@@ -102,7 +112,7 @@ pub fn truncation(y: &[f64], eps: f64) -> Truncation {
             index: 0.0,
         };
     }
-    let mean = y.iter().sum::<f64>() / y.len() as f64;
+    let mean = reduce::sum(y) / y.len() as f64;
     let asymmetry = (hi + lo - 2.0 * mean) / pp;
     let band = lo + eps * pp;
     let beta = y.iter().filter(|&&v| v <= band).count() as f64 / y.len() as f64;

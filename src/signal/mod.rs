@@ -21,6 +21,7 @@
 pub mod csv;
 pub mod motion;
 pub mod order;
+pub mod reduce;
 pub mod spectrum;
 pub mod speed;
 
@@ -32,7 +33,10 @@ pub use motion::{
 };
 pub use order::{AngleDomain, OrderSpectrum};
 pub use spectrum::{FullSpectrum, Spectrum, SpectrumPlanner, Window};
-pub use speed::{estimate_speed, speed_from_pulses, SpeedEstimate, SpeedSearch, MAINS_HZ};
+pub use speed::{
+    estimate_speed, estimate_speed_in, speed_from_pulses, SpeedEstimate, SpeedScratch, SpeedSearch,
+    MAINS_HZ,
+};
 
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -369,12 +373,7 @@ pub struct Channel {
 impl Channel {
     /// Peak-to-peak of the samples (m): max − min; 0 for an empty channel.
     pub fn peak_to_peak_m(&self) -> f64 {
-        let (lo, hi) = self
-            .samples_m
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
-                (lo.min(x), hi.max(x))
-            });
+        let (lo, hi) = reduce::min_max(&self.samples_m);
         if hi >= lo {
             hi - lo
         } else {

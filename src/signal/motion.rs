@@ -200,15 +200,7 @@ impl PoincareSection {
         }
         let mut diameter = 0.0;
         for c in channels {
-            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-            for &v in c.iter() {
-                if v < lo {
-                    lo = v;
-                }
-                if v > hi {
-                    hi = v;
-                }
-            }
+            let (lo, hi) = super::reduce::min_max(c);
             if hi >= lo {
                 diameter += (hi - lo) * (hi - lo);
             }

@@ -130,7 +130,8 @@ fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Ve
         .rev()
         .find(|&m| fast(u0 + m as f64 * step))
         .map_or(lo, |m| m + 1);
-    for m in lo..hi {
+    // Sample index and Catmull–Rom weights of grid point m (interior: no clamping needed).
+    let at = |m: usize| {
         let u = u0 + m as f64 * step;
         let i = (u as usize).clamp(1, n.saturating_sub(3).max(1));
         let f = u - i as f64;
@@ -141,9 +142,34 @@ fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Ve
             -1.5 * f3 + 2.0 * f2 + 0.5 * f,
             0.5 * f3 - 0.5 * f2,
         ];
-        for (x, o) in xs.iter().zip(out.iter_mut()) {
-            let v = &x[i - 1..i + 3];
-            o[m] = v[0] * w[0] + v[1] * w[1] + v[2] * w[2] + v[3] * w[3];
+        (i - 1, w)
+    };
+    let dot = |x: &[f64], w: &[f64; 4]| x[0] * w[0] + x[1] * w[1] + x[2] * w[2] + x[3] * w[3];
+    if let ([x, z], [ox, oz]) = (xs, out.as_mut_slice()) {
+        // The y/z pair (every feature extraction): one weight computation, two outputs, in
+        // blocks of four points so that their (long, independent) dependency chains
+        // interleave; the arithmetic per point is the same as below.
+        const B: usize = 4;
+        let blocks = (hi - lo) / B;
+        for b in 0..blocks {
+            let m0 = lo + b * B;
+            let pts: [(usize, [f64; 4]); B] = std::array::from_fn(|j| at(m0 + j));
+            for (j, (i, w)) in pts.iter().enumerate() {
+                ox[m0 + j] = dot(&x[*i..*i + 4], w);
+                oz[m0 + j] = dot(&z[*i..*i + 4], w);
+            }
+        }
+        for m in lo + blocks * B..hi {
+            let (i, w) = at(m);
+            ox[m] = dot(&x[i..i + 4], &w);
+            oz[m] = dot(&z[i..i + 4], &w);
+        }
+    } else {
+        for m in lo..hi {
+            let (i, w) = at(m);
+            for (x, o) in xs.iter().zip(out.iter_mut()) {
+                o[m] = dot(&x[i..i + 4], &w);
+            }
         }
     }
     for m in (0..lo).chain(hi..len) {

@@ -231,8 +231,8 @@ impl SpectrumPlanner {
         out: &mut Vec<Complex64>,
     ) {
         let n = x.len();
-        out.clear();
         if n == 0 {
+            out.clear();
             return;
         }
         let plan = self.forward_plan(n);
@@ -250,13 +250,17 @@ impl SpectrumPlanner {
                 }
             }
         }
-        out.resize(n / 2 + 1, Complex64::new(0.0, 0.0));
+        // Every bin is written by the transform: resize (zero-fill) only on a length change.
+        if out.len() != n / 2 + 1 {
+            out.clear();
+            out.resize(n / 2 + 1, Complex64::new(0.0, 0.0));
+        }
         let need = plan.get_scratch_len();
         if self.scratch.len() < need {
             self.scratch.resize(need, Complex64::new(0.0, 0.0));
         }
         // Lengths are consistent by construction, so the only error path cannot occur; an
-        // error would leave `out` zeroed rather than panic.
+        // error would leave `out` with stale values rather than panic.
         let _ = plan.process_with_scratch(&mut input, out, &mut self.scratch[..need]);
         self.input = input;
     }
@@ -270,8 +274,8 @@ impl SpectrumPlanner {
     /// as scratch and is overwritten. Requires `spec.len() == n/2 + 1`; otherwise `out`
     /// is left empty.
     pub fn inverse_into(&mut self, spec: &mut [Complex64], n: usize, out: &mut Vec<f64>) {
-        out.clear();
         if n == 0 || spec.len() != n / 2 + 1 {
+            out.clear();
             return;
         }
         spec[0].im = 0.0;
@@ -279,7 +283,11 @@ impl SpectrumPlanner {
             spec[n / 2].im = 0.0;
         }
         let plan = self.inverse_plan(n);
-        out.resize(n, 0.0);
+        // Every sample is written by the transform: zero-fill only on a length change.
+        if out.len() != n {
+            out.clear();
+            out.resize(n, 0.0);
+        }
         let need = plan.get_scratch_len();
         if self.scratch.len() < need {
             self.scratch.resize(need, Complex64::new(0.0, 0.0));
@@ -332,7 +340,7 @@ impl SpectrumPlanner {
     ) -> Result<f64, SignalError> {
         check_input(x, fs_hz)?;
         let n = x.len();
-        let mean = x.iter().sum::<f64>() / n as f64;
+        let mean = super::reduce::sum(x) / n as f64;
         let sum = self.window_sum(n, window);
         let mut spec = std::mem::take(&mut self.spec);
         self.transform_about(x, mean, Some(window), &mut spec);

@@ -172,6 +172,32 @@ pub fn estimate_speed(
     fs_hz: f64,
     search: &SpeedSearch,
 ) -> Result<SpeedEstimate, SignalError> {
+    estimate_speed_in(
+        planner,
+        &mut SpeedScratch::default(),
+        channels,
+        fs_hz,
+        search,
+    )
+}
+
+/// The spectra [`estimate_speed_in`] works in, kept between calls so that a warm estimator
+/// allocates nothing of the record's size (a 2^16-sample record needs four 256 kB buffers).
+#[derive(Clone, Debug, Default)]
+pub struct SpeedScratch {
+    per_channel: Vec<Vec<f64>>,
+    power: Vec<f64>,
+    sorted: Vec<f64>,
+}
+
+/// [`estimate_speed`] in the buffers of `scratch` (same result, bit for bit).
+pub fn estimate_speed_in(
+    planner: &mut SpectrumPlanner,
+    scratch: &mut SpeedScratch,
+    channels: &[&[f64]],
+    fs_hz: f64,
+    search: &SpeedSearch,
+) -> Result<SpeedEstimate, SignalError> {
     if !(search.min_hz > 0.0
         && search.max_hz > search.min_hz
         && search.min_line_ratio > 0.0
@@ -182,27 +208,34 @@ pub fn estimate_speed(
             "speed search needs 0 < min_hz < max_hz and min_line_ratio, sub_line_ratio, dominance > 0, got {search:?}"
         )));
     }
-    let mut per_channel: Vec<Vec<f64>> = Vec::with_capacity(channels.len());
+    let SpeedScratch {
+        per_channel,
+        power,
+        sorted,
+    } = scratch;
+    per_channel.resize_with(channels.len(), Vec::new);
     let mut df = 0.0;
-    for x in channels {
-        let mut p = Vec::new();
-        df = planner.centred_power_spectrum_into(x, fs_hz, Window::Hann, &mut p)?;
-        per_channel.push(p);
+    for (x, p) in channels.iter().zip(per_channel.iter_mut()) {
+        df = planner.centred_power_spectrum_into(x, fs_hz, Window::Hann, p)?;
     }
-    let mut power = vec![0.0; per_channel.first().map_or(0, Vec::len)];
-    for pc in &per_channel {
+    let per_channel: &[Vec<f64>] = per_channel;
+    power.clear();
+    power.resize(per_channel.first().map_or(0, Vec::len), 0.0);
+    for pc in per_channel {
         for (p, q) in power.iter_mut().zip(pc) {
             *p += q;
         }
     }
+    let power: &[f64] = power;
     if power.len() < 8 {
         return Err(SignalError::NoSpeed(
             "record too short for a spectrum".into(),
         ));
     }
-    let mut scratch: Vec<f64> = power[1..].to_vec();
-    let mid = scratch.len() / 2;
-    let floor = *scratch.select_nth_unstable_by(mid, f64::total_cmp).1;
+    sorted.clear();
+    sorted.extend_from_slice(&power[1..]);
+    let mid = sorted.len() / 2;
+    let floor = *sorted.select_nth_unstable_by(mid, f64::total_cmp).1;
     let pmax = power[3..power.len() - 1]
         .iter()
         .cloned()

@@ -1,0 +1,70 @@
+//! Reductions over long sample vectors, in four interleaved lanes.
+//!
+//! A plain left-to-right sum is one chain of dependent additions, bound by the adder's
+//! latency (≈ 4 cycles per sample). Four lanes, lane `i mod 4` taking sample i and the
+//! lanes combined as `(l0 + l1) + (l2 + l3)`, are four independent chains: the same
+//! summation order on every machine and at every thread count, so results are
+//! deterministic, and within round-off of the sequential sum.
+
+/// Σ x (four lanes, see the module docs); 0 for an empty slice.
+pub fn sum(x: &[f64]) -> f64 {
+    let mut l = [0.0f64; 4];
+    let chunks = x.chunks_exact(4);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for lane in 0..4 {
+            l[lane] += c[lane];
+        }
+    }
+    for (lane, v) in tail.iter().enumerate() {
+        l[lane] += v;
+    }
+    combine(l)
+}
+
+/// `(min, max)` of x, NaN samples ignored; `(+∞, −∞)` for an empty slice.
+pub fn min_max(x: &[f64]) -> (f64, f64) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
+    let chunks = x.chunks_exact(4);
+    let tail = chunks.remainder();
+    let mut take = |lane: usize, v: f64| {
+        lo[lane] = if v < lo[lane] { v } else { lo[lane] };
+        hi[lane] = if v > hi[lane] { v } else { hi[lane] };
+    };
+    for c in chunks {
+        for (lane, &v) in c.iter().enumerate() {
+            take(lane, v);
+        }
+    }
+    for (lane, &v) in tail.iter().enumerate() {
+        take(lane, v);
+    }
+    (
+        lo[0].min(lo[1]).min(lo[2].min(lo[3])),
+        hi[0].max(hi[1]).max(hi[2].max(hi[3])),
+    )
+}
+
+/// The lanes' total, `(l0 + l1) + (l2 + l3)`.
+pub fn combine(l: [f64; 4]) -> f64 {
+    (l[0] + l[1]) + (l[2] + l[3])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lanes_agree_with_the_sequential_reductions() {
+        // Integers are summed exactly in any order, so the lanes must give the exact sum.
+        for n in [0usize, 1, 3, 4, 5, 17, 1000] {
+            let x: Vec<f64> = (0..n).map(|i| ((i * 7919) % 1013) as f64 - 500.0).collect();
+            let exact: i64 = x.iter().map(|&v| v as i64).sum();
+            assert_eq!(sum(&x), exact as f64, "n = {n}");
+            let lo = x.iter().cloned().fold(f64::INFINITY, f64::min);
+            let hi = x.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            assert_eq!(min_max(&x), (lo, hi), "n = {n}");
+        }
+        assert_eq!(min_max(&[f64::NAN, 2.0, -1.0, f64::NAN, 5.0]), (-1.0, 5.0));
+    }
+}
