@@ -13,7 +13,24 @@ use std::hint::black_box;
 /// fs = 10 kHz gives 150 samples per revolution (cubic resampling to 128, the worst case);
 /// fs = 128·speed gives an exact pick of samples.
 fn signal(fs: f64, with_speed: bool) -> Signal {
+    signal_with_noise(fs, with_speed, 0.0)
+}
+
+/// [`signal`] plus white noise of RMS `noise_rms` µm (uniform, a fixed xorshift sequence).
+/// 0.3 µm against the response's 8.5 µm RMS is ≈ 30 dB, the SNR of the training records;
+/// noise-free, the denoiser keeps thousands of resampling-error bins, which no measured
+/// record has.
+fn signal_with_noise(fs: f64, with_speed: bool, noise_rms: f64) -> Signal {
     let (f, n) = (4000.0 / 60.0, 1usize << 16);
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut noise = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        // Uniform on [−√3, √3)·rms: unit variance.
+        let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+        noise_rms * 1e-6 * 3f64.sqrt() * (2.0 * u - 1.0)
+    };
     let wave = |i: usize, ph: f64| {
         let th = TAU * f * i as f64 / fs + ph;
         1e-5 * (th.cos()
@@ -21,8 +38,8 @@ fn signal(fs: f64, with_speed: bool) -> Signal {
             + 0.3 * (2.0 * th).cos()
             + 0.1 * (1.5 * th).cos())
     };
-    let y = (0..n).map(|i| wave(i, 0.0)).collect();
-    let z = (0..n).map(|i| wave(i, -1.3)).collect();
+    let y = (0..n).map(|i| wave(i, 0.0) + noise()).collect();
+    let z = (0..n).map(|i| wave(i, -1.3) + noise()).collect();
     let s = Signal::new(
         fs,
         0.0,
@@ -58,4 +75,11 @@ pub fn benches(c: &mut Criterion) {
                 .expect("extraction succeeds")
         })
     });
+    for (name, with_speed) in [("given", true), ("estimated", false)] {
+        let noisy = signal_with_noise(10_000.0, with_speed, 0.3);
+        c.bench_function(
+            &format!("features/extract 2^16 x 2ch, 30 dB noise, speed {name}"),
+            |b| b.iter(|| ex.extract(black_box(&noisy)).expect("extraction succeeds")),
+        );
+    }
 }

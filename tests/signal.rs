@@ -968,6 +968,58 @@ fn denoising_keeps_lines_and_removes_white_noise() {
     assert!(d.kept >= 3 && d.kept < 20, "kept {}", d.kept);
 }
 
+/// The denoised record equals the direct synthesis of its kept lines,
+/// `x_m = Re c_0 + Σ_kept Re(c_j e^{j2πjm/N})`, both when every kept bin shares a divisor of
+/// N (a periodic record: one period is transformed and repeated) and when one does not
+/// (a line one bin above DC: the full-length transform).
+#[test]
+fn denoised_record_is_the_synthesis_of_its_kept_lines() {
+    let (r, m) = (60usize, 128usize);
+    let n = r * m;
+    let mut planner = SpectrumPlanner::new();
+    for extra_bin in [None, Some(1usize)] {
+        let mut x: Vec<f64> = (0..n)
+            .map(|i| {
+                let th = std::f64::consts::TAU * i as f64 / m as f64;
+                1e-5 * (0.3 + th.cos() + 0.5 * (0.5 * th + 0.4).cos() + 0.2 * (3.0 * th).sin())
+            })
+            .collect();
+        if let Some(j) = extra_bin {
+            for (i, v) in x.iter_mut().enumerate() {
+                *v += 3e-6 * (std::f64::consts::TAU * (j * i) as f64 / n as f64).cos();
+            }
+        }
+        add_noise(&mut x, 30.0, 11);
+        let o = OrderSpectrum::compute(&mut planner, &x, r, m);
+        let d = o.denoised(&mut planner, 20.0);
+        let thr = 20.0 * {
+            let mut p: Vec<f64> = o.phasors[1..].iter().map(|c| c.norm_sqr()).collect();
+            let mid = p.len() / 2;
+            *p.select_nth_unstable_by(mid, f64::total_cmp).1
+        };
+        let kept: Vec<usize> = (1..o.phasors.len())
+            .filter(|&j| o.phasors[j].norm_sqr() > thr)
+            .collect();
+        assert_eq!(kept.len(), d.kept);
+        assert_eq!(kept.len(), 3 + usize::from(extra_bin.is_some()), "{kept:?}");
+        let err = (0..n)
+            .map(|i| {
+                let want = o.phasors[0].re
+                    + kept
+                        .iter()
+                        .map(|&j| {
+                            let ph = std::f64::consts::TAU * ((j * i) % n) as f64 / n as f64;
+                            (o.phasors[j] * num_complex::Complex64::from_polar(1.0, ph)).re
+                        })
+                        .sum::<f64>();
+                (d.samples[i] - want).abs()
+            })
+            .fold(0.0, f64::max);
+        assert_eq!(d.samples.len(), n);
+        assert!(err < 1e-18, "extra bin {extra_bin:?}: max error {err:e} m");
+    }
+}
+
 // ---------------------------------------------------------------- line spectrum
 
 /// `report::line_spectrum` as it was before it moved into `SpectrumPlanner` (own planner

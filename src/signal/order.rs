@@ -103,9 +103,12 @@ pub(crate) fn cubic_at(x: &[f64], u: f64) -> f64 {
 fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Vec<Vec<f64>>) {
     let n = xs.first().map_or(0, |x| x.len());
     out.resize_with(xs.len(), Vec::new);
+    // Every one of the `len` points is written below: zero-fill only on a length change.
     for o in out.iter_mut() {
-        o.clear();
-        o.resize(len, 0.0);
+        if o.len() != len {
+            o.clear();
+            o.resize(len, 0.0);
+        }
     }
     // Integer step from a grid point (e.g. 256 samples/rev → M = 128): pick samples, exact.
     // Positions within 1e-6 sample of a grid point are taken as that sample.
@@ -131,10 +134,14 @@ fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Ve
         .find(|&m| fast(u0 + m as f64 * step))
         .map_or(lo, |m| m + 1);
     // Sample index and Catmull–Rom weights of grid point m (interior: no clamping needed).
+    // Conversions go through i64 (one instruction each way on x86-64, where u64 ↔ f64
+    // takes a branchy sequence); exact, since every index is far below 2^53.
+    let last = n.saturating_sub(3).max(1) as i64;
     let at = |m: usize| {
-        let u = u0 + m as f64 * step;
-        let i = (u as usize).clamp(1, n.saturating_sub(3).max(1));
+        let u = u0 + (m as i64) as f64 * step;
+        let i = (u as i64).clamp(1, last);
         let f = u - i as f64;
+        let i = i as usize;
         let (f2, f3) = (f * f, f * f * f);
         let w = [
             -0.5 * f3 + f2 - 0.5 * f,
@@ -149,20 +156,26 @@ fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Ve
         // The y/z pair (every feature extraction): one weight computation, two outputs, in
         // blocks of four points so that their (long, independent) dependency chains
         // interleave; the arithmetic per point is the same as below.
+        // Plain slices, so that the stores cannot be taken to move the buffers.
         const B: usize = 4;
-        let blocks = (hi - lo) / B;
-        for b in 0..blocks {
-            let m0 = lo + b * B;
+        let (x, z): (&[f64], &[f64]) = (x, z);
+        let (ox, oz) = (&mut ox[lo..hi], &mut oz[lo..hi]);
+        let mut bx = ox.chunks_exact_mut(B);
+        let mut bz = oz.chunks_exact_mut(B);
+        let mut m0 = lo;
+        for (cx, cz) in (&mut bx).zip(&mut bz) {
             let pts: [(usize, [f64; 4]); B] = std::array::from_fn(|j| at(m0 + j));
-            for (j, (i, w)) in pts.iter().enumerate() {
-                ox[m0 + j] = dot(&x[*i..*i + 4], w);
-                oz[m0 + j] = dot(&z[*i..*i + 4], w);
+            for ((a, b), (i, w)) in cx.iter_mut().zip(cz.iter_mut()).zip(&pts) {
+                *a = dot(&x[*i..*i + 4], w);
+                *b = dot(&z[*i..*i + 4], w);
             }
+            m0 += B;
         }
-        for m in lo + blocks * B..hi {
+        let tail = bx.into_remainder().iter_mut().zip(bz.into_remainder());
+        for (m, (a, b)) in (m0..).zip(tail) {
             let (i, w) = at(m);
-            ox[m] = dot(&x[i..i + 4], &w);
-            oz[m] = dot(&z[i..i + 4], &w);
+            *a = dot(&x[i..i + 4], &w);
+            *b = dot(&z[i..i + 4], &w);
         }
     } else {
         for m in lo..hi {
@@ -459,20 +472,52 @@ impl OrderSpectrum {
         let median = *power.select_nth_unstable_by(mid, f64::total_cmp).1;
         let thr = threshold * median;
         let mut kept = 0usize;
+        // g: the gcd of the kept bins (0 while none is kept).
+        let mut g = 0usize;
         spec.clear();
         for (j, c) in self.phasors.iter().enumerate() {
             let edge = j == 0 || (n.is_multiple_of(2) && j + 1 == len);
             if j == 0 || c.norm_sqr() > thr {
                 if j > 0 {
                     kept += 1;
+                    if g != 1 {
+                        g = gcd(g, j);
+                    }
                 }
                 spec.push(if edge { *c } else { 0.5 * c });
             } else {
                 spec.push(Complex64::new(0.0, 0.0));
             }
         }
-        planner.inverse_into(spec, n, out);
+        // When every kept bin is a multiple of d (a periodic record: lines at k/n orders
+        // only), the reconstruction repeats every p = N/d samples and equals the inverse
+        // transform of length p of bins 0, d, 2d, … (same sum, term by term): transform one
+        // period and repeat it, instead of the full length.
+        let d = gcd(g, n);
+        let p = if d > 1 { n / d } else { n };
+        if p < n && p >= 8 {
+            for k in 0..=p / 2 {
+                spec[k] = spec[k * d];
+            }
+            spec.truncate(p / 2 + 1);
+            planner.inverse_into(spec, p, out);
+            out.reserve(n - p);
+            for _ in 1..d {
+                out.extend_from_within(..p);
+            }
+        } else {
+            planner.inverse_into(spec, n, out);
+        }
         let pbar = median / std::f64::consts::LN_2;
         ((kept as f64 * pbar / 2.0).sqrt(), kept)
+    }
+}
+
+/// Greatest common divisor (`gcd(0, b) = b`).
+fn gcd(a: usize, b: usize) -> usize {
+    if b == 0 {
+        a
+    } else {
+        gcd(b, a % b)
     }
 }

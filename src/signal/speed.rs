@@ -220,8 +220,8 @@ pub fn estimate_speed_in(
     }
     let per_channel: &[Vec<f64>] = per_channel;
     power.clear();
-    power.resize(per_channel.first().map_or(0, Vec::len), 0.0);
-    for pc in per_channel {
+    power.extend_from_slice(per_channel.first().map_or(&[], Vec::as_slice));
+    for pc in per_channel.iter().skip(1) {
         for (p, q) in power.iter_mut().zip(pc) {
             *p += q;
         }
