@@ -281,8 +281,14 @@ pub struct Nonlinearity {
     pub score: f64,
     /// −log₁₀ p on z, when z exists.
     pub score_z: Option<f64>,
-    /// Whether the non-1X lines of y or z are significant (score ≥ 3).
+    /// Whether the non-1X lines of y or z are significant: score ≥ 3 **and** a content of
+    /// at least [`crate::classify::MIN_EVIDENCE_RATIO`] of 1X (−60 dB) in that channel.
+    /// Weaker lines are beyond a measurement chain's dynamic range; in a noise-free
+    /// simulation (a residual transient, integration round-off) the test alone flags them.
     pub significant: bool,
+    /// The test's score reaches 3 but only on lines below −60 dB of 1X (the numerical
+    /// floor of a noise-free record): reported, not counted as significant.
+    pub below_dynamic_range: bool,
     /// Noise-corrected non-1X content of y relative to 1X.
     pub nl_ratio: f64,
     /// … of which the integer harmonics 2X–6X.
@@ -847,10 +853,17 @@ fn report(
     let get = |n: &str| fv.by_name(n).flatten();
     let score = get("nl_score").unwrap_or(0.0);
     let score_z = get("nl_score_z");
+    let nl_ratio_z = get("nl_ratio_z").unwrap_or(0.0);
+    let flagged = |sc: f64| sc >= NONLINEARITY_SIGNIFICANT;
+    let strong = |r: f64| r >= crate::classify::MIN_EVIDENCE_RATIO;
+    let by_test = flagged(score) || score_z.is_some_and(flagged);
+    let significant = (flagged(score) && strong(get("nl_ratio").unwrap_or(0.0)))
+        || (score_z.is_some_and(flagged) && strong(nl_ratio_z));
     let nonlinearity = Nonlinearity {
         score,
         score_z,
-        significant: score.max(score_z.unwrap_or(0.0)) >= NONLINEARITY_SIGNIFICANT,
+        significant,
+        below_dynamic_range: by_test && !significant,
         nl_ratio: get("nl_ratio").unwrap_or(0.0),
         harmonic_ratio: get("harmonic_ratio").unwrap_or(0.0),
         fractional_ratio: get("fractional_ratio").unwrap_or(0.0),
@@ -966,7 +979,13 @@ impl DiagnosisReport {
         let _ = writeln!(
             s,
             "nonlinearity test (training-free): {} — non-1X lines {:.3} of 1X (harmonics {:.3}, sub-harmonics {:.3}), −log10 p = {:.1}{}",
-            if nl.significant { "SIGNIFICANT" } else { "not significant" },
+            if nl.significant {
+                "SIGNIFICANT"
+            } else if nl.below_dynamic_range {
+                "not significant (lines detectable only below −60 dB of 1X, the floor of a noise-free record)"
+            } else {
+                "not significant"
+            },
             nl.nl_ratio,
             nl.harmonic_ratio,
             nl.fractional_ratio,
@@ -1161,6 +1180,8 @@ pub fn html_report(
         esc(&report.action),
         if nl.significant {
             "significant"
+        } else if nl.below_dynamic_range {
+            "not significant (lines only below −60 dB of 1X)"
         } else {
             "not significant"
         },

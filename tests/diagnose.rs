@@ -956,3 +956,36 @@ fn an_uncertain_speed_names_the_fastest_speed_the_sampling_rate_allows() {
         "{ceiling}: {w}"
     );
 }
+
+/// Reference: physics and the measurement chain. A tight rotor under unbalance answers at
+/// 1X only; the noise-free simulation still carries lines far below −60 dB of 1X (the
+/// decaying start-up transient, integration round-off), which the line test alone calls
+/// significant at −log10 p ≫ 3. No measurement chain resolves them, so the verdict is
+/// "not significant" with the reason given; a loose pedestal's lines (k_b1/k_b = 0.3,
+/// ≈ 0.1 of 1X) stay significant.
+#[test]
+fn lines_below_the_dynamic_range_of_a_measurement_are_not_significant() {
+    let sim = |name: &str, kb1_ratio: &str| {
+        let out = tmp(name);
+        stdout_of(
+            bin()
+                .args(["simulate", "--rpm", "4000", "--kb1-ratio", kb1_ratio])
+                .args(["--settle", "2", "--duration", "1", "--fs", "10240"])
+                .args(["--probes", "n6y,n6z", "--out"])
+                .arg(&out),
+        );
+        diagnose_json(&[out.to_str().unwrap(), "--rpm", "4000"])
+    };
+    let d = sim("noise_free_tight.csv", "1");
+    let nl = &d["nonlinearity"];
+    assert!(nl["score"].as_f64().unwrap() >= 3.0, "{nl}");
+    assert!(nl["nl_ratio"].as_f64().unwrap() < 1e-3, "{nl}");
+    assert_eq!(nl["significant"], false, "{nl}");
+    assert_eq!(nl["below_dynamic_range"], true, "{nl}");
+    assert_eq!(d["severity"], "tight");
+    let d = sim("noise_free_loose.csv", "0.3");
+    let nl = &d["nonlinearity"];
+    assert!(nl["nl_ratio"].as_f64().unwrap() > 1e-2, "{nl}");
+    assert_eq!(nl["significant"], true, "{nl}");
+    assert_eq!(nl["below_dynamic_range"], false, "{nl}");
+}

@@ -49,7 +49,7 @@ pub use boost::{GbtKind, GbtModel, GbtParams, TreeEnsemble};
 pub use dataset::{Dataset, Manifest, SEVERITIES};
 pub use evidence::{
     baseline_gate, gate_probabilities, gate_probabilities_with, scale_loose_odds, DetectionScore,
-    RobustEvidence, EVIDENCE_FEATURES, NO_EVIDENCE_ODDS, ROBUST_EVIDENCE_SCORE,
+    RobustEvidence, EVIDENCE_FEATURES, MIN_EVIDENCE_RATIO, NO_EVIDENCE_ODDS, ROBUST_EVIDENCE_SCORE,
 };
 pub use figures::{ConfusionFigure, ReliabilityFigure};
 pub use metrics::{BinAccuracy, ClassMetrics, ConfusionMatrix, Metrics, ReliabilityBin, ECE_BINS};
