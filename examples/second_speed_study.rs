@@ -1,0 +1,154 @@
+//! What a second speed adds to one record: every machine of a generation spec is simulated
+//! at its drawn speed and again at a second speed (×1.3, or ×0.75 when that would leave
+//! the 1500–7000 rev/min range), same machine, fault, unbalance and measurement chain, and
+//! `diagnose` reads each record with its speed given. Scored: the first record alone, and
+//! "loose if either record reads loose" (what a user does with a run at another speed).
+//!
+//! `cargo run --release --example second_speed_study -- SPEC.toml [--every K]`
+//!
+//! Loose = k_b1/k_b < 0.5, healthy = k_b1/k_b = 1 (as `examples/diagnose_survey.rs`).
+//! Output: one line per combination rule, and with `--dump FILE` one CSV row per machine.
+
+use rayon::prelude::*;
+use rotordx::dataset::{dataset_extractor, families, generate_from_plan, plan, GenerationSpec};
+use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
+use rotordx::dynamics::signal_out::yz_signal;
+use std::io::Write;
+use std::path::Path;
+
+/// Range of the training speeds (rev/min): the second speed stays inside it.
+const RPM_RANGE: (f64, f64) = (1500.0, 7000.0);
+
+/// One machine: truth, and (class, evidence) at the first and the second speed.
+struct Row {
+    id: usize,
+    kb1_ratio: f64,
+    severity: usize,
+    rpm: [f64; 2],
+    said: [usize; 2],
+    evidence: [bool; 2],
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let mut args: Vec<String> = std::env::args().skip(1).collect();
+    let mut every = 1usize;
+    if let Some(i) = args.iter().position(|a| a == "--every") {
+        every = args.remove(i + 1).parse()?;
+        args.remove(i);
+    }
+    let mut dump: Option<String> = None;
+    if let Some(i) = args.iter().position(|a| a == "--dump") {
+        dump = Some(args.remove(i + 1));
+        args.remove(i);
+    }
+    let [path] = args.as_slice() else {
+        return Err("usage: second_speed_study SPEC.toml [--every K] [--dump FILE]".into());
+    };
+    let text = std::fs::read_to_string(path)?;
+    let spec = GenerationSpec::from_toml_str(&text, path)?.into_inner();
+    let dir = Path::new(path).parent().unwrap_or(Path::new("."));
+    let fams = families(&spec, dir)?;
+    let model = default_model()?;
+    let ranges = default_ranges()?;
+    let params = DiagnoseParams::default().validate()?;
+    let ids: Vec<usize> = (0..spec.signals).step_by(every.max(1)).collect();
+    let rows: Vec<Row> = ids
+        .par_iter()
+        .map_init(
+            || dataset_extractor().expect("the dataset extractor's settings are valid"),
+            |ex, &id| -> Option<Row> {
+                let p = plan(&spec, &fams, id).ok()?;
+                let base = &fams
+                    .get(p.machine.as_ref().map_or(0, |m| m.family_index))?
+                    .rotor;
+                let second = if p.rpm * 1.3 <= RPM_RANGE.1 {
+                    p.rpm * 1.3
+                } else {
+                    (p.rpm * 0.75).max(RPM_RANGE.0)
+                };
+                let mut said = [0usize; 2];
+                let mut evidence = [false; 2];
+                for (k, rpm) in [p.rpm, second].into_iter().enumerate() {
+                    let mut q = p.clone();
+                    q.rpm = rpm;
+                    let (rec, chans) = generate_from_plan(&spec, base, q, ex).ok()?;
+                    let sig = yz_signal(&chans, rec.fs_hz, rpm).ok()?;
+                    let r = diagnose(&sig, &model, &ranges, &params).ok()?;
+                    said[k] = r.severity as usize;
+                    evidence[k] = r.nonlinearity.robust.present;
+                }
+                Some(Row {
+                    id,
+                    kb1_ratio: p.kb1_ratio,
+                    severity: p.severity as usize,
+                    rpm: [p.rpm, second],
+                    said,
+                    evidence,
+                })
+            },
+        )
+        .filter_map(|r| r)
+        .collect();
+    if let Some(f) = dump {
+        let mut f = std::fs::File::create(f)?;
+        writeln!(
+            f,
+            "id,kb1_ratio,truth,rpm1,rpm2,said1,said2,evidence1,evidence2"
+        )?;
+        for r in &rows {
+            writeln!(
+                f,
+                "{},{:.5e},{},{:.1},{:.1},{},{},{},{}",
+                r.id,
+                r.kb1_ratio,
+                r.severity,
+                r.rpm[0],
+                r.rpm[1],
+                r.said[0],
+                r.said[1],
+                r.evidence[0],
+                r.evidence[1]
+            )?;
+        }
+    }
+    type Rule = (&'static str, fn(&Row) -> usize);
+    let rules: [Rule; 3] = [
+        ("first record alone", |r| r.said[0]),
+        ("second record alone", |r| r.said[1]),
+        ("either record loose (the larger class)", |r| {
+            r.said[0].max(r.said[1])
+        }),
+    ];
+    println!("{path}: {} machines, each at two speeds", rows.len());
+    for (name, rule) in rules {
+        let mut conf = [[0usize; 4]; 4];
+        let (mut healthy, mut fa, mut loose, mut hit, mut severe, mut sev_hit) = (0, 0, 0, 0, 0, 0);
+        for r in &rows {
+            let said = rule(r);
+            conf[r.severity][said] += 1;
+            if r.kb1_ratio >= 1.0 {
+                healthy += 1;
+                fa += usize::from(said != 0);
+            } else if r.kb1_ratio < 0.5 {
+                loose += 1;
+                hit += usize::from(said != 0);
+                if r.kb1_ratio < 0.01 {
+                    severe += 1;
+                    sev_hit += usize::from(said != 0);
+                }
+            }
+        }
+        let recall = |k: usize| conf[k][k] as f64 / conf[k].iter().sum::<usize>().max(1) as f64;
+        let bal4 = (0..4).map(recall).sum::<f64>() / 4.0;
+        let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
+        let det =
+            0.5 * (1.0 - fa as f64 / healthy.max(1) as f64 + hit as f64 / loose.max(1) as f64);
+        println!(
+            "  {name}: 4-class {bal4:.3}; loose/healthy {det:.3}, FA {:.1} % of {healthy}, loose {:.1} %, severe {:.1} % of {severe}",
+            pct(fa, healthy),
+            pct(hit, loose),
+            pct(sev_hit, severe)
+        );
+    }
+    Ok(())
+}
