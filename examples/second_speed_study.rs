@@ -10,6 +10,7 @@
 //! Output: one line per combination rule, and with `--dump FILE` one CSV row per machine.
 
 use rayon::prelude::*;
+use rotordx::classify::DetectionScore;
 use rotordx::dataset::{dataset_extractor, families, generate_from_plan, plan, GenerationSpec};
 use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
 use rotordx::dynamics::signal_out::yz_signal;
@@ -120,34 +121,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }),
     ];
     println!("{path}: {} machines, each at two speeds", rows.len());
+    let kb1: Vec<f64> = rows.iter().map(|r| r.kb1_ratio).collect();
+    let unconfounded = vec![false; rows.len()];
     for (name, rule) in rules {
-        let mut conf = [[0usize; 4]; 4];
-        let (mut healthy, mut fa, mut loose, mut hit, mut severe, mut sev_hit) = (0, 0, 0, 0, 0, 0);
-        for r in &rows {
-            let said = rule(r);
-            conf[r.severity][said] += 1;
-            if r.kb1_ratio >= 1.0 {
-                healthy += 1;
-                fa += usize::from(said != 0);
-            } else if r.kb1_ratio < 0.5 {
-                loose += 1;
-                hit += usize::from(said != 0);
-                if r.kb1_ratio < 0.01 {
-                    severe += 1;
-                    sev_hit += usize::from(said != 0);
-                }
-            }
-        }
-        let recall = |k: usize| conf[k][k] as f64 / conf[k].iter().sum::<usize>().max(1) as f64;
+        let said: Vec<usize> = rows.iter().map(rule).collect();
+        let called: Vec<bool> = said.iter().map(|&c| c != 0).collect();
+        let d = DetectionScore::compute(name, &called, &kb1, &unconfounded);
+        // Four-class balanced accuracy: the mean per-class recall.
+        let recall = |k: usize| {
+            let of_k: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].severity == k).collect();
+            of_k.iter().filter(|&&i| said[i] == k).count() as f64 / of_k.len().max(1) as f64
+        };
         let bal4 = (0..4).map(recall).sum::<f64>() / 4.0;
-        let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
-        let det =
-            0.5 * (1.0 - fa as f64 / healthy.max(1) as f64 + hit as f64 / loose.max(1) as f64);
         println!(
-            "  {name}: 4-class {bal4:.3}; loose/healthy {det:.3}, FA {:.1} % of {healthy}, loose {:.1} %, severe {:.1} % of {severe}",
-            pct(fa, healthy),
-            pct(hit, loose),
-            pct(sev_hit, severe)
+            "  {name}: 4-class {bal4:.3}; loose/healthy {:.3}, FA {:.1} % of {}, loose {:.1} %, severe {:.1} %",
+            d.balanced_accuracy,
+            100.0 * d.false_alarms_clean,
+            d.healthy.0,
+            100.0 * d.recall_loose,
+            100.0 * d.recall_severe
         );
     }
     Ok(())
