@@ -810,4 +810,13 @@ fn a_short_record_is_refused_with_the_length_that_is_enough() {
     if let Err(e) = extract(&rec(12), &FeatureConfig::default()) {
         panic!("12 whole revolutions refused: {e}");
     }
+    assert!(!e.contains("estimated"), "the speed was given: {e}");
+    // Speed estimated: the error names the speed it counted the revolutions at, since a
+    // subharmonic reading halves them.
+    let y = synth(fs, f, 11 * 64 + 1, &[line(1.0, 1.0, 1e-5, 0.3)]);
+    let e = extract(&sig_y(fs, y), &FeatureConfig::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("at the estimated 1200 rev/min"), "{e}");
+    assert!(e.contains("give --rpm"), "{e}");
 }

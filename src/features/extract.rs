@@ -341,8 +341,17 @@ impl FeatureExtractor {
             } else {
                 ""
             };
+            // An estimated speed is named: read at a subharmonic, a record has fewer
+            // revolutions than it really holds.
+            let at = match speed.source {
+                SpeedSource::Estimated { .. } => format!(
+                    " at the estimated {:.0} rev/min (give --rpm if that is not the speed)",
+                    speed.rpm()
+                ),
+                _ => String::new(),
+            };
             return Err(SignalError::TooShort(format!(
-                "{} whole revolutions usable{cut}; features need ≥ {need}, which takes a record of ≥ {enough} whole revolutions (≥ 60 recommended)",
+                "{} whole revolutions usable{cut}{at}; features need ≥ {need}, which takes a record of ≥ {enough} whole revolutions (≥ 60 recommended)",
                 w.angle.revolutions
             ))
             .into());
