@@ -969,26 +969,35 @@ fn denoising_keeps_lines_and_removes_white_noise() {
 }
 
 /// The denoised record equals the direct synthesis of its kept lines,
-/// `x_m = Re c_0 + Σ_kept Re(c_j e^{j2πjm/N})`, both when every kept bin shares a divisor of
-/// N (a periodic record: one period is transformed and repeated) and when one does not
-/// (a line one bin above DC: the full-length transform).
+/// `x_m = Re c_0 + Σ_kept Re(c_j e^{j2πjm/N})`, whichever path it takes: every kept bin a
+/// multiple of d (a periodic record: one period of p = N/d samples is transformed and
+/// repeated), with p even (lines at X/2, X, 3X: d = 30, p = 256) and p odd (bins 512 and
+/// 1536: p = 15, no Nyquist bin), and a line one bin above DC (d = 1: the full length).
 #[test]
 fn denoised_record_is_the_synthesis_of_its_kept_lines() {
     let (r, m) = (60usize, 128usize);
     let n = r * m;
     let mut planner = SpectrumPlanner::new();
-    for extra_bin in [None, Some(1usize)] {
+    // (bin, amplitude, phase) of each line; bin j is order j/R.
+    let cases: [&[(usize, f64, f64)]; 3] = [
+        &[(60, 1e-5, 0.0), (30, 5e-6, 0.4), (180, 2e-6, -1.57)],
+        &[
+            (60, 1e-5, 0.0),
+            (30, 5e-6, 0.4),
+            (180, 2e-6, -1.57),
+            (1, 3e-6, 0.0),
+        ],
+        &[(512, 1e-5, 0.2), (1536, 4e-6, 1.0)],
+    ];
+    for lines in cases {
         let mut x: Vec<f64> = (0..n)
             .map(|i| {
-                let th = std::f64::consts::TAU * i as f64 / m as f64;
-                1e-5 * (0.3 + th.cos() + 0.5 * (0.5 * th + 0.4).cos() + 0.2 * (3.0 * th).sin())
+                3e-6 + lines
+                    .iter()
+                    .map(|&(j, a, ph)| a * (TAU * ((j * i) % n) as f64 / n as f64 + ph).cos())
+                    .sum::<f64>()
             })
             .collect();
-        if let Some(j) = extra_bin {
-            for (i, v) in x.iter_mut().enumerate() {
-                *v += 3e-6 * (std::f64::consts::TAU * (j * i) as f64 / n as f64).cos();
-            }
-        }
         add_noise(&mut x, 30.0, 11);
         let o = OrderSpectrum::compute(&mut planner, &x, r, m);
         let d = o.denoised(&mut planner, 20.0);
@@ -1000,23 +1009,25 @@ fn denoised_record_is_the_synthesis_of_its_kept_lines() {
         let kept: Vec<usize> = (1..o.phasors.len())
             .filter(|&j| o.phasors[j].norm_sqr() > thr)
             .collect();
+        let mut want_bins: Vec<usize> = lines.iter().map(|l| l.0).collect();
+        want_bins.sort_unstable();
+        assert_eq!(kept, want_bins);
         assert_eq!(kept.len(), d.kept);
-        assert_eq!(kept.len(), 3 + usize::from(extra_bin.is_some()), "{kept:?}");
         let err = (0..n)
             .map(|i| {
                 let want = o.phasors[0].re
                     + kept
                         .iter()
                         .map(|&j| {
-                            let ph = std::f64::consts::TAU * ((j * i) % n) as f64 / n as f64;
-                            (o.phasors[j] * num_complex::Complex64::from_polar(1.0, ph)).re
+                            let ph = TAU * ((j * i) % n) as f64 / n as f64;
+                            (o.phasors[j] * Complex64::from_polar(1.0, ph)).re
                         })
                         .sum::<f64>();
                 (d.samples[i] - want).abs()
             })
             .fold(0.0, f64::max);
         assert_eq!(d.samples.len(), n);
-        assert!(err < 1e-18, "extra bin {extra_bin:?}: max error {err:e} m");
+        assert!(err < 1e-18, "lines {lines:?}: max error {err:e} m");
     }
 }
 
