@@ -4,6 +4,7 @@ use super::waveform;
 use super::{
     ellipse, line_stats, shape, stats, truncation, Feature, FeatureError, FeatureVector, FEATURES,
 };
+use crate::signal::order::gcd;
 use crate::signal::{
     classify_motion, estimate_speed_in, AngleDomain, MotionConfig, MotionForm, MotionReport,
     OrderSpectrum, PoincareSection, RotorSpeed, Signal, SignalError, SpectrumPlanner, SpeedScratch,
@@ -246,14 +247,6 @@ pub fn channel_indices(
         crate::signal::default_horizontal(&names, y)
     };
     Ok((y, z.filter(|&z| z != y)))
-}
-
-fn gcd(a: usize, b: usize) -> usize {
-    if b == 0 {
-        a
-    } else {
-        gcd(b, a % b)
-    }
 }
 
 impl FeatureExtractor {

@@ -40,6 +40,7 @@
 //! depend on the angle origin (keyphasor or none): a trough-truncated waveform fixes Δ₂
 //! and Δ₃, whereas a 2X force of independent origin (misalignment) does not.
 
+use crate::signal::order::gcd;
 use crate::signal::OrderSpectrum;
 
 /// Largest denominator n of the lines k/n.
@@ -90,14 +91,6 @@ pub struct LineStats {
     pub phase2: (f64, f64),
     /// (cos Δ₃, sin Δ₃).
     pub phase3: (f64, f64),
-}
-
-fn gcd(a: usize, b: usize) -> usize {
-    if b == 0 {
-        a
-    } else {
-        gcd(b, a % b)
-    }
 }
 
 /// log of the regularised upper incomplete gamma Q(n, x) for integer n ≥ 1, x ≥ 0:

@@ -514,7 +514,7 @@ impl OrderSpectrum {
 }
 
 /// Greatest common divisor (`gcd(0, b) = b`).
-fn gcd(a: usize, b: usize) -> usize {
+pub(crate) fn gcd(a: usize, b: usize) -> usize {
     if b == 0 {
         a
     } else {
