@@ -1,7 +1,10 @@
 //! Inverse identification: estimate the looseness parameters from a measured signal.
 //!
-//! Stage 1 (fast): one random-forest regressor per target on the feature vector —
-//! log10(k_b1/k_b), log10(δ1), log10(c_bl) — with split-conformal 90 % intervals:
+//! Stage 1 (fast): one gradient-boosted **median** regressor per target on the feature
+//! vector — log10(k_b1/k_b), log10(δ1), log10(c_bl) — trained with the absolute-error loss
+//! ([`TreeEnsemble::fit_lad`]: the k_b1/k_b target is bimodal, healthy at 0 and floating
+//! pedestals at −2…−4 looking alike, and a squared loss answers between the modes), with
+//! split-conformal 90 % intervals:
 //! `ŷ ± q`, q the ⌈0.9(n+1)⌉-th smallest |y − ŷ| on a calibration split of machines
 //! never used for fitting (Vovk et al. 2005; Lei et al. 2018, JASA 113).
 //!
@@ -11,14 +14,21 @@
 //! evaluation a short simulation at the measured speed.
 
 use crate::classify::{grouped_holdout, ClassifyError, Dataset, Scaler};
+use crate::classify::{GbtParams, TreeEnsemble};
 use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
 use serde::{Deserialize, Serialize};
-use smartcore::ensemble::random_forest_regressor::{
-    RandomForestRegressor, RandomForestRegressorParameters,
-};
-use smartcore::linalg::basic::matrix::DenseMatrix;
 
-type Forest = RandomForestRegressor<f64, f64, DenseMatrix<f64>, Vec<f64>>;
+/// The boosting settings of stage 1: 200 rounds of depth-5 trees with ≥ 30 rows per leaf
+/// and η = 0.08 (the proxy study in `reports/identifiability/` used 300 rounds of depth 6;
+/// these keep the three models of the 20,000-signal training set under 1 MB).
+pub const STAGE1_PARAMS: GbtParams = GbtParams {
+    iterations: 200,
+    learning_rate: 0.08,
+    max_depth: 5,
+    l2: 1.0,
+    min_leaf_weight: 30.0,
+    nbins: 128,
+};
 
 /// Errors of identification.
 #[derive(Debug, thiserror::Error)]
@@ -44,9 +54,9 @@ pub enum IdentifyError {
     /// A trial simulation failed.
     #[error("identification model: {0}")]
     Simulation(#[source] crate::dynamics::DynamicsError),
-    /// A regression forest failed to fit or predict.
+    /// A regressor failed to fit, or a stored one is malformed.
     #[error("identification model: {0}")]
-    Forest(#[from] smartcore::error::Failed),
+    Regressor(String),
     /// The model could not be (de)serialised.
     #[error("identification model: {0}")]
     Json(#[source] serde_json::Error),
@@ -74,7 +84,7 @@ impl IdentifyError {
             | IdentifyError::Write(_) => true,
             IdentifyError::Model(_)
             | IdentifyError::Simulation(_)
-            | IdentifyError::Forest(_)
+            | IdentifyError::Regressor(_)
             | IdentifyError::Json(_)
             | IdentifyError::Compress(_)
             | IdentifyError::Embedded(_) => false,
@@ -90,8 +100,8 @@ pub const TARGETS: [&str; 3] = ["kb1_ratio", "delta1_m", "cbl_ns_m"];
 pub struct TargetModel {
     /// Target name.
     pub name: String,
-    /// The forest (on standardised features, target in log10).
-    pub forest: Forest,
+    /// The median regressor (on standardised features, target in log10).
+    pub booster: TreeEnsemble,
     /// 90 % conformal half-width (log10 units).
     pub q90: f64,
 }
@@ -118,9 +128,12 @@ pub struct IdentifyValidation {
     pub targets: Vec<(String, f64, f64)>,
 }
 
-fn dense(x: &ndarray::Array2<f64>) -> Result<DenseMatrix<f64>, IdentifyError> {
-    let (n, m) = x.dim();
-    DenseMatrix::new(n, m, x.iter().copied().collect(), false).map_err(IdentifyError::from)
+/// Predictions of `model` for every row of `x`.
+fn predict_rows(model: &TreeEnsemble, x: &ndarray::Array2<f64>) -> Vec<f64> {
+    x.rows()
+        .into_iter()
+        .map(|r| model.score(r.as_slice().unwrap_or(&r.to_vec())))
+        .collect()
 }
 
 /// The log10 targets of every signal of `ids`, in that order, from the dataset's
@@ -192,23 +205,16 @@ pub fn train(
     let test_idx = outer.test.clone();
     let x_fit = ds.subset(&fit_idx).features;
     let scaler = Scaler::fit(x_fit.view());
-    let xs = |idx: &[usize]| dense(&scaler.transform(ds.subset(idx).features.view()));
-    let (xf, xc, xt) = (xs(&fit_idx)?, xs(&cal_idx)?, xs(&test_idx)?);
+    let xs = |idx: &[usize]| scaler.transform(ds.subset(idx).features.view());
+    let (xf, xc, xt) = (xs(&fit_idx), xs(&cal_idx), xs(&test_idx));
     let mut targets = Vec::new();
     let mut val = Vec::new();
     for (t, name) in TARGETS.iter().enumerate() {
         let yt = |idx: &[usize]| idx.iter().map(|&i| y[i][t]).collect::<Vec<f64>>();
-        // Every feature is a split candidate (m = p): smartcore's default m = √p was worse
-        // on the held-out family (reports/identifiability). Leaves of ≥ 30 rows keep the
-        // forests of the 20,000-signal training set under 1 MB.
-        let params = RandomForestRegressorParameters::default()
-            .with_n_trees(30)
-            .with_max_depth(12)
-            .with_min_samples_leaf(30)
-            .with_m(ds.features.ncols())
-            .with_seed(seed + t as u64);
-        let forest = Forest::fit(&xf, &yt(&fit_idx), params)?;
-        let pc = forest.predict(&xc)?;
+        let booster =
+            TreeEnsemble::fit_lad(xf.view(), &yt(&fit_idx), &STAGE1_PARAMS, seed + t as u64)
+                .map_err(IdentifyError::Regressor)?;
+        let pc = predict_rows(&booster, &xc);
         let q90 = conformal_q(
             pc.iter()
                 .zip(yt(&cal_idx))
@@ -216,7 +222,7 @@ pub fn train(
                 .collect(),
             0.9,
         );
-        let pt = forest.predict(&xt)?;
+        let pt = predict_rows(&booster, &xt);
         let errs: Vec<f64> = pt
             .iter()
             .zip(yt(&test_idx))
@@ -229,7 +235,7 @@ pub fn train(
         val.push((name.to_string(), median, coverage));
         targets.push(TargetModel {
             name: name.to_string(),
-            forest,
+            booster,
             q90,
         });
     }
@@ -267,12 +273,10 @@ impl IdentifyModel {
             .map(|n| fv.by_name(n).flatten().unwrap_or(f64::NAN))
             .collect();
         let z = self.scaler.transform_row(&x);
-        let m = DenseMatrix::new(1, z.len(), z, false)?;
         self.targets
             .iter()
             .map(|t| {
-                let p = t.forest.predict(&m)?;
-                let v = p.first().copied().unwrap_or(f64::NAN);
+                let v = t.booster.score(&z);
                 // k_b1/k_b ≤ 1 by definition (a loosened bolt never stiffens the link).
                 let cap = if t.name == TARGETS[0] {
                     1.0
@@ -328,6 +332,11 @@ impl IdentifyModel {
             return Err(IdentifyError::Input(format!(
                 "{origin}: trained on other features than this rotordx extracts"
             )));
+        }
+        for t in &m.targets {
+            t.booster
+                .check(names.len())
+                .map_err(|e| IdentifyError::Input(format!("{origin}: target {}: {e}", t.name)))?;
         }
         Ok(m)
     }
@@ -746,10 +755,10 @@ pub fn validate(
         )));
     }
     let y = read_targets(dir, &ds.ids)?;
-    let x = dense(&model.scaler.transform(ds.features.view()))?;
+    let x = model.scaler.transform(ds.features.view());
     let mut targets = Vec::new();
     for (t, tm) in model.targets.iter().enumerate() {
-        let p = tm.forest.predict(&x)?;
+        let p = predict_rows(&tm.booster, &x);
         let mut errs: Vec<f64> = p.iter().zip(&y).map(|(p, y)| (p - y[t]).abs()).collect();
         let coverage =
             errs.iter().filter(|e| **e <= tm.q90).count() as f64 / errs.len().max(1) as f64;
@@ -769,6 +778,30 @@ pub fn validate(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The shipped model loads; the same model with one tree child pointing outside its
+    /// table is refused with the target named, not walked.
+    #[test]
+    fn a_damaged_booster_is_refused_on_load() {
+        let m = IdentifyModel::from_bytes(DEFAULT_MODEL_BYTES, "embedded").unwrap();
+        let mut v = serde_json::to_value(&m).unwrap();
+        let left = &mut v["targets"][0]["booster"]["left"];
+        let n = left.as_array().unwrap().len();
+        let inner = v["targets"][0]["booster"]["feature"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .position(|f| f.as_u64() != Some(u64::from(u16::MAX)))
+            .unwrap();
+        v["targets"][0]["booster"]["left"][inner] = serde_json::json!(n + 5);
+        let e = IdentifyModel::from_bytes(v.to_string().as_bytes(), "damaged.json")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("damaged.json") && e.contains("target kb1_ratio"),
+            "{e}"
+        );
+    }
 
     const HEADER: &str =
         "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only,family";

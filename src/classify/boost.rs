@@ -181,6 +181,146 @@ impl TreeEnsemble {
     pub fn nodes(&self) -> usize {
         self.feature.len()
     }
+
+    /// Node index of the leaf that `row` reaches in tree `t` (`None` for a damaged table).
+    fn leaf_of(&self, t: usize, row: &[f64]) -> Option<usize> {
+        let mut i = *self.roots.get(t)? as usize;
+        for _ in 0..=self.feature.len() {
+            let f = *self.feature.get(i)?;
+            if f == LEAF {
+                return Some(i);
+            }
+            let x = row.get(f as usize).copied().unwrap_or(f64::NAN);
+            let v = *self.value.get(i)?;
+            let next = if x.is_nan() {
+                &self.missing
+            } else if x < v {
+                &self.left
+            } else {
+                &self.right
+            };
+            i = *next.get(i)? as usize;
+        }
+        None
+    }
+
+    /// Append the trees of `other` (its base score is not added).
+    fn append(&mut self, other: &TreeEnsemble) {
+        let offset = self.feature.len() as u32;
+        self.roots.extend(other.roots.iter().map(|r| r + offset));
+        self.feature.extend_from_slice(&other.feature);
+        self.value.extend_from_slice(&other.value);
+        for (dst, src) in [
+            (&mut self.left, &other.left),
+            (&mut self.right, &other.right),
+            (&mut self.missing, &other.missing),
+        ] {
+            dst.extend(src.iter().map(|c| c + offset));
+        }
+    }
+
+    /// Least-absolute-deviation boosting of a regression target (Friedman 2001,
+    /// *LAD_TreeBoost*): it predicts the conditional **median**, which suits a bimodal target
+    /// whose ambiguous rows a squared loss would place between the modes.
+    /// ```text
+    /// F₀ = median(y)
+    /// round m:  r_i = y_i − F(x_i),  a tree is fitted (squared loss) to sign(r_i),
+    ///           each leaf ℓ gets γ_ℓ = η · median{r_i : x_i ∈ ℓ},  F ← F + γ_leaf(x)
+    /// ```
+    /// `x` is rows × cols (NaN = missing); forust grows the trees (depth, λ, minimum rows
+    /// per leaf and bins from `params`), single-threaded, so the model does not depend on
+    /// the thread count.
+    pub fn fit_lad(
+        x: ndarray::ArrayView2<f64>,
+        y: &[f64],
+        params: &GbtParams,
+        seed: u64,
+    ) -> Result<TreeEnsemble, String> {
+        let (rows, cols) = x.dim();
+        if rows == 0 || rows != y.len() || y.iter().any(|v| !v.is_finite()) {
+            return Err(format!(
+                "cannot fit {rows} rows with {} finite targets",
+                y.len()
+            ));
+        }
+        let mut col_major = Vec::with_capacity(rows * cols);
+        for c in 0..cols {
+            col_major.extend(x.column(c).iter().copied());
+        }
+        let m = forust_ml::Matrix::new(&col_major, rows, cols);
+        let row_vecs: Vec<Vec<f64>> = (0..rows).map(|i| x.row(i).to_vec()).collect();
+        let base = median(&mut y.to_vec());
+        let mut f = vec![base; rows];
+        let mut model = TreeEnsemble {
+            base_score: base,
+            roots: Vec::new(),
+            feature: Vec::new(),
+            value: Vec::new(),
+            left: Vec::new(),
+            right: Vec::new(),
+            missing: Vec::new(),
+        };
+        let mut leaf = vec![0usize; rows];
+        for round in 0..params.iterations {
+            let r: Vec<f64> = y.iter().zip(&f).map(|(y, f)| y - f).collect();
+            let sign: Vec<f64> = r
+                .iter()
+                .map(|&v| if v == 0.0 { 0.0 } else { v.signum() })
+                .collect();
+            let mut b = forust_ml::GradientBooster::default()
+                .set_objective_type(forust_ml::objective::ObjectiveType::SquaredLoss)
+                .set_iterations(1)
+                .set_learning_rate(1.0)
+                .set_max_depth(params.max_depth)
+                .set_l2(params.l2)
+                .set_min_leaf_weight(params.min_leaf_weight)
+                .set_nbins(params.nbins)
+                .set_base_score(0.0)
+                .set_initialize_base_score(false)
+                .set_parallel(false)
+                .set_seed(seed.wrapping_add(round as u64));
+            b.fit_unweighted(&m, &sign, None)
+                .map_err(|e| e.to_string())?;
+            let mut tree = TreeEnsemble::from_forust(&b)?;
+            for (l, row) in leaf.iter_mut().zip(&row_vecs) {
+                *l = tree.leaf_of(0, row).ok_or("a row reached no leaf")?;
+            }
+            // Leaf values: the shrunk median residual of the rows in the leaf (0 for a leaf
+            // no training row reaches, such as a missing-value branch).
+            for (v, &f) in tree.value.iter_mut().zip(&tree.feature) {
+                if f == LEAF {
+                    *v = 0.0;
+                }
+            }
+            let mut by_leaf: std::collections::BTreeMap<usize, Vec<f64>> =
+                std::collections::BTreeMap::new();
+            for (&l, &ri) in leaf.iter().zip(&r) {
+                by_leaf.entry(l).or_default().push(ri);
+            }
+            for (l, mut rs) in by_leaf {
+                tree.value[l] = f64::from(params.learning_rate) * median(&mut rs);
+            }
+            for (fi, &l) in f.iter_mut().zip(&leaf) {
+                *fi += tree.value[l];
+            }
+            model.append(&tree);
+        }
+        Ok(model)
+    }
+}
+
+/// Median of `v` (the mean of the two middle values for an even count; 0 when empty).
+fn median(v: &mut [f64]) -> f64 {
+    let n = v.len();
+    if n == 0 {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 /// How the binary boosters make class probabilities (see the module docs).
@@ -417,6 +557,45 @@ mod tests {
         for (i, r) in reference.iter().enumerate() {
             let row: Vec<f64> = x.row(i).to_vec();
             assert!((e.score(&row) - r).abs() < 1e-9 * (1.0 + r.abs()));
+        }
+    }
+
+    /// Reference: the definition of the median. With an uninformative feature no split
+    /// helps, so LAD boosting predicts the sample median of y exactly; on a step with 20 %
+    /// gross outliers it predicts the step (the median), where a mean would be pulled by
+    /// the outliers (0.2 × 50 = 10 units).
+    #[test]
+    fn lad_boosting_predicts_the_conditional_median() {
+        let params = GbtParams {
+            iterations: 40,
+            learning_rate: 0.5,
+            max_depth: 3,
+            min_leaf_weight: 5.0,
+            ..GbtParams::default()
+        };
+        let y: Vec<f64> = (0..101).map(|i| ((i * 37) % 101) as f64).collect();
+        let x = ndarray::Array2::<f64>::zeros((101, 1));
+        let e = TreeEnsemble::fit_lad(x.view(), &y, &params, 1).unwrap();
+        assert_eq!(e.score(&[0.0]), 50.0);
+        let mut rng = crate::rng::Rng::new(3, 0, 0);
+        let rows = 500;
+        let mut x = ndarray::Array2::<f64>::zeros((rows, 1));
+        let mut y = Vec::with_capacity(rows);
+        for i in 0..rows {
+            let a = rng.range(-1.0, 1.0);
+            x[(i, 0)] = a;
+            let step = if a > 0.0 { 1.0 } else { 0.0 };
+            y.push(if i % 5 == 0 { step + 50.0 } else { step });
+        }
+        let e = TreeEnsemble::fit_lad(x.view(), &y, &params, 1).unwrap();
+        e.check(1).unwrap();
+        for a in [-0.8, -0.3, 0.3, 0.8] {
+            let want = if a > 0.0 { 1.0 } else { 0.0 };
+            assert!(
+                (e.score(&[a]) - want).abs() < 0.05,
+                "x = {a}: {}",
+                e.score(&[a])
+            );
         }
     }
 

@@ -15,7 +15,7 @@ pub struct TrainIdentifyArgs {
     /// Output model (`.json` or `.json.gz`).
     #[arg(long)]
     out: PathBuf,
-    /// Seed of the splits and forests.
+    /// Seed of the splits and boosters.
     #[arg(long, default_value_t = 42)]
     seed: u64,
     /// Also validate on these datasets (e.g. the paper's ranges).
@@ -138,7 +138,7 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         super::print(&super::to_json(&v)?);
     } else {
         let mut s = format!(
-            "speed {:.0} rev/min ({})\nstage 1 (random forests, 90 % conformal intervals):\n",
+            "speed {:.0} rev/min ({})\nstage 1 (gradient-boosted median regressors, 90 % conformal intervals):\n",
             fv.speed.rpm(),
             fv.speed.source
         );
