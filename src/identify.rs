@@ -18,13 +18,14 @@ use crate::classify::{GbtParams, TreeEnsemble};
 use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
 use serde::{Deserialize, Serialize};
 
-/// The boosting settings of stage 1: 200 rounds of depth-5 trees with ≥ 30 rows per leaf
-/// and η = 0.08 (the proxy study in `reports/identifiability/` used 300 rounds of depth 6;
-/// these keep the three models of the 20,000-signal training set under 1 MB).
+/// The boosting settings of stage 1: 300 rounds of depth-6 trees with ≥ 30 rows per leaf
+/// and η = 0.08, chosen on the grouped hold-out of the training spec (median error of
+/// log10 k_b1/k_b 0.360, against 0.373 for 200 × depth 5 and 0.366 for 400 × depth 5); the
+/// three models of the 20,000-signal training set take 0.77 MB.
 pub const STAGE1_PARAMS: GbtParams = GbtParams {
-    iterations: 200,
+    iterations: 300,
     learning_rate: 0.08,
-    max_depth: 5,
+    max_depth: 6,
     l2: 1.0,
     min_leaf_weight: 30.0,
     nbins: 128,
