@@ -70,18 +70,45 @@ pub struct TreeEnsemble {
     pub missing: Vec<u32>,
 }
 
+/// `x` (rows × cols) in the column-major layout forust reads.
+fn col_major(x: ndarray::ArrayView2<f64>) -> Vec<f64> {
+    let (rows, cols) = x.dim();
+    let mut out = Vec::with_capacity(rows * cols);
+    for c in 0..cols {
+        out.extend(x.column(c).iter().copied());
+    }
+    out
+}
+
+/// A forust booster with the tree settings of `params`, single-threaded (the trees then do
+/// not depend on the thread count); the caller sets rounds, shrinkage and objective.
+fn forust_booster(params: &GbtParams, seed: u64) -> forust_ml::GradientBooster {
+    forust_ml::GradientBooster::default()
+        .set_max_depth(params.max_depth)
+        .set_l2(params.l2)
+        .set_min_leaf_weight(params.min_leaf_weight)
+        .set_nbins(params.nbins)
+        .set_parallel(false)
+        .set_seed(seed)
+}
+
 impl TreeEnsemble {
-    /// Copy a fitted forust booster into the flat form.
-    fn from_forust(b: &forust_ml::GradientBooster) -> Result<Self, String> {
-        let mut e = TreeEnsemble {
-            base_score: b.base_score,
+    /// No trees: the score is `base_score`.
+    fn empty(base_score: f64) -> Self {
+        TreeEnsemble {
+            base_score,
             roots: Vec::new(),
             feature: Vec::new(),
             value: Vec::new(),
             left: Vec::new(),
             right: Vec::new(),
             missing: Vec::new(),
-        };
+        }
+    }
+
+    /// Copy a fitted forust booster into the flat form.
+    fn from_forust(b: &forust_ml::GradientBooster) -> Result<Self, String> {
+        let mut e = TreeEnsemble::empty(b.base_score);
         for tree in &b.trees {
             let offset = e.feature.len();
             // forust numbers nodes by `num`; map each to its position in this table.
@@ -243,23 +270,12 @@ impl TreeEnsemble {
                 y.len()
             ));
         }
-        let mut col_major = Vec::with_capacity(rows * cols);
-        for c in 0..cols {
-            col_major.extend(x.column(c).iter().copied());
-        }
-        let m = forust_ml::Matrix::new(&col_major, rows, cols);
+        let data = col_major(x);
+        let m = forust_ml::Matrix::new(&data, rows, cols);
         let row_vecs: Vec<Vec<f64>> = (0..rows).map(|i| x.row(i).to_vec()).collect();
         let base = median(&mut y.to_vec());
         let mut f = vec![base; rows];
-        let mut model = TreeEnsemble {
-            base_score: base,
-            roots: Vec::new(),
-            feature: Vec::new(),
-            value: Vec::new(),
-            left: Vec::new(),
-            right: Vec::new(),
-            missing: Vec::new(),
-        };
+        let mut model = TreeEnsemble::empty(base);
         let mut leaf = vec![0usize; rows];
         for round in 0..params.iterations {
             let r: Vec<f64> = y.iter().zip(&f).map(|(y, f)| y - f).collect();
@@ -267,18 +283,13 @@ impl TreeEnsemble {
                 .iter()
                 .map(|&v| if v == 0.0 { 0.0 } else { v.signum() })
                 .collect();
-            let mut b = forust_ml::GradientBooster::default()
+            // One squared-loss tree on the signs; its leaf values are replaced below.
+            let mut b = forust_booster(params, seed.wrapping_add(round as u64))
                 .set_objective_type(forust_ml::objective::ObjectiveType::SquaredLoss)
                 .set_iterations(1)
                 .set_learning_rate(1.0)
-                .set_max_depth(params.max_depth)
-                .set_l2(params.l2)
-                .set_min_leaf_weight(params.min_leaf_weight)
-                .set_nbins(params.nbins)
                 .set_base_score(0.0)
-                .set_initialize_base_score(false)
-                .set_parallel(false)
-                .set_seed(seed.wrapping_add(round as u64));
+                .set_initialize_base_score(false);
             b.fit_unweighted(&m, &sign, None)
                 .map_err(|e| e.to_string())?;
             let mut tree = TreeEnsemble::from_forust(&b)?;
@@ -370,12 +381,8 @@ impl GbtModel {
                 y.len()
             ));
         }
-        // forust reads a column-major matrix.
-        let mut col_major = Vec::with_capacity(rows * cols);
-        for c in 0..cols {
-            col_major.extend(x.column(c).iter().copied());
-        }
-        let m = forust_ml::Matrix::new(&col_major, rows, cols);
+        let data = col_major(x);
+        let m = forust_ml::Matrix::new(&data, rows, cols);
         let targets: Vec<Vec<f64>> = match kind {
             GbtKind::Ordinal => (0..n_classes - 1)
                 .map(|k| y.iter().map(|&l| f64::from(u8::from(l > k))).collect())
@@ -392,15 +399,9 @@ impl GbtModel {
                     "booster {k}: the training rows hold one class only"
                 ));
             }
-            let mut b = forust_ml::GradientBooster::default()
+            let mut b = forust_booster(params, seed.wrapping_add(k as u64))
                 .set_iterations(params.iterations)
-                .set_learning_rate(params.learning_rate)
-                .set_max_depth(params.max_depth)
-                .set_l2(params.l2)
-                .set_min_leaf_weight(params.min_leaf_weight)
-                .set_nbins(params.nbins)
-                .set_parallel(false)
-                .set_seed(seed.wrapping_add(k as u64));
+                .set_learning_rate(params.learning_rate);
             b.fit_unweighted(&m, t, None).map_err(|e| e.to_string())?;
             boosters.push(TreeEnsemble::from_forust(&b)?);
         }

@@ -347,14 +347,10 @@ impl SpectrumPlanner {
         // |X|² directly: no hypot per bin (a third of the estimator's time before).
         let (inner, edge) = ((2.0 / sum).powi(2), (1.0 / sum).powi(2));
         out.clear();
-        out.extend(spec.iter().map(|c| c.norm_sqr() * inner));
-        // DC and (even n) Nyquist are single-sided already.
-        let edges = [Some(0), n.is_multiple_of(2).then_some(n / 2)];
-        for k in edges.into_iter().flatten() {
-            if let (Some(o), Some(c)) = (out.get_mut(k), spec.get(k)) {
-                *o = c.norm_sqr() * edge;
-            }
-        }
+        out.extend(spec.iter().enumerate().map(|(k, c)| {
+            let at_edge = k == 0 || (n.is_multiple_of(2) && k == n / 2);
+            c.norm_sqr() * if at_edge { edge } else { inner }
+        }));
         self.spec = spec;
         Ok(fs_hz / n as f64)
     }
