@@ -145,28 +145,13 @@ impl TreeEnsemble {
         Ok(e)
     }
 
-    /// Raw score F(x) of one row (NaN = missing).
+    /// Raw score F(x) of one row (NaN = missing): the base score plus the leaf each tree
+    /// leads to (a damaged tree adds nothing).
     pub fn score(&self, row: &[f64]) -> f64 {
         let mut s = self.base_score;
-        for &root in &self.roots {
-            let mut i = root as usize;
-            // Bounded walk: a damaged table cannot loop forever.
-            for _ in 0..=self.feature.len() {
-                let f = self.feature.get(i).copied().unwrap_or(LEAF);
-                let v = self.value.get(i).copied().unwrap_or(0.0);
-                if f == LEAF {
-                    s += v;
-                    break;
-                }
-                let x = row.get(f as usize).copied().unwrap_or(f64::NAN);
-                let next = if x.is_nan() {
-                    &self.missing
-                } else if x < v {
-                    &self.left
-                } else {
-                    &self.right
-                };
-                i = next.get(i).copied().unwrap_or(u32::MAX) as usize;
+        for t in 0..self.roots.len() {
+            if let Some(leaf) = self.leaf_of(t, row) {
+                s += self.value.get(leaf).copied().unwrap_or(0.0);
             }
         }
         s
@@ -209,7 +194,9 @@ impl TreeEnsemble {
         self.feature.len()
     }
 
-    /// Node index of the leaf that `row` reaches in tree `t` (`None` for a damaged table).
+    /// Node index of the leaf that `row` reaches in tree `t` (`None` for a damaged table):
+    /// x < threshold goes left, NaN to the missing child; the walk is bounded, so a damaged
+    /// table cannot loop forever.
     fn leaf_of(&self, t: usize, row: &[f64]) -> Option<usize> {
         let mut i = *self.roots.get(t)? as usize;
         for _ in 0..=self.feature.len() {
