@@ -1031,6 +1031,41 @@ fn denoised_record_is_the_synthesis_of_its_kept_lines() {
     }
 }
 
+/// A noise-free record: the median is round-off, so the dynamic-range floor
+/// (`DENOISE_FLOOR`, −140 dB in power of the strongest bin) decides. A line at −130 dB of
+/// 1X is kept, one at −150 dB is dropped, and the reconstruction is the synthesis of the
+/// lines above the floor.
+#[test]
+fn noise_free_denoising_stops_at_the_dynamic_range_floor() {
+    use rotordx::signal::order::DENOISE_FLOOR;
+    assert_eq!(DENOISE_FLOOR, 1e-14);
+    let (r, m) = (60usize, 128usize);
+    let n = r * m;
+    let db = |d: f64| 1e-5 * 10f64.powf(d / 20.0);
+    let lines = [
+        (60usize, 1e-5, 0.3),
+        (30, db(-130.0), 1.0),
+        (90, db(-150.0), -0.5),
+    ];
+    let at = |i: usize, ls: &[(usize, f64, f64)]| {
+        ls.iter()
+            .map(|&(j, a, ph)| a * (TAU * ((j * i) % n) as f64 / n as f64 + ph).cos())
+            .sum::<f64>()
+    };
+    let x: Vec<f64> = (0..n).map(|i| at(i, &lines)).collect();
+    let mut planner = SpectrumPlanner::new();
+    let o = OrderSpectrum::compute(&mut planner, &x, r, m);
+    let d = o.denoised(&mut planner, 20.0);
+    assert_eq!(d.kept, 2, "the 1X line and the −130 dB line");
+    let err = (0..n)
+        .map(|i| (d.samples[i] - at(i, &lines[..2])).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        err < 1e-19,
+        "max error {err:e} m against the lines above the floor"
+    );
+}
+
 // ---------------------------------------------------------------- line spectrum
 
 /// `report::line_spectrum` as it was before it moved into `SpectrumPlanner` (own planner

@@ -399,6 +399,16 @@ impl OrderSpectrum {
     }
 }
 
+/// Dynamic-range floor of the denoiser, as a power ratio to the strongest bin: 1e−14
+/// (−140 dB; a line below 1e−7 of the strongest amplitude is dropped).
+///
+/// No measuring chain resolves lines that far down (a 24-bit digitiser's range is about
+/// 140 dB, a vibration chain's 100–120 dB), so a noisy record never reaches it (a 40 dB
+/// record's noise bins sit about 90 dB below its 1X bin). A noise-free record (a
+/// simulation) would otherwise keep thousands of round-off and resampling-error bins at
+/// −160 to −300 dB: nothing a feature can see, and they break the one-period inverse.
+pub const DENOISE_FLOOR: f64 = 1e-14;
+
 /// `X_k → c_k`: ×2/n inside, ×1/n at DC and (even n) Nyquist.
 fn normalise(dft: &mut [Complex64], n: usize) {
     let scale = 1.0 / n.max(1) as f64;
@@ -422,17 +432,20 @@ pub struct Denoised {
 }
 
 impl OrderSpectrum {
-    /// Keep the bins whose power exceeds `threshold` × the median bin power and invert.
+    /// Keep the bins whose power exceeds `threshold` × the median bin power, and the
+    /// dynamic-range floor [`DENOISE_FLOOR`] × the strongest bin, and invert.
     ///
     /// ```text
-    /// keep j ⇔ |c_j|² > λ·median_j |c_j|²        (DC always kept; λ = threshold, e.g. 20)
+    /// keep j ⇔ |c_j|² > max(λ·median_j |c_j|², ρ·max_j |c_j|²)
+    ///                           (DC always kept; λ = threshold, e.g. 20; ρ = 1e−14, −140 dB)
     /// P̄ = median/ln 2          (mean of an exponential noise-bin power)
     /// σ_left² = kept · P̄ / 2   (the noise riding on the kept bins)
     /// ```
     /// For white noise only a fraction `2^{−λ}` of the noise bins survives (≈ 1e−6 at λ = 20),
     /// while spectral lines, which stand far above the median for any record longer than a
-    /// few revolutions, are kept intact. With no noise (median ≈ round-off) nearly every
-    /// bin is kept and the reconstruction equals the input.
+    /// few revolutions, are kept intact. With no noise (median ≈ round-off) the floor
+    /// decides instead: the lines are kept and the reconstruction equals the input to
+    /// 1e−7 of its strongest line, without the round-off and resampling-error bins.
     pub fn denoised(&self, planner: &mut SpectrumPlanner, threshold: f64) -> Denoised {
         let mut samples = Vec::new();
         let (noise_rms, kept) = self.denoise_into(
@@ -468,9 +481,10 @@ impl OrderSpectrum {
         }
         power.clear();
         power.extend(self.phasors[1..].iter().map(|c| c.norm_sqr()));
+        let strongest = crate::signal::reduce::min_max(power).1;
         let mid = power.len() / 2;
         let median = *power.select_nth_unstable_by(mid, f64::total_cmp).1;
-        let thr = threshold * median;
+        let thr = (threshold * median).max(DENOISE_FLOOR * strongest);
         let mut kept = 0usize;
         // g: the gcd of the kept bins (0 while none is kept).
         let mut g = 0usize;
