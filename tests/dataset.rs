@@ -480,3 +480,32 @@ fn sha256_formats_are_the_bare_and_the_tagged_digest() {
         format!("sha256:{ABC}")
     );
 }
+
+/// Extra probes read more of the same response: the journal record, its features and its
+/// measured channels are those of `generate_from_plan`, bit for bit, and the extra
+/// channels (the loose pedestal, the noise-free journal) span the record. A probe the rotor
+/// does not define is an error.
+#[test]
+fn extra_probes_leave_the_journal_record_unchanged() {
+    let spec = tiny_families().0.into_inner();
+    let fams = families(&spec, Path::new(".")).unwrap();
+    let mut ex = dataset_extractor().unwrap();
+    for id in [0, 5] {
+        let p = plan(&spec, &fams, id).unwrap();
+        let base = &fams[p.machine.as_ref().map_or(0, |m| m.family_index)].rotor;
+        let (rec, measured) = generate_from_plan(&spec, base, p.clone(), &mut ex).unwrap();
+        let g =
+            generate_with_probes(&spec, base, p.clone(), &mut ex, &["ped_left_y", "n6y"]).unwrap();
+        assert_eq!(g.measured, measured, "signal {id}");
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&g.record.features), bits(&rec.features), "signal {id}");
+        assert_eq!(g.extra.len(), 2);
+        assert!(g.extra.iter().all(|c| c.len() == rec.samples));
+        // The noise-free journal differs from the measured one by the measurement only.
+        assert_ne!(g.extra[1], measured[0]);
+        assert!(
+            generate_with_probes(&spec, base, p, &mut ex, &["no_such_probe"]).is_err(),
+            "an unknown probe is refused"
+        );
+    }
+}

@@ -640,9 +640,36 @@ pub fn generate_from_plan(
 pub fn generate_from_plan_timed(
     spec: &GenerationSpec,
     base: &RotorSpec,
-    mut p: SignalPlan,
+    p: SignalPlan,
     extractor: &mut FeatureExtractor,
 ) -> Result<(SignalRecord, Vec<Vec<f64>>, StageTimes), DatasetError> {
+    generate_with_probes(spec, base, p, extractor, &[]).map(|g| (g.record, g.measured, g.times))
+}
+
+/// One generated signal with the noise-free channels of extra probes.
+#[derive(Debug, Clone)]
+pub struct GeneratedSignal {
+    /// The dataset record (labels, features of the measured journal channels).
+    pub record: SignalRecord,
+    /// The measured journal channels (y, z unless y-only), then the keyphasor trace (V).
+    pub measured: Vec<Vec<f64>>,
+    /// The extra probes' channels (m), noise-free, on the record's time base.
+    pub extra: Vec<Vec<f64>>,
+    /// Where the time went.
+    pub times: StageTimes,
+}
+
+/// [`generate_from_plan_timed`] with `extra_probes` of the rotor (e.g. `ped_left_y`, the
+/// loose pedestal's own vibration) simulated beside the journal probes. The journal
+/// record, its features and its measured channels are those of [`generate_from_plan`]:
+/// the extra probes only read more degrees of freedom of the same response.
+pub fn generate_with_probes(
+    spec: &GenerationSpec,
+    base: &RotorSpec,
+    mut p: SignalPlan,
+    extractor: &mut FeatureExtractor,
+    extra_probes: &[&str],
+) -> Result<GeneratedSignal, DatasetError> {
     let t_sim = std::time::Instant::now();
     let id = p.id;
     let model = plan_rotor(base, &p)?.validate()?;
@@ -654,7 +681,11 @@ pub fn generate_from_plan_timed(
         settle_s: m.settle_revs * rev,
         duration_s: m.record_s,
         fs_hz: m.fs_hz,
-        probes: vec!["n6y".into(), "n6z".into()],
+        probes: ["n6y", "n6z"]
+            .iter()
+            .chain(extra_probes)
+            .map(|s| s.to_string())
+            .collect(),
         solver: m.solver.solver(),
         ..SimParams::default()
     };
@@ -669,7 +700,8 @@ pub fn generate_from_plan_timed(
         .unwrap_or(super::PhysicsLabels::ABSENT);
     let (contact, max_loose_y, fs, t0) = (r.contact, r.max_loose_y, r.fs_hz, r.t0);
     // The recorded (time-warped when the speed wanders) noise-free channels.
-    let channels = super::confound::clean_channels(r.channels, fs, n_out, &p);
+    let mut channels = super::confound::clean_channels(r.channels, fs, n_out, &p);
+    let extra = channels.split_off(2.min(channels.len()));
     let feat_err = |e| DatasetError::Features { id, source: e };
     let clean = yz_signal(&channels, fs, p.rpm).map_err(|e| feat_err(e.into()))?;
     let clean_fv = extractor.extract(&clean).map_err(feat_err)?;
@@ -691,8 +723,8 @@ pub fn generate_from_plan_timed(
         integrate_s,
         measure_features_s: t_feat.elapsed().as_secs_f64(),
     };
-    Ok((
-        SignalRecord {
+    Ok(GeneratedSignal {
+        record: SignalRecord {
             contact: contact.unwrap_or(false),
             motion_form: clean_fv.motion_form().to_string(),
             max_yb_um: max_loose_y.unwrap_or(f64::NAN) * 1e6,
@@ -705,8 +737,9 @@ pub fn generate_from_plan_timed(
             plan: p,
         },
         measured,
+        extra,
         times,
-    ))
+    })
 }
 
 /// The feature extractor used for datasets (defaults; speed given by the record).
