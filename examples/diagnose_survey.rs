@@ -2,7 +2,7 @@
 //! the embedded model, the gate, and the speed given or (with `--estimate-speed`)
 //! estimated from the signal.
 //!
-//! `cargo run --release --example diagnose_survey -- [--estimate-speed] DATASET [DATASET …]`
+//! `cargo run --release --example diagnose_survey -- [--estimate-speed] [--y-only] DATASET [DATASET …]`
 //!
 //! Per dataset: the 4-class balanced accuracy, loose (k_b1/k_b < 0.5) vs healthy
 //! (k_b1 = k_b) balanced accuracy, false alarms, loose and severe recall, and how many
@@ -51,6 +51,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         args.remove(i);
     }
+    // --y-only: the vertical channel alone (a single-probe installation).
+    let y_only = args.iter().any(|a| a == "--y-only");
+    args.retain(|a| a != "--y-only");
     // --dump FILE: one CSV row per record (truth, verdict, physics labels).
     let mut dump: Option<std::fs::File> = None;
     if let Some(i) = args.iter().position(|a| a == "--dump") {
@@ -76,6 +79,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let rec: SignalRecord = serde_json::from_str(&std::fs::read_to_string(rp)?)?;
             let sp = Path::new(dir).join(format!("signals/{:06}.npy", rec.plan.id));
             let mut chans = parse_npy(&std::fs::read(&sp)?)?;
+            if y_only {
+                chans.truncate(1);
+            }
             for c in chans.iter_mut().take(negate) {
                 c.iter_mut().for_each(|v| *v = -*v);
             }

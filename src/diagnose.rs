@@ -503,7 +503,8 @@ fn mirror_reading(
         .copied()
         .unwrap_or(crate::signal::RotorSpeed {
             speed_hz: first.rpm / 60.0,
-            angle_origin_s: 0.0,
+            // As the extractor placed the estimated speed's grid: at the record's start.
+            angle_origin_s: signal.t0_s(),
             source: first.rpm_source,
         });
     let mirrored = mirror_channel(signal, z)?
@@ -539,7 +540,7 @@ fn second_reading(
 ) -> Result<DiagnosisReport, DiagnoseError> {
     let speed = crate::signal::RotorSpeed {
         speed_hz: alt_hz,
-        angle_origin_s: 0.0,
+        angle_origin_s: signal.t0_s(),
         source: first.rpm_source,
     };
     let Ok(alt_signal) = signal.clone().with_speed(speed) else {

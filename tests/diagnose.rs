@@ -958,11 +958,11 @@ fn an_uncertain_speed_names_the_fastest_speed_the_sampling_rate_allows() {
 }
 
 /// Reference: physics and the measurement chain. A tight rotor under unbalance answers at
-/// 1X only; the noise-free simulation still carries lines far below −60 dB of 1X (the
-/// decaying start-up transient, integration round-off), which the line test alone calls
-/// significant at −log10 p ≫ 3. No measurement chain resolves them, so the verdict is
-/// "not significant" with the reason given; a loose pedestal's lines (k_b1/k_b = 0.3,
-/// ≈ 0.1 of 1X) stay significant.
+/// 1X only; a noise-free record can still carry lines far below −60 dB of 1X (a decaying
+/// start-up transient, integration round-off: here a 3X line at −100 dB, exact), which the
+/// line test alone calls significant at −log10 p ≫ 3 against a round-off floor. No
+/// measurement chain resolves them, so the verdict is "not significant" with the reason
+/// given; a loose pedestal's lines (k_b1/k_b = 0.3, ≈ 0.1 of 1X) stay significant.
 #[test]
 fn lines_below_the_dynamic_range_of_a_measurement_are_not_significant() {
     let sim = |name: &str, kb1_ratio: &str| {
@@ -976,7 +976,16 @@ fn lines_below_the_dynamic_range_of_a_measurement_are_not_significant() {
         );
         diagnose_json(&[out.to_str().unwrap(), "--rpm", "4000"])
     };
-    let d = sim("noise_free_tight.csv", "1");
+    let (fs, f) = (10_240.0, 4000.0 / 60.0);
+    let mut csv = String::from("t_s,n6y_um,n6z_um\n");
+    for i in 0..10_240 {
+        let th = std::f64::consts::TAU * f * i as f64 / fs;
+        let y = 10.0 * th.cos() + 1e-4 * (3.0 * th + 0.4).cos();
+        csv += &format!("{:.9},{y:.12},{:.12}\n", i as f64 / fs, 8.0 * th.sin());
+    }
+    let path = tmp("tight_with_a_line_at_minus_100_db.csv");
+    std::fs::write(&path, csv).unwrap();
+    let d = diagnose_json(&[path.to_str().unwrap(), "--rpm", "4000"]);
     let nl = &d["nonlinearity"];
     assert!(nl["score"].as_f64().unwrap() >= 3.0, "{nl}");
     assert!(nl["nl_ratio"].as_f64().unwrap() < 1e-3, "{nl}");

@@ -820,3 +820,44 @@ fn a_short_record_is_refused_with_the_length_that_is_enough() {
     assert!(e.contains("at the estimated 1200 rev/min"), "{e}");
     assert!(e.contains("give --rpm"), "{e}");
 }
+
+/// An estimated speed carries no angle reference, so the angle grid starts with the
+/// record. A 12.5-revolution record whose clock starts at t = 2.0137 s holds 12 whole
+/// revolutions (counting); a grid anchored at t = 0 would begin 0.66 revolution in and
+/// keep 11, of which the analysis takes 6, too few for the features.
+#[test]
+fn an_estimated_speed_analyses_every_whole_revolution_of_a_late_starting_record() {
+    let (fs, f) = (10_240.0, 25.0);
+    let n = (12.5 * fs / f) as usize;
+    let y = synth(
+        fs,
+        f,
+        n,
+        &[line(1.0, 1.0, 10.0, 0.2), line(2.0, 1.0, 3.0, 1.0)],
+    );
+    let z = synth(
+        fs,
+        f,
+        n,
+        &[line(1.0, 1.0, 8.0, -1.2), line(2.0, 1.0, 2.0, 0.1)],
+    );
+    let sig = Signal::new(
+        fs,
+        2.0137,
+        vec![
+            rotordx::signal::Channel::new("y", rotordx::signal::LengthUnit::Um, y),
+            rotordx::signal::Channel::new("z", rotordx::signal::LengthUnit::Um, z),
+        ],
+    )
+    .unwrap();
+    let mut ex = FeatureExtractor::new(FeatureConfig::default()).unwrap();
+    let a = ex.analyse(&sig).unwrap();
+    assert!((a.speed.speed_hz / f - 1.0).abs() < 1e-3, "{:?}", a.speed);
+    assert!(matches!(a.speed.source, SpeedSource::Estimated { .. }));
+    assert_eq!(a.angle.revolutions, 12);
+    assert!(
+        (a.angle.start_s - 2.0137).abs() < 1.0 / fs,
+        "{}",
+        a.angle.start_s
+    );
+}

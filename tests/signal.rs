@@ -923,6 +923,41 @@ fn order_spectrum_power_sums_to_the_mean_square() {
     assert!((total / ms - 1.0).abs() < 1e-12, "{total} vs {ms}");
 }
 
+/// Counting, not physics: N = R·M samples at M samples per revolution hold exactly R
+/// revolutions of the angle grid (the last sample is the grid's last point, one step
+/// before revolution R closes), whether the samples are picked (fs = M·f) or interpolated
+/// (fs = 150·f → M = 128). One sample fewer holds R − 1, of which the analysis takes the
+/// largest multiple of 60, else of 12, else of 6 (59 → 48, 11 → 6; module docs). The picked
+/// samples are the input's.
+#[test]
+fn a_record_of_exactly_r_revolutions_holds_r() {
+    let f = 50.0;
+    for (spr, r, short) in [(128.0, 60usize, 48usize), (128.0, 12, 6), (150.0, 60, 48)] {
+        let fs = spr * f;
+        let n = (r as f64 * spr).round() as usize;
+        let y = synth(fs, f, n, &[line(1.0, 1.0, 1.0, 0.3)]);
+        for (len, want) in [(n, r), (n - 1, short)] {
+            let ad = AngleDomain::resample(
+                &sig_y(fs, y[..len].to_vec()),
+                &[0],
+                &RotorSpeed::given_hz(f),
+                0.0,
+            )
+            .unwrap();
+            assert_eq!(
+                ad.revolutions, want,
+                "{len} samples at {spr} per revolution"
+            );
+        }
+        if spr == 128.0 {
+            let ad =
+                AngleDomain::resample(&sig_y(fs, y.clone()), &[0], &RotorSpeed::given_hz(f), 0.0)
+                    .unwrap();
+            assert_eq!(ad.channels[0], y, "picked samples are the input's");
+        }
+    }
+}
+
 #[test]
 fn denoising_keeps_lines_and_removes_white_noise() {
     let (fs, f) = (6_400.0, 50.0);

@@ -249,7 +249,11 @@ impl AngleDomain {
         let t_begin = signal.t0_s() + transient_s;
         let k0 = ((t_begin - speed.angle_origin_s) / period - 1e-9).ceil();
         let t_first = speed.angle_origin_s + k0 * period;
-        let avail = ((t_end - t_first) / period + 1e-9).floor();
+        // R revolutions of M points end one resampling step before revolution R closes:
+        // the last point, t_first + (R − 1/M)·period, must lie within the record. (Counting
+        // whole periods of record instead lost a revolution whenever the samples span
+        // exactly R revolutions, as a record of N = R·fs/f samples does: 60 → 59 → R = 48.)
+        let avail = ((t_end - t_first) / period + 1.0 / m as f64 + 1e-9).floor();
         if !(avail.is_finite() && avail >= 1.0) {
             return Err(SignalError::TooShort(format!(
                 "no whole revolution after a {transient_s} s transient cut ({:.3} s of record, {:.3} s per revolution)",
