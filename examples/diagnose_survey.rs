@@ -79,9 +79,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let rec: SignalRecord = serde_json::from_str(&std::fs::read_to_string(rp)?)?;
             let sp = Path::new(dir).join(format!("signals/{:06}.npy", rec.plan.id));
             let mut chans = parse_npy(&std::fs::read(&sp)?)?;
-            if y_only {
-                chans.truncate(1);
-            }
+            // The journal channels only: a stored keyphasor trace (V) is no displacement.
+            chans.truncate(if y_only || rec.plan.y_only { 1 } else { 2 });
             for c in chans.iter_mut().take(negate) {
                 c.iter_mut().for_each(|v| *v = -*v);
             }

@@ -68,7 +68,7 @@ fn survey(path: &str, every: usize) -> Result<(Vec<Row>, Vec<String>), Box<dyn s
     let ranges = default_ranges()?;
     let params = DiagnoseParams::default().validate()?;
     let ids: Vec<usize> = (0..spec.signals).step_by(every.max(1)).collect();
-    let rows = ids
+    let rows: Vec<Row> = ids
         .par_iter()
         .map_init(
             || dataset_extractor().expect("the dataset extractor's settings are valid"),
@@ -77,8 +77,11 @@ fn survey(path: &str, every: usize) -> Result<(Vec<Row>, Vec<String>), Box<dyn s
                 let family = p.machine.as_ref().map_or(0, |m| m.family_index);
                 let base = &fams.get(family)?.rotor;
                 let (rpm, snr_db, seed) = (p.rpm, p.snr_db, spec.seed);
+                // The journal channels only: a keyphasor trace (V) may follow them.
+                let journal_channels = if p.y_only { 1 } else { 2 };
                 let g = generate_with_probes(&spec, base, p, ex, &[PEDESTAL_PROBE, "n6y"]).ok()?;
-                let sig = yz_signal(&g.measured, g.record.fs_hz, rpm).ok()?;
+                let journal = &g.measured[..journal_channels.min(g.measured.len())];
+                let sig = yz_signal(journal, g.record.fs_hz, rpm).ok()?;
                 let journal = diagnose(&sig, &model, &ranges, &params).ok()?;
                 // The instruments, each with white noise at the record's SNR: a casing
                 // sensor reads the pedestal P; a proximity probe on the housing reads the
@@ -126,7 +129,14 @@ fn survey(path: &str, every: usize) -> Result<(Vec<Row>, Vec<String>), Box<dyn s
             },
         )
         .filter_map(|r| r)
-        .collect();
+        .collect::<Vec<Row>>();
+    if rows.len() < ids.len() {
+        eprintln!(
+            "{path}: {} of {} machines dropped (a simulation or a diagnosis failed)",
+            ids.len() - rows.len(),
+            ids.len()
+        );
+    }
     Ok((rows, names))
 }
 

@@ -72,8 +72,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 for (k, rpm) in [p.rpm, second].into_iter().enumerate() {
                     let mut q = p.clone();
                     q.rpm = rpm;
+                    let journal_channels = if q.y_only { 1 } else { 2 };
                     let (rec, chans) = generate_from_plan(&spec, base, q, ex).ok()?;
-                    let sig = yz_signal(&chans, rec.fs_hz, rpm).ok()?;
+                    // The journal channels only: a keyphasor trace (V) may follow them.
+                    let journal = &chans[..journal_channels.min(chans.len())];
+                    let sig = yz_signal(journal, rec.fs_hz, rpm).ok()?;
                     let r = diagnose(&sig, &model, &ranges, &params).ok()?;
                     said[k] = r.severity as usize;
                     evidence[k] = r.nonlinearity.robust.present;
@@ -90,6 +93,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )
         .filter_map(|r| r)
         .collect();
+    if rows.len() < ids.len() {
+        eprintln!(
+            "{path}: {} of {} machines dropped (a simulation or a diagnosis failed)",
+            ids.len() - rows.len(),
+            ids.len()
+        );
+    }
     if let Some(f) = dump {
         let mut f = std::fs::File::create(f)?;
         writeln!(

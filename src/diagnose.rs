@@ -706,7 +706,10 @@ fn last_revolutions(signal: &Signal, n: usize, rpm: Option<f64>) -> Result<Signa
         .ok_or_else(|| {
             DiagnoseError::Input("--last-revs needs a known speed (--rpm or a tacho column)".into())
         })?;
-    let keep = ((n as f64 / speed) * signal.fs_hz()).ceil() as usize;
+    // One revolution more than asked: the angle grid starts at a strobe (θ ≡ 0 relative
+    // to the angle origin), which can fall up to a revolution into the cut, and the
+    // analysis then takes the last N whole revolutions.
+    let keep = (((n + 1) as f64 / speed) * signal.fs_hz()).ceil() as usize + 1;
     if keep >= signal.len() {
         return Ok(signal.clone());
     }

@@ -483,11 +483,14 @@ fn sha256_formats_are_the_bare_and_the_tagged_digest() {
 
 /// Extra probes read more of the same response: the journal record, its features and its
 /// measured channels are those of `generate_from_plan`, bit for bit, and the extra
-/// channels (the loose pedestal, the noise-free journal) span the record. A probe the rotor
-/// does not define is an error.
+/// channels (the loose pedestal, the noise-free journal) span the record, also through
+/// the speed-wander time warp and with a keyphasor column. A probe the rotor does not
+/// define is an error.
 #[test]
 fn extra_probes_leave_the_journal_record_unchanged() {
-    let spec = tiny_families().0.into_inner();
+    let mut spec = tiny_families().0.into_inner();
+    spec.confounders.speed_wander = Dist::Fixed(0.004);
+    spec.confounders.keyphasor = true;
     let fams = families(&spec, Path::new(".")).unwrap();
     let mut ex = dataset_extractor().unwrap();
     for id in [0, 5] {
@@ -501,6 +504,9 @@ fn extra_probes_leave_the_journal_record_unchanged() {
         assert_eq!(bits(&g.record.features), bits(&rec.features), "signal {id}");
         assert_eq!(g.extra.len(), 2);
         assert!(g.extra.iter().all(|c| c.len() == rec.samples));
+        assert!(p.confounders.is_some(), "signal {id} carries the speed wander");
+        let journal = if p.y_only { 1 } else { 2 };
+        assert_eq!(measured.len(), journal + 1, "journal channels, then the keyphasor");
         // The noise-free journal differs from the measured one by the measurement only.
         assert_ne!(g.extra[1], measured[0]);
         assert!(

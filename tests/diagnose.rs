@@ -792,15 +792,17 @@ fn a_healthy_record_with_a_strong_2x_reads_tight_without_rpm() {
 /// Reference: mirror symmetry. A healthy machine spinning the other way (its horizontal
 /// probe read with the opposite sign) is still a linear, healthy machine; its 1X orbit
 /// whirls backward in the y→z sense, which on the training machines' spin sense is a
-/// looseness cue. Read as it stands, the mirrored record was "suspect" (P(loose) 0.58);
-/// `diagnose` now also reads it mirrored back and reports that reading, with a warning;
-/// `--spin z-to-y` reads it exactly as the unmirrored record.
+/// looseness cue. Read as it stands (`--spin y-to-z`), the mirrored record at 2750 rev/min
+/// reads loose; `diagnose` also reads it mirrored back and reports that reading, with a
+/// warning; `--spin z-to-y` reads it exactly as the unmirrored record. (At 3000 rev/min,
+/// the speed used before, the record now reads tight as it stands, P(loose) 0.49, so the
+/// re-reading no longer triggers there.)
 #[test]
 fn a_healthy_machine_of_the_other_spin_sense_is_not_suspected() {
     let (out, mirror) = (tmp("spin_tight.csv"), tmp("spin_tight_mirrored.csv"));
-    simulate_node6(&out, "3000", "1");
+    simulate_node6(&out, "2750", "1");
     write_z_mirrored(&out, &mirror);
-    let args = ["--y", "n6y", "--z", "n6z", "--rpm", "3000"];
+    let args = ["--y", "n6y", "--z", "n6z", "--rpm", "2750"];
     let p = out.to_str().unwrap();
     let d = diagnose_json(&[&[p][..], &args[..]].concat());
     assert_eq!(d["severity"], "tight");
@@ -992,9 +994,58 @@ fn lines_below_the_dynamic_range_of_a_measurement_are_not_significant() {
     assert_eq!(nl["significant"], false, "{nl}");
     assert_eq!(nl["below_dynamic_range"], true, "{nl}");
     assert_eq!(d["severity"], "tight");
+    // A simulated tight rotor, noise-free: tight, and its residue (if any) not significant.
+    let d = sim("noise_free_tight.csv", "1");
+    let nl = &d["nonlinearity"];
+    assert!(nl["nl_ratio"].as_f64().unwrap() < 1e-3, "{nl}");
+    assert_eq!(nl["significant"], false, "{nl}");
+    assert_eq!(d["severity"], "tight");
     let d = sim("noise_free_loose.csv", "0.3");
     let nl = &d["nonlinearity"];
     assert!(nl["nl_ratio"].as_f64().unwrap() > 1e-2, "{nl}");
     assert_eq!(nl["significant"], true, "{nl}");
     assert_eq!(nl["below_dynamic_range"], false, "{nl}");
+}
+
+/// `--last-revs N` analyses N whole revolutions wherever the record's clock starts: with a
+/// given speed the angle grid starts at a strobe (θ ≡ 0 from t = 0), which can fall up to a
+/// revolution into the cut. Reference: counting. A record starting at t = 0.0137 s (0.91
+/// of a revolution past a strobe at 4000 rev/min) cut to its last 12 and 60 revolutions.
+#[test]
+fn last_revs_analyses_that_many_revolutions_of_a_late_starting_record() {
+    use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
+    use rotordx::signal::{Channel, LengthUnit, RotorSpeed, Signal};
+    let (fs, f) = (10_240.0, 4000.0 / 60.0);
+    let n = (100.3 * fs / f) as usize;
+    let t0 = 0.0137;
+    let wave = |ph: f64| -> Vec<f64> {
+        (0..n)
+            .map(|i| {
+                let th = std::f64::consts::TAU * f * (t0 + i as f64 / fs);
+                1e-6 * (10.0 * (th + ph).cos() + 2.0 * (0.5 * th).cos())
+            })
+            .collect()
+    };
+    let sig = Signal::new(
+        fs,
+        t0,
+        vec![
+            Channel::new("y", LengthUnit::Um, wave(0.0)),
+            Channel::new("z", LengthUnit::Um, wave(-1.4)),
+        ],
+    )
+    .unwrap()
+    .with_speed(RotorSpeed::given_hz(f))
+    .unwrap();
+    let (model, ranges) = (default_model().unwrap(), default_ranges().unwrap());
+    for revs in [12, 60] {
+        let params = DiagnoseParams {
+            last_revs: Some(revs),
+            ..DiagnoseParams::default()
+        }
+        .validate()
+        .unwrap();
+        let r = diagnose(&sig, &model, &ranges, &params).unwrap();
+        assert_eq!(r.revolutions, revs, "--last-revs {revs}");
+    }
 }

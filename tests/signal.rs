@@ -949,6 +949,22 @@ fn a_record_of_exactly_r_revolutions_holds_r() {
                 "{len} samples at {spr} per revolution"
             );
         }
+        // The last grid point now lies in the record's last sample interval, where the
+        // stencil's missing neighbour is extrapolated: the error stays at the interior's
+        // order (Catmull–Rom at 150 samples per revolution: ~1e−6), not the 7e−4 of a
+        // repeated end sample.
+        let ad = AngleDomain::resample(&sig_y(fs, y.clone()), &[0], &RotorSpeed::given_hz(f), 0.0)
+            .unwrap();
+        let m = ad.samples_per_rev as f64;
+        let err = ad.channels[0]
+            .iter()
+            .enumerate()
+            .map(|(j, v)| (v - (TAU * (j as f64 / m + f * ad.start_s) + 0.3).cos()).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            err < 5e-6,
+            "{spr} samples per revolution: max error {err:e}"
+        );
         if spr == 128.0 {
             let ad =
                 AngleDomain::resample(&sig_y(fs, y.clone()), &[0], &RotorSpeed::given_hz(f), 0.0)

@@ -34,7 +34,7 @@ feature_set! {
     Rms => "rms_m", "m", "RMS of the dynamic part: σ = √mean((y − ȳ)²)";
     MeanOffset => "mean_offset_rel", "", "mean relative to p-p: ȳ / pp (y's zero is the probe reference; a loose pedestal lifts the mean)";
     Amp1x => "amp_1x_m", "m", "1X amplitude A(1) of y from the order spectrum";
-    Phase1x => "phase_1x_rad", "rad", "1X phase φ in y ≈ A(1) cos(θ + φ), θ the shaft angle from the keyphasor (or t = 0), in (−π, π]";
+    Phase1x => "phase_1x_rad", "rad", "1X phase φ in y ≈ A(1) cos(θ + φ), θ the shaft angle from the keyphasor (a given speed: from t = 0; an estimated one: from the record start), in (−π, π]";
     Ratio2x => "ratio_2x", "", "A(2)/A(1)";
     Ratio3x => "ratio_3x", "", "A(3)/A(1)";
     Ratio4x => "ratio_4x", "", "A(4)/A(1)";

@@ -196,7 +196,8 @@ impl fmt::Display for SpeedSource {
 pub struct RotorSpeed {
     /// Revolutions per second (Hz).
     pub speed_hz: f64,
-    /// Time (s) at which the shaft angle is zero: the first keyphasor pulse, or 0 s.
+    /// Time (s) at which the shaft angle is zero: the first keyphasor pulse, 0 s for a
+    /// given speed, the record's start for an estimated one.
     pub angle_origin_s: f64,
     /// Where the value came from.
     pub source: SpeedSource,

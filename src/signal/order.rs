@@ -6,7 +6,8 @@
 //! x(θ) ≈ Σ_j |c_j| cos(j θ / R + arg c_j)
 //! ```
 //! `t_start` is a strobe time (θ ≡ 0 mod 2π relative to the angle origin), so phases are
-//! phases relative to the keyphasor (or to `t = 0 s`). Over an integer number of
+//! phases relative to the keyphasor (a given speed: to `t = 0 s`; an estimated speed, which
+//! has no angle reference: to the record's start). Over an integer number of
 //! revolutions R, a line at order k/n falls exactly on bin `k·R/n` when n divides R.
 //!
 //! **Choice of R.** From the revolutions available after the transient cut, R is the largest
@@ -76,7 +77,10 @@ pub fn choose_samples_per_rev(samples_per_rev: f64) -> Option<usize> {
 }
 
 /// 4-point cubic (Catmull–Rom) interpolation of a uniformly sampled `x` at fractional
-/// index `u` (clamped to the record).
+/// index `u` (clamped to the record). In the first and the last sample interval the
+/// stencil's missing neighbour is the quadratic extrapolation of the three end samples,
+/// `x₋₁ = 3x₀ − 3x₁ + x₂` (and its mirror at the end), so the edge error stays O(h³)
+/// instead of the O(h) of a repeated end sample.
 pub(crate) fn cubic_at(x: &[f64], u: f64) -> f64 {
     let n = x.len();
     if n == 0 {
@@ -90,7 +94,19 @@ pub(crate) fn cubic_at(x: &[f64], u: f64) -> f64 {
     };
     let i = (u.floor() as usize).min(n - 1);
     let f = u - i as f64;
-    let at = |k: isize| x[(i as isize + k).clamp(0, n as isize - 1) as usize];
+    let (before, after) = if n >= 3 {
+        (
+            3.0 * x[0] - 3.0 * x[1] + x[2],
+            3.0 * x[n - 1] - 3.0 * x[n - 2] + x[n - 3],
+        )
+    } else {
+        (x[0], x[n - 1])
+    };
+    let at = |k: isize| match i as isize + k {
+        j if j < 0 => before,
+        j if j >= n as isize => after,
+        j => x[j as usize],
+    };
     let (xm, x0, x1, x2) = (at(-1), at(0), at(1), at(2));
     x0 + 0.5 * f * (x1 - xm)
         + f * f * (xm - 2.5 * x0 + 2.0 * x1 - 0.5 * x2)
@@ -245,15 +261,17 @@ impl AngleDomain {
             needed: MIN_SAMPLES_PER_REV,
         })?;
         let period = 1.0 / f;
-        let t_end = signal.t0_s() + signal.duration_s();
-        let t_begin = signal.t0_s() + transient_s;
-        let k0 = ((t_begin - speed.angle_origin_s) / period - 1e-9).ceil();
-        let t_first = speed.angle_origin_s + k0 * period;
+        // Times relative to the record's start, so that an absolute clock (an epoch time of
+        // 1.7e9 s) costs no precision in the count: `skip` is the time from the end of the
+        // transient cut to the first strobe (θ ≡ 0 relative to the angle origin).
+        let lead = ((signal.t0_s() - speed.angle_origin_s) + transient_s) / period;
+        let skip = ((lead - 1e-9).ceil() - lead).max(0.0) * period;
         // R revolutions of M points end one resampling step before revolution R closes:
-        // the last point, t_first + (R − 1/M)·period, must lie within the record. (Counting
-        // whole periods of record instead lost a revolution whenever the samples span
-        // exactly R revolutions, as a record of N = R·fs/f samples does: 60 → 59 → R = 48.)
-        let avail = ((t_end - t_first) / period + 1.0 / m as f64 + 1e-9).floor();
+        // the last point, (R − 1/M)·period after the first strobe, must lie within the
+        // record. (Counting whole periods of record instead lost a revolution whenever the
+        // samples span exactly R revolutions, as N = R·fs/f samples do: 60 → 59 → R = 48.)
+        let span = signal.duration_s() - transient_s - skip;
+        let avail = (span / period + 1.0 / m as f64 + 1e-9).floor();
         if !(avail.is_finite() && avail >= 1.0) {
             return Err(SignalError::TooShort(format!(
                 "no whole revolution after a {transient_s} s transient cut ({:.3} s of record, {:.3} s per revolution)",
@@ -263,8 +281,9 @@ impl AngleDomain {
         }
         let avail = avail.min(1e9) as usize;
         let r = choose_revolutions(avail);
-        let start = t_first + (avail - r) as f64 * period;
-        let u0 = (start - signal.t0_s()) * signal.fs_hz();
+        let start_rel = transient_s + skip + (avail - r) as f64 * period;
+        let start = signal.t0_s() + start_rel;
+        let u0 = start_rel * signal.fs_hz();
         let step = spr / m as f64;
         let len = r * m;
         let xs: Vec<&[f64]> = channels
