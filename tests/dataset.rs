@@ -504,9 +504,16 @@ fn extra_probes_leave_the_journal_record_unchanged() {
         assert_eq!(bits(&g.record.features), bits(&rec.features), "signal {id}");
         assert_eq!(g.extra.len(), 2);
         assert!(g.extra.iter().all(|c| c.len() == rec.samples));
-        assert!(p.confounders.is_some(), "signal {id} carries the speed wander");
+        assert!(
+            p.confounders.is_some(),
+            "signal {id} carries the speed wander"
+        );
         let journal = if p.y_only { 1 } else { 2 };
-        assert_eq!(measured.len(), journal + 1, "journal channels, then the keyphasor");
+        assert_eq!(
+            measured.len(),
+            journal + 1,
+            "journal channels, then the keyphasor"
+        );
         // The noise-free journal differs from the measured one by the measurement only.
         assert_ne!(g.extra[1], measured[0]);
         assert!(
