@@ -80,7 +80,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let sp = Path::new(dir).join(format!("signals/{:06}.npy", rec.plan.id));
             let mut chans = parse_npy(&std::fs::read(&sp)?)?;
             // The journal channels only: a stored keyphasor trace (V) is no displacement.
-            chans.truncate(if y_only || rec.plan.y_only { 1 } else { 2 });
+            chans.truncate(if y_only {
+                1
+            } else {
+                rec.plan.journal_channels()
+            });
             for c in chans.iter_mut().take(negate) {
                 c.iter_mut().for_each(|v| *v = -*v);
             }

@@ -20,11 +20,11 @@
 
 use rayon::prelude::*;
 use rotordx::classify::DetectionScore;
-use rotordx::dataset::{dataset_extractor, families, generate_with_probes, plan, GenerationSpec};
+use rotordx::dataset::{dataset_extractor, generate_with_probes, load_spec, plan};
 use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
 use rotordx::dynamics::signal_out::yz_signal;
 use rotordx::rng::Rng;
-use std::f64::consts::TAU;
+use rotordx::signal::{AngleDomain, RotorSpeed, SpectrumPlanner};
 use std::path::Path;
 
 /// The extra probe every rotor file of `models/rotors/` defines on the loose pedestal.
@@ -42,27 +42,17 @@ struct Row {
     pedestal_lines: bool,
 }
 
-/// 1X phasor of `x` (sampled at `fs`, speed `f` Hz) over the longest whole number of
-/// revolutions: `2/N Σ x_n e^{−j2πf n/fs}`, mean removed, as (re, im).
-fn phasor_1x(x: &[f64], fs: f64, f: f64) -> (f64, f64) {
-    let revs = (x.len() as f64 * f / fs).floor();
-    let n = ((revs * fs / f).round() as usize).min(x.len());
-    let x = &x[x.len() - n..];
-    let mean = x.iter().sum::<f64>() / n as f64;
-    let (mut re, mut im) = (0.0, 0.0);
-    for (i, v) in x.iter().enumerate() {
-        let th = TAU * f * i as f64 / fs;
-        re += (v - mean) * th.cos();
-        im -= (v - mean) * th.sin();
-    }
-    (2.0 * re / n as f64, 2.0 * im / n as f64)
+/// 1X amplitude of `x` (m, sampled at `fs`, speed `rpm`) from the order spectrum the
+/// features use: the last whole revolutions resampled to constant angle, bin 1X.
+fn amplitude_1x(x: &[f64], fs: f64, rpm: f64) -> Option<f64> {
+    let sig = yz_signal(&[x.to_vec()], fs, rpm).ok()?;
+    let ad = AngleDomain::resample(&sig, &[0], &RotorSpeed::given_rpm(rpm), 0.0).ok()?;
+    let o = ad.order_spectrum(&mut SpectrumPlanner::new(), 0)?;
+    Some(o.amplitude(1, 1))
 }
 
 fn survey(path: &str, every: usize) -> Result<(Vec<Row>, Vec<String>), Box<dyn std::error::Error>> {
-    let text = std::fs::read_to_string(path)?;
-    let spec = GenerationSpec::from_toml_str(&text, path)?.into_inner();
-    let dir = Path::new(path).parent().unwrap_or(Path::new("."));
-    let fams = families(&spec, dir)?;
+    let (spec, fams) = load_spec(Path::new(path))?;
     let names = fams.iter().map(|f| f.rotor.name.clone()).collect();
     let model = default_model()?;
     let ranges = default_ranges()?;
@@ -78,7 +68,7 @@ fn survey(path: &str, every: usize) -> Result<(Vec<Row>, Vec<String>), Box<dyn s
                 let base = &fams.get(family)?.rotor;
                 let (rpm, snr_db, seed) = (p.rpm, p.snr_db, spec.seed);
                 // The journal channels only: a keyphasor trace (V) may follow them.
-                let journal_channels = if p.y_only { 1 } else { 2 };
+                let journal_channels = p.journal_channels();
                 let g = generate_with_probes(&spec, base, p, ex, &[PEDESTAL_PROBE, "n6y"]).ok()?;
                 let journal = &g.measured[..journal_channels.min(g.measured.len())];
                 let sig = yz_signal(journal, g.record.fs_hz, rpm).ok()?;
@@ -100,13 +90,8 @@ fn survey(path: &str, every: usize) -> Result<(Vec<Row>, Vec<String>), Box<dyn s
                 let ped = measure(pc.clone());
                 let rel = measure(yc.iter().zip(pc).map(|(y, p)| y - p).collect());
                 let fs = g.record.fs_hz;
-                let f = rpm / 60.0;
-                let amp = |x: &[f64]| {
-                    let (re, im) = phasor_1x(x, fs, f);
-                    re.hypot(im)
-                };
-                let (a_p, a_d) = (amp(&ped), amp(&rel));
-                let a_y = amp(&yc.clone());
+                let amp = |x: &[f64]| amplitude_1x(x, fs, rpm);
+                let (a_p, a_d, a_y) = (amp(&ped)?, amp(&rel)?, amp(yc)?);
                 let transmissibility = a_p / a_y;
                 let deflection = a_d / a_p;
                 let ped_sig = yz_signal(&[ped], fs, rpm).ok()?;

@@ -11,7 +11,7 @@
 
 use rayon::prelude::*;
 use rotordx::classify::DetectionScore;
-use rotordx::dataset::{dataset_extractor, families, generate_from_plan, plan, GenerationSpec};
+use rotordx::dataset::{dataset_extractor, generate_from_plan, load_spec, plan};
 use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
 use rotordx::dynamics::signal_out::yz_signal;
 use std::io::Write;
@@ -45,10 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let [path] = args.as_slice() else {
         return Err("usage: second_speed_study SPEC.toml [--every K] [--dump FILE]".into());
     };
-    let text = std::fs::read_to_string(path)?;
-    let spec = GenerationSpec::from_toml_str(&text, path)?.into_inner();
-    let dir = Path::new(path).parent().unwrap_or(Path::new("."));
-    let fams = families(&spec, dir)?;
+    let (spec, fams) = load_spec(Path::new(path))?;
     let model = default_model()?;
     let ranges = default_ranges()?;
     let params = DiagnoseParams::default().validate()?;
@@ -72,7 +69,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 for (k, rpm) in [p.rpm, second].into_iter().enumerate() {
                     let mut q = p.clone();
                     q.rpm = rpm;
-                    let journal_channels = if q.y_only { 1 } else { 2 };
+                    let journal_channels = q.journal_channels();
                     let (rec, chans) = generate_from_plan(&spec, base, q, ex).ok()?;
                     // The journal channels only: a keyphasor trace (V) may follow them.
                     let journal = &chans[..journal_channels.min(chans.len())];

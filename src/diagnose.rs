@@ -501,12 +501,11 @@ fn mirror_reading(
     let speed = signal
         .speed()
         .copied()
-        .unwrap_or(crate::signal::RotorSpeed {
-            speed_hz: first.rpm / 60.0,
-            // As the extractor placed the estimated speed's grid: at the record's start.
-            angle_origin_s: signal.t0_s(),
-            source: first.rpm_source,
-        });
+        .unwrap_or(crate::signal::RotorSpeed::unreferenced(
+            first.rpm / 60.0,
+            signal.t0_s(),
+            first.rpm_source,
+        ));
     let mirrored = mirror_channel(signal, z)?
         .without_speed()
         .with_speed(speed)?;
@@ -538,11 +537,7 @@ fn second_reading(
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
 ) -> Result<DiagnosisReport, DiagnoseError> {
-    let speed = crate::signal::RotorSpeed {
-        speed_hz: alt_hz,
-        angle_origin_s: signal.t0_s(),
-        source: first.rpm_source,
-    };
+    let speed = crate::signal::RotorSpeed::unreferenced(alt_hz, signal.t0_s(), first.rpm_source);
     let Ok(alt_signal) = signal.clone().with_speed(speed) else {
         return Ok(first);
     };

@@ -522,3 +522,17 @@ fn extra_probes_leave_the_journal_record_unchanged() {
         );
     }
 }
+
+/// `load_spec` reads a committed spec with its families resolved beside it, and a file
+/// that is not there is an error naming it.
+#[test]
+fn load_spec_resolves_the_families_and_names_a_missing_file() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("datasets/specs");
+    let (spec, fams) = load_spec(&dir.join("heldout.toml")).unwrap();
+    assert_eq!(spec.name, "heldout");
+    let names: Vec<&str> = fams.iter().map(|f| f.rotor.name.as_str()).collect();
+    assert_eq!(names, ["overhung_fan", "ma2011"]);
+    let missing = dir.join("no_such_spec.toml");
+    let e = load_spec(&missing).unwrap_err().to_string();
+    assert!(e.contains("no_such_spec.toml"), "{e}");
+}

@@ -1,5 +1,5 @@
 # Shared pieces of the calibration studies in this folder (calibration_by_evidence.py,
-# calibration_mixture.py): the dataset reader, the gate's evidence rule and odds factor as
+# calibration_mixture.py) and of the proxy studies in ../identifiability: the dataset reader, the gate's evidence rule and odds factor as
 # `diagnose` applies them, the scikit-learn HistGradientBoosting proxy of the shipped model
 # with its grouped out-of-fold predictions, and the metrics.
 import pandas as pd, numpy as np
@@ -14,6 +14,10 @@ CLASS_INDEX = {c: i for i, c in enumerate(CLASSES)}
 def load(data_dir, ds):
     f = pd.read_csv(f'{data_dir}/{ds}/features.csv'); l = pd.read_csv(f'{data_dir}/{ds}/labels.csv')
     return f.merge(l, on='id')
+
+def all_features(data_dir, ds='train20k'):
+    """Every feature column (identify's stage 1 reads them all)."""
+    return [c for c in pd.read_csv(f'{data_dir}/{ds}/features.csv', nrows=1).columns if c != 'id']
 
 def model_features(data_dir, ds='train20k'):
     cols = pd.read_csv(f'{data_dir}/{ds}/features.csv', nrows=1).columns

@@ -6,12 +6,13 @@
 # Usage: python3 identify_cqr_study.py   (reads /work/data/{train20k,heldout,heldout_conf,heldout_comp})
 import pandas as pd, numpy as np, sys
 from sklearn.ensemble import HistGradientBoostingRegressor as HR
+import os, sys
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'detection'))
+import proxy
 D='/work/data'
-def load(ds):
-    f=pd.read_csv(f'{D}/{ds}/features.csv'); l=pd.read_csv(f'{D}/{ds}/labels.csv')
-    return f.merge(l,on='id')
+def load(ds): return proxy.load(D, ds)
 tr=load('train20k')
-feats=[c for c in pd.read_csv(f'{D}/train20k/features.csv',nrows=1).columns if c!='id']
+feats=proxy.all_features(D)
 g=tr.group.values; rng=np.random.default_rng(0); ug=rng.permutation(np.unique(g))
 n=len(ug); fit=set(ug[:int(.6*n)]); cal=set(ug[int(.6*n):int(.8*n)]); tst=set(ug[int(.8*n):])
 mf=np.array([x in fit for x in g]); mc=np.array([x in cal for x in g]); mt=np.array([x in tst for x in g])

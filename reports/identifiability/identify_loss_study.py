@@ -5,12 +5,13 @@
 # heldout_comp} as written by `rotordx generate`; set D below for another location)
 import pandas as pd, numpy as np
 from sklearn.ensemble import HistGradientBoostingRegressor as HR, RandomForestRegressor as RF
+import os, sys
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'detection'))
+import proxy
 D='/work/data'
-def load(ds):
-    f=pd.read_csv(f'{D}/{ds}/features.csv'); l=pd.read_csv(f'{D}/{ds}/labels.csv')
-    return f.merge(l,on='id')
+def load(ds): return proxy.load(D, ds)
 tr=load('train20k')
-feats=[c for c in pd.read_csv(f'{D}/train20k/features.csv',nrows=1).columns if c!='id']
+feats=proxy.all_features(D)
 g=tr.group.values; rng=np.random.default_rng(0); ug=np.unique(g); sel=set(rng.choice(ug,int(0.6*len(ug)),replace=False))
 m60=np.array([x in sel for x in g])
 y=np.log10(tr.kb1_ratio.values); X=tr[feats].values

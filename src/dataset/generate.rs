@@ -59,6 +59,18 @@ pub struct SignalPlan {
     pub unbalance_node: Option<usize>,
 }
 
+impl SignalPlan {
+    /// Measured journal channels: y alone for a y-only plan, else y and z. A stored record
+    /// may carry a keyphasor trace (V) after them.
+    pub fn journal_channels(&self) -> usize {
+        if self.y_only {
+            1
+        } else {
+            2
+        }
+    }
+}
+
 /// The drawn machine, in absolute SI values (common `[variation]` factors and per-item
 /// `[variation.each]` factors already multiplied in), items in rotor-file order.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -355,6 +367,21 @@ fn load_rotor(
     }
 }
 
+/// A generation spec read from `path`, with its rotor families (relative model paths
+/// resolve beside the spec). Errors name the file.
+pub fn load_spec(
+    path: &std::path::Path,
+) -> Result<(super::ValidGenerationSpec, Vec<Family>), DatasetError> {
+    let text = std::fs::read_to_string(path).map_err(|e| DatasetError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
+    let spec = GenerationSpec::from_toml_str(&text, &path.display().to_string())?;
+    let dir = path.parent().unwrap_or(std::path::Path::new("."));
+    let fams = families(&spec, dir)?;
+    Ok((spec, fams))
+}
+
 /// The rotor families of a spec, loaded and validated (`dir` resolves relative model paths).
 /// A single `preset`/`model` is one family of weight 1. A `[[rotor.family]]` rotor must keep
 /// the diagnosis convention: the loose pedestal first (`pedestals[0]` with a
@@ -561,7 +588,7 @@ mod nan_vec {
 /// Measured channels: clean response with gain, bias, runout and noise (fixed seed streams).
 fn measure(spec: &GenerationSpec, p: &SignalPlan, clean: &[Vec<f64>], fs: f64) -> Vec<Vec<f64>> {
     let mut noise = Rng::new(spec.seed, p.id as u64, 4);
-    let n_ch = if p.y_only { 1 } else { 2 };
+    let n_ch = p.journal_channels();
     (0..n_ch)
         .map(|c| {
             let x = &clean[c];

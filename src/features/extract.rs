@@ -310,15 +310,13 @@ impl FeatureExtractor {
                 &self.cfg.speed_search,
             )?;
             self.speed_alternative = est.alternative;
-            // An estimated speed has no angle reference: the grid starts with the record
-            // (an origin at t = 0 could waste a revolution of a record starting later).
-            RotorSpeed {
-                speed_hz: est.speed_hz,
-                angle_origin_s: signal.t0_s(),
-                source: SpeedSource::Estimated {
+            RotorSpeed::unreferenced(
+                est.speed_hz,
+                signal.t0_s(),
+                SpeedSource::Estimated {
                     confidence: est.confidence,
                 },
-            }
+            )
         };
         let idx: Vec<usize> = std::iter::once(yi).chain(zi).collect();
         let w = &mut self.work;

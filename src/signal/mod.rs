@@ -213,6 +213,17 @@ impl RotorSpeed {
         }
     }
 
+    /// A speed with no angle reference (estimated from the spectrum): the angle origin is
+    /// the record's start `t0_s`, so the analysis grid begins with the record and loses no
+    /// revolution to an arbitrary origin.
+    pub fn unreferenced(speed_hz: f64, t0_s: f64, source: SpeedSource) -> Self {
+        RotorSpeed {
+            speed_hz,
+            angle_origin_s: t0_s,
+            source,
+        }
+    }
+
     /// A given speed in rev/min with the angle origin at `t = 0 s`.
     pub fn given_rpm(speed_rpm: f64) -> Self {
         Self::given_hz(speed_rpm / 60.0)
