@@ -511,38 +511,45 @@ impl OrderSpectrum {
         let mut kept = 0usize;
         // g: the gcd of the kept bins (0 while none is kept).
         let mut g = 0usize;
-        spec.clear();
-        for (j, c) in self.phasors.iter().enumerate() {
-            let edge = j == 0 || (n.is_multiple_of(2) && j + 1 == len);
-            if j == 0 || c.norm_sqr() > thr {
-                if j > 0 {
-                    kept += 1;
-                    if g != 1 {
-                        g = gcd(g, j);
-                    }
+        for (j, c) in self.phasors.iter().enumerate().skip(1) {
+            if c.norm_sqr() > thr {
+                kept += 1;
+                if g != 1 {
+                    g = gcd(g, j);
                 }
-                spec.push(if edge { *c } else { 0.5 * c });
-            } else {
-                spec.push(Complex64::new(0.0, 0.0));
             }
         }
+        // Bin j of the half spectrum to invert: the kept phasor (halved off the edges) or 0.
+        let bin = |j: usize| -> Complex64 {
+            let c = self.phasors[j];
+            if j == 0 {
+                c
+            } else if c.norm_sqr() > thr {
+                if n.is_multiple_of(2) && j + 1 == len {
+                    c
+                } else {
+                    0.5 * c
+                }
+            } else {
+                Complex64::new(0.0, 0.0)
+            }
+        };
         // When every kept bin is a multiple of d (a periodic record: lines at k/n orders
         // only), the reconstruction repeats every p = N/d samples and equals the inverse
         // transform of length p of bins 0, d, 2d, … (same sum, term by term): transform one
         // period and repeat it, instead of the full length.
         let d = gcd(g, n);
         let p = if d > 1 { n / d } else { n };
+        spec.clear();
         if p < n && p >= 8 {
-            for k in 0..=p / 2 {
-                spec[k] = spec[k * d];
-            }
-            spec.truncate(p / 2 + 1);
+            spec.extend((0..=p / 2).map(|k| bin(k * d)));
             planner.inverse_into(spec, p, out);
             out.reserve(n - p);
             for _ in 1..d {
                 out.extend_from_within(..p);
             }
         } else {
+            spec.extend((0..len).map(bin));
             planner.inverse_into(spec, n, out);
         }
         let pbar = median / std::f64::consts::LN_2;

@@ -23,25 +23,31 @@ pub fn sum(x: &[f64]) -> f64 {
 }
 
 /// `(min, max)` of x, NaN samples ignored; `(+∞, −∞)` for an empty slice.
+///
+/// Eight lanes: a compare-and-select has the latency of an addition, so four lanes would
+/// leave the loop bound by it as in [`sum`]. Min and max are exact in any order, so the
+/// lane count does not change the result.
 pub fn min_max(x: &[f64]) -> (f64, f64) {
-    let (mut lo, mut hi) = ([f64::INFINITY; 4], [f64::NEG_INFINITY; 4]);
-    let chunks = x.chunks_exact(4);
+    const L: usize = 8;
+    let (mut lo, mut hi) = ([f64::INFINITY; L], [f64::NEG_INFINITY; L]);
+    let chunks = x.chunks_exact(L);
     let tail = chunks.remainder();
-    let mut take = |lane: usize, v: f64| {
-        lo[lane] = if v < lo[lane] { v } else { lo[lane] };
-        hi[lane] = if v > hi[lane] { v } else { hi[lane] };
-    };
     for c in chunks {
-        for (lane, &v) in c.iter().enumerate() {
-            take(lane, v);
+        for lane in 0..L {
+            let v = c[lane];
+            lo[lane] = if v < lo[lane] { v } else { lo[lane] };
+            hi[lane] = if v > hi[lane] { v } else { hi[lane] };
         }
     }
     for (lane, &v) in tail.iter().enumerate() {
-        take(lane, v);
+        lo[lane] = if v < lo[lane] { v } else { lo[lane] };
+        hi[lane] = if v > hi[lane] { v } else { hi[lane] };
     }
     (
-        lo[0].min(lo[1]).min(lo[2].min(lo[3])),
-        hi[0].max(hi[1]).max(hi[2].max(hi[3])),
+        lo.iter()
+            .fold(f64::INFINITY, |a, &b| if b < a { b } else { a }),
+        hi.iter()
+            .fold(f64::NEG_INFINITY, |a, &b| if b > a { b } else { a }),
     )
 }
 

@@ -346,11 +346,13 @@ impl SpectrumPlanner {
         self.transform_about(x, mean, Some(window), &mut spec);
         // |X|² directly: no hypot per bin (a third of the estimator's time before).
         let (inner, edge) = ((2.0 / sum).powi(2), (1.0 / sum).powi(2));
+        // One factor for every bin, then the edge bins (no branch per bin in the loop).
         out.clear();
-        out.extend(spec.iter().enumerate().map(|(k, c)| {
-            let at_edge = k == 0 || (n.is_multiple_of(2) && k == n / 2);
-            c.norm_sqr() * if at_edge { edge } else { inner }
-        }));
+        out.extend(spec.iter().map(|c| c.norm_sqr() * inner));
+        out[0] = spec[0].norm_sqr() * edge;
+        if n.is_multiple_of(2) {
+            out[n / 2] = spec[n / 2].norm_sqr() * edge;
+        }
         self.spec = spec;
         Ok(fs_hz / n as f64)
     }
