@@ -1,9 +1,8 @@
 //! Extraction: the settings, the reusable extractor and the intermediate analysis.
 
-use super::waveform;
-use super::{
-    ellipse, line_stats, shape, stats, truncation, Feature, FeatureError, FeatureVector, FEATURES,
-};
+use super::orbit::shape_in;
+use super::waveform::{self, stats_in, truncation_in, Extent};
+use super::{ellipse, line_stats, shape, stats, Feature, FeatureError, FeatureVector, FEATURES};
 use crate::signal::order::gcd;
 use crate::signal::{
     classify_motion, estimate_speed_in, AngleDomain, MotionConfig, MotionForm, MotionReport,
@@ -448,7 +447,8 @@ impl FeatureExtractor {
         v[F::Phase2Sin as usize] = ly.phase2.1;
         v[F::Phase3Cos as usize] = ly.phase3.0;
         v[F::Phase3Sin as usize] = ly.phase3.1;
-        let cst = stats(&a.clean_y);
+        let clean_y = Extent::of(&a.clean_y);
+        let cst = stats_in(&a.clean_y, clean_y);
         v[F::CleanSkewness as usize] = cst.skewness;
         v[F::CleanKurtosis as usize] = cst.kurtosis_excess;
         v[F::LineSnrDb as usize] = ly.one_x_db;
@@ -456,7 +456,7 @@ impl FeatureExtractor {
         v[F::NlUpperScore as usize] = ly.upper_harmonic_neg_log10_p;
         v[F::UpperFlatness as usize] = ly.upper_flatness;
 
-        let tr = truncation(&a.clean_y, self.cfg.trough_band);
+        let tr = truncation_in(&a.clean_y, self.cfg.trough_band, clean_y);
         v[F::TruncAsymmetry as usize] = tr.asymmetry;
         v[F::TruncDwell as usize] = tr.trough_dwell;
         v[F::TruncationIndex as usize] = tr.index;
@@ -478,7 +478,17 @@ impl FeatureExtractor {
             v[F::OrbitEllipticity as usize] = e.ellipticity;
             v[F::OrbitInclination as usize] = e.inclination;
             v[F::OrbitPrecession as usize] = e.precession;
-            let s = shape(&a.clean_y, cz, a.angle.revolutions);
+            let clean_z = Extent::of(cz);
+            let s = if cz.len() == a.clean_y.len() {
+                shape_in(
+                    &a.clean_y,
+                    cz,
+                    a.angle.revolutions,
+                    (clean_y.mean, clean_z.mean),
+                )
+            } else {
+                shape(&a.clean_y, cz, a.angle.revolutions)
+            };
             v[F::OrbitArea as usize] = s.area;
             v[F::OrbitPcaAspect as usize] = s.pca_aspect;
             v[F::OrbitLoops as usize] = s.loops;
@@ -487,7 +497,8 @@ impl FeatureExtractor {
             v[F::NlScoreZ as usize] = lz.neg_log10_p;
             v[F::NlRatioZ as usize] = lz.nonlinear_ratio;
             v[F::FractionalRatioZ as usize] = lz.fractional_ratio;
-            v[F::TruncationIndexZ as usize] = truncation(cz, self.cfg.trough_band).index;
+            v[F::TruncationIndexZ as usize] =
+                truncation_in(cz, self.cfg.trough_band, clean_z).index;
             v[F::YzDistortionDb as usize] =
                 20.0 * ((ly.nonlinear_ratio + 1e-3) / (lz.nonlinear_ratio + 1e-3)).log10();
             v[F::YzOneXRatio as usize] = waveform::ratio(a1, oz.phasor(1, 1).norm());

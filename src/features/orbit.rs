@@ -79,6 +79,13 @@ pub struct Shape {
 /// Shape descriptors of a cyclic trajectory of `revolutions` revolutions.
 pub fn shape(y: &[f64], z: &[f64], revolutions: usize) -> Shape {
     let n = y.len().min(z.len());
+    let mean = |x: &[f64]| reduce::sum(&x[..n]) / n.max(1) as f64;
+    shape_in(y, z, revolutions, (mean(y), mean(z)))
+}
+
+/// [`shape`] with the means of `y` and `z` given (over their common length).
+pub(crate) fn shape_in(y: &[f64], z: &[f64], revolutions: usize, (my, mz): (f64, f64)) -> Shape {
+    let n = y.len().min(z.len());
     let zero = Shape {
         area: 0.0,
         pca_aspect: 0.0,
@@ -89,8 +96,6 @@ pub fn shape(y: &[f64], z: &[f64], revolutions: usize) -> Shape {
         return zero;
     }
     let (y, z) = (&y[..n], &z[..n]);
-    let my = reduce::sum(y) / n as f64;
-    let mz = reduce::sum(z) / n as f64;
     // h_m = y'_m z'_{m+1} − y'_{m+1} z'_m on the centred orbit, cyclic (m = n−1 wraps to 0).
     let h_of = |m: usize, k: usize| (y[m] - my) * (z[k] - mz) - (y[k] - my) * (z[m] - mz);
     // Sums in four interleaved lanes (fixed order, [`crate::signal::reduce`]):

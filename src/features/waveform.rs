@@ -38,9 +38,34 @@ pub(crate) fn ratio(a: f64, b: f64) -> f64 {
 /// same on every machine and thread count, and four independent chains instead of one. `max|y − ȳ| = max(max − ȳ, ȳ − min)` exactly,
 /// since rounding is monotone.
 pub fn stats(y: &[f64]) -> WaveformStats {
+    stats_in(y, Extent::of(y))
+}
+
+/// The range and mean of a waveform, computed once for the statistics, the truncation
+/// index and the orbit of the same channel.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Extent {
+    pub lo: f64,
+    pub hi: f64,
+    pub mean: f64,
+}
+
+impl Extent {
+    /// `min`, `max` ([`reduce::min_max`]) and the mean ([`reduce::sum`]/n) of `y`.
+    pub fn of(y: &[f64]) -> Self {
+        let (lo, hi) = min_max(y);
+        Extent {
+            lo,
+            hi,
+            mean: reduce::sum(y) / y.len().max(1) as f64,
+        }
+    }
+}
+
+/// [`stats`] with the extent of `y` given.
+pub(crate) fn stats_in(y: &[f64], e: Extent) -> WaveformStats {
     let n = y.len().max(1) as f64;
-    let (lo, hi) = min_max(y);
-    let mean = reduce::sum(y) / n;
+    let Extent { lo, hi, mean } = e;
     let peak = if y.is_empty() {
         0.0
     } else {
@@ -103,7 +128,12 @@ pub fn sine_trough_dwell(eps: f64) -> f64 {
 
 /// Truncation index of `y` with trough band ε (see [`Truncation`]); zeros for a constant.
 pub fn truncation(y: &[f64], eps: f64) -> Truncation {
-    let (lo, hi) = min_max(y);
+    truncation_in(y, eps, Extent::of(y))
+}
+
+/// [`truncation`] with the extent of `y` given.
+pub(crate) fn truncation_in(y: &[f64], eps: f64, e: Extent) -> Truncation {
+    let Extent { lo, hi, mean } = e;
     let pp = hi - lo;
     if y.is_empty() || !(pp.is_finite() && pp > 0.0) {
         return Truncation {
@@ -112,7 +142,6 @@ pub fn truncation(y: &[f64], eps: f64) -> Truncation {
             index: 0.0,
         };
     }
-    let mean = reduce::sum(y) / y.len() as f64;
     let asymmetry = (hi + lo - 2.0 * mean) / pp;
     let band = lo + eps * pp;
     let beta = y.iter().filter(|&&v| v <= band).count() as f64 / y.len() as f64;
