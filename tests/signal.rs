@@ -5,7 +5,7 @@
 //! phases of synthetic k/n·X lines, the logistic map at r = 4 (chaotic, Lyapunov ln 2).
 //! No golden masters.
 
-use crate::common::synth::{add_noise, line, sig_y, synth, Line};
+use crate::common::synth::{add_noise, line, sig_y, sig_yz, synth, Line};
 use crate::common::Rng;
 use num_complex::Complex64;
 use proptest::prelude::*;
@@ -1425,4 +1425,50 @@ fn node6_is_preferred_among_several_vertical_columns() {
         default_channels(&["n1y", "n1z", "n15y", "n15z"]),
         (0, Some(1))
     );
+}
+
+/// The y/z pair is resampled by its own kernel (two grid points per SSE2 step on x86-64);
+/// each of its channels must equal, bit for bit, that channel resampled alone by the
+/// one-channel loop, at non-integer steps and a non-zero start (the interpolated path),
+/// with an even and an odd number of interior points, and with a transient cut.
+#[test]
+fn the_two_channel_resampler_equals_the_one_channel_one_bit_for_bit() {
+    let mut rng = Rng::from_seed(77);
+    for (fs, f, len, cut) in [
+        (10_000.0, 4000.0 / 60.0, 9_001usize, 0.0),
+        (7_777.0, 37.3, 12_345, 0.013),
+        (25_600.0, 101.0, 20_000, 0.0),
+    ] {
+        let mut y = synth(
+            fs,
+            f,
+            len,
+            &[line(1.0, 1.0, 1.0, 0.2), line(1.0, 2.0, 0.3, 1.0)],
+        );
+        let mut z = synth(
+            fs,
+            f,
+            len,
+            &[line(1.0, 1.0, 0.8, -1.1), line(1.0, 2.0, 0.2, 0.4)],
+        );
+        add_noise(&mut y, 30.0, rng.next_u64());
+        add_noise(&mut z, 30.0, rng.next_u64());
+        let speed = RotorSpeed::given_hz(f * (1.0 + 1e-4 * rng.uniform()));
+        let pair = sig_yz(fs, y.clone(), z.clone());
+        let both = AngleDomain::resample(&pair, &[0, 1], &speed, cut).unwrap();
+        for (c, x) in [(0usize, y), (1, z)] {
+            let alone = AngleDomain::resample(&sig_y(fs, x), &[0], &speed, cut).unwrap();
+            assert_eq!(both.len(), alone.len());
+            let differ = (both.channels[c].iter())
+                .zip(&alone.channels[0])
+                .filter(|(a, b)| a.to_bits() != b.to_bits())
+                .count();
+            assert_eq!(
+                differ,
+                0,
+                "fs {fs}, channel {c}: {differ} of {} points differ",
+                both.len()
+            );
+        }
+    }
 }

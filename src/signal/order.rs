@@ -169,16 +169,26 @@ fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Ve
     };
     let dot = |x: &[f64], w: &[f64; 4]| x[0] * w[0] + x[1] * w[1] + x[2] * w[2] + x[3] * w[3];
     if let ([x, z], [ox, oz]) = (xs, out.as_mut_slice()) {
-        // The y/z pair (every feature extraction): one weight computation, two outputs, in
-        // blocks of four points so that their (long, independent) dependency chains
-        // interleave; the arithmetic per point is the same as below.
+        // The y/z pair (every feature extraction): one weight computation, two outputs.
         // Plain slices, so that the stores cannot be taken to move the buffers.
-        const B: usize = 4;
         let (x, z): (&[f64], &[f64]) = (x, z);
         let (ox, oz) = (&mut ox[lo..hi], &mut oz[lo..hi]);
+        #[cfg(target_arch = "x86_64")]
+        let done = if n <= i32::MAX as usize {
+            // SAFETY: SSE2 is part of the x86-64 baseline, so every x86-64 CPU has it.
+            unsafe { pairs_sse2::resample(x, z, ox, oz, lo, u0, step) }
+        } else {
+            0
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let done = 0;
+        // In blocks of four points so that their (long, independent) dependency chains
+        // interleave; the arithmetic per point is the same as below.
+        const B: usize = 4;
+        let (ox, oz) = (&mut ox[done..], &mut oz[done..]);
         let mut bx = ox.chunks_exact_mut(B);
         let mut bz = oz.chunks_exact_mut(B);
-        let mut m0 = lo;
+        let mut m0 = lo + done;
         for (cx, cz) in (&mut bx).zip(&mut bz) {
             let pts: [(usize, [f64; 4]); B] = std::array::from_fn(|j| at(m0 + j));
             for ((a, b), (i, w)) in cx.iter_mut().zip(cz.iter_mut()).zip(&pts) {
@@ -205,6 +215,94 @@ fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Ve
         for (x, o) in xs.iter().zip(out.iter_mut()) {
             o[m] = cubic_at(x, u0 + m as f64 * step);
         }
+    }
+}
+
+/// The interior of [`resample_channels`] for two channels, two points per step in SSE2
+/// registers (part of every x86-64 CPU).
+///
+/// Every operation is the scalar path's, in the same order and rounding (a product, then
+/// a sum; no fused multiply-add), so the output is bit-for-bit that of the scalar loop:
+/// the two lanes are two grid points, and the four stencil samples of a point are
+/// transposed into four registers so that the dot product keeps its left-to-right order.
+#[cfg(target_arch = "x86_64")]
+mod pairs_sse2 {
+    use std::arch::x86_64::{
+        __m128d, _mm_add_pd, _mm_cvtepi32_pd, _mm_cvtsd_f64, _mm_cvtsi128_si32, _mm_cvttpd_epi32,
+        _mm_mul_pd, _mm_set1_pd, _mm_set_pd, _mm_shuffle_epi32, _mm_sub_pd, _mm_unpackhi_pd,
+        _mm_unpacklo_pd,
+    };
+
+    /// Fills `ox[j]`, `oz[j]` with the Catmull–Rom values of `x`, `z` at `u0 + (lo + j)·step`
+    /// for the even-length prefix of the shorter output; returns how many points it wrote.
+    /// The caller guarantees that every point is an interior one (1 ≤ u < n − 2) and that
+    /// the sample count fits an i32.
+    #[target_feature(enable = "sse2")]
+    pub(super) fn resample(
+        x: &[f64],
+        z: &[f64],
+        ox: &mut [f64],
+        oz: &mut [f64],
+        lo: usize,
+        u0: f64,
+        step: f64,
+    ) -> usize {
+        let n = x.len().min(z.len());
+        let (x, z) = (&x[..n], &z[..n]);
+        let c = |v: f64| _mm_set1_pd(v);
+        let (u0v, stepv) = (c(u0), c(step));
+        // Stencil columns of the two points a, b: (x[ia + t], x[ib + t]), t = 0..4.
+        let columns = |s: &[f64], ia: usize, ib: usize| -> [__m128d; 4] {
+            let (a, b) = (&s[ia..ia + 4], &s[ib..ib + 4]);
+            let (a0, a1) = (_mm_set_pd(a[1], a[0]), _mm_set_pd(a[3], a[2]));
+            let (b0, b1) = (_mm_set_pd(b[1], b[0]), _mm_set_pd(b[3], b[2]));
+            [
+                _mm_unpacklo_pd(a0, b0),
+                _mm_unpackhi_pd(a0, b0),
+                _mm_unpacklo_pd(a1, b1),
+                _mm_unpackhi_pd(a1, b1),
+            ]
+        };
+        let dot = |k: [__m128d; 4], w: &[__m128d; 4]| {
+            let s = _mm_add_pd(_mm_mul_pd(k[0], w[0]), _mm_mul_pd(k[1], w[1]));
+            let s = _mm_add_pd(s, _mm_mul_pd(k[2], w[2]));
+            _mm_add_pd(s, _mm_mul_pd(k[3], w[3]))
+        };
+        let split = |v: __m128d| (_mm_cvtsd_f64(v), _mm_cvtsd_f64(_mm_unpackhi_pd(v, v)));
+        let pairs = ox.chunks_exact_mut(2).zip(oz.chunks_exact_mut(2));
+        let mut written = 0;
+        for (px, pz) in pairs {
+            let m = (lo + written) as i64;
+            written += 2;
+            // u = u0 + m·step for the two points, as the scalar path computes it.
+            let mv = _mm_set_pd((m + 1) as f64, m as f64);
+            let u = _mm_add_pd(u0v, _mm_mul_pd(mv, stepv));
+            // Interior points have u ≥ 1, where truncation is the floor.
+            let iv = _mm_cvttpd_epi32(u);
+            let f = _mm_sub_pd(u, _mm_cvtepi32_pd(iv));
+            let ia = _mm_cvtsi128_si32(iv) as usize - 1;
+            let ib = _mm_cvtsi128_si32(_mm_shuffle_epi32::<1>(iv)) as usize - 1;
+            let f2 = _mm_mul_pd(f, f);
+            let f3 = _mm_mul_pd(f2, f);
+            let w = [
+                _mm_sub_pd(
+                    _mm_add_pd(_mm_mul_pd(c(-0.5), f3), f2),
+                    _mm_mul_pd(c(0.5), f),
+                ),
+                _mm_add_pd(
+                    _mm_sub_pd(_mm_mul_pd(c(1.5), f3), _mm_mul_pd(c(2.5), f2)),
+                    c(1.0),
+                ),
+                _mm_add_pd(
+                    _mm_add_pd(_mm_mul_pd(c(-1.5), f3), _mm_mul_pd(c(2.0), f2)),
+                    _mm_mul_pd(c(0.5), f),
+                ),
+                _mm_sub_pd(_mm_mul_pd(c(0.5), f3), _mm_mul_pd(c(0.5), f2)),
+            ];
+            (px[0], px[1]) = split(dot(columns(x, ia, ib), &w));
+            (pz[0], pz[1]) = split(dot(columns(z, ia, ib), &w));
+        }
+        written
     }
 }
 
