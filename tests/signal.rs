@@ -1472,3 +1472,62 @@ fn the_two_channel_resampler_equals_the_one_channel_one_bit_for_bit() {
         }
     }
 }
+
+/// The speed estimator's single-precision power spectrum against the double-precision one
+/// (itself checked against a direct DFT above): every bin within 1e-5 of the strongest
+/// bin's power (f32 round-off, ≈ 1e-7 in amplitude, squared against the line), lines
+/// read at the same amplitude to 1e-5, for records in metres and in micrometres, and at
+/// scales that would underflow (1e-44: f32 subnormals) or overflow (1e36: the transform's
+/// sums exceed 3.4e38) single precision without the power-of-two scaling.
+#[test]
+fn the_single_precision_power_spectrum_matches_the_double_precision_one() {
+    let (fs, f) = (10_000.0, 4000.0 / 60.0);
+    for (scale, n) in [
+        (1e-5, 1usize << 16),
+        (1.0, 10_007),
+        (1e-44, 4096),
+        (1e36, 4096),
+    ] {
+        let mut y = synth(
+            fs,
+            f,
+            n,
+            &[
+                line(1.0, 1.0, 1.0, 0.2),
+                line(1.0, 2.0, 0.3, 1.0),
+                line(1.0, 2.0, 0.05, 0.0),
+            ],
+        );
+        add_noise(&mut y, 60.0, 5);
+        let y: Vec<f64> = y.iter().map(|v| (v + 0.7) * scale).collect();
+        let mut planner = SpectrumPlanner::new();
+        let (mut p64, mut p32) = (Vec::new(), Vec::new());
+        let df = planner
+            .centred_power_spectrum_into(&y, fs, Window::Hann, &mut p64)
+            .unwrap();
+        let df32 = planner
+            .centred_power_spectrum_f32_into(&y, fs, Window::Hann, &mut p32)
+            .unwrap();
+        assert_eq!(df, df32);
+        assert_eq!(p64.len(), p32.len());
+        let top = p64.iter().cloned().fold(0.0, f64::max);
+        let worst = p64
+            .iter()
+            .zip(&p32)
+            .map(|(a, b)| (a - b).abs() / top)
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-5,
+            "scale {scale}: worst bin off by {worst:e} of the top"
+        );
+        let k1 = (f / df).round() as usize;
+        let a1 = |p: &[f64]| {
+            p[k1 - 1..=k1 + 1]
+                .iter()
+                .cloned()
+                .fold(0.0, f64::max)
+                .sqrt()
+        };
+        assert!((a1(&p32) / a1(&p64) - 1.0).abs() < 1e-5, "scale {scale}");
+    }
+}

@@ -1,7 +1,8 @@
 //! Rotor speed from a tacho pulse train or from the spectrum (harmonic-family search).
 //!
 //! # Family search ([`estimate_speed`])
-//! 1. Hann spectrum of each channel (mean removed); power summed over channels.
+//! 1. Hann spectrum of each channel (mean removed; transform in single precision,
+//!    [`SpectrumPlanner::centred_power_spectrum_f32_into`]); power summed over channels.
 //! 2. Lines: local maxima at bins ≥ 3 that are ≥ 20 dB above the median bin power and
 //!    ≥ 1 % of the largest line's amplitude (at most 32, largest first); frequency refined
 //!    by the Hann amplitude-ratio interpolation `δ = ±(2α − 1)/(α + 1)`, `α` the ratio of
@@ -216,7 +217,8 @@ pub fn estimate_speed_in(
     per_channel.resize_with(channels.len(), Vec::new);
     let mut df = 0.0;
     for (x, p) in channels.iter().zip(per_channel.iter_mut()) {
-        df = planner.centred_power_spectrum_into(x, fs_hz, Window::Hann, p)?;
+        // Single precision: the line frequencies need no deeper floor (see the method).
+        df = planner.centred_power_spectrum_f32_into(x, fs_hz, Window::Hann, p)?;
     }
     let per_channel: &[Vec<f64>] = per_channel;
     power.clear();
