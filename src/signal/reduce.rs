@@ -51,6 +51,36 @@ pub fn min_max(x: &[f64]) -> (f64, f64) {
     )
 }
 
+/// `(Σ x, min, max)` in one pass: the sum exactly as [`sum`] (the same four lanes in the
+/// same order) and the extremes as [`min_max`].
+pub fn sum_min_max(x: &[f64]) -> (f64, f64, f64) {
+    let mut l = [0.0f64; 4];
+    let (mut lo, mut hi) = ([f64::INFINITY; 8], [f64::NEG_INFINITY; 8]);
+    let chunks = x.chunks_exact(8);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for lane in 0..8 {
+            let v = c[lane];
+            l[lane % 4] += v;
+            lo[lane] = if v < lo[lane] { v } else { lo[lane] };
+            hi[lane] = if v > hi[lane] { v } else { hi[lane] };
+        }
+    }
+    // Sample i of the record goes to sum lane i mod 4 here too (8 is a multiple of 4).
+    for (lane, &v) in tail.iter().enumerate() {
+        l[lane % 4] += v;
+        lo[lane] = if v < lo[lane] { v } else { lo[lane] };
+        hi[lane] = if v > hi[lane] { v } else { hi[lane] };
+    }
+    (
+        combine(l),
+        lo.iter()
+            .fold(f64::INFINITY, |a, &b| if b < a { b } else { a }),
+        hi.iter()
+            .fold(f64::NEG_INFINITY, |a, &b| if b > a { b } else { a }),
+    )
+}
+
 /// The lanes' total, `(l0 + l1) + (l2 + l3)`.
 pub fn combine(l: [f64; 4]) -> f64 {
     (l[0] + l[1]) + (l[2] + l[3])
@@ -70,7 +100,16 @@ mod tests {
             let lo = x.iter().cloned().fold(f64::INFINITY, f64::min);
             let hi = x.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
             assert_eq!(min_max(&x), (lo, hi), "n = {n}");
+            assert_eq!(sum_min_max(&x), (exact as f64, lo, hi), "n = {n}");
         }
         assert_eq!(min_max(&[f64::NAN, 2.0, -1.0, f64::NAN, 5.0]), (-1.0, 5.0));
+        // The fused pass sums in the same lanes and order as `sum`: equal bits on a sum
+        // that rounds (not exact integers).
+        for n in [0usize, 3, 8, 13, 1001] {
+            let x: Vec<f64> = (0..n)
+                .map(|i| (i as f64 * 0.37).sin() * 1e-5 + 0.1)
+                .collect();
+            assert_eq!(sum_min_max(&x).0.to_bits(), sum(&x).to_bits(), "n = {n}");
+        }
     }
 }

@@ -393,15 +393,24 @@ impl SpectrumPlanner {
         window: Window,
         out: &mut Vec<f64>,
     ) -> Result<f64, SignalError> {
-        check_input(x, fs_hz)?;
+        // One pass gives the mean, the range for the scale below and the finiteness check:
+        // a NaN or an infinity makes the sum non-finite, and only then are the samples
+        // searched for the one to name ([`check_input`]).
+        check_length_and_rate(x, fs_hz)?;
         let n = x.len();
-        let mean = super::reduce::sum(x) / n as f64;
+        let (total, lo, hi) = super::reduce::sum_min_max(x);
+        if !total.is_finite() {
+            check_input(x, fs_hz)?;
+            return Err(SignalError::Invalid(format!(
+                "the samples are too large to sum (Σx = {total})"
+            )));
+        }
+        let mean = total / n as f64;
         let sum = self.window_sum(n, window);
         let plan = self.forward_plan_f32(n);
         // A power-of-two scale brings the centred samples to [−1, 1] before the rounding
         // to f32, so that no record overflows or underflows single precision whatever its
         // unit; being a power of two, it changes no rounding and is undone exactly.
-        let (lo, hi) = super::reduce::min_max(x);
         let amp = (hi - mean).max(mean - lo);
         let scale = if amp > 0.0 {
             2f64.powi(-(amp.log2().ceil().clamp(-1000.0, 1000.0) as i32))
@@ -535,6 +544,15 @@ impl SpectrumPlanner {
 }
 
 fn check_input(x: &[f64], fs_hz: f64) -> Result<(), SignalError> {
+    check_length_and_rate(x, fs_hz)?;
+    if let Some(k) = x.iter().position(|v| !v.is_finite()) {
+        return Err(SignalError::Invalid(format!("sample {k} is not finite")));
+    }
+    Ok(())
+}
+
+/// [`check_input`] without the scan for non-finite samples.
+fn check_length_and_rate(x: &[f64], fs_hz: f64) -> Result<(), SignalError> {
     if x.len() < 2 {
         return Err(SignalError::TooShort(format!(
             "a spectrum needs ≥ 2 samples, got {}",
@@ -545,9 +563,6 @@ fn check_input(x: &[f64], fs_hz: f64) -> Result<(), SignalError> {
         return Err(SignalError::Invalid(format!(
             "sampling rate must be > 0 Hz, got {fs_hz}"
         )));
-    }
-    if let Some(k) = x.iter().position(|v| !v.is_finite()) {
-        return Err(SignalError::Invalid(format!("sample {k} is not finite")));
     }
     Ok(())
 }
