@@ -789,6 +789,67 @@ fn a_healthy_record_with_a_strong_2x_reads_tight_without_rpm() {
     }
 }
 
+/// The same machine on a record whose clock starts late (t0 = 2.0137 s, 60.5 revolutions
+/// at the true speed): the second reading, at the estimator's runner-up speed, must place
+/// its angle grid from the record's start, where 60 whole revolutions fit, as it does for
+/// the record starting at 0. (An origin at t = 0 would start the grid 0.75 revolution into
+/// the record, leave 59 and analyse 48.)
+#[test]
+fn the_second_reading_of_a_late_starting_record_keeps_its_revolutions() {
+    use crate::common::synth::{add_noise, line, synth};
+    use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
+    use rotordx::signal::{Channel, LengthUnit, Signal};
+    let model = default_model().unwrap();
+    let ranges = default_ranges().unwrap();
+    let params = DiagnoseParams::default().validate().unwrap();
+    let (fs, speed, a2) = (5120.0, 4000.0 / 60.0, 2.0);
+    let n = (60.5 * fs / speed) as usize;
+    let um = 1e-6;
+    let mut y = synth(
+        fs,
+        speed,
+        n,
+        &[line(1.0, 1.0, 0.8 * um, 0.0), line(2.0, 1.0, a2 * um, 0.7)],
+    );
+    let mut z = synth(
+        fs,
+        speed,
+        n,
+        &[
+            line(1.0, 1.0, 0.5 * um, -std::f64::consts::FRAC_PI_2),
+            line(2.0, 1.0, 0.8 * a2 * um, 2.0),
+        ],
+    );
+    add_noise(&mut y, 30.0, 43);
+    add_noise(&mut z, 30.0, 83);
+    let record = |t0: f64| {
+        Signal::new(
+            fs,
+            t0,
+            vec![
+                Channel::new("y", LengthUnit::Um, y.clone()),
+                Channel::new("z", LengthUnit::Um, z.clone()),
+            ],
+        )
+        .unwrap()
+    };
+    for t0 in [0.0, 2.0137] {
+        let r = diagnose(&record(t0), &model, &ranges, &params).unwrap();
+        assert!(
+            (r.rpm / 4000.0 - 1.0).abs() < 1e-3,
+            "t0 {t0}: read at {} rev/min, {:?}",
+            r.rpm,
+            r.warnings
+        );
+        assert!(
+            r.warnings.iter().any(|w| w.starts_with("speed ambiguous")),
+            "t0 {t0}: {:?}",
+            r.warnings
+        );
+        assert_eq!(r.revolutions, 60, "t0 {t0}");
+    }
+}
+
 /// Reference: mirror symmetry. A healthy machine spinning the other way (its horizontal
 /// probe read with the opposite sign) is still a linear, healthy machine; its 1X orbit
 /// whirls backward in the y→z sense, which on the training machines' spin sense is a
