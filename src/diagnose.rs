@@ -1011,7 +1011,19 @@ impl DiagnosisReport {
                 b.findings.join("; ")
             );
         }
-        let _ = writeln!(s, "motion form: {}", self.motion_form);
+        // A healthy rotor in steady state moves period-1; an aperiodic form on a record that
+        // reads tight most often comes from a transient or a speed change inside it (a
+        // start-up left in the record reads "chaos" or "QP" at 1500 and 6000 rev/min).
+        let aperiodic = matches!(
+            self.motion_form,
+            MotionForm::QuasiPeriodic | MotionForm::Chaotic
+        );
+        let hint = if aperiodic && self.severity == Severity::Tight {
+            " (on a record that reads tight: most often a transient or a speed change in the record, not looseness; analyse its steady part, e.g. --last-revs 60 with the speed given)"
+        } else {
+            ""
+        };
+        let _ = writeln!(s, "motion form: {}{hint}", self.motion_form);
         let src = match self.rpm_confidence {
             Some(c) => format!("estimated from the spectrum, confidence {c:.2}"),
             None => self.rpm_source.kind().to_string(),

@@ -1110,3 +1110,51 @@ fn last_revs_analyses_that_many_revolutions_of_a_late_starting_record() {
         assert_eq!(r.revolutions, revs, "--last-revs {revs}");
     }
 }
+
+/// Reference: physics. A healthy (linear) rotor in steady state moves period-1 under
+/// unbalance; the start-up transient left in a record (`--settle 0`) makes the Poincaré
+/// section read aperiodic. The text report of such a tight record says where an aperiodic
+/// form on a tight machine most often comes from; its steady part (`--last-revs 30` with
+/// the speed given) reads P-1, without the note.
+#[test]
+fn an_aperiodic_form_on_a_tight_start_up_record_is_explained() {
+    let out = tmp("startup_1500.csv");
+    stdout_of(
+        bin()
+            .args([
+                "simulate",
+                "--rpm",
+                "1500",
+                "--kb1-ratio",
+                "1",
+                "--settle",
+                "0",
+            ])
+            .args(["--duration", "2", "--probes", "n6y,n6z", "--out"])
+            .arg(&out),
+    );
+    let text = |extra: &[&str]| {
+        let stdout = stdout_of(
+            bin()
+                .arg("diagnose")
+                .arg(&out)
+                .args(["--y", "n6y", "--z", "n6z"])
+                .args(extra),
+        );
+        String::from_utf8(stdout).unwrap()
+    };
+    let whole = text(&[]);
+    assert!(whole.contains("severity: TIGHT"), "{whole}");
+    let form = whole
+        .lines()
+        .find(|l| l.starts_with("motion form:"))
+        .unwrap();
+    assert!(
+        form.starts_with("motion form: chaos (") || form.starts_with("motion form: QP ("),
+        "{form}"
+    );
+    assert!(form.contains("transient"), "{form}");
+    let steady = text(&["--rpm", "1500", "--last-revs", "30"]);
+    assert!(steady.contains("severity: TIGHT"), "{steady}");
+    assert!(steady.contains("motion form: P-1\n"), "{steady}");
+}
