@@ -5,7 +5,7 @@
 //! phases of synthetic k/n·X lines, the logistic map at r = 4 (chaotic, Lyapunov ln 2).
 //! No golden masters.
 
-use crate::common::synth::{add_noise, line, sig_y, sig_yz, synth, Line};
+use crate::common::synth::{add_noise, line, sig_y, synth, Line};
 use crate::common::Rng;
 use num_complex::Complex64;
 use proptest::prelude::*;
@@ -1427,12 +1427,13 @@ fn node6_is_preferred_among_several_vertical_columns() {
     );
 }
 
-/// The y/z pair is resampled by its own kernel (two grid points per SSE2 step on x86-64);
-/// each of its channels must equal, bit for bit, that channel resampled alone by the
-/// one-channel loop, at non-integer steps and a non-zero start (the interpolated path),
-/// with an even and an odd number of interior points, and with a transient cut.
+/// One and two channels are resampled by their own kernel (two grid points per SSE2 step
+/// on x86-64), three or more by the scalar loop: each channel must come out the same, bit
+/// for bit, whichever way it is taken (alone, in the y/z pair, or as one of three), at
+/// non-integer steps and a non-zero start (the interpolated path), with an even and an odd
+/// number of interior points, and with a transient cut.
 #[test]
-fn the_two_channel_resampler_equals_the_one_channel_one_bit_for_bit() {
+fn every_resampling_kernel_gives_the_same_bits() {
     let mut rng = Rng::from_seed(77);
     for (fs, f, len, cut) in [
         (10_000.0, 4000.0 / 60.0, 9_001usize, 0.0),
@@ -1454,20 +1455,31 @@ fn the_two_channel_resampler_equals_the_one_channel_one_bit_for_bit() {
         add_noise(&mut y, 30.0, rng.next_u64());
         add_noise(&mut z, 30.0, rng.next_u64());
         let speed = RotorSpeed::given_hz(f * (1.0 + 1e-4 * rng.uniform()));
-        let pair = sig_yz(fs, y.clone(), z.clone());
-        let both = AngleDomain::resample(&pair, &[0, 1], &speed, cut).unwrap();
-        for (c, x) in [(0usize, y), (1, z)] {
-            let alone = AngleDomain::resample(&sig_y(fs, x), &[0], &speed, cut).unwrap();
-            assert_eq!(both.len(), alone.len());
-            let differ = (both.channels[c].iter())
-                .zip(&alone.channels[0])
-                .filter(|(a, b)| a.to_bits() != b.to_bits())
-                .count();
-            assert_eq!(
-                differ,
-                0,
-                "fs {fs}, channel {c}: {differ} of {} points differ",
-                both.len()
+        let three = Signal::new(
+            fs,
+            0.0,
+            vec![
+                Channel::new("y", LengthUnit::Um, y.clone()),
+                Channel::new("z", LengthUnit::Um, z.clone()),
+                Channel::new("w", LengthUnit::Um, y.clone()),
+            ],
+        )
+        .unwrap();
+        // The scalar loop (three channels) is the reference.
+        let scalar = AngleDomain::resample(&three, &[0, 1, 2], &speed, cut).unwrap();
+        let pair = AngleDomain::resample(&three, &[0, 1], &speed, cut).unwrap();
+        let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        for c in 0..2 {
+            let alone = AngleDomain::resample(&three, &[c], &speed, cut).unwrap();
+            assert_eq!(scalar.len(), alone.len());
+            let reference = bits(&scalar.channels[c]);
+            assert!(
+                bits(&pair.channels[c]) == reference,
+                "fs {fs}: channel {c} in the pair"
+            );
+            assert!(
+                bits(&alone.channels[0]) == reference,
+                "fs {fs}: channel {c} alone"
             );
         }
     }

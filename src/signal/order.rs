@@ -176,7 +176,7 @@ fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Ve
         #[cfg(target_arch = "x86_64")]
         let done = if n <= i32::MAX as usize {
             // SAFETY: SSE2 is part of the x86-64 baseline, so every x86-64 CPU has it.
-            unsafe { pairs_sse2::resample(x, z, ox, oz, lo, u0, step) }
+            unsafe { pairs_sse2::resample([x, z], [&mut *ox, &mut *oz], lo, u0, step) }
         } else {
             0
         };
@@ -204,7 +204,18 @@ fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Ve
             *b = dot(&z[i..i + 4], &w);
         }
     } else {
-        for m in lo..hi {
+        // One channel (a single probe) in SSE2 as well; three or more in the scalar loop.
+        #[cfg(target_arch = "x86_64")]
+        let done = match (xs, out.as_mut_slice()) {
+            ([x], [o]) if n <= i32::MAX as usize => {
+                // SAFETY: SSE2 is part of the x86-64 baseline, so every x86-64 CPU has it.
+                unsafe { pairs_sse2::resample([x], [&mut o[lo..hi]], lo, u0, step) }
+            }
+            _ => 0,
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let done = 0;
+        for m in lo + done..hi {
             let (i, w) = at(m);
             for (x, o) in xs.iter().zip(out.iter_mut()) {
                 o[m] = dot(&x[i..i + 4], &w);
@@ -218,8 +229,8 @@ fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Ve
     }
 }
 
-/// The interior of [`resample_channels`] for two channels, two points per step in SSE2
-/// registers (part of every x86-64 CPU).
+/// The interior of [`resample_channels`] for one or two channels, two points per step in
+/// SSE2 registers (part of every x86-64 CPU).
 ///
 /// Every operation is the scalar path's, in the same order and rounding (a product, then
 /// a sum; no fused multiply-add), so the output is bit-for-bit that of the scalar loop:
@@ -233,22 +244,21 @@ mod pairs_sse2 {
         _mm_unpacklo_pd,
     };
 
-    /// Fills `ox[j]`, `oz[j]` with the Catmull–Rom values of `x`, `z` at `u0 + (lo + j)·step`
-    /// for the even-length prefix of the shorter output; returns how many points it wrote.
+    /// Fills `os[k][j]` with the Catmull–Rom value of channel `xs[k]` at `u0 + (lo + j)·step`
+    /// for the even-length prefix of the shortest output; returns how many points it wrote.
     /// The caller guarantees that every point is an interior one (1 ≤ u < n − 2) and that
     /// the sample count fits an i32.
     #[target_feature(enable = "sse2")]
-    pub(super) fn resample(
-        x: &[f64],
-        z: &[f64],
-        ox: &mut [f64],
-        oz: &mut [f64],
+    pub(super) fn resample<const K: usize>(
+        xs: [&[f64]; K],
+        mut os: [&mut [f64]; K],
         lo: usize,
         u0: f64,
         step: f64,
     ) -> usize {
-        let n = x.len().min(z.len());
-        let (x, z) = (&x[..n], &z[..n]);
+        let n = xs.iter().map(|x| x.len()).min().unwrap_or(0);
+        let xs = xs.map(|x| &x[..n]);
+        let len = os.iter().map(|o| o.len()).min().unwrap_or(0) & !1;
         let c = |v: f64| _mm_set1_pd(v);
         let (u0v, stepv) = (c(u0), c(step));
         // Stencil columns of the two points a, b: (x[ia + t], x[ib + t]), t = 0..4.
@@ -269,11 +279,8 @@ mod pairs_sse2 {
             _mm_add_pd(s, _mm_mul_pd(k[3], w[3]))
         };
         let split = |v: __m128d| (_mm_cvtsd_f64(v), _mm_cvtsd_f64(_mm_unpackhi_pd(v, v)));
-        let pairs = ox.chunks_exact_mut(2).zip(oz.chunks_exact_mut(2));
-        let mut written = 0;
-        for (px, pz) in pairs {
-            let m = (lo + written) as i64;
-            written += 2;
+        for j in (0..len).step_by(2) {
+            let m = (lo + j) as i64;
             // u = u0 + m·step for the two points, as the scalar path computes it.
             let mv = _mm_set_pd((m + 1) as f64, m as f64);
             let u = _mm_add_pd(u0v, _mm_mul_pd(mv, stepv));
@@ -299,10 +306,13 @@ mod pairs_sse2 {
                 ),
                 _mm_sub_pd(_mm_mul_pd(c(0.5), f3), _mm_mul_pd(c(0.5), f2)),
             ];
-            (px[0], px[1]) = split(dot(columns(x, ia, ib), &w));
-            (pz[0], pz[1]) = split(dot(columns(z, ia, ib), &w));
+            for (x, o) in xs.iter().zip(os.iter_mut()) {
+                let (a, b) = split(dot(columns(x, ia, ib), &w));
+                o[j] = a;
+                o[j + 1] = b;
+            }
         }
-        written
+        len
     }
 }
 
