@@ -733,6 +733,32 @@ fn tight_class_with_p_loose_above_one_half_is_suspect() {
     );
 }
 
+/// A linear machine's (y, z) record at 5120 Hz and 4000 rev/min, `n` samples: unbalance
+/// 1X (0.8 µm vertical, 0.5 µm horizontal, forward) and a misalignment 2X of `a2` µm
+/// vertical and 0.8·`a2` horizontal, with 30 dB noise seeded by `seed` and `seed + 40`.
+fn strong_2x_record(n: usize, a2: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
+    use crate::common::synth::{add_noise, line, synth};
+    let (fs, speed, um) = (5120.0, 4000.0 / 60.0, 1e-6);
+    let mut y = synth(
+        fs,
+        speed,
+        n,
+        &[line(1.0, 1.0, 0.8 * um, 0.0), line(2.0, 1.0, a2 * um, 0.7)],
+    );
+    let mut z = synth(
+        fs,
+        speed,
+        n,
+        &[
+            line(1.0, 1.0, 0.5 * um, -std::f64::consts::FRAC_PI_2),
+            line(2.0, 1.0, 0.8 * a2 * um, 2.0),
+        ],
+    );
+    add_noise(&mut y, 30.0, seed);
+    add_noise(&mut z, 30.0, seed + 40);
+    (y, z)
+}
+
 /// Reference: physics and the construction of the record. A linear machine driven at 1X
 /// (unbalance) and 2X (misalignment) has no looseness, and its speed is the 1X by
 /// construction. When its 2X is as strong as (or stronger than) its 1X on both channels, a
@@ -741,32 +767,15 @@ fn tight_class_with_p_loose_above_one_half_is_suspect() {
 /// the speed was ambiguous (before the second reading it read *slight* at 8000 rev/min).
 #[test]
 fn a_healthy_record_with_a_strong_2x_reads_tight_without_rpm() {
-    use crate::common::synth::{add_noise, line, sig_yz, synth};
+    use crate::common::synth::sig_yz;
     use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
     let model = default_model().unwrap();
     let ranges = default_ranges().unwrap();
     let params = DiagnoseParams::default().validate().unwrap();
-    let (fs, speed) = (5120.0, 4000.0 / 60.0);
+    let fs = 5120.0;
     let n = (2.0 * fs) as usize;
     for (i, a2) in [0.3, 0.6, 1.2, 2.0].into_iter().enumerate() {
-        let um = 1e-6;
-        let mut y = synth(
-            fs,
-            speed,
-            n,
-            &[line(1.0, 1.0, 0.8 * um, 0.0), line(2.0, 1.0, a2 * um, 0.7)],
-        );
-        let mut z = synth(
-            fs,
-            speed,
-            n,
-            &[
-                line(1.0, 1.0, 0.5 * um, -std::f64::consts::FRAC_PI_2),
-                line(2.0, 1.0, 0.8 * a2 * um, 2.0),
-            ],
-        );
-        add_noise(&mut y, 30.0, 40 + i as u64);
-        add_noise(&mut z, 30.0, 80 + i as u64);
+        let (y, z) = strong_2x_record(n, a2, 40 + i as u64);
         let r = diagnose(&sig_yz(fs, y, z), &model, &ranges, &params).unwrap();
         assert_eq!(
             r.severity,
@@ -796,32 +805,13 @@ fn a_healthy_record_with_a_strong_2x_reads_tight_without_rpm() {
 /// the record, leave 59 and analyse 48.)
 #[test]
 fn the_second_reading_of_a_late_starting_record_keeps_its_revolutions() {
-    use crate::common::synth::{add_noise, line, synth};
     use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
     use rotordx::signal::{Channel, LengthUnit, Signal};
     let model = default_model().unwrap();
     let ranges = default_ranges().unwrap();
     let params = DiagnoseParams::default().validate().unwrap();
-    let (fs, speed, a2) = (5120.0, 4000.0 / 60.0, 2.0);
-    let n = (60.5 * fs / speed) as usize;
-    let um = 1e-6;
-    let mut y = synth(
-        fs,
-        speed,
-        n,
-        &[line(1.0, 1.0, 0.8 * um, 0.0), line(2.0, 1.0, a2 * um, 0.7)],
-    );
-    let mut z = synth(
-        fs,
-        speed,
-        n,
-        &[
-            line(1.0, 1.0, 0.5 * um, -std::f64::consts::FRAC_PI_2),
-            line(2.0, 1.0, 0.8 * a2 * um, 2.0),
-        ],
-    );
-    add_noise(&mut y, 30.0, 43);
-    add_noise(&mut z, 30.0, 83);
+    let (fs, speed) = (5120.0, 4000.0 / 60.0);
+    let (y, z) = strong_2x_record((60.5 * fs / speed) as usize, 2.0, 43);
     let record = |t0: f64| {
         Signal::new(
             fs,

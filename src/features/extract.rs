@@ -2,7 +2,7 @@
 
 use super::orbit::shape_in;
 use super::waveform::{self, stats_in, truncation_in, Extent};
-use super::{ellipse, line_stats, shape, stats, Feature, FeatureError, FeatureVector, FEATURES};
+use super::{ellipse, line_stats, stats, Feature, FeatureError, FeatureVector, FEATURES};
 use crate::signal::order::gcd;
 use crate::signal::{
     classify_motion, estimate_speed_in, AngleDomain, MotionConfig, MotionForm, MotionReport,
@@ -478,17 +478,15 @@ impl FeatureExtractor {
             v[F::OrbitEllipticity as usize] = e.ellipticity;
             v[F::OrbitInclination as usize] = e.inclination;
             v[F::OrbitPrecession as usize] = e.precession;
+            // Both clean channels hold the R·M points of the angle grid.
             let clean_z = Extent::of(cz);
-            let s = if cz.len() == a.clean_y.len() {
-                shape_in(
-                    &a.clean_y,
-                    cz,
-                    a.angle.revolutions,
-                    (clean_y.mean, clean_z.mean),
-                )
-            } else {
-                shape(&a.clean_y, cz, a.angle.revolutions)
-            };
+            debug_assert_eq!(cz.len(), a.clean_y.len());
+            let s = shape_in(
+                &a.clean_y,
+                cz,
+                a.angle.revolutions,
+                (clean_y.mean, clean_z.mean),
+            );
             v[F::OrbitArea as usize] = s.area;
             v[F::OrbitPcaAspect as usize] = s.pca_aspect;
             v[F::OrbitLoops as usize] = s.loops;

@@ -175,30 +175,21 @@ impl SpectrumPlanner {
     }
 
     fn forward_plan(&mut self, n: usize) -> Arc<dyn RealToComplex<f64>> {
-        if let Some((_, p)) = self.forward.iter().find(|(m, _)| *m == n) {
-            return Arc::clone(p);
-        }
-        let p = RealFftPlanner::<f64>::new().plan_fft_forward(n);
-        self.forward.push((n, Arc::clone(&p)));
-        p
+        cached_plan(&mut self.forward, n, || {
+            RealFftPlanner::<f64>::new().plan_fft_forward(n)
+        })
     }
 
     fn forward_plan_f32(&mut self, n: usize) -> Arc<dyn RealToComplex<f32>> {
-        if let Some((_, p)) = self.forward_f32.iter().find(|(m, _)| *m == n) {
-            return Arc::clone(p);
-        }
-        let p = RealFftPlanner::<f32>::new().plan_fft_forward(n);
-        self.forward_f32.push((n, Arc::clone(&p)));
-        p
+        cached_plan(&mut self.forward_f32, n, || {
+            RealFftPlanner::<f32>::new().plan_fft_forward(n)
+        })
     }
 
     fn inverse_plan(&mut self, n: usize) -> Arc<dyn ComplexToReal<f64>> {
-        if let Some((_, p)) = self.inverse.iter().find(|(m, _)| *m == n) {
-            return Arc::clone(p);
-        }
-        let p = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
-        self.inverse.push((n, Arc::clone(&p)));
-        p
+        cached_plan(&mut self.inverse, n, || {
+            RealFftPlanner::<f64>::new().plan_fft_inverse(n)
+        })
     }
 
     /// Window coefficients and their sum for length n (cached).
@@ -363,14 +354,7 @@ impl SpectrumPlanner {
         let mut spec = std::mem::take(&mut self.spec);
         self.transform_about(x, mean, Some(window), &mut spec);
         // |X|² directly: no hypot per bin (a third of the estimator's time before).
-        let (inner, edge) = ((2.0 / sum).powi(2), (1.0 / sum).powi(2));
-        // One factor for every bin, then the edge bins (no branch per bin in the loop).
-        out.clear();
-        out.extend(spec.iter().map(|c| c.norm_sqr() * inner));
-        out[0] = spec[0].norm_sqr() * edge;
-        if n.is_multiple_of(2) {
-            out[n / 2] = spec[n / 2].norm_sqr() * edge;
-        }
+        one_sided_power_into(&spec, n, sum, 1.0, Complex64::norm_sqr, out);
         self.spec = spec;
         Ok(fs_hz / n as f64)
     }
@@ -436,18 +420,11 @@ impl SpectrumPlanner {
         }
         // Lengths are consistent by construction (see `transform_about`).
         let _ = plan.process_with_scratch(&mut input, &mut spec, &mut self.scratch_f32[..need]);
-        let unscale = (scale * scale).recip();
-        let (inner, edge) = ((2.0 / sum).powi(2) * unscale, (1.0 / sum).powi(2) * unscale);
         let power = |c: &Complex32| {
             let (re, im) = (c.re as f64, c.im as f64);
             re * re + im * im
         };
-        out.clear();
-        out.extend(spec.iter().map(|c| power(c) * inner));
-        out[0] = power(&spec[0]) * edge;
-        if n.is_multiple_of(2) {
-            out[n / 2] = power(&spec[n / 2]) * edge;
-        }
+        one_sided_power_into(&spec, n, sum, (scale * scale).recip(), power, out);
         self.input_f32 = input;
         self.spec_f32 = spec;
         Ok(fs_hz / n as f64)
@@ -540,6 +517,45 @@ impl SpectrumPlanner {
             forward,
             backward,
         })
+    }
+}
+
+/// The plan for length `n` from `cache`, made by `make` (and kept) on first use.
+fn cached_plan<T: ?Sized>(
+    cache: &mut Vec<(usize, Arc<T>)>,
+    n: usize,
+    make: impl FnOnce() -> Arc<T>,
+) -> Arc<T> {
+    if let Some((_, p)) = cache.iter().find(|(m, _)| *m == n) {
+        return Arc::clone(p);
+    }
+    let p = make();
+    cache.push((n, Arc::clone(&p)));
+    p
+}
+
+/// The single-sided power of the half spectrum `spec` of a length-`n` record into `out`,
+/// from each bin's |X_k|² (`norm_sqr`) and the window sum Σw:
+/// `P_k = g_k² |X_k|² · unscale / (Σw)²`, g_k = 1 at k = 0 and N/2, else 2 (`unscale`
+/// undoes a scaling of the samples). One factor for every bin, then the edge bins: no
+/// branch per bin in the loop.
+fn one_sided_power_into<C>(
+    spec: &[C],
+    n: usize,
+    window_sum: f64,
+    unscale: f64,
+    norm_sqr: impl Fn(&C) -> f64,
+    out: &mut Vec<f64>,
+) {
+    let inner = (2.0 / window_sum).powi(2) * unscale;
+    let edge = (1.0 / window_sum).powi(2) * unscale;
+    out.clear();
+    out.extend(spec.iter().map(|c| norm_sqr(c) * inner));
+    if let Some(first) = spec.first() {
+        out[0] = norm_sqr(first) * edge;
+    }
+    if n.is_multiple_of(2) && n / 2 < spec.len() {
+        out[n / 2] = norm_sqr(&spec[n / 2]) * edge;
     }
 }
 
