@@ -176,6 +176,271 @@ pub fn pair_study(
     ])
 }
 
+/// The change features of the baseline model: what moved between a machine's baseline
+/// record and the current one, each as a difference or a log ratio of the two records'
+/// features (NaN when either record lacks the feature, e.g. a y-only record's orbit):
+///
+/// ```text
+/// chg_amp_1x_y_log    ln(A_y / A_y,b)                     1X amplitude, vertical
+/// chg_amp_1x_z_log    ln(A_z / A_z,b),  A_z = A_y / (A_y/A_z)   1X amplitude, horizontal
+/// chg_yz_1x_log       ln(r_yz / r_yz,b)                   1X y/z amplitude ratio
+/// chg_inclination_rad θ − θ_b wrapped into [−π/2, π/2)     1X orbit inclination
+/// chg_ellipticity     ε − ε_b;   chg_precession  p − p_b  1X orbit shape and whirl sense
+/// chg_pp_log          ln(pp / pp_b)                       peak-to-peak of y
+/// chg_mean_offset     (ȳ − ȳ_b) / pp_b                    mean position (pedestal lift)
+/// chg_<r>_log         ln((r + 10⁻³)/(r_b + 10⁻³))        r ∈ {ratio_2x, nl_ratio, harmonic_ratio,
+///                                                          fractional_ratio, nl_ratio_z}
+/// chg_<s>             s − s_b                             s ∈ {nl_score, nl_frac_score, nl_upper_score,
+///                                                          truncation_index, clean_kurtosis,
+///                                                          yz_distortion_db, spectral_entropy}
+/// base_<s>            s_b                                 the baseline's own line scores and 2X
+/// chg_rpm_rel         n / n_b − 1                          speed change
+/// ```
+/// The model reads them beside the current record's shape features
+/// ([`crate::features::Feature::model_inputs`]): [`pair_feature_names`].
+pub const CHANGE_FEATURES: [&str; 26] = [
+    "chg_amp_1x_y_log",
+    "chg_amp_1x_z_log",
+    "chg_yz_1x_log",
+    "chg_inclination_rad",
+    "chg_ellipticity",
+    "chg_precession",
+    "chg_pp_log",
+    "chg_mean_offset",
+    "chg_ratio_2x_log",
+    "chg_nl_ratio_log",
+    "chg_harmonic_ratio_log",
+    "chg_fractional_ratio_log",
+    "chg_nl_ratio_z_log",
+    "chg_nl_score",
+    "chg_nl_frac_score",
+    "chg_nl_upper_score",
+    "chg_truncation_index",
+    "chg_clean_kurtosis",
+    "chg_yz_distortion_db",
+    "chg_spectral_entropy",
+    "base_nl_score",
+    "base_nl_frac_score",
+    "base_nl_upper_score",
+    "base_ratio_2x",
+    "base_orbit_ellipticity",
+    "chg_rpm_rel",
+];
+
+/// The inputs of the baseline model, in order: the current record's shape features, then
+/// [`CHANGE_FEATURES`].
+pub fn pair_feature_names() -> Vec<String> {
+    crate::features::Feature::model_inputs()
+        .into_iter()
+        .chain(CHANGE_FEATURES.iter().map(|s| s.to_string()))
+        .collect()
+}
+
+/// [`CHANGE_FEATURES`] of a current record against its baseline (features looked up by
+/// name; `rpm` the two speeds in rev/min).
+pub fn change_features(
+    current: impl Fn(&str) -> Option<f64>,
+    baseline: impl Fn(&str) -> Option<f64>,
+    rpm: (f64, f64),
+) -> [f64; 26] {
+    let get = |f: &dyn Fn(&str) -> Option<f64>, n: &str| f(n).filter(|v| v.is_finite());
+    let (c, b): (&dyn Fn(&str) -> Option<f64>, &dyn Fn(&str) -> Option<f64>) =
+        (&current, &baseline);
+    let nan = f64::NAN;
+    let log_ratio = |n: &str| match (get(c, n), get(b, n)) {
+        (Some(x), Some(y)) if x > 0.0 && y > 0.0 => (x / y).ln(),
+        _ => nan,
+    };
+    let soft_log_ratio = |n: &str| match (get(c, n), get(b, n)) {
+        (Some(x), Some(y)) => ((x.max(0.0) + 1e-3) / (y.max(0.0) + 1e-3)).ln(),
+        _ => nan,
+    };
+    let diff = |n: &str| match (get(c, n), get(b, n)) {
+        (Some(x), Some(y)) => x - y,
+        _ => nan,
+    };
+    let amp_z = |f: &dyn Fn(&str) -> Option<f64>| match (get(f, "amp_1x_m"), get(f, "yz_1x_ratio")) {
+        (Some(a), Some(r)) if r > 0.0 => Some(a / r),
+        _ => None,
+    };
+    let chg_amp_z = match (amp_z(c), amp_z(b)) {
+        (Some(x), Some(y)) if x > 0.0 && y > 0.0 => (x / y).ln(),
+        _ => nan,
+    };
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    let inclination = match diff("orbit_inclination_rad") {
+        d if d.is_finite() => (d + half_pi).rem_euclid(std::f64::consts::PI) - half_pi,
+        d => d,
+    };
+    let mean_offset = match (
+        get(c, "mean_offset_rel"),
+        get(c, "pp_m"),
+        get(b, "mean_offset_rel"),
+        get(b, "pp_m"),
+    ) {
+        (Some(mc), Some(pc), Some(mb), Some(pb)) if pb > 0.0 => (mc * pc - mb * pb) / pb,
+        _ => nan,
+    };
+    let base = |n: &str| get(b, n).unwrap_or(nan);
+    let rpm_rel = if rpm.1 > 0.0 && rpm.0.is_finite() {
+        rpm.0 / rpm.1 - 1.0
+    } else {
+        nan
+    };
+    [
+        log_ratio("amp_1x_m"),
+        chg_amp_z,
+        log_ratio("yz_1x_ratio"),
+        inclination,
+        diff("orbit_ellipticity"),
+        diff("orbit_precession"),
+        log_ratio("pp_m"),
+        mean_offset,
+        soft_log_ratio("ratio_2x"),
+        soft_log_ratio("nl_ratio"),
+        soft_log_ratio("harmonic_ratio"),
+        soft_log_ratio("fractional_ratio"),
+        soft_log_ratio("nl_ratio_z"),
+        diff("nl_score"),
+        diff("nl_frac_score"),
+        diff("nl_upper_score"),
+        diff("truncation_index"),
+        diff("clean_kurtosis"),
+        diff("yz_distortion_db"),
+        diff("spectral_entropy"),
+        base("nl_score"),
+        base("nl_frac_score"),
+        base("nl_upper_score"),
+        base("ratio_2x"),
+        base("orbit_ellipticity"),
+        rpm_rel,
+    ]
+}
+
+/// The value of feature `name` in the mirror image of a record (z negated: the other spin
+/// sense, or a horizontal probe counted the other way). Negating z conjugates the orbit:
+/// the whirl sense and the signed area change sign, the 1X major axis θ becomes π − θ
+/// (mod π); every other feature (magnitudes, y-only quantities, loop counts, the '8' shape)
+/// is unchanged.
+pub fn mirrored_value(name: &str, v: f64) -> f64 {
+    match name {
+        "orbit_precession" | "orbit_area_m2" => -v,
+        "orbit_inclination_rad" if v.is_finite() => {
+            let m = (std::f64::consts::PI - v).rem_euclid(std::f64::consts::PI);
+            // π − 0 is π, outside [0, π): it is the same axis as 0.
+            if m >= std::f64::consts::PI {
+                0.0
+            } else {
+                m
+            }
+        }
+        _ => v,
+    }
+}
+
+/// The baseline model's training table from a dataset of baseline pairs
+/// (`variation.baseline_pairs`): one row per later run of a machine, its
+/// [`pair_feature_names`] against the machine's first (baseline) run, labelled as the later
+/// run. A share `mirror_fraction` of the machines (seeded, per machine) is taken mirrored
+/// ([`mirrored_value`], both records alike: a machine of the other spin sense), so the model
+/// learns that a backward whirl that did not change is no looseness cue. Groups, families,
+/// SNR, speed and k_b1/k_b follow the later run.
+pub fn pair_dataset(data: &Dataset, mirror_fraction: f64, seed: u64) -> Result<Dataset, ClassifyError> {
+    let col: std::collections::BTreeMap<&str, usize> = data
+        .feature_names
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (n.as_str(), i))
+        .collect();
+    let mut first_of_group = std::collections::BTreeMap::new();
+    for (i, g) in data.groups.iter().enumerate() {
+        first_of_group.entry(*g).or_insert(i);
+    }
+    let names = pair_feature_names();
+    let inputs = crate::features::Feature::model_inputs();
+    let mut rows: Vec<f64> = Vec::new();
+    let mut keep = Vec::new();
+    for i in 0..data.len() {
+        let b = first_of_group[&data.groups[i]];
+        if b == i {
+            continue;
+        }
+        let mirrored =
+            crate::rng::Rng::new(seed, data.groups[i], 31).uniform() < mirror_fraction;
+        let value = |r: usize, n: &str| {
+            col.get(n).map(|&j| {
+                let v = data.features[[r, j]];
+                if mirrored {
+                    mirrored_value(n, v)
+                } else {
+                    v
+                }
+            })
+        };
+        for n in &inputs {
+            rows.push(value(i, n).unwrap_or(f64::NAN));
+        }
+        let chg = change_features(
+            |n| value(i, n),
+            |n| value(b, n),
+            (data.rpm[i], data.rpm[b]),
+        );
+        rows.extend(chg.iter().map(|v| if v.is_finite() { *v } else { f64::NAN }));
+        keep.push(i);
+    }
+    let features = ndarray::Array2::from_shape_vec((keep.len(), names.len()), rows).map_err(|e| {
+        ClassifyError::Dataset {
+            path: "<pairs>".into(),
+            message: format!("pair table: {e}"),
+        }
+    })?;
+    let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+    let mut out = Dataset::new(
+        features,
+        names,
+        keep.iter().map(|&i| data.labels[i]).collect(),
+        data.label_names.clone(),
+        keep.iter().map(|&i| data.groups[i]).collect(),
+    )?
+    .with_families(keep.iter().map(|&i| data.families[i].clone()).collect())?
+    .with_snr_db(pick(&data.snr_db))?
+    .with_rpm(pick(&data.rpm))?
+    .with_ids(keep.iter().map(|&i| data.ids[i].clone()).collect())?
+    .with_provenance(data.feature_set_version, format!("pairs:{}", data.manifest_checksum));
+    out.kb1_ratio = pick(&data.kb1_ratio);
+    out.stiffness_loss = pick(&data.stiffness_loss);
+    out.confounded = keep.iter().map(|&i| data.confounded[i]).collect();
+    Ok(out)
+}
+
+/// Score a baseline model ([`pair_feature_names`]) on a dataset of baseline pairs: every
+/// later run against its machine's first run ([`pair_dataset`], a share `mirror_fraction`
+/// of the machines mirrored). Returns the class metrics (balanced accuracy, ECE, confusion)
+/// and the detection score of its arg-max (loose = not tight).
+pub fn evaluate_pairs(
+    artifact: &ModelArtifact,
+    data: &Dataset,
+    mirror_fraction: f64,
+    seed: u64,
+) -> Result<(crate::classify::Metrics, DetectionScore), ClassifyError> {
+    let pairs = pair_dataset(data, mirror_fraction, seed)?;
+    let metrics = crate::classify::evaluate(artifact, &pairs)?;
+    let proba = artifact.predict_dataset(&pairs)?;
+    let tight = artifact.tight_index();
+    let called: Vec<bool> = proba
+        .rows()
+        .into_iter()
+        .map(|r| crate::classify::argmax(r.iter()) != tight)
+        .collect();
+    let score = DetectionScore::compute(
+        "baseline model",
+        &called,
+        &pairs.kb1_ratio,
+        &pairs.confounded,
+    );
+    Ok((metrics, score))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -536,3 +536,60 @@ fn load_spec_resolves_the_families_and_names_a_missing_file() {
     let e = load_spec(&missing).unwrap_err().to_string();
     assert!(e.contains("no_such_spec.toml"), "{e}");
 }
+
+/// Service drift between a baseline and its later runs (`[variation.pair_drift]`, the
+/// baseline model's training pairs): every later run moves speed, unbalance, bearing
+/// stiffness and probe gains within the spec's half-ranges (reference: the spec's numbers),
+/// keeps the fault's support (k_b, δ1, c_bl) and the machine otherwise; the baseline run
+/// itself draws no drift.
+#[test]
+fn pair_drift_moves_later_runs_within_the_spec_and_keeps_the_machine() {
+    let mut spec = spec_file("pairs_train.toml").0.into_inner();
+    spec.signals = 80;
+    let d = spec.variation.pair_drift.expect("pairs_train.toml has a drift");
+    let fams = families(&spec, Path::new(".")).unwrap();
+    let runs = spec.variation.runs_per_machine;
+    let mut moved = 0;
+    let mut tight_later = 0;
+    for id in 0..spec.signals {
+        let p = plan(&spec, &fams, id).unwrap();
+        let b = plan(&spec, &fams, id - id % runs).unwrap();
+        if id % runs == 0 {
+            assert_eq!(p.kb1_ratio, 1.0, "signal {id} is a baseline");
+            continue;
+        }
+        assert_eq!((p.kb_n_m, p.delta1_m, p.cbl_ns_m), (b.kb_n_m, b.delta1_m, b.cbl_ns_m));
+        let r = p.rpm / b.rpm - 1.0;
+        assert!(r.abs() <= d.rpm + 1e-12 && r != 0.0, "speed moved by {r}");
+        let u = p.unbalance_scale / b.unbalance_scale - 1.0;
+        assert!(u.abs() <= d.unbalance_scale + 1e-12, "unbalance × {u}");
+        let ph = (p.unbalance_phase_rad - b.unbalance_phase_rad).to_degrees();
+        assert!(ph.abs() <= d.unbalance_phase_deg + 1e-9, "phase {ph}°");
+        for c in 0..2 {
+            let g = p.gain[c] / b.gain[c] - 1.0;
+            assert!(g.abs() <= d.gain + 1e-12, "gain {c} × {g}");
+        }
+        let (pm, bm) = (p.machine.as_ref().unwrap(), b.machine.as_ref().unwrap());
+        let fk: Vec<f64> = pm
+            .bearing_k_n_m
+            .iter()
+            .flatten()
+            .zip(bm.bearing_k_n_m.iter().flatten())
+            .map(|(a, b)| a / b)
+            .collect();
+        assert!(fk.iter().all(|f| (f - fk[0]).abs() < 1e-12), "one factor: {fk:?}");
+        assert!((fk[0] - 1.0).abs() <= d.bearing_stiffness + 1e-12);
+        assert_eq!(
+            (&pm.disc_mass_kg, &pm.pedestal_mass_kg, &pm.foundation_k_n_m),
+            (&bm.disc_mass_kg, &bm.pedestal_mass_kg, &bm.foundation_k_n_m)
+        );
+        moved += 1;
+        tight_later += usize::from(p.kb1_ratio >= 0.5);
+    }
+    assert_eq!(moved, 60);
+    // Tight weight 3 against 1 per loose class: about half the later runs are healthy.
+    assert!((18..=42).contains(&tight_later), "{tight_later} of 60 later runs tight");
+    // Drift without baseline pairs is refused.
+    spec.variation.baseline_pairs = false;
+    assert!(spec.validate().unwrap_err().contains("pair_drift"));
+}

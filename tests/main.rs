@@ -7,6 +7,7 @@ mod classify;
 mod cli;
 mod common;
 mod confound;
+mod context;
 mod dataset;
 mod diagnose;
 mod dynamics;

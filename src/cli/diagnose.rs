@@ -71,6 +71,11 @@ pub struct SignalArgs {
     /// Rotor speed (rev/min); else from a tacho/keyphasor column, else estimated.
     #[arg(long)]
     pub rpm: Option<f64>,
+    /// Measuring axes of the first (--y) and second (--z) channel, in degrees from vertical
+    /// (+y), positive towards +z: the record is rotated into vertical/horizontal first.
+    /// API 670 X/Y probes are `45,-45`; default `0,90`.
+    #[arg(long, value_delimiter = ',', num_args = 2, allow_hyphen_values = true, value_name = "A,B")]
+    pub probe_angles: Option<Vec<f64>>,
 }
 
 impl SignalArgs {
@@ -184,15 +189,44 @@ impl SignalArgs {
         Ok(())
     }
 
+    /// The probe frame of `--probe-angles` (checked: the axes must span the plane).
+    pub fn probe_frame(&self) -> Result<Option<rotordx::signal::ProbeFrame>, CliError> {
+        match self.probe_angles.as_deref() {
+            None => Ok(None),
+            Some([a, b]) => rotordx::signal::ProbeFrame::from_degrees(*a, *b)
+                .map(Some)
+                .map_err(|e| CliError::input(anyhow::anyhow!("--probe-angles: {e}"))),
+            Some(v) => Err(CliError::input(anyhow::anyhow!(
+                "--probe-angles takes two angles A,B (degrees), got {}",
+                v.len()
+            ))),
+        }
+    }
+
     /// Diagnosis parameters.
-    pub fn params(&self, last_revs: Option<usize>, spin: diagnose::SpinSense) -> DiagnoseParams {
-        DiagnoseParams {
+    pub fn params(
+        &self,
+        last_revs: Option<usize>,
+        spin: diagnose::SpinSense,
+    ) -> Result<DiagnoseParams, CliError> {
+        Ok(DiagnoseParams {
             y: self.y.clone(),
             z: self.z.clone(),
             rpm: self.rpm,
             last_revs,
             spin,
-        }
+            probe_frame: self.probe_frame()?,
+        })
+    }
+
+    /// A loaded record in the vertical/horizontal frame (`--probe-angles`), for the commands
+    /// that extract features themselves (`features`, `identify`).
+    pub fn load_vertical_horizontal(
+        &self,
+        cfg: &rotordx::features::FeatureConfig,
+    ) -> Result<Signal, CliError> {
+        let signal = self.load()?;
+        Ok(diagnose::with_frame(signal, cfg, self.probe_frame()?)?)
     }
 }
 
@@ -220,10 +254,18 @@ pub struct DiagnoseArgs {
     /// figure.
     #[arg(long)]
     windows: Option<f64>,
-    /// Baseline record of the same machine when it was tight, at the same speed (same
-    /// columns and options): a changed 1X response or new lines count as evidence.
+    /// Baseline record of the same machine when it was tight, at the same operating point
+    /// (same columns and options); give it more than once for a healthy history. The
+    /// baseline model reads the record against each (`models/classifiers/pairs.rdxm`).
     #[arg(long, conflicts_with = "windows")]
-    baseline: Option<PathBuf>,
+    baseline: Vec<PathBuf>,
+    /// Each baseline's own speed (rev/min), in the order of --baseline (else its tacho
+    /// column, else estimated within 2 % of the record's speed).
+    #[arg(long, value_delimiter = ',', requires = "baseline")]
+    baseline_rpm: Vec<f64>,
+    /// Baseline model artifact (default: the embedded `pairs.rdxm`; `rotordx train --pairs`).
+    #[arg(long, requires = "baseline")]
+    baseline_model: Option<PathBuf>,
     /// JSON output.
     #[arg(long)]
     json: bool,
@@ -238,12 +280,7 @@ pub struct DiagnoseArgs {
 /// Load the model (`--model` or the embedded default) and its reference ranges, then run.
 pub fn run_with_model(a: DiagnoseArgs) -> Result<(), CliError> {
     let model = match &a.model {
-        Some(p) => {
-            let m = rotordx::classify::ModelArtifact::load(p)?;
-            diagnose::check_model(&m)
-                .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", p.display())))?;
-            m
-        }
+        Some(p) => rotordx::classify::ModelArtifact::load(p)?,
         None => diagnose::default_model()?,
     };
     let ranges = match &a.ranges {
@@ -256,26 +293,57 @@ pub fn run_with_model(a: DiagnoseArgs) -> Result<(), CliError> {
         }
         None => diagnose::default_ranges()?,
     };
-    run(a, &model, &ranges)
+    let name = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
+    let diagnoser = diagnose::Diagnoser::new(model, ranges).map_err(|e| match name(&a.model) {
+        Some(p) => CliError::input(anyhow::anyhow!("{p}: {e}")),
+        None => e.into(),
+    })?;
+    let diagnoser = match &a.baseline_model {
+        Some(p) => {
+            let m = rotordx::classify::ModelArtifact::load(p)?;
+            diagnoser
+                .with_pair_model(m)
+                .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", p.display())))?
+        }
+        None => diagnoser,
+    };
+    run(a, &diagnoser)
 }
 
-pub fn run(
-    a: DiagnoseArgs,
-    model: &dyn SeverityModel,
-    ranges: &ReferenceRanges,
-) -> Result<(), CliError> {
+pub fn run(a: DiagnoseArgs, diagnoser: &diagnose::Diagnoser) -> Result<(), CliError> {
     if let Some(w) = a.windows {
-        return run_windows(&a, w, model, ranges);
+        return run_windows(&a, w, diagnoser.model(), diagnoser.ranges());
     }
     let signal = a.input.load()?;
-    let params = a.input.params(a.last_revs, a.spin).validate()?;
-    let report = match &a.baseline {
-        Some(b) => {
-            let base = a.input.load_from(b)?;
-            diagnose::diagnose_with_baseline(&signal, &base, model, ranges, &params)?
+    let mut context = diagnose::Context::new(a.input.params(a.last_revs, a.spin)?)?;
+    if !a.baseline_rpm.is_empty() && a.baseline_rpm.len() != a.baseline.len() {
+        return Err(CliError::input(anyhow::anyhow!(
+            "--baseline-rpm gives {} speeds for {} --baseline records: give one per baseline, in order",
+            a.baseline_rpm.len(),
+            a.baseline.len()
+        )));
+    }
+    for (k, b) in a.baseline.iter().enumerate() {
+        let base = a.input.load_from(b)?;
+        context = context
+            .with_baseline(base, a.baseline_rpm.get(k).copied())
+            .map_err(|e| CliError::input(anyhow::anyhow!("--baseline-rpm: {e}")))?;
+    }
+    let report = diagnoser.diagnose(&signal, &context).map_err(|e| {
+        match (&e, a.baseline.as_slice()) {
+            // Name the file of the baseline that failed.
+            (diagnose::DiagnoseError::Baseline(_), [one]) => {
+                let input = e.is_input();
+                let e = anyhow::Error::new(e).context(format!("--baseline {}", one.display()));
+                if input {
+                    CliError::Input(e)
+                } else {
+                    CliError::Internal(e)
+                }
+            }
+            _ => e.into(),
         }
-        None => diagnose::diagnose(&signal, model, ranges, &params)?,
-    };
+    })?;
     if let Some(p) = &a.plot {
         let fig = diagnose::figure(&signal, &report)?;
         rotordx::plot::response_figure(&fig, p)?;
@@ -343,7 +411,7 @@ fn run_windows(
     input.check_vertical(path, &stream.channels())?;
     let params = rotordx::trend::TrendParams {
         window_s: w,
-        diagnose: input.params(a.last_revs, a.spin),
+        diagnose: input.params(a.last_revs, a.spin)?,
     };
     let mut last = started;
     let mut progress = |p: &rotordx::trend::Progress| {
@@ -396,13 +464,13 @@ fn feature_help() -> String {
 }
 
 pub fn run_features(a: FeaturesArgs) -> Result<(), CliError> {
-    let signal = a.input.load()?;
     let cfg = rotordx::features::FeatureConfig {
         y_channel: a.input.y.clone(),
         z_channel: a.input.z.clone(),
         speed_hz: a.input.rpm.map(|r| r / 60.0),
         ..Default::default()
     };
+    let signal = a.input.load_vertical_horizontal(&cfg)?;
     let fv = rotordx::features::extract(&signal, &cfg)?;
     if a.json {
         let m: std::collections::BTreeMap<&str, Option<f64>> = fv.iter().collect();

@@ -33,6 +33,14 @@ pub struct TrainArgs {
     /// Feature holding A_3X/RMS, for the baseline rule.
     #[arg(long, default_value = "h3x_over_rms")]
     baseline_3x: String,
+    /// The dataset holds baseline pairs (`variation.baseline_pairs`): learn the baseline
+    /// model of `diagnose --baseline` (each later run against its machine's first run; the
+    /// inputs are the pair features, `--features` does not apply).
+    #[arg(long)]
+    pairs: bool,
+    /// With --pairs: the share of machines taken mirrored (the other spin sense).
+    #[arg(long, default_value_t = 0.5, requires = "pairs")]
+    mirror_fraction: f64,
 }
 
 /// Arguments of `rotordx evaluate`.
@@ -74,12 +82,53 @@ pub fn run_train(a: TrainArgs) -> Result<(), CliError> {
         ..TrainParams::default()
     }
     .validate()?;
+    if a.pairs {
+        if !(0.0..=1.0).contains(&a.mirror_fraction) {
+            return Err(CliError::input(anyhow::anyhow!(
+                "--mirror-fraction must be in [0, 1], got {}",
+                a.mirror_fraction
+            )));
+        }
+        let data = classify::Dataset::load(&a.dataset)?;
+        let pairs = rotordx::monitor::pair_dataset(&data, a.mirror_fraction, a.seed)?;
+        let params = TrainParams {
+            features: None,
+            ..params.get().clone()
+        }
+        .validate()?;
+        let mut report = classify::train(&pairs, &params)?;
+        report.artifact.save(&a.out)?;
+        report.out = Some(a.out.clone());
+        super::print(&report.to_string());
+        return Ok(());
+    }
     let report = classify::train_dir(&a.dataset, &a.out, &params)?;
     super::print(&report.to_string());
     Ok(())
 }
 
 pub fn run_evaluate(a: EvaluateArgs) -> Result<(), CliError> {
+    let artifact = classify::ModelArtifact::load(&a.model)?;
+    if artifact.feature_names == rotordx::monitor::pair_feature_names() {
+        // A baseline model: every later run of a machine against its first run, as it
+        // stands and with every machine mirrored (the other spin sense).
+        let data = classify::Dataset::load(&a.dataset)?;
+        let mut out = String::new();
+        for (what, mirror) in [("as recorded", 0.0), ("mirrored (other spin sense)", 1.0)] {
+            let (m, d) = rotordx::monitor::evaluate_pairs(&artifact, &data, mirror, 0)?;
+            out.push_str(&format!(
+                "baseline model, pairs {what}: {} pairs, 4-class balanced accuracy {:.3}, ECE {:.3}\n{}\n{}\n{}\n\n",
+                m.n,
+                m.balanced_accuracy,
+                m.ece,
+                classify::DetectionScore::header(),
+                d.row(),
+                m.confusion.to_text()
+            ));
+        }
+        super::print(&out);
+        return Ok(());
+    }
     let report = classify::evaluate_dir(&EvaluateParams {
         model: a.model.clone(),
         dataset: a.dataset.clone(),

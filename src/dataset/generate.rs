@@ -134,6 +134,8 @@ const STREAM_UNBALANCE_DISC: u64 = 22;
 /// Shared operation / measurement streams of a machine's baseline pairs.
 const STREAM_PAIR_OPERATION: u64 = 23;
 const STREAM_PAIR_MEASUREMENT: u64 = 24;
+/// Service drift of a baseline pair's later run ([`super::PairDrift`]).
+const STREAM_PAIR_DRIFT: u64 = 25;
 
 /// The family label of a plan (see [`SignalPlan::family`]).
 pub fn family_label(spec: &GenerationSpec, p: &SignalPlan) -> String {
@@ -248,6 +250,35 @@ pub fn plan(
             &mut Rng::new(spec.seed, group, STREAM_EACH),
         )
     });
+    // Service drift of a later run against its machine's baseline (its own stream, so a
+    // spec without drift keeps its plans).
+    let (mut rpm, mut unbalance_scale, mut unbalance_phase_rad, mut gain) =
+        (rpm, unbalance_scale, unbalance_phase_rad, gain);
+    let mut machine = machine;
+    let mut variation = variation;
+    let mut confounder_group = group;
+    if let Some(d) = spec.variation.pair_drift.filter(|_| pairs && !baseline_run) {
+        let mut dr = Rng::new(spec.seed, id as u64, STREAM_PAIR_DRIFT);
+        unbalance_scale *= 1.0 + dr.range(-d.unbalance_scale, d.unbalance_scale);
+        unbalance_phase_rad += dr
+            .range(-d.unbalance_phase_deg, d.unbalance_phase_deg)
+            .to_radians();
+        rpm *= 1.0 + dr.range(-d.rpm, d.rpm);
+        let fk = 1.0 + dr.range(-d.bearing_stiffness, d.bearing_stiffness);
+        for g in &mut gain {
+            *g *= 1.0 + dr.range(-d.gain, d.gain);
+        }
+        // The common factor carries the cross-coupled terms (and all of them without a
+        // per-item draw); the per-item draw the direct ones.
+        variation[1] *= fk;
+        if let Some(m) = &mut machine {
+            m.bearing_k_n_m.iter_mut().flatten().for_each(|k| *k *= fk);
+        }
+        if dr.chance(d.confounders_redraw) {
+            // A group index no machine has: the run's own machine-level confounders.
+            confounder_group = u64::MAX - id as u64;
+        }
+    }
     let unbalance_node = match spec.operation.unbalance_location {
         UnbalanceLocation::File => None,
         UnbalanceLocation::Disc if fam.rotor.discs.is_empty() => None,
@@ -277,7 +308,7 @@ pub fn plan(
         dc_bias_m,
         runout,
         y_only,
-        confounders: super::confound::plan(spec, id, group),
+        confounders: super::confound::plan(spec, id, confounder_group),
         family: multi.then(|| fam.label.clone()),
         machine,
         unbalance_node,

@@ -219,6 +219,46 @@ pub struct VariationSpec {
     /// keeps as its baseline. Default false (independent runs, today's bytes).
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub baseline_pairs: bool,
+    /// Service drift between a machine's baseline run and its later runs
+    /// (`[variation.pair_drift]`, with `baseline_pairs` only); absent = none (the runs share
+    /// every operation and measurement draw, today's bytes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pair_drift: Option<PairDrift>,
+}
+
+/// What ordinary service changes between two records of a healthy machine: each later run
+/// of a baseline-pair machine draws its own factors (uniform, ± half-ranges) on the values
+/// it shares with the baseline run:
+///
+/// ```text
+/// m·r  → m·r · (1 + U(±unbalance_scale)),   φ_u → φ_u + U(±unbalance_phase_deg)
+/// n    → n · (1 + U(±rpm))                  (speed, rev/min)
+/// k_b  → k_b,j · (1 + U(±bearing_stiffness)) (every bearing coefficient, one factor: temperature)
+/// g_c  → g_c · (1 + U(±gain))               (each probe's gain)
+/// ```
+/// and, with probability `confounders_redraw`, its own machine-level confounders (2X force,
+/// bow, slow roll, glitch: a misalignment that comes or goes). The noise is new in every run.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PairDrift {
+    /// Relative half-range of the unbalance magnitude change.
+    #[serde(default)]
+    pub unbalance_scale: f64,
+    /// Half-range of the unbalance phase change (degrees).
+    #[serde(default)]
+    pub unbalance_phase_deg: f64,
+    /// Relative half-range of the speed change.
+    #[serde(default)]
+    pub rpm: f64,
+    /// Relative half-range of the bearing stiffness change (all coefficients, one factor).
+    #[serde(default)]
+    pub bearing_stiffness: f64,
+    /// Relative half-range of each probe's gain change.
+    #[serde(default)]
+    pub gain: f64,
+    /// Probability that a later run draws its own machine-level confounders.
+    #[serde(default)]
+    pub confounders_redraw: f64,
 }
 
 /// Per-item machine variation: every value a ± relative half-range, one uniform draw per
@@ -447,6 +487,25 @@ impl GenerationSpec {
         }
         if v.runs_per_machine == 0 {
             return Err("variation.runs_per_machine must be ≥ 1".into());
+        }
+        if let Some(d) = &v.pair_drift {
+            if !v.baseline_pairs {
+                return Err("variation.pair_drift needs variation.baseline_pairs = true".into());
+            }
+            for (k, x, hi) in [
+                ("unbalance_scale", d.unbalance_scale, 0.9),
+                ("unbalance_phase_deg", d.unbalance_phase_deg, 180.0),
+                ("rpm", d.rpm, 0.2),
+                ("bearing_stiffness", d.bearing_stiffness, 0.9),
+                ("gain", d.gain, 0.9),
+                ("confounders_redraw", d.confounders_redraw, 1.0),
+            ] {
+                if !(x.is_finite() && (0.0..=hi).contains(&x)) {
+                    return Err(format!(
+                        "variation.pair_drift.{k} must be in [0, {hi}], got {x}"
+                    ));
+                }
+            }
         }
         if let Some(e) = &v.each {
             for (k, x) in [

@@ -19,6 +19,7 @@
 //! - Phases are cosine phases: `x(θ) ≈ A cos(kθ + φ)`.
 
 pub mod csv;
+pub mod frame;
 pub mod motion;
 pub mod order;
 pub mod reduce;
@@ -31,6 +32,7 @@ pub use self::csv::{
 pub use motion::{
     classify_motion, zero_one_test, MotionConfig, MotionForm, MotionReport, PoincareSection,
 };
+pub use frame::ProbeFrame;
 pub use order::{AngleDomain, OrderSpectrum};
 pub use spectrum::{FullSpectrum, Spectrum, SpectrumPlanner, Window};
 pub use speed::{

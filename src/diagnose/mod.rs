@@ -10,10 +10,15 @@
 //! Shaft-vibration zones follow ISO 7919-3 (industrial machines, relative shaft
 //! displacement S_pp in µm, n in rev/min): A/B = 4800/√n, B/C = 9000/√n, C/D = 13200/√n.
 
-use crate::classify::{baseline_gate, gate_probabilities, RobustEvidence, ROBUST_EVIDENCE_SCORE};
+use crate::classify::{gate_probabilities, RobustEvidence, ROBUST_EVIDENCE_SCORE};
+
+mod baseline;
+mod diagnoser;
+pub use baseline::{diagnose_against, Baseline, BaselineSummary, PAIR_SPEED_TOLERANCE};
+pub use diagnoser::{check_pair_model, default_pair_model, Context, Diagnoser, PAIR_MODEL_BYTES};
 use crate::dataset::Severity;
 use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
-use crate::signal::{MotionForm, Signal, SpeedSource};
+use crate::signal::{MotionForm, ProbeFrame, Signal, SpeedSource};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -179,6 +184,10 @@ pub struct DiagnoseParams {
     pub last_revs: Option<usize>,
     /// The rotor's spin sense relative to the channels.
     pub spin: SpinSense,
+    /// Where the two probes point ([`ProbeFrame`]); `None` = vertical (`y`) and horizontal
+    /// (`z`), as the training machines. The record is rotated into that frame before
+    /// anything else.
+    pub probe_frame: Option<ProbeFrame>,
 }
 
 /// The rotor's spin sense relative to the y (vertical) and z (horizontal) channels. The
@@ -338,8 +347,13 @@ pub struct DiagnosisReport {
     pub model_loose_probability: f64,
     /// The training-free nonlinearity test.
     pub nonlinearity: Nonlinearity,
-    /// The comparison with a baseline record, when one was given.
+    /// The comparison with a baseline record, when one was given (the change in words;
+    /// the verdict is the baseline model's, [`DiagnosisReport::baseline_model`]).
     pub baseline: Option<crate::monitor::BaselineComparison>,
+    /// The baseline model's reading, when baselines were given.
+    pub baseline_model: Option<baseline::BaselineSummary>,
+    /// What this reading can and cannot tell, as data.
+    pub limits: Limits,
     /// Motion form.
     pub motion_form: MotionForm,
     /// Speed (rev/min).
@@ -365,6 +379,57 @@ pub struct DiagnosisReport {
     pub revolutions: usize,
     /// Model description.
     pub model: String,
+}
+
+/// What one reading can and cannot tell. A pedestal floating in its clearance moves
+/// linearly, like a healthy machine on a softer support: one record without confounder-proof
+/// lines cannot exclude it, a baseline of the same machine can.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Limits {
+    /// Whether a pedestal floating in its clearance is excluded (or already evident): the
+    /// record shows confounder-proof lines, or a baseline was compared.
+    pub floating_pedestal_excluded: bool,
+    /// Why, in one sentence.
+    pub reason: String,
+    /// What would settle it, most telling first (empty when nothing is open).
+    pub would_settle: Vec<String>,
+}
+
+impl Limits {
+    /// The limits of a reading of class `severity`, with or without confounder-proof lines
+    /// and a baseline.
+    /// `baselines` is the number of baseline records compared (0: a one-record reading).
+    pub fn of(severity: Severity, lines: bool, baselines: usize) -> Self {
+        if baselines > 0 {
+            return Limits {
+                floating_pedestal_excluded: true,
+                reason: format!(
+                    "read against {} baseline record(s) of this machine: a floating pedestal changes the 1X response against its baseline",
+                    baselines
+                ),
+                would_settle: Vec::new(),
+            };
+        }
+        if lines {
+            return Limits {
+                floating_pedestal_excluded: true,
+                reason: "the record shows confounder-proof lines (fractional or 3X–6X): the support is nonlinear".into(),
+                would_settle: Vec::new(),
+            };
+        }
+        Limits {
+            floating_pedestal_excluded: false,
+            reason: format!(
+                "one linear record (no fractional or 3X–6X line){}: a pedestal floating in its clearance responds linearly too, like a healthy machine on a softer support",
+                if severity == Severity::Tight { "" } else { " read as loose on its 1X, 2X and orbit shape" }
+            ),
+            would_settle: vec![
+                "a baseline record of this machine when it was tight (--baseline)".into(),
+                "a second record at another speed, where the pedestal may touch".into(),
+                "a pedestal-to-foundation displacement or a casing sensor on the pedestal".into(),
+            ],
+        }
+    }
 }
 
 /// ISO 7919-3 zone boundaries (µm p-p) at n rev/min: 4800, 9000, 13200 over √n.
@@ -576,30 +641,6 @@ fn keep_if_tight(
     }
 }
 
-/// [`diagnose`] against a baseline record of the same machine when it was tight, at the
-/// same speed ([`crate::monitor`]): a changed 1X response or new lines count as evidence
-/// for the looseness gate, so a pedestal floating in its clearance (a linear record)
-/// is no longer waved through as tight. The baseline's speed comes from its own tacho or
-/// spectrum unless `params.rpm` is given (then both records are taken at that speed).
-pub fn diagnose_with_baseline(
-    signal: &Signal,
-    baseline: &Signal,
-    model: &dyn SeverityModel,
-    ranges: &ReferenceRanges,
-    params: &ValidDiagnoseParams,
-) -> Result<DiagnosisReport, DiagnoseError> {
-    let mut ex = extractor(params)?;
-    let (signal, fv) = prepared_features(&mut ex, signal, params)?;
-    let (_, fb) = prepared_features(&mut ex, baseline, params)
-        .map_err(|e| DiagnoseError::Baseline(Box::new(e)))?;
-    let cmp = crate::monitor::compare(
-        |n| fv.by_name(n).flatten(),
-        |n| fb.by_name(n).flatten(),
-        (Some(fv.speed.rpm()), Some(fb.speed.rpm())),
-    );
-    report(&signal, &fv, model, ranges, Some(cmp))
-}
-
 /// The feature extractor of a diagnosis (channels and speed from `params`).
 fn extractor(params: &ValidDiagnoseParams) -> Result<FeatureExtractor, DiagnoseError> {
     let cfg = FeatureConfig {
@@ -622,9 +663,30 @@ fn prepared_features(
         None => signal.clone(),
     };
     check_signal(&signal, params.y.as_deref())?;
+    let signal = with_frame(signal, ex.config(), params.probe_frame)?;
     let signal = with_spin(signal, ex.config(), params.spin)?;
     let fv = ex.extract(&signal)?;
     Ok((signal, fv))
+}
+
+/// `signal` rotated from the probe frame into vertical/horizontal ([`ProbeFrame::rotate`]):
+/// the channels that `cfg` selects as y and z take the vertical and horizontal displacement
+/// they measure. A frame other than (0°, 90°) needs both channels.
+pub fn with_frame(
+    signal: Signal,
+    cfg: &FeatureConfig,
+    frame: Option<ProbeFrame>,
+) -> Result<Signal, DiagnoseError> {
+    let Some(frame) = frame.filter(|f| !f.is_vertical_horizontal()) else {
+        return Ok(signal);
+    };
+    match crate::features::channel_indices(&signal, cfg)? {
+        (y, Some(z)) if cfg.use_z => Ok(frame.rotate(&signal, y, z)?),
+        _ => Err(DiagnoseError::Input(format!(
+            "probe angles {},{}: rotating into vertical/horizontal needs two probe channels, the record has one (a single probe off the vertical cannot be rotated)",
+            frame.first_deg, frame.second_deg
+        ))),
+    }
 }
 
 /// `signal` in the training machines' spin sense: with [`SpinSense::ZToY`] the horizontal
@@ -733,12 +795,17 @@ fn fmt_value(v: f64) -> String {
     }
 }
 
+/// Report one reading of a record. Its class probabilities come from one of two sources,
+/// the only difference between the one-record and the baseline reading: without
+/// `against`, the one-record model behind the physics evidence gate (no confounder-proof
+/// nonlinearity → loose odds × λ); with it, the baseline model's probabilities, which
+/// read the same evidence and the change against the baseline as inputs.
 fn report(
     signal: &Signal,
     fv: &FeatureVector,
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
-    baseline: Option<crate::monitor::BaselineComparison>,
+    against: Option<baseline::BaselineReading>,
 ) -> Result<DiagnosisReport, DiagnoseError> {
     let names = model.feature_names();
     let values: Vec<f64> = names
@@ -748,22 +815,23 @@ fn report(
     let mut probs = model
         .probabilities(&values)
         .map_err(DiagnoseError::Classifier)?;
-    // The physics evidence gate: no confounder-proof nonlinearity → loose odds × λ; with
-    // a baseline, its comparison decides instead.
     let robust = RobustEvidence::from_features(|n| fv.by_name(n).flatten());
-    let evidence_present = baseline.as_ref().map_or(robust.present, |b| b.changed);
     let tight = probs.iter().position(|(c, _)| c == "tight");
     let model_loose_probability = 1.0 - tight.map_or(0.0, |t| probs[t].1);
-    if let Some(tight) = tight {
-        let mut p: Vec<f64> = probs.iter().map(|(_, p)| *p).collect();
-        match &baseline {
-            Some(b) => baseline_gate(&mut p, tight, b.changed),
-            None => gate_probabilities(&mut p, tight, &robust),
-        }
-        for ((_, q), v) in probs.iter_mut().zip(p) {
-            *q = v;
+    let evidence_present = against.is_some() || robust.present;
+    match &against {
+        Some(b) => probs = b.probabilities.clone(),
+        None => {
+            if let Some(tight) = tight {
+                let mut p: Vec<f64> = probs.iter().map(|(_, p)| *p).collect();
+                gate_probabilities(&mut p, tight, &robust);
+                for ((_, q), v) in probs.iter_mut().zip(p) {
+                    *q = v;
+                }
+            }
         }
     }
+    let tight = probs.iter().position(|(c, _)| c == "tight");
     let best = probs
         .iter()
         .max_by(|a, b| a.1.total_cmp(&b.1))
@@ -869,11 +937,8 @@ fn report(
         robust,
     };
     let loose_probability = 1.0 - tight.map_or(0.0, |t| probs[t].1);
-    if let Some(b) = baseline.as_ref().filter(|b| !b.comparable) {
-        warnings.push(format!(
-            "the baseline was recorded at {:.0} rev/min: too far from this record's speed for a 1X comparison (only new lines count)",
-            b.baseline_rpm.unwrap_or(f64::NAN)
-        ));
+    if let Some(b) = &against {
+        warnings.extend(b.warnings.iter().cloned());
     }
     if severity != Severity::Tight && !evidence_present {
         warnings.push(
@@ -882,7 +947,8 @@ fn report(
              or a pedestal-to-foundation measurement"
                 .into(),
         );
-    } else if severity == Severity::Tight
+    } else if against.is_none()
+        && severity == Severity::Tight
         && !nonlinearity.robust.present
         && model_loose_probability > 0.5
     {
@@ -894,6 +960,11 @@ fn report(
         ));
     }
     let suspect = severity == Severity::Tight && loose_probability >= 0.5;
+    let limits = Limits::of(
+        severity,
+        nonlinearity.robust.present,
+        against.as_ref().map_or(0, |b| b.summary.baselines),
+    );
     if suspect {
         // The arg-max reads tight although P(loose) ≥ ½: the loose share is spread over
         // the severities (the arg-max detects better than a P(loose) threshold, measured).
@@ -915,7 +986,9 @@ fn report(
         loose_probability,
         model_loose_probability,
         nonlinearity,
-        baseline,
+        baseline: against.as_ref().map(|b| b.comparison.clone()),
+        baseline_model: against.map(|b| b.summary),
+        limits,
         probabilities: probs.into_iter().collect(),
         motion_form: fv.motion_form(),
         rpm,
@@ -1253,7 +1326,7 @@ impl SeverityModel for crate::classify::ModelArtifact {
 }
 
 /// The bytes of the shipped default model, embedded in the binary.
-pub const DEFAULT_MODEL_BYTES: &[u8] = include_bytes!("../models/classifiers/default.rdxm");
+pub const DEFAULT_MODEL_BYTES: &[u8] = include_bytes!("../../models/classifiers/default.rdxm");
 
 /// The shipped default model (`models/classifiers/default.rdxm`, the compact binary form),
 /// embedded in the binary.
@@ -1269,7 +1342,7 @@ pub fn default_model() -> Result<crate::classify::ModelArtifact, DiagnoseError> 
 
 /// The training data's reference ranges for the default model.
 pub fn default_ranges() -> Result<ReferenceRanges, DiagnoseError> {
-    const TEXT: &str = include_str!("../models/classifiers/default.ranges.json");
+    const TEXT: &str = include_str!("../../models/classifiers/default.ranges.json");
     serde_json::from_str(TEXT).map_err(DiagnoseError::EmbeddedRanges)
 }
 

@@ -1,0 +1,247 @@
+//! The baseline reading: a record against one or more records of the same machine when it
+//! was tight, scored by the learned baseline model.
+//!
+//! ```text
+//! record   ─prepare→ features f ──┐
+//! baseline ─prepare→ features f_b ┴→ [shape(f), change(f, f_b)] ─baseline model→ P_b(class)
+//! P(class) = mean over the baselines b of P_b(class)
+//! ```
+//! The change features ([`crate::monitor::change_features`]) and the record's own shape
+//! features, line scores included, are the model's inputs: what the one-record path does with
+//! a fixed evidence gate and a spin-sense re-reading, the baseline model learned from pairs
+//! with service drift between the records (`datasets/specs/pairs_train.toml`), both spin
+//! senses included. Each baseline is prepared like the record (probe frame, spin sense,
+//! `last_revs`), at its own speed.
+
+use super::{
+    extractor, prepared_features, report, DiagnoseError, DiagnosisReport, ReferenceRanges,
+    SeverityModel, ValidDiagnoseParams,
+};
+use crate::dataset::Severity;
+use crate::features::FeatureVector;
+use crate::signal::Signal;
+use serde::Serialize;
+
+/// Largest relative speed difference between a record and its baseline: the baseline
+/// model was trained on pairs within ±0.5 % (service drift), and the 1X response of a
+/// machine near a critical speed moves with the speed; beyond 2 % the comparison is refused.
+pub const PAIR_SPEED_TOLERANCE: f64 = 0.02;
+
+/// A baseline record of the machine when it was tight, with its own speed when known.
+#[derive(Debug, Clone)]
+pub struct Baseline {
+    /// The record (same channels as the diagnosed one).
+    pub signal: Signal,
+    /// Its speed (rev/min); `None`: its tacho column, else estimated within
+    /// [`PAIR_SPEED_TOLERANCE`] of the diagnosed record's speed.
+    pub rpm: Option<f64>,
+}
+
+/// The baseline model's reading, in the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BaselineSummary {
+    /// Number of baseline records.
+    pub baselines: usize,
+    /// Each baseline's speed (rev/min), in the order given.
+    pub baseline_rpm: Vec<f64>,
+    /// P(loose) against each baseline, in the order given.
+    pub loose_probability_each: Vec<f64>,
+    /// With two or more baselines: the largest |ln| of the 1X amplitude ratio (y) between any
+    /// two of them, the scale of an unchanged machine's drift; the record's own ratio to the
+    /// nearest baseline is set against it in the findings.
+    pub history_amp_1x_log_spread: Option<f64>,
+    /// The baseline model (description).
+    pub model: String,
+}
+
+/// What the baseline path hands to the report.
+#[derive(Debug, Clone)]
+pub(crate) struct BaselineReading {
+    pub(crate) probabilities: Vec<(String, f64)>,
+    pub(crate) comparison: crate::monitor::BaselineComparison,
+    pub(crate) summary: BaselineSummary,
+    pub(crate) warnings: Vec<String>,
+}
+
+/// Diagnose `signal` against `baselines` (at least one) with the one-record `model` (for the
+/// evidence list and the model-alone P(loose)) and the baseline model `pairs`.
+///
+/// Refused with an input error: a baseline whose channels differ from the record's, one at
+/// a speed more than [`PAIR_SPEED_TOLERANCE`] from the record's, and one that itself reads
+/// loose with confounder-proof lines (it is not a tight machine).
+pub fn diagnose_against(
+    signal: &Signal,
+    baselines: &[Baseline],
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+    pairs: &dyn SeverityModel,
+    params: &ValidDiagnoseParams,
+) -> Result<DiagnosisReport, DiagnoseError> {
+    if baselines.is_empty() {
+        return Err(DiagnoseError::Input(
+            "a baseline reading needs at least one baseline record".into(),
+        ));
+    }
+    let mut ex = extractor(params)?;
+    let (signal, fv) = prepared_features(&mut ex, signal, params)?;
+    let rpm = fv.speed.rpm();
+    let mut each = Vec::with_capacity(baselines.len());
+    for (k, b) in baselines.iter().enumerate() {
+        let fb = baseline_features(&fv, b, params, rpm)
+            .map_err(|e| DiagnoseError::Baseline(Box::new(e)))?;
+        let b_rpm = fb.speed.rpm();
+        if (rpm / b_rpm - 1.0).abs() > PAIR_SPEED_TOLERANCE {
+            return Err(DiagnoseError::Input(format!(
+                "baseline {}: recorded at {b_rpm:.0} rev/min, this record at {rpm:.0} rev/min ({:+.1} %): the baseline model compares records within ±{:.0} % of one speed (is it another machine, or another operating point? give the baseline's own speed if it is known)",
+                k + 1,
+                (rpm / b_rpm - 1.0) * 100.0,
+                PAIR_SPEED_TOLERANCE * 100.0
+            )));
+        }
+        let alone = report(&b.signal, &fb, model, ranges, None)?;
+        if alone.severity != Severity::Tight && alone.nonlinearity.robust.present {
+            return Err(DiagnoseError::Input(format!(
+                "baseline {}: it reads {} on its own, with confounder-proof lines (fractional or 3X–6X, −log10 p {:.0}; {:.0}): a baseline must be a record of the machine when it was tight",
+                k + 1,
+                alone.severity,
+                alone.nonlinearity.robust.fractional_score,
+                alone.nonlinearity.robust.upper_harmonic_score
+            )));
+        }
+        let p = pair_probabilities(pairs, &fv, &fb)?;
+        each.push((fb, p));
+    }
+    let classes: Vec<String> = each[0].1.iter().map(|(c, _)| c.clone()).collect();
+    let n = each.len() as f64;
+    let probabilities: Vec<(String, f64)> = classes
+        .iter()
+        .enumerate()
+        .map(|(j, c)| (c.clone(), each.iter().map(|(_, p)| p[j].1).sum::<f64>() / n))
+        .collect();
+    let loose_of = |p: &[(String, f64)]| {
+        1.0 - p
+            .iter()
+            .find(|(c, _)| c == Severity::Tight.name())
+            .map_or(0.0, |(_, q)| *q)
+    };
+    // The findings in words against the baseline nearest in speed.
+    let nearest = each
+        .iter()
+        .min_by(|a, b| {
+            (a.0.speed.rpm() - rpm)
+                .abs()
+                .total_cmp(&(b.0.speed.rpm() - rpm).abs())
+        })
+        .map(|(fb, _)| fb)
+        .unwrap_or(&each[0].0);
+    let comparison = crate::monitor::compare(
+        |n| fv.by_name(n).flatten(),
+        |n| nearest.by_name(n).flatten(),
+        (Some(rpm), Some(nearest.speed.rpm())),
+    );
+    let amp = |f: &FeatureVector| f.by_name("amp_1x_m").flatten().filter(|a| *a > 0.0);
+    let history_amp_1x_log_spread = (each.len() >= 2).then(|| {
+        let a: Vec<f64> = each.iter().filter_map(|(f, _)| amp(f)).collect();
+        let (lo, hi) = a
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+        (hi / lo).ln()
+    });
+    let mut warnings = Vec::new();
+    if let (Some(spread), Some(r)) = (history_amp_1x_log_spread, comparison.amp_1x_ratio) {
+        if r.ln().abs() > spread.max(0.0) {
+            warnings.push(format!(
+                "1X amplitude of y × {r:.2} against the nearest baseline, beyond the baselines' own spread (× {:.2})",
+                spread.exp()
+            ));
+        }
+    }
+    let summary = BaselineSummary {
+        baselines: each.len(),
+        baseline_rpm: each.iter().map(|(f, _)| f.speed.rpm()).collect(),
+        loose_probability_each: each.iter().map(|(_, p)| loose_of(p)).collect(),
+        history_amp_1x_log_spread,
+        model: pairs.describe(),
+    };
+    let reading = BaselineReading {
+        probabilities,
+        comparison,
+        summary,
+        warnings,
+    };
+    report(&signal, &fv, model, ranges, Some(reading))
+}
+
+/// The baseline's features: prepared like the record (frame, spin sense, `last_revs`), on the
+/// record's channels, at the baseline's own speed (given, its tacho, or estimated within
+/// [`PAIR_SPEED_TOLERANCE`] of `rpm`).
+fn baseline_features(
+    current: &FeatureVector,
+    b: &Baseline,
+    params: &ValidDiagnoseParams,
+    rpm: f64,
+) -> Result<FeatureVector, DiagnoseError> {
+    let names: Vec<&str> = b.signal.channels().iter().map(|c| c.name.as_str()).collect();
+    for ch in std::iter::once(&current.y_channel).chain(current.z_channel.as_ref()) {
+        if !names.contains(&ch.as_str()) {
+            return Err(DiagnoseError::Input(format!(
+                "no channel `{ch}` (the record is analysed on {}; the baseline has {}): a baseline must come from the same probes",
+                std::iter::once(current.y_channel.as_str())
+                    .chain(current.z_channel.as_deref())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                names.join(", ")
+            )));
+        }
+    }
+    let p = super::DiagnoseParams {
+        y: Some(current.y_channel.clone()),
+        z: current.z_channel.clone(),
+        rpm: b.rpm,
+        ..params.params().clone()
+    }
+    .validate()?;
+    let mut ex = extractor(&p)?;
+    if b.rpm.is_none() && b.signal.speed().is_none() {
+        // Estimated near the record's speed: two records of one machine at one operating
+        // point differ by a fraction of a percent, not by a harmonic.
+        let hz = rpm / 60.0;
+        let mut cfg = ex.config().clone();
+        cfg.speed_search.min_hz = hz * (1.0 - 1.5 * PAIR_SPEED_TOLERANCE);
+        cfg.speed_search.max_hz = hz * (1.0 + 1.5 * PAIR_SPEED_TOLERANCE);
+        ex = crate::features::FeatureExtractor::new(cfg)?;
+    }
+    if current.z_channel.is_none() {
+        let mut cfg = ex.config().clone();
+        cfg.use_z = false;
+        ex = crate::features::FeatureExtractor::new(cfg)?;
+    }
+    let (_, fb) = prepared_features(&mut ex, &b.signal, &p)?;
+    Ok(fb)
+}
+
+/// The baseline model's class probabilities for the record `f` against the baseline `fb`.
+fn pair_probabilities(
+    pairs: &dyn SeverityModel,
+    f: &FeatureVector,
+    fb: &FeatureVector,
+) -> Result<Vec<(String, f64)>, DiagnoseError> {
+    let get = |v: &FeatureVector, n: &str| v.by_name(n).flatten();
+    let chg = crate::monitor::change_features(
+        |n| get(f, n),
+        |n| get(fb, n),
+        (f.speed.rpm(), fb.speed.rpm()),
+    );
+    let row: Vec<f64> = pairs
+        .feature_names()
+        .iter()
+        .map(|n| {
+            match crate::monitor::CHANGE_FEATURES.iter().position(|c| c == n) {
+                Some(j) => chg[j],
+                None => get(f, n).unwrap_or(f64::NAN),
+            }
+        })
+        .map(|v| if v.is_finite() { v } else { f64::NAN })
+        .collect();
+    pairs.probabilities(&row).map_err(DiagnoseError::Classifier)
+}

@@ -1,0 +1,156 @@
+//! The front door of diagnosis: a checked [`Diagnoser`] (models and reference ranges that
+//! fit the running feature extractor) and the [`Context`] of a record (what the user knows
+//! about the machine). The CLI, `trend`, the Python package and a Rust caller all go through
+//! it, so none of them can skip a check another makes.
+
+use super::{
+    check_model, default_model, default_ranges, diagnose, diagnose_against, Baseline,
+    DiagnoseError, DiagnoseParams, DiagnosisReport, ReferenceRanges, ValidDiagnoseParams,
+};
+use crate::classify::ModelArtifact;
+use crate::signal::Signal;
+
+/// What the user knows about the machine and the record: channels, speed, spin sense, probe
+/// frame ([`DiagnoseParams`], checked), and baseline records of the machine when it was tight.
+#[derive(Debug, Clone, Default)]
+pub struct Context {
+    /// The record's options, checked.
+    pub params: ValidDiagnoseParams,
+    /// Baseline records (none: a one-record reading).
+    pub baselines: Vec<Baseline>,
+}
+
+impl Context {
+    /// A context from unchecked options ([`DiagnoseParams::validate`]).
+    pub fn new(params: DiagnoseParams) -> Result<Self, DiagnoseError> {
+        Ok(Self {
+            params: params.validate()?,
+            baselines: Vec::new(),
+        })
+    }
+
+    /// The context with one more baseline record (its speed in rev/min when known).
+    pub fn with_baseline(mut self, signal: Signal, rpm: Option<f64>) -> Result<Self, DiagnoseError> {
+        if let Some(r) = rpm {
+            if !(r.is_finite() && super::RPM_RANGE.contains(&r)) {
+                return Err(DiagnoseError::Input(format!(
+                    "baseline rpm must be in {}–{} rev/min, got {r}",
+                    super::RPM_RANGE.start(),
+                    super::RPM_RANGE.end()
+                )));
+            }
+        }
+        self.baselines.push(Baseline { signal, rpm });
+        Ok(self)
+    }
+}
+
+/// A checked diagnosis: the one-record model with its reference ranges and the baseline
+/// model, each known to fit the running feature extractor.
+///
+/// ```
+/// use rotordx::diagnose::{Context, Diagnoser};
+/// use rotordx::signal::{Channel, LengthUnit, Signal};
+/// // 2 s of a 1X vibration at 50 Hz (3000 rev/min), 10 µm, sampled at 5120 Hz.
+/// let y: Vec<f64> = (0..10240).map(|k| 1e-5 * (std::f64::consts::TAU * 50.0 * k as f64 / 5120.0).cos()).collect();
+/// let signal = Signal::new(5120.0, 0.0, vec![Channel::new("y", LengthUnit::Um, y)]).unwrap();
+/// let context = Context::new(rotordx::diagnose::DiagnoseParams { rpm: Some(3000.0), ..Default::default() }).unwrap();
+/// let report = Diagnoser::embedded().unwrap().diagnose(&signal, &context).unwrap();
+/// assert_eq!(report.severity, rotordx::dataset::Severity::Tight);
+/// ```
+#[derive(Debug)]
+pub struct Diagnoser {
+    model: ModelArtifact,
+    ranges: ReferenceRanges,
+    pairs: ModelArtifact,
+}
+
+impl Diagnoser {
+    /// The shipped models (`models/classifiers/default.rdxm`, `pairs.rdxm`) and ranges.
+    pub fn embedded() -> Result<Self, DiagnoseError> {
+        Ok(Self {
+            model: default_model()?,
+            ranges: default_ranges()?,
+            pairs: default_pair_model()?,
+        })
+    }
+
+    /// A one-record `model` with the reference `ranges` of its training data, and the
+    /// shipped baseline model. Fails when the model does not fit the running extractor
+    /// (feature set, names) or the ranges were computed for another feature set.
+    pub fn new(model: ModelArtifact, ranges: ReferenceRanges) -> Result<Self, DiagnoseError> {
+        check_model(&model)?;
+        if ranges.feature_set_version != model.feature_set_version {
+            return Err(DiagnoseError::Input(format!(
+                "the reference ranges are of feature set {}, the model's is {}: compute them from the model's training data (`rotordx dataset ranges`)",
+                ranges.feature_set_version, model.feature_set_version
+            )));
+        }
+        Ok(Self {
+            model,
+            ranges,
+            pairs: default_pair_model()?,
+        })
+    }
+
+    /// The diagnoser with another baseline model (`rotordx train --pairs`); it must read
+    /// exactly [`crate::monitor::pair_feature_names`].
+    pub fn with_pair_model(mut self, pairs: ModelArtifact) -> Result<Self, DiagnoseError> {
+        check_pair_model(&pairs)?;
+        self.pairs = pairs;
+        Ok(self)
+    }
+
+    /// The one-record model.
+    pub fn model(&self) -> &ModelArtifact {
+        &self.model
+    }
+
+    /// The reference ranges.
+    pub fn ranges(&self) -> &ReferenceRanges {
+        &self.ranges
+    }
+
+    /// Diagnose `signal` in `context`: against its baselines with the baseline model when
+    /// there are any ([`diagnose_against`]), else as one record ([`diagnose`]).
+    pub fn diagnose(&self, signal: &Signal, context: &Context) -> Result<DiagnosisReport, DiagnoseError> {
+        if context.baselines.is_empty() {
+            diagnose(signal, &self.model, &self.ranges, &context.params)
+        } else {
+            diagnose_against(
+                signal,
+                &context.baselines,
+                &self.model,
+                &self.ranges,
+                &self.pairs,
+                &context.params,
+            )
+        }
+    }
+}
+
+/// The shipped baseline model (`models/classifiers/pairs.rdxm`), embedded in the binary.
+pub const PAIR_MODEL_BYTES: &[u8] = include_bytes!("../../models/classifiers/pairs.rdxm");
+
+/// The shipped baseline model ([`PAIR_MODEL_BYTES`]), checked.
+pub fn default_pair_model() -> Result<ModelArtifact, DiagnoseError> {
+    let m = ModelArtifact::from_trusted_bytes(PAIR_MODEL_BYTES, "embedded baseline model")
+        .map_err(DiagnoseError::Classifier)?;
+    check_pair_model(&m)?;
+    Ok(m)
+}
+
+/// A baseline model must read exactly the pair features of this rotordx, in order.
+pub fn check_pair_model(m: &ModelArtifact) -> Result<(), DiagnoseError> {
+    let want = crate::monitor::pair_feature_names();
+    if m.feature_set_version != crate::features::FEATURE_SET_VERSION || m.feature_names != want {
+        return Err(DiagnoseError::Model(format!(
+            "not a baseline model of this rotordx: it reads {} features of feature set {}, a baseline model reads the {} pair features of feature set {} (train one with `rotordx train --pairs`)",
+            m.feature_names.len(),
+            m.feature_set_version,
+            want.len(),
+            crate::features::FEATURE_SET_VERSION
+        )));
+    }
+    Ok(())
+}
