@@ -259,7 +259,8 @@ pub fn change_features(
         (Some(x), Some(y)) => x - y,
         _ => nan,
     };
-    let amp_z = |f: &dyn Fn(&str) -> Option<f64>| match (get(f, "amp_1x_m"), get(f, "yz_1x_ratio")) {
+    let amp_z = |f: &dyn Fn(&str) -> Option<f64>| match (get(f, "amp_1x_m"), get(f, "yz_1x_ratio"))
+    {
         (Some(a), Some(r)) if r > 0.0 => Some(a / r),
         _ => None,
     };
@@ -345,7 +346,11 @@ pub fn mirrored_value(name: &str, v: f64) -> f64 {
 /// ([`mirrored_value`], both records alike: a machine of the other spin sense), so the model
 /// learns that a backward whirl that did not change is no looseness cue. Groups, families,
 /// SNR, speed and k_b1/k_b follow the later run.
-pub fn pair_dataset(data: &Dataset, mirror_fraction: f64, seed: u64) -> Result<Dataset, ClassifyError> {
+pub fn pair_dataset(
+    data: &Dataset,
+    mirror_fraction: f64,
+    seed: u64,
+) -> Result<Dataset, ClassifyError> {
     let col: std::collections::BTreeMap<&str, usize> = data
         .feature_names
         .iter()
@@ -365,8 +370,7 @@ pub fn pair_dataset(data: &Dataset, mirror_fraction: f64, seed: u64) -> Result<D
         if b == i {
             continue;
         }
-        let mirrored =
-            crate::rng::Rng::new(seed, data.groups[i], 31).uniform() < mirror_fraction;
+        let mirrored = crate::rng::Rng::new(seed, data.groups[i], 31).uniform() < mirror_fraction;
         let value = |r: usize, n: &str| {
             col.get(n).map(|&j| {
                 let v = data.features[[r, j]];
@@ -380,20 +384,20 @@ pub fn pair_dataset(data: &Dataset, mirror_fraction: f64, seed: u64) -> Result<D
         for n in &inputs {
             rows.push(value(i, n).unwrap_or(f64::NAN));
         }
-        let chg = change_features(
-            |n| value(i, n),
-            |n| value(b, n),
-            (data.rpm[i], data.rpm[b]),
+        let chg = change_features(|n| value(i, n), |n| value(b, n), (data.rpm[i], data.rpm[b]));
+        rows.extend(
+            chg.iter()
+                .map(|v| if v.is_finite() { *v } else { f64::NAN }),
         );
-        rows.extend(chg.iter().map(|v| if v.is_finite() { *v } else { f64::NAN }));
         keep.push(i);
     }
-    let features = ndarray::Array2::from_shape_vec((keep.len(), names.len()), rows).map_err(|e| {
-        ClassifyError::Dataset {
-            path: "<pairs>".into(),
-            message: format!("pair table: {e}"),
-        }
-    })?;
+    let features =
+        ndarray::Array2::from_shape_vec((keep.len(), names.len()), rows).map_err(|e| {
+            ClassifyError::Dataset {
+                path: "<pairs>".into(),
+                message: format!("pair table: {e}"),
+            }
+        })?;
     let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();
     let mut out = Dataset::new(
         features,
@@ -406,7 +410,10 @@ pub fn pair_dataset(data: &Dataset, mirror_fraction: f64, seed: u64) -> Result<D
     .with_snr_db(pick(&data.snr_db))?
     .with_rpm(pick(&data.rpm))?
     .with_ids(keep.iter().map(|&i| data.ids[i].clone()).collect())?
-    .with_provenance(data.feature_set_version, format!("pairs:{}", data.manifest_checksum));
+    .with_provenance(
+        data.feature_set_version,
+        format!("pairs:{}", data.manifest_checksum),
+    );
     out.kb1_ratio = pick(&data.kb1_ratio);
     out.stiffness_loss = pick(&data.stiffness_loss);
     out.confounded = keep.iter().map(|&i| data.confounded[i]).collect();

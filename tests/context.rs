@@ -70,7 +70,10 @@ fn probes_at_45_degrees_read_as_the_vertical_horizontal_record() {
         assert!((p - q).abs() < 0.02, "{name}: P(loose) {p} against {q}");
         let incl = |v: &serde_json::Value| v["features"]["orbit_inclination_rad"].as_f64().unwrap();
         let di = (incl(&rotated) - incl(&original)).abs();
-        assert!(di.min(std::f64::consts::PI - di) < 1e-3, "{name}: orbit turned {di} rad");
+        assert!(
+            di.min(std::f64::consts::PI - di) < 1e-3,
+            "{name}: orbit turned {di} rad"
+        );
     }
 }
 
@@ -81,7 +84,10 @@ fn probe_angles_that_do_not_span_the_plane_are_refused() {
     let src = example("tight.csv");
     for angles in ["10,10", "0,180", "0,15"] {
         let e = refused(&[&src, "--probe-angles", angles]);
-        assert!(e.contains("--probe-angles") && e.contains("span"), "{angles}: {e}");
+        assert!(
+            e.contains("--probe-angles") && e.contains("span"),
+            "{angles}: {e}"
+        );
     }
     let e = refused(&[&src, "--probe-angles", "45"]);
     assert!(e.contains("probe-angles"), "{e}");
@@ -129,7 +135,9 @@ fn mirrored_features_are_the_features_of_the_mirrored_record() {
     );
     let mut checked = 0;
     for ((name, va), (_, vb)) in a.iter().zip(b.iter()) {
-        let (Some(va), Some(vb)) = (va, vb) else { continue };
+        let (Some(va), Some(vb)) = (va, vb) else {
+            continue;
+        };
         if name == "phase_1x_rad" {
             continue; // y's phase: unchanged, but the wrap at ±π makes it no test
         }
@@ -167,7 +175,10 @@ fn baseline_model_reads_the_same_machine_tight_and_loose() {
     let two = diagnose_json(&[s, "--baseline", t, "--baseline", t, "--rpm", "4000"]);
     assert_eq!(two["baseline_model"]["baselines"], 2);
     assert_eq!(
-        two["baseline_model"]["loose_probability_each"].as_array().unwrap().len(),
+        two["baseline_model"]["loose_probability_each"]
+            .as_array()
+            .unwrap()
+            .len(),
         2
     );
 }
@@ -179,14 +190,32 @@ fn baseline_model_reads_the_same_machine_tight_and_loose() {
 fn bad_baselines_are_refused() {
     let (tight, severe) = (example("tight.csv"), example("severe.csv"));
     let (t, s) = (tight.as_str(), severe.as_str());
-    let e = refused(&[t, "--baseline", t, "--rpm", "4000", "--baseline-rpm", "4500"]);
+    let e = refused(&[
+        t,
+        "--baseline",
+        t,
+        "--rpm",
+        "4000",
+        "--baseline-rpm",
+        "4500",
+    ]);
     assert!(e.contains("4500") && e.contains("baseline"), "{e}");
     let e = refused(&[t, "--baseline", s, "--rpm", "4000"]);
-    assert!(e.contains("reads") && e.contains("tight"), "{e}");
-    let e = refused(&[t, "--baseline", t, "--baseline", t, "--baseline-rpm", "4000"]);
+    assert!(e.contains("reads") && e.contains("sub-harmonic"), "{e}");
+    let e = refused(&[
+        t,
+        "--baseline",
+        t,
+        "--baseline",
+        t,
+        "--baseline-rpm",
+        "4000",
+    ]);
     assert!(e.contains("--baseline-rpm"), "{e}");
     let other = fresh_path("context", "other_columns.csv");
-    let text = std::fs::read_to_string(&tight).unwrap().replace("n6y_um,n6z_um", "a_um,b_um");
+    let text = std::fs::read_to_string(&tight)
+        .unwrap()
+        .replace("n6y_um,n6z_um", "a_um,b_um");
     std::fs::write(&other, text).unwrap();
     let e = refused(&[t, "--baseline", other.to_str().unwrap(), "--rpm", "4000"]);
     assert!(e.contains("channel"), "{e}");

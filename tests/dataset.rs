@@ -546,7 +546,10 @@ fn load_spec_resolves_the_families_and_names_a_missing_file() {
 fn pair_drift_moves_later_runs_within_the_spec_and_keeps_the_machine() {
     let mut spec = spec_file("pairs_train.toml").0.into_inner();
     spec.signals = 80;
-    let d = spec.variation.pair_drift.expect("pairs_train.toml has a drift");
+    let d = spec
+        .variation
+        .pair_drift
+        .expect("pairs_train.toml has a drift");
     let fams = families(&spec, Path::new(".")).unwrap();
     let runs = spec.variation.runs_per_machine;
     let mut moved = 0;
@@ -558,7 +561,10 @@ fn pair_drift_moves_later_runs_within_the_spec_and_keeps_the_machine() {
             assert_eq!(p.kb1_ratio, 1.0, "signal {id} is a baseline");
             continue;
         }
-        assert_eq!((p.kb_n_m, p.delta1_m, p.cbl_ns_m), (b.kb_n_m, b.delta1_m, b.cbl_ns_m));
+        assert_eq!(
+            (p.kb_n_m, p.delta1_m, p.cbl_ns_m),
+            (b.kb_n_m, b.delta1_m, b.cbl_ns_m)
+        );
         let r = p.rpm / b.rpm - 1.0;
         assert!(r.abs() <= d.rpm + 1e-12 && r != 0.0, "speed moved by {r}");
         let u = p.unbalance_scale / b.unbalance_scale - 1.0;
@@ -577,7 +583,10 @@ fn pair_drift_moves_later_runs_within_the_spec_and_keeps_the_machine() {
             .zip(bm.bearing_k_n_m.iter().flatten())
             .map(|(a, b)| a / b)
             .collect();
-        assert!(fk.iter().all(|f| (f - fk[0]).abs() < 1e-12), "one factor: {fk:?}");
+        assert!(
+            fk.iter().all(|f| (f - fk[0]).abs() < 1e-12),
+            "one factor: {fk:?}"
+        );
         assert!((fk[0] - 1.0).abs() <= d.bearing_stiffness + 1e-12);
         assert_eq!(
             (&pm.disc_mass_kg, &pm.pedestal_mass_kg, &pm.foundation_k_n_m),
@@ -588,7 +597,10 @@ fn pair_drift_moves_later_runs_within_the_spec_and_keeps_the_machine() {
     }
     assert_eq!(moved, 60);
     // Tight weight 3 against 1 per loose class: about half the later runs are healthy.
-    assert!((18..=42).contains(&tight_later), "{tight_later} of 60 later runs tight");
+    assert!(
+        (18..=42).contains(&tight_later),
+        "{tight_later} of 60 later runs tight"
+    );
     // Drift without baseline pairs is refused.
     spec.variation.baseline_pairs = false;
     assert!(spec.validate().unwrap_err().contains("pair_drift"));

@@ -770,6 +770,17 @@ fn detection_from_proba(
             c,
         ));
     }
+    for tau in [0.4, 0.3, 0.2] {
+        let called: Vec<bool> = (0..n)
+            .map(|i| super::decide_at(&proba.row(i).to_vec(), Some(tight), tau) != tight)
+            .collect();
+        scores.push(DetectionScore::compute(
+            &format!("model alone, P(loose) ≥ {tau}"),
+            &called,
+            k,
+            c,
+        ));
+    }
     for tau in [0.6, 0.7, 0.8] {
         let called: Vec<bool> = gated
             .iter()

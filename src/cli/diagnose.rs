@@ -74,7 +74,13 @@ pub struct SignalArgs {
     /// Measuring axes of the first (--y) and second (--z) channel, in degrees from vertical
     /// (+y), positive towards +z: the record is rotated into vertical/horizontal first.
     /// API 670 X/Y probes are `45,-45`; default `0,90`.
-    #[arg(long, value_delimiter = ',', num_args = 2, allow_hyphen_values = true, value_name = "A,B")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        num_args = 2,
+        allow_hyphen_values = true,
+        value_name = "A,B"
+    )]
     pub probe_angles: Option<Vec<f64>>,
 }
 

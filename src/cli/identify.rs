@@ -99,7 +99,8 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         speed_hz: a.input.rpm.map(|r| r / 60.0),
         ..Default::default()
     };
-    let signal = rotordx::diagnose::with_spin(a.input.load_vertical_horizontal(&cfg)?, &cfg, a.spin)?;
+    let signal =
+        rotordx::diagnose::with_spin(a.input.load_vertical_horizontal(&cfg)?, &cfg, a.spin)?;
     let fv = rotordx::features::extract(&signal, &cfg)?;
     let est = model.predict(&fv)?;
     let refined = if a.refine {

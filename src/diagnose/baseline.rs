@@ -27,6 +27,20 @@ use serde::Serialize;
 /// machine near a critical speed moves with the speed; beyond 2 % the comparison is refused.
 pub const PAIR_SPEED_TOLERANCE: f64 = 0.02;
 
+/// τ of the baseline reading: loose when P(loose) = 1 − P(tight) ≥ τ, the class then the most
+/// probable loose one ([`crate::classify::decide_at`]). Chosen on the training families only,
+/// leave one family out (`examples/pair_threshold_study.rs` on `pairs_train.toml`): the lowest
+/// τ at which no clean healthy machine was called loose. Arg-max / 0.4 / 0.3 / 0.2 gave
+/// balanced 0.972 / 0.978 / 0.981 / 0.985 at false alarms (clean; confounded)
+/// 0 / 0 / 0 / 0.1 % and 0 / 0 / 0.1 / 0.1 %.
+pub const PAIR_LOOSE_THRESHOLD: f64 = 0.3;
+
+/// −log₁₀ p of the fractional lines (X/2, X/3, … families) above which a baseline that reads
+/// loose on its own is refused: no linear machine with a synchronous confounder makes them
+/// (3X–6X lines alone are not enough: a healthy machine with a misalignment or a glitch
+/// can show them, and is warned about instead).
+pub const LOOSE_BASELINE_FRACTIONAL_SCORE: f64 = 10.0;
+
 /// A baseline record of the machine when it was tight, with its own speed when known.
 #[derive(Debug, Clone)]
 pub struct Baseline {
@@ -68,7 +82,8 @@ pub(crate) struct BaselineReading {
 ///
 /// Refused with an input error: a baseline whose channels differ from the record's, one at
 /// a speed more than [`PAIR_SPEED_TOLERANCE`] from the record's, and one that itself reads
-/// loose with confounder-proof lines (it is not a tight machine).
+/// loose with fractional lines ([`LOOSE_BASELINE_FRACTIONAL_SCORE`]: it is not a tight
+/// machine). The class is loose at P(loose) ≥ [`PAIR_LOOSE_THRESHOLD`].
 pub fn diagnose_against(
     signal: &Signal,
     baselines: &[Baseline],
@@ -86,6 +101,7 @@ pub fn diagnose_against(
     let (signal, fv) = prepared_features(&mut ex, signal, params)?;
     let rpm = fv.speed.rpm();
     let mut each = Vec::with_capacity(baselines.len());
+    let mut warnings = Vec::new();
     for (k, b) in baselines.iter().enumerate() {
         let fb = baseline_features(&fv, b, params, rpm)
             .map_err(|e| DiagnoseError::Baseline(Box::new(e)))?;
@@ -99,14 +115,24 @@ pub fn diagnose_against(
             )));
         }
         let alone = report(&b.signal, &fb, model, ranges, None)?;
-        if alone.severity != Severity::Tight && alone.nonlinearity.robust.present {
+        let robust = &alone.nonlinearity.robust;
+        if alone.severity != Severity::Tight
+            && robust.fractional_score >= LOOSE_BASELINE_FRACTIONAL_SCORE
+        {
             return Err(DiagnoseError::Input(format!(
-                "baseline {}: it reads {} on its own, with confounder-proof lines (fractional or 3X–6X, −log10 p {:.0}; {:.0}): a baseline must be a record of the machine when it was tight",
+                "baseline {}: it reads {} on its own, with fractional (sub-harmonic) lines, −log10 p {:.0}: a baseline must be a record of the machine when it was tight",
                 k + 1,
                 alone.severity,
-                alone.nonlinearity.robust.fractional_score,
-                alone.nonlinearity.robust.upper_harmonic_score
+                robust.fractional_score
             )));
+        }
+        if alone.severity != Severity::Tight && robust.present {
+            warnings.push(format!(
+                "baseline {}: it reads {} on its own (3X–6X lines, −log10 p {:.0}); if the machine was not tight then, a looseness already present is not seen as a change",
+                k + 1,
+                alone.severity,
+                robust.upper_harmonic_score
+            ));
         }
         let p = pair_probabilities(pairs, &fv, &fb)?;
         each.push((fb, p));
@@ -144,10 +170,11 @@ pub fn diagnose_against(
         let a: Vec<f64> = each.iter().filter_map(|(f, _)| amp(f)).collect();
         let (lo, hi) = a
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| (l.min(v), h.max(v)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                (l.min(v), h.max(v))
+            });
         (hi / lo).ln()
     });
-    let mut warnings = Vec::new();
     if let (Some(spread), Some(r)) = (history_amp_1x_log_spread, comparison.amp_1x_ratio) {
         if r.ln().abs() > spread.max(0.0) {
             warnings.push(format!(
@@ -181,7 +208,12 @@ fn baseline_features(
     params: &ValidDiagnoseParams,
     rpm: f64,
 ) -> Result<FeatureVector, DiagnoseError> {
-    let names: Vec<&str> = b.signal.channels().iter().map(|c| c.name.as_str()).collect();
+    let names: Vec<&str> = b
+        .signal
+        .channels()
+        .iter()
+        .map(|c| c.name.as_str())
+        .collect();
     for ch in std::iter::once(&current.y_channel).chain(current.z_channel.as_ref()) {
         if !names.contains(&ch.as_str()) {
             return Err(DiagnoseError::Input(format!(
@@ -235,12 +267,12 @@ fn pair_probabilities(
     let row: Vec<f64> = pairs
         .feature_names()
         .iter()
-        .map(|n| {
-            match crate::monitor::CHANGE_FEATURES.iter().position(|c| c == n) {
+        .map(
+            |n| match crate::monitor::CHANGE_FEATURES.iter().position(|c| c == n) {
                 Some(j) => chg[j],
                 None => get(f, n).unwrap_or(f64::NAN),
-            }
-        })
+            },
+        )
         .map(|v| if v.is_finite() { v } else { f64::NAN })
         .collect();
     pairs.probabilities(&row).map_err(DiagnoseError::Classifier)

@@ -30,7 +30,11 @@ impl Context {
     }
 
     /// The context with one more baseline record (its speed in rev/min when known).
-    pub fn with_baseline(mut self, signal: Signal, rpm: Option<f64>) -> Result<Self, DiagnoseError> {
+    pub fn with_baseline(
+        mut self,
+        signal: Signal,
+        rpm: Option<f64>,
+    ) -> Result<Self, DiagnoseError> {
         if let Some(r) = rpm {
             if !(r.is_finite() && super::RPM_RANGE.contains(&r)) {
                 return Err(DiagnoseError::Input(format!(
@@ -113,7 +117,11 @@ impl Diagnoser {
 
     /// Diagnose `signal` in `context`: against its baselines with the baseline model when
     /// there are any ([`diagnose_against`]), else as one record ([`diagnose`]).
-    pub fn diagnose(&self, signal: &Signal, context: &Context) -> Result<DiagnosisReport, DiagnoseError> {
+    pub fn diagnose(
+        &self,
+        signal: &Signal,
+        context: &Context,
+    ) -> Result<DiagnosisReport, DiagnoseError> {
         if context.baselines.is_empty() {
             diagnose(signal, &self.model, &self.ranges, &context.params)
         } else {

@@ -14,11 +14,13 @@ use crate::classify::{gate_probabilities, RobustEvidence, ROBUST_EVIDENCE_SCORE}
 
 mod baseline;
 mod diagnoser;
-pub use baseline::{diagnose_against, Baseline, BaselineSummary, PAIR_SPEED_TOLERANCE};
-pub use diagnoser::{check_pair_model, default_pair_model, Context, Diagnoser, PAIR_MODEL_BYTES};
 use crate::dataset::Severity;
 use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
 use crate::signal::{MotionForm, ProbeFrame, Signal, SpeedSource};
+pub use baseline::{
+    diagnose_against, Baseline, BaselineSummary, PAIR_LOOSE_THRESHOLD, PAIR_SPEED_TOLERANCE,
+};
+pub use diagnoser::{check_pair_model, default_pair_model, Context, Diagnoser, PAIR_MODEL_BYTES};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -832,11 +834,20 @@ fn report(
         }
     }
     let tight = probs.iter().position(|(c, _)| c == "tight");
-    let best = probs
-        .iter()
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|p| p.0.as_str())
-        .ok_or_else(|| DiagnoseError::Model("the model gave no class probabilities".into()))?;
+    if probs.is_empty() {
+        return Err(DiagnoseError::Model(
+            "the model gave no class probabilities".into(),
+        ));
+    }
+    // One record: the arg-max (it detects better than a P(loose) threshold there); against a
+    // baseline: loose at P(loose) ≥ τ (the baseline model's calibrated odds, τ chosen on the
+    // training families, see PAIR_LOOSE_THRESHOLD).
+    let p: Vec<f64> = probs.iter().map(|(_, q)| *q).collect();
+    let best_index = match &against {
+        Some(_) => crate::classify::decide_at(&p, tight, PAIR_LOOSE_THRESHOLD),
+        None => crate::classify::argmax(p.iter()),
+    };
+    let best = probs[best_index.min(probs.len() - 1)].0.as_str();
     let severity = Severity::from_name(best).ok_or_else(|| {
         DiagnoseError::Model(format!(
             "the model's class `{best}` is not a severity (expected {})",

@@ -70,7 +70,8 @@ impl ProbeFrame {
     /// Whether this is the vertical/horizontal frame (to round-off): rotating is then the
     /// identity and is skipped, so the record keeps its bits.
     pub fn is_vertical_horizontal(&self) -> bool {
-        let close = |a: f64, b: f64| ((a - b).rem_euclid(360.0)).min((b - a).rem_euclid(360.0)) < 1e-9;
+        let close =
+            |a: f64, b: f64| ((a - b).rem_euclid(360.0)).min((b - a).rem_euclid(360.0)) < 1e-9;
         close(self.first_deg, 0.0) && close(self.second_deg, 90.0)
     }
 
@@ -92,7 +93,12 @@ impl ProbeFrame {
 
     /// `signal` with channels `first` and `second` replaced by the vertical and horizontal
     /// displacement they measure (names, units, other channels and the speed kept).
-    pub fn rotate(&self, signal: &Signal, first: usize, second: usize) -> Result<Signal, SignalError> {
+    pub fn rotate(
+        &self,
+        signal: &Signal,
+        first: usize,
+        second: usize,
+    ) -> Result<Signal, SignalError> {
         if self.is_vertical_horizontal() {
             return Ok(signal.clone());
         }
@@ -103,7 +109,10 @@ impl ProbeFrame {
             )));
         }
         let (a, b) = (&signal.channels()[first], &signal.channels()[second]);
-        let (mut y, mut z) = (Vec::with_capacity(a.samples_m.len()), Vec::with_capacity(a.samples_m.len()));
+        let (mut y, mut z) = (
+            Vec::with_capacity(a.samples_m.len()),
+            Vec::with_capacity(a.samples_m.len()),
+        );
         for (&u1, &u2) in a.samples_m.iter().zip(&b.samples_m) {
             let (v, h) = self.to_vertical_horizontal(u1, u2);
             y.push(v);
@@ -164,7 +173,9 @@ mod tests {
         }
         assert!(ProbeFrame::from_degrees(f64::NAN, 0.0).is_err());
         assert!(ProbeFrame::from_degrees(0.0, 20.0).is_ok());
-        assert!(ProbeFrame::from_degrees(0.0, 90.0).unwrap().is_vertical_horizontal());
+        assert!(ProbeFrame::from_degrees(0.0, 90.0)
+            .unwrap()
+            .is_vertical_horizontal());
         assert!(!ProbeFrame::API_670.is_vertical_horizontal());
     }
 }

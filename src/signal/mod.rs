@@ -29,10 +29,10 @@ pub mod speed;
 pub use self::csv::{
     load_csv, read_csv, save_csv, write_csv, CsvStream, ReadOptions, DEFAULT_MAX_ROWS,
 };
+pub use frame::ProbeFrame;
 pub use motion::{
     classify_motion, zero_one_test, MotionConfig, MotionForm, MotionReport, PoincareSection,
 };
-pub use frame::ProbeFrame;
 pub use order::{AngleDomain, OrderSpectrum};
 pub use spectrum::{FullSpectrum, Spectrum, SpectrumPlanner, Window};
 pub use speed::{
