@@ -516,20 +516,77 @@ pub fn diagnose(
         }
         _ => first,
     };
-    if params.spin != SpinSense::Auto {
-        return Ok(first);
-    }
-    let feature = |n: &str| first.features.get(n).copied().flatten();
-    let backward = feature("orbit_precession").is_some_and(|p| p < 0.0)
-        && feature("orbit_ellipticity").is_some_and(|e| e >= MIRROR_MIN_ELLIPTICITY);
-    // Only a record without confounder-proof lines: a mirrored healthy machine is linear,
-    // and a loose one that shows fractional or 3X–6X lines keeps its verdict.
-    let reads_loose = first.severity != Severity::Tight || first.loose_probability >= 0.5;
-    if backward && reads_loose && !first.nonlinearity.robust.present {
-        mirror_reading(&mut ex, &signal, first, model, ranges)
+    // Only a record without confounder-proof lines is read another way: a healthy machine
+    // is linear, and a loose one that shows fractional or 3X–6X lines keeps its verdict.
+    let reads_loose = |r: &DiagnosisReport| {
+        (r.severity != Severity::Tight || r.loose_probability >= 0.5)
+            && !r.nonlinearity.robust.present
+    };
+    let first = if params.spin == SpinSense::Auto {
+        let feature = |n: &str| first.features.get(n).copied().flatten();
+        let backward = feature("orbit_precession").is_some_and(|p| p < 0.0)
+            && feature("orbit_ellipticity").is_some_and(|e| e >= MIRROR_MIN_ELLIPTICITY);
+        if backward && reads_loose(&first) {
+            mirror_reading(&mut ex, &signal, first, model, ranges)?
+        } else {
+            first
+        }
+    } else {
+        first
+    };
+    if params.probe_frame.is_none() && first.channels.len() == 2 && reads_loose(&first) {
+        frame_reading(&mut ex, &signal, first, model, ranges)
     } else {
         Ok(first)
     }
+}
+
+/// The probe frames an unknown frame is also read in: API 670 X/Y probes, 45° either side
+/// of the vertical, in both orders.
+pub const UNKNOWN_FRAME_CANDIDATES: [ProbeFrame; 2] = [
+    ProbeFrame::API_670,
+    ProbeFrame {
+        first_deg: -45.0,
+        second_deg: 45.0,
+    },
+];
+
+/// A record whose probe frame was not given, taken as vertical/horizontal, that reads loose
+/// or suspect without confounder-proof lines: read it with the probes at ±45°
+/// ([`UNKNOWN_FRAME_CANDIDATES`]) too, and keep the first such reading that is tight with a
+/// lower P(loose). The cues such a verdict rests on (the vertical channel's truncation and
+/// distortion against the horizontal, the orbit's inclination) belong to the frame; a healthy
+/// machine measured by API 670 probes read as vertical/horizontal shows them (13.7 % false
+/// alarms on the held-out pairs re-expressed at ±45°, `examples/context_study.rs`). Only a
+/// loose or suspect verdict is ever withdrawn; give `--probe-angles` to read one frame only.
+fn frame_reading(
+    ex: &mut FeatureExtractor,
+    signal: &Signal,
+    first: DiagnosisReport,
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+) -> Result<DiagnosisReport, DiagnoseError> {
+    let index = |n: &String| signal.channels().iter().position(|c| &c.name == n);
+    let (Some(y), Some(z)) = (index(&first.channels[0]), index(&first.channels[1])) else {
+        return Ok(first);
+    };
+    let mut first = first;
+    for frame in UNKNOWN_FRAME_CANDIDATES {
+        let Ok(rotated) = frame.rotate(signal, y, z) else {
+            continue;
+        };
+        let before = first.loose_probability;
+        first = keep_if_tight(ex, &rotated, first, model, ranges, |first, _| {
+            format!(
+                "probe frame unknown: read with {} vertical and {} horizontal the record is {} (P(loose) {:.2}) on frame-dependent cues only (no fractional or 3X–6X line); read as probes at {:.0}°/{:.0}° from vertical (API 670) it shows no looseness, which is reported; give --probe-angles to read one frame only",
+                first.channels[0], first.channels[1], first.severity, first.loose_probability, frame.first_deg, frame.second_deg
+            )
+        })?;
+        if first.loose_probability < before {
+            break;
+        }
+    }
+    Ok(first)
 }
 
 /// Least 1X ellipticity b/a for [`diagnose`] to read a backward-whirling record mirrored.
