@@ -1140,16 +1140,37 @@ impl DiagnosisReport {
             nl.robust.upper_harmonic_score,
             ROBUST_EVIDENCE_SCORE
         );
+        if let Some(m) = &self.baseline_model {
+            let each: Vec<String> = m
+                .baseline_rpm
+                .iter()
+                .zip(&m.loose_probability_each)
+                .map(|(r, p)| format!("{:.0} % against the baseline at {r:.0} rev/min", p * 100.0))
+                .collect();
+            let _ = writeln!(
+                s,
+                "baseline model: P(loose) {:.0} % ({}; loose at ≥ {:.0} %)",
+                self.loose_probability * 100.0,
+                each.join(", "),
+                PAIR_LOOSE_THRESHOLD * 100.0
+            );
+        }
         if let Some(b) = &self.baseline {
             let _ = writeln!(
                 s,
-                "baseline comparison: {}{}",
-                if b.changed {
-                    "CHANGED — "
+                "what changed since the baseline: {}",
+                if b.findings.is_empty() {
+                    "no 1X amplitude, y/z ratio or orbit change beyond the monitor's thresholds (×1.3, 15°, 0.15), no new lines".to_string()
                 } else {
-                    "unchanged"
-                },
-                b.findings.join("; ")
+                    b.findings.join("; ")
+                }
+            );
+        }
+        if !self.limits.floating_pedestal_excluded {
+            let _ = writeln!(
+                s,
+                "not excluded: a pedestal floating in its clearance (one linear record cannot tell it); would settle it: {}",
+                self.limits.would_settle.join("; ")
             );
         }
         // A healthy rotor in steady state moves period-1; an aperiodic form on a record that
