@@ -321,9 +321,13 @@ pub fn change_features(
 /// The value of feature `name` in the mirror image of a record (z negated: the other spin
 /// sense, or a horizontal probe counted the other way). Negating z conjugates the orbit:
 /// the whirl sense and the signed area change sign, the 1X major axis θ becomes π − θ
-/// (mod π); every other feature (magnitudes, y-only quantities, loop counts, the '8' shape)
-/// is unchanged.
+/// (mod π); the magnitudes, y-only quantities, loop counts and the '8' shape are unchanged.
+/// One feature is not derivable from the table: `truncation_index_z` reads z's troughs,
+/// which the mirror image turns into its crests; it is returned as recorded
+/// ([`MIRROR_APPROXIMATED`]; the real mirrored held-out records read 0.791 against 0.800,
+/// `reports/baseline/`).
 pub fn mirrored_value(name: &str, v: f64) -> f64 {
+    // MIRROR_APPROXIMATED falls through to `v`.
     match name {
         "orbit_precession" | "orbit_area_m2" => -v,
         "orbit_inclination_rad" if v.is_finite() => {
@@ -338,6 +342,10 @@ pub fn mirrored_value(name: &str, v: f64) -> f64 {
         _ => v,
     }
 }
+
+/// The features [`mirrored_value`] returns as recorded although the mirror image changes
+/// them (not derivable from the feature table).
+pub const MIRROR_APPROXIMATED: [&str; 1] = ["truncation_index_z"];
 
 /// The baseline model's training table from a dataset of baseline pairs
 /// (`variation.baseline_pairs`): one row per later run of a machine, its

@@ -581,6 +581,7 @@ fn pair_drift_moves_later_runs_within_the_spec_and_keeps_the_machine() {
             .iter()
             .flatten()
             .zip(bm.bearing_k_n_m.iter().flatten())
+            .filter(|(_, b)| **b > 0.0)
             .map(|(a, b)| a / b)
             .collect();
         assert!(

@@ -535,14 +535,15 @@ pub fn diagnose(
         first
     };
     if params.probe_frame.is_none() && first.channels.len() == 2 && reads_loose(&first) {
-        frame_reading(&mut ex, &signal, first, model, ranges)
+        frame_reading(&mut ex, &signal, first, model, ranges, params.spin)
     } else {
         Ok(first)
     }
 }
 
 /// The probe frames an unknown frame is also read in: API 670 X/Y probes, 45° either side
-/// of the vertical, in both orders.
+/// of the vertical, in both orders. (45°, −45°) taken as (0°, 90°) is a reflection: it
+/// reverses the whirl sense, so it is tried only when the spin sense is unknown.
 pub const UNKNOWN_FRAME_CANDIDATES: [ProbeFrame; 2] = [
     ProbeFrame::API_670,
     ProbeFrame {
@@ -551,9 +552,23 @@ pub const UNKNOWN_FRAME_CANDIDATES: [ProbeFrame; 2] = [
     },
 ];
 
+/// The proper rotations by ±45° (the whirl sense kept): the candidates when the spin sense
+/// is given.
+pub const UNKNOWN_FRAME_ROTATIONS: [ProbeFrame; 2] = [
+    ProbeFrame {
+        first_deg: -45.0,
+        second_deg: 45.0,
+    },
+    ProbeFrame {
+        first_deg: 45.0,
+        second_deg: 135.0,
+    },
+];
+
 /// A record whose probe frame was not given, taken as vertical/horizontal, that reads loose
 /// or suspect without confounder-proof lines: read it with the probes at ±45°
-/// ([`UNKNOWN_FRAME_CANDIDATES`]) too, and keep the first such reading that is tight with a
+/// ([`UNKNOWN_FRAME_CANDIDATES`]; [`UNKNOWN_FRAME_ROTATIONS`] when the spin sense is given)
+/// too, and keep the first such reading that is tight with a
 /// lower P(loose). The cues such a verdict rests on (the vertical channel's truncation and
 /// distortion against the horizontal, the orbit's inclination) belong to the frame; a healthy
 /// machine measured by API 670 probes read as vertical/horizontal shows them (13.7 % false
@@ -565,13 +580,19 @@ fn frame_reading(
     first: DiagnosisReport,
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
+    spin: SpinSense,
 ) -> Result<DiagnosisReport, DiagnoseError> {
     let index = |n: &String| signal.channels().iter().position(|c| &c.name == n);
     let (Some(y), Some(z)) = (index(&first.channels[0]), index(&first.channels[1])) else {
         return Ok(first);
     };
     let mut first = first;
-    for frame in UNKNOWN_FRAME_CANDIDATES {
+    let candidates = if spin == SpinSense::Auto {
+        UNKNOWN_FRAME_CANDIDATES
+    } else {
+        UNKNOWN_FRAME_ROTATIONS
+    };
+    for frame in candidates {
         let Ok(rotated) = frame.rotate(signal, y, z) else {
             continue;
         };
