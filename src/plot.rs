@@ -2,7 +2,6 @@
 //! font (registered once; PNG text would panic without a font and the default plotters
 //! build needs fontconfig). Every figure is written to a temporary file and renamed.
 
-use crate::modal::{rpm_to_rad_s, ModalReport, Whirl};
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -155,103 +154,6 @@ pub fn panel<'a, DB: DrawingBackend>(
     Ok(ch)
 }
 
-struct CampbellFigure<'a>(&'a ModalReport);
-
-impl Figure for CampbellFigure<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let r = self.0;
-        root.fill(&WHITE).map_err(msg)?;
-        let rpm_max = r.campbell.rpm.last().copied().unwrap_or(1.0).max(1.0);
-        let f_max = r
-            .campbell
-            .modes
-            .iter()
-            .flatten()
-            .filter(|m| m.damping_ratio < crate::modal::CRITICAL_DAMPING_CUTOFF)
-            .map(|m| m.freq_hz())
-            .fold(rpm_max / 60.0 * 1.5, f64::max)
-            .min(rpm_max / 60.0 * 4.0);
-        let mut chart = ChartBuilder::on(root)
-            .caption(
-                format!("Campbell diagram — {}", r.model),
-                ("sans-serif", 22),
-            )
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0.0..rpm_max, 0.0..f_max)
-            .map_err(msg)?;
-        chart
-            .configure_mesh()
-            .x_desc("speed (rev/min)")
-            .y_desc("damped natural frequency (Hz)")
-            .label_style(("sans-serif", 14))
-            .draw()
-            .map_err(msg)?;
-        for (whirl, color, name) in [
-            (Whirl::Forward, BLUE, "forward"),
-            (Whirl::Backward, RED, "backward"),
-        ] {
-            let pts: Vec<(f64, f64)> = r
-                .campbell
-                .rpm
-                .iter()
-                .zip(&r.campbell.modes)
-                .flat_map(|(&rpm, ms)| {
-                    ms.iter()
-                        .filter(move |m| {
-                            m.whirl == whirl
-                                && m.damping_ratio < crate::modal::CRITICAL_DAMPING_CUTOFF
-                        })
-                        .map(move |m| (rpm, m.freq_hz()))
-                })
-                .filter(|p| p.1 <= f_max)
-                .collect();
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 2, color.filled())))
-                .map_err(msg)?
-                .label(name)
-                .legend(move |(x, y)| Circle::new((x + 8, y), 4, color.filled()));
-        }
-        chart
-            .draw_series(LineSeries::new(
-                [(0.0, 0.0), (rpm_max, rpm_max / 60.0)],
-                BLACK.stroke_width(1),
-            ))
-            .map_err(msg)?
-            .label("1X")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK));
-        for c in &r.critical_speeds {
-            let f = rpm_to_rad_s(c.rpm) / (2.0 * std::f64::consts::PI);
-            let color = if c.whirl == Whirl::Forward { BLUE } else { RED };
-            chart
-                .draw_series([Cross::new((c.rpm, f), 7, color.stroke_width(2))])
-                .map_err(msg)?;
-            chart
-                .draw_series([Text::new(
-                    format!("{:.0}", c.rpm),
-                    (c.rpm, f + f_max * 0.03),
-                    ("sans-serif", 13),
-                )])
-                .map_err(msg)?;
-        }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(msg)?;
-        Ok(())
-    }
-}
-
-/// Campbell diagram: damped natural frequencies (ζ < 0.5) against speed, forward (blue) and
-/// backward (red) branches, the 1X line, and the undamped critical speeds marked with crosses.
-pub fn campbell(report: &ModalReport, path: &Path) -> Result<(), PlotError> {
-    render(&CampbellFigure(report), path, (900, 600))
-}
-
 /// Data of the paper's figure layout (Ma et al. 2011, Figs 5–10): waveform, amplitude
 /// spectrum, orbit, top to bottom.
 #[derive(Debug, Clone)]
@@ -390,7 +292,7 @@ fn present_lines(shown: &[(f64, f64)], a_max: f64) -> Vec<(f64, f64)> {
 /// The name of a line at `order`: `1X`, `2X`, `X/2`, `X/3`, `3X/2`, … (`0.437X` off the
 /// fractions with denominators up to 12).
 fn line_label(order: f64) -> String {
-    let name = crate::report::order_name(order);
+    let name = crate::signal::order::order_name(order);
     match name.strip_prefix("1X/") {
         Some(den) => format!("X/{den}"),
         None => name,
@@ -435,158 +337,6 @@ pub fn response_figure(fig: &ResponseFigure, path: &Path) -> Result<(), PlotErro
     render(fig, path, (900, 1000))
 }
 
-/// Bode plot of an unbalance response: p-p amplitude (µm) and phase (deg) against speed.
-pub struct BodeFigure<'a>(pub &'a crate::dynamics::UnbalanceResponse);
-
-impl Figure for BodeFigure<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let r = self.0;
-        root.fill(&WHITE).map_err(msg)?;
-        let root = root
-            .titled("Unbalance response (tight pedestal)", ("sans-serif", 20))
-            .map_err(msg)?;
-        let panels = root.split_evenly((2, 1));
-        let (x0, x1) = (
-            r.rpm.first().copied().unwrap_or(0.0),
-            r.rpm.last().copied().unwrap_or(1.0).max(1.0),
-        );
-        let a_hi = r
-            .probes
-            .iter()
-            .flat_map(|p| p.pp_m.iter())
-            .fold(1e-12f64, |a, v| a.max(*v))
-            * 1e6
-            * 1.1;
-        let colors = [BLUE, RED, GREEN, BLACK, MAGENTA, CYAN];
-        let mut ch = panel(&panels[0], x0..x1, 0.0..a_hi, "speed (rev/min)", "p-p (µm)")?;
-        for (i, p) in r.probes.iter().enumerate() {
-            let c = colors[i % colors.len()];
-            ch.draw_series(LineSeries::new(
-                r.rpm.iter().copied().zip(p.pp_m.iter().map(|v| v * 1e6)),
-                c.stroke_width(2),
-            ))
-            .map_err(msg)?
-            .label(p.name.clone())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], c));
-        }
-        ch.configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 12))
-            .draw()
-            .map_err(msg)?;
-        let mut ch = panel(
-            &panels[1],
-            x0..x1,
-            -180.0..180.0,
-            "speed (rev/min)",
-            "phase (deg)",
-        )?;
-        for (i, p) in r.probes.iter().enumerate() {
-            let c = colors[i % colors.len()];
-            ch.draw_series(LineSeries::new(
-                r.rpm.iter().copied().zip(p.phase_deg.iter().copied()),
-                c.stroke_width(1),
-            ))
-            .map_err(msg)?;
-        }
-        Ok(())
-    }
-}
-
-/// Draw a Bode plot to a file.
-pub fn bode(r: &crate::dynamics::UnbalanceResponse, path: &Path) -> Result<(), PlotError> {
-    render(&BodeFigure(r), path, (900, 700))
-}
-
-/// Colour of a severity class in the trend figure's bands.
-fn class_colour(s: crate::dataset::Severity) -> RGBColor {
-    use crate::dataset::Severity;
-    match s {
-        Severity::Tight => RGBColor(200, 235, 200),
-        Severity::Slight => RGBColor(255, 240, 180),
-        Severity::Moderate => RGBColor(255, 205, 150),
-        Severity::Severe => RGBColor(245, 165, 165),
-    }
-}
-
-/// The trend of a windowed diagnosis: P(loose) before and after the evidence gate (top)
-/// and the 1X amplitude in µm (bottom) against the window start time, each window's
-/// class as a coloured band behind both.
-pub struct TrendFigure<'a>(pub &'a crate::trend::Trend);
-
-impl Figure for TrendFigure<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
-        let tr = self.0;
-        root.fill(&WHITE).map_err(msg)?;
-        let title = format!(
-            "{}: {} windows of {} s (bands: tight / slight / moderate / severe)",
-            tr.source,
-            tr.windows.len(),
-            tr.window_s
-        );
-        let root = root.titled(&title, ("sans-serif", 16)).map_err(msg)?;
-        let panels = root.split_evenly((2, 1));
-        let width = tr.window_samples as f64 / tr.fs_hz;
-        let t0 = tr.windows.first().map_or(0.0, |w| w.t0_s);
-        let t1 = tr
-            .windows
-            .last()
-            .map_or(1.0, |w| w.t0_s + width)
-            .max(t0 + 1e-9);
-        let amps: Vec<f64> = tr.windows.iter().filter_map(|w| w.amp_1x_um).collect();
-        let a_hi = amps.iter().copied().fold(0.0, f64::max).max(1e-9) * 1.1;
-        let specs: [(&str, f64); 2] = [("P(loose) (%)", 100.0), ("1X amplitude (µm)", a_hi)];
-        for (k, (area, (y_desc, y_hi))) in panels.iter().zip(specs).enumerate() {
-            let mut ch = panel(area, t0..t1, 0.0..y_hi, "window start t (s)", y_desc)?;
-            ch.draw_series(tr.windows.iter().map(|w| {
-                Rectangle::new(
-                    [(w.t0_s, 0.0), (w.t0_s + width, y_hi)],
-                    class_colour(w.severity).filled(),
-                )
-            }))
-            .map_err(msg)?;
-            let mid = |w: &crate::trend::WindowDiagnosis| w.t0_s + 0.5 * width;
-            if k == 0 {
-                ch.draw_series(LineSeries::new(
-                    tr.windows
-                        .iter()
-                        .map(|w| (mid(w), w.model_loose_probability * 100.0)),
-                    BLACK.mix(0.5).stroke_width(1),
-                ))
-                .map_err(msg)?
-                .label("model alone")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.mix(0.5)));
-                ch.draw_series(LineSeries::new(
-                    tr.windows
-                        .iter()
-                        .map(|w| (mid(w), w.loose_probability * 100.0)),
-                    BLUE.stroke_width(2),
-                ))
-                .map_err(msg)?
-                .label("behind the evidence gate")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLUE.stroke_width(2)));
-                ch.configure_series_labels()
-                    .background_style(WHITE.mix(0.8))
-                    .border_style(BLACK)
-                    .label_font(("sans-serif", 12))
-                    .draw()
-                    .map_err(msg)?;
-            } else {
-                ch.draw_series(LineSeries::new(
-                    tr.windows
-                        .iter()
-                        .filter_map(|w| w.amp_1x_um.map(|a| (mid(w), a))),
-                    RED.stroke_width(2),
-                ))
-                .map_err(msg)?;
-            }
-        }
-        Ok(())
-    }
-}
-
-/// Draw the trend figure of a windowed diagnosis to a file (SVG or PNG), atomically.
-pub fn trend_figure(trend: &crate::trend::Trend, path: &Path) -> Result<(), PlotError> {
-    render(&TrendFigure(trend), path, (1000, 700))
-}
+/// Moved to [`crate::trend::trend_figure`] (each stage owns its figures); kept here while
+/// the `diagnose` command draws it by this path.
+pub use crate::trend::trend_figure;

@@ -2,30 +2,12 @@
 
 use crate::dynamics::{Response, Stats};
 use crate::plot::ResponseFigure;
+use crate::signal::order::order_name;
+/// Moved to [`crate::signal::spectrum::line_spectrum`]; kept here while `diagnose` reads it
+/// by this path.
+pub use crate::signal::spectrum::line_spectrum;
 use crate::signal::SpectrumPlanner;
 use serde::Serialize;
-
-/// [`SpectrumPlanner::line_spectrum`] with a planner of its own: for a single spectrum;
-/// reuse one planner for many.
-pub fn line_spectrum(x: &[f64], fs: f64, f_ref: f64) -> Vec<(f64, f64)> {
-    SpectrumPlanner::new().line_spectrum(x, fs, f_ref)
-}
-
-/// Name an order as a fraction, e.g. 0.3333 → `1X/3`, 1.5 → `3X/2`, 2 → `2X`.
-pub fn order_name(order: f64) -> String {
-    for den in 1..=12u32 {
-        let num = (order * den as f64).round();
-        if num >= 1.0 && (order * den as f64 - num).abs() < 0.02 {
-            let num = num as u32;
-            return if den == 1 {
-                format!("{num}X")
-            } else {
-                format!("{num}X/{den}")
-            };
-        }
-    }
-    format!("{order:.3}X")
-}
 
 /// A dominant spectral line.
 #[derive(Debug, Clone, Serialize)]

@@ -1182,7 +1182,7 @@ fn line_spectrum_is_unchanged_by_the_move_and_reads_k_over_n_lines_true() {
         };
         assert_eq!(bits(&got), bits(&want), "len {len}, fs {fs}, f_ref {f_ref}");
         assert_eq!(
-            bits(&rotordx::report::line_spectrum(&x, fs, f_ref)),
+            bits(&rotordx::signal::spectrum::line_spectrum(&x, fs, f_ref)),
             bits(&want)
         );
     }
@@ -1541,5 +1541,28 @@ fn the_single_precision_power_spectrum_matches_the_double_precision_one() {
                 .sqrt()
         };
         assert!((a1(&p32) / a1(&p64) - 1.0).abs() < 1e-5, "scale {scale}");
+    }
+}
+
+/// Order names (analytic): the fractions with denominators up to 12 by their lowest terms,
+/// anything else to three decimals (an order too small for any fraction is not `0X`).
+#[test]
+fn orders_are_named_as_their_fractions() {
+    use rotordx::signal::order::order_name;
+    for (order, name) in [
+        (1.0, "1X"),
+        (2.0, "2X"),
+        (0.5, "1X/2"),
+        (1.0 / 3.0, "1X/3"),
+        (0.3333, "1X/3"),
+        (1.5, "3X/2"),
+        (4.0 / 3.0, "4X/3"),
+        (2.0 / 3.0, "2X/3"),
+        (1.0 / 12.0, "1X/12"),
+        (1.01, "1X"),
+        (0.437, "0.437X"),
+        (0.01, "0.010X"),
+    ] {
+        assert_eq!(order_name(order), name, "{order}");
     }
 }

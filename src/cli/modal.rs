@@ -53,7 +53,7 @@ pub fn run(a: ModalArgs) -> Result<(), CliError> {
     .validate()?;
     let report = analyse(&model, &params)?;
     if let Some(path) = &a.plot {
-        rotordx::plot::campbell(&report, path)?;
+        rotordx::modal::campbell_figure(&report, path)?;
     }
     if a.json {
         super::print(&super::to_json(&report)?);

@@ -133,7 +133,7 @@ pub fn run_response(a: ResponseArgs) -> Result<(), CliError> {
     .validate()?;
     let r = dynamics::unbalance_response(&model, &params.grid())?;
     if let Some(p) = &a.plot {
-        rotordx::plot::bode(&r, p)?;
+        dynamics::bode_figure(&r, p)?;
     }
     if a.json {
         super::print(&super::to_json(&r)?);

@@ -21,6 +21,7 @@
 //! added to f(t) by the reference path and enter the modal map as further exact discrete
 //! steady states at their own frequency hΩ.
 
+mod bode;
 mod harmonic;
 mod link_stats;
 mod loose;
@@ -29,6 +30,7 @@ mod newmark;
 mod recorder;
 pub mod signal_out;
 
+pub use bode::{bode_figure, BodeFigure};
 pub use harmonic::*;
 pub use link_stats::LinkStats;
 pub use loose::*;

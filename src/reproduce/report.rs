@@ -2,7 +2,7 @@
 
 use super::{CaseResult, ReproduceError, StudyRow, ValidReproduceParams};
 use crate::dynamics::Response;
-use crate::report::line_spectrum;
+use crate::signal::spectrum::line_spectrum;
 use serde::Serialize;
 
 /// Everything `rotordx reproduce` writes.

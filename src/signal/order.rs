@@ -57,6 +57,24 @@ pub fn choose_revolutions(available: usize) -> usize {
     0
 }
 
+/// Name an order as a fraction, e.g. 0.3333 → `1X/3`, 1.5 → `3X/2`, 2 → `2X`: the first
+/// denominator up to 12 whose numerator is within 0.02/den of an integer ≥ 1, else the
+/// order to three decimals (`0.437X`).
+pub fn order_name(order: f64) -> String {
+    for den in 1..=12u32 {
+        let num = (order * den as f64).round();
+        if num >= 1.0 && (order * den as f64 - num).abs() < 0.02 {
+            let num = num as u32;
+            return if den == 1 {
+                format!("{num}X")
+            } else {
+                format!("{num}X/{den}")
+            };
+        }
+    }
+    format!("{order:.3}X")
+}
+
 /// M for `samples_per_rev` = fs/speed (see the module docs); `None` if below the minimum.
 pub fn choose_samples_per_rev(samples_per_rev: f64) -> Option<usize> {
     let cap = samples_per_rev.min(MAX_SAMPLES_PER_REV as f64);

@@ -582,3 +582,9 @@ fn check_length_and_rate(x: &[f64], fs_hz: f64) -> Result<(), SignalError> {
     }
     Ok(())
 }
+
+/// [`SpectrumPlanner::line_spectrum`] with a planner of its own: for a single spectrum;
+/// reuse one planner for many.
+pub fn line_spectrum(x: &[f64], fs_hz: f64, f_ref_hz: f64) -> Vec<(f64, f64)> {
+    SpectrumPlanner::new().line_spectrum(x, fs_hz, f_ref_hz)
+}

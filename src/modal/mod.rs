@@ -13,6 +13,10 @@
 //! are r_f = |Y + iZ|/2 and r_b = |Y − iZ|/2; the mode whirls forward when Σ(r_f² − r_b²) > 0.
 //! A 1X critical speed is a speed Ω at which some ω_d(Ω) = Ω.
 
+mod figure;
+
+pub use figure::{campbell_figure, CampbellFigure};
+
 use crate::fe::{assemble, LinkStiffness, System};
 use crate::linalg::{eig, LinalgError};
 use crate::model::{Model, ModelError, RotorSpec};

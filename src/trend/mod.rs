@@ -16,6 +16,10 @@
 //! Memory of [`trend_stream`]: one window of samples plus one [`WindowDiagnosis`] (a few
 //! hundred bytes) per window, independent of the file length otherwise.
 
+mod figure;
+
+pub use figure::{trend_figure, TrendFigure};
+
 use crate::dataset::Severity;
 use crate::diagnose::{
     self, DiagnoseError, DiagnoseParams, DiagnosisReport, ReferenceRanges, ValidDiagnoseParams,
