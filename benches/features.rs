@@ -5,7 +5,7 @@
 
 use criterion::Criterion;
 use rotordx::features::{FeatureConfig, FeatureExtractor};
-use rotordx::signal::{Channel, LengthUnit, RotorSpeed, Signal};
+use rotordx::signal::{AngleDomain, Channel, LengthUnit, RotorSpeed, Signal};
 use std::f64::consts::TAU;
 use std::hint::black_box;
 
@@ -75,6 +75,19 @@ pub fn benches(c: &mut Criterion) {
                 .expect("extraction succeeds")
         })
     });
+    // The resampling to constant angle alone (420 revolutions × 128 points per channel, the
+    // interpolated path, buffers reused): the y/z pair and one channel, each through the
+    // SSE2 kernel.
+    let speed = RotorSpeed::given_hz(4000.0 / 60.0);
+    for (name, channels) in [("y/z pair", &[0usize, 1][..]), ("one channel", &[0][..])] {
+        let mut out = AngleDomain::resample(&given, channels, &speed, 0.0).expect("resamples");
+        c.bench_function(&format!("signal/resample 2^16, {name}"), |b| {
+            b.iter(|| {
+                out.resample_from(black_box(&given), channels, &speed, 0.0)
+                    .expect("resampling succeeds")
+            })
+        });
+    }
     for (name, with_speed) in [("given", true), ("estimated", false)] {
         let noisy = signal_with_noise(10_000.0, with_speed, 0.3);
         c.bench_function(

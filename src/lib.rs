@@ -14,6 +14,10 @@
 //!
 //! Units are SI inside (m, s, N, rad/s); the CLI speaks rev/min and µm.
 
+// No unsafe code but the one audited exception (the SSE2 resampling kernel's call,
+// `signal::order`), which allows it locally.
+#![deny(unsafe_code)]
+
 pub use error::Error;
 
 // Stages in pipeline order (model → assembly → integration → signal → features →

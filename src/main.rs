@@ -1,6 +1,8 @@
 //! `rotordx` — the command-line front end. It only parses arguments, calls one library
 //! function per subcommand and prints; all the work lives in the `rotordx` library.
 
+#![forbid(unsafe_code)]
+
 mod cli;
 
 use clap::Parser;

@@ -134,6 +134,12 @@ pub(crate) fn cubic_at(x: &[f64], u: f64) -> f64 {
 /// Each of `xs` at fractional indices `u0 + m·step`, m = 0..len, into `out` (Catmull–Rom,
 /// see [`cubic_at`]); the weights are computed once per point for all channels and the
 /// output buffers are reused.
+///
+/// The crate's one `unsafe`: the two calls of the SSE2 kernel. Rust (1.95) still requires
+/// an `unsafe` block to call a `#[target_feature]` function from a function without that
+/// attribute, even where the feature is in the target's baseline (SSE2 on x86-64); a
+/// kernel in plain two-lane Rust measured slower (see benches/README.md).
+#[allow(unsafe_code)]
 fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Vec<Vec<f64>>) {
     let n = xs.first().map_or(0, |x| x.len());
     out.resize_with(xs.len(), Vec::new);
