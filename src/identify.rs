@@ -522,6 +522,8 @@ pub fn refine(
     // and the stage-1 start.
     let mut x0 = [start.0.max(1e-4).log10(), start.1.max(1e-6).log10()];
     let mut f0 = eval(x0);
+    // The start's residual, simulated once (the grid may replace x0 and f0 below).
+    let residual_start = f0;
     'grid: for i in 0..9 {
         for j in 0..5 {
             if t0.elapsed().as_secs_f64() > 0.5 * budget_s {
@@ -535,7 +537,6 @@ pub fn refine(
             }
         }
     }
-    let residual_start = eval([start.0.max(1e-4).log10(), start.1.max(1e-6).log10()]);
     let mut objective = |x: [f64; 2]| eval(x);
     let keep_going = || t0.elapsed().as_secs_f64() < budget_s && evaluations.get() < 400;
     let best = crate::optimize::nelder_mead_2d(

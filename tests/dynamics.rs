@@ -551,3 +551,32 @@ fn law_sweep_shares_one_map_and_matches_simulate() {
         );
     }
 }
+
+/// A response of three probes becomes a [`rotordx::signal::Signal`] (the third channel was
+/// a second `z`, a duplicate name the signal refuses): `y`, `z`, `ch3`, and the features
+/// read the first two exactly as from the two-probe response.
+#[test]
+fn a_three_probe_response_becomes_a_signal_with_unique_names() {
+    let model = presets::ma2011();
+    let run = |probes: &[&str]| {
+        let p = SimParams {
+            speed: SpeedProfile::Constant(4000.0),
+            settle_s: 0.2,
+            duration_s: 0.5,
+            probes: probes.iter().map(|p| p.to_string()).collect(),
+            ..SimParams::default()
+        };
+        simulate(&model, &p).unwrap().to_signal().unwrap()
+    };
+    let three = run(&["n6y", "n6z", "ped_left_y"]);
+    let names: Vec<&str> = three.channels().iter().map(|c| c.name.as_str()).collect();
+    assert_eq!(names, ["y", "z", "ch3"]);
+    let two = run(&["n6y", "n6z"]);
+    let cfg = rotordx::features::FeatureConfig::default();
+    let f3 = rotordx::features::extract(&three, &cfg).unwrap();
+    let f2 = rotordx::features::extract(&two, &cfg).unwrap();
+    let bits = |f: &rotordx::features::FeatureVector| {
+        f.iter().map(|(_, v)| v.map(f64::to_bits)).collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&f3), bits(&f2));
+}

@@ -2,7 +2,7 @@
 //! the physics makes identifiable).
 
 use crate::common::{bin, example, simulate_node6, stdout_of, write_z_mirrored};
-use rotordx::identify::{simulate_fit, FitParams};
+use rotordx::identify::{refine, simulate_fit, FitParams, RefineParams};
 use rotordx::model::presets;
 
 /// The moderate example was generated on the `ma2011` preset at 4000 rev/min with
@@ -140,4 +140,37 @@ fn identify_with_spin_z_to_y_reads_a_mirrored_record_as_the_original() {
     assert_eq!(run(&mirrored, &["--spin", "z-to-y"]), want);
     // As it stands the mirrored record is another orbit: the estimates move.
     assert_ne!(run(&mirrored, &[]), want);
+}
+
+/// Stage 2 simulates its start point once: with a budget that is spent before the grid
+/// starts, the evaluations are the start and the simplex's two other vertices (three, each
+/// reported to the progress callback), and the start's residual is the first of them.
+#[test]
+fn refinement_simulates_its_start_point_once() {
+    let spec = presets::spec("ma2011").unwrap();
+    let fit = FitParams {
+        rpm: RPM,
+        kb1_ratio: TRUE_RATIO,
+        delta1_m: TRUE_DELTA1_M,
+        cbl_ns_m: TRUE_CBL,
+    };
+    let signal = simulate_fit(&spec, &fit).unwrap().to_signal().unwrap();
+    let fv = rotordx::features::extract(&signal, &Default::default()).unwrap();
+    let params = RefineParams {
+        kb1_ratio: 0.1,
+        delta1_m: 1e-4,
+        cbl_ns_m: TRUE_CBL,
+        budget_s: 1e-9,
+    };
+    let calls = std::cell::Cell::new(Vec::new());
+    let r = refine(&spec, &fv, &params, &|n, _| {
+        let mut v = calls.take();
+        v.push(n);
+        calls.set(v);
+    })
+    .unwrap();
+    assert_eq!(r.evaluations, 3, "{r:?}");
+    assert_eq!(calls.take(), [1, 2, 3]);
+    assert!(r.residual <= r.residual_start, "{r:?}");
+    assert!(r.residual_start.is_finite() && r.residual_start > 0.0, "{r:?}");
 }

@@ -471,8 +471,15 @@ fn random_valid_models_simulate_to_finite_samples_or_a_clear_error() {
     assert!(finite >= 20, "only {finite} of 24 random models simulated");
 }
 
+/// Edge parameters of a valid model still simulate to finite samples: in every case the
+/// system is linear or piecewise linear with positive stiffness in each regime (k_b1 > 0,
+/// and a pedestal that drifts through a tiny k_b1 meets the bolt's k_b at δ1) and positive
+/// damping, so under bounded forcing its response is bounded, and the average-acceleration
+/// Newmark step is unconditionally stable; even the ×10⁴ unbalance at the critical speed
+/// stays far below the divergence check's 10 m. A `Diverged` or `Singular` error on any of
+/// them is a solver fault, not a clear refusal.
 #[test]
-fn parameter_edges_simulate_or_fail_clearly() {
+fn parameter_edges_simulate_to_finite_samples() {
     let looseness = |s: &mut RotorSpec, kb1_ratio: f64, delta1: f64| {
         let p = s
             .pedestals
@@ -505,8 +512,7 @@ fn parameter_edges_simulate_or_fail_clearly() {
     looseness(&mut huge, 1e-9, 1e-9);
     cases.push(("unbalance ×10⁴, k_b1 and δ1 tiny".into(), huge, 20000.0));
     for (what, spec, rpm) in &cases {
-        let ok = check_run(spec, *rpm, what).unwrap();
-        eprintln!("{what}: {}", if ok { "finite" } else { "clear error" });
+        assert!(check_run(spec, *rpm, what).unwrap(), "{what}: no finite response");
     }
 }
 

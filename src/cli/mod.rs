@@ -140,7 +140,6 @@ impl ModelArgs {
     }
 
     /// The validated model.
-    #[allow(dead_code)]
     pub fn load(&self) -> Result<Model, CliError> {
         Ok(self.spec()?.validate()?)
     }

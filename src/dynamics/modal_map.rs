@@ -150,7 +150,6 @@ pub struct ModalMap {
     link: Option<LinkInfo>,
     /// Full V rows for arbitrary output DOFs (weighted, kept modes), computed on demand.
     v_rows: DMatrix<Complex64>,
-    weights: Vec<f64>,
     kept: Vec<usize>,
     ub_full: DVector<Complex64>,
     /// Steady states of the fault forces of order h ≠ 1: (h, full x̂_h, loose entry).
@@ -168,7 +167,6 @@ struct Parts<'a> {
     dt: f64,
     values: &'a [Complex64],
     kept: Vec<usize>,
-    weights: Vec<f64>,
     b0: &'a DVector<Complex64>,
     b1: &'a DVector<Complex64>,
     z0: &'a DVector<Complex64>,
@@ -462,7 +460,6 @@ impl ModalMap {
             dt,
             values: &e.values,
             kept,
-            weights,
             b0: &b0,
             b1: &b1,
             z0: &z0,
@@ -605,7 +602,6 @@ impl ModalMap {
             dt,
             values: &e.values,
             kept,
-            weights,
             b0: &b0,
             b1: &b1,
             z0: &z0,
@@ -634,7 +630,6 @@ impl ModalMap {
             dt,
             values,
             kept,
-            weights,
             b0,
             b1,
             z0,
@@ -703,7 +698,6 @@ impl ModalMap {
             y0,
             link,
             v_rows,
-            weights,
             kept,
             ub_full,
             extra,
@@ -734,11 +728,6 @@ impl ModalMap {
                 "the system has no loose link".into(),
             )),
         }
-    }
-
-    /// Number of modes carried per step (conjugate pairs folded).
-    pub fn n_modes(&self) -> usize {
-        self.kept.len()
     }
 
     /// Run the map and record the probes.
@@ -778,7 +767,6 @@ impl ModalMap {
             .map(|(_, x, _)| probes.iter().map(|(_, d)| x[*d]).collect())
             .collect();
         let mut ex_rot = vec![Complex64::new(0.0, 0.0); self.extra.len()];
-        let _ = &self.weights;
 
         let n_out = (params.duration_s * params.fs_hz).round().max(1.0) as usize;
         let mut rec = Recorder::new(np, dt, params.settle_s, params.fs_hz, n_out);

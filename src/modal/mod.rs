@@ -298,26 +298,6 @@ impl ReducedModal {
     }
 }
 
-/// [`campbell`] on a reduced basis ([`ReducedModal`], built once): the modes below
-/// `f_max_hz` at each speed, from the projected system's eigenvalues (not refined).
-pub fn campbell_reduced(
-    sys: &System,
-    rpm: &[f64],
-    f_max_hz: f64,
-    factor: f64,
-) -> Result<Campbell, ModalError> {
-    use rayon::prelude::*;
-    let red = ReducedModal::new(sys, f_max_hz, factor)?;
-    let modes: Result<Vec<_>, _> = rpm
-        .par_iter()
-        .map(|&r| red.modes(sys, rpm_to_rad_s(r), false))
-        .collect();
-    Ok(Campbell {
-        rpm: rpm.to_vec(),
-        modes: modes?,
-    })
-}
-
 /// The state matrix A at spin speed Ω (rad/s).
 pub fn state_matrix(sys: &System, omega: f64) -> Result<DMatrix<f64>, ModalError> {
     let n = sys.len();

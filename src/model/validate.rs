@@ -597,11 +597,6 @@ impl RotorSpec {
 }
 
 impl Model {
-    /// Index of the first pedestal with a loose link, if any.
-    pub fn loose_pedestal(&self) -> Option<usize> {
-        self.pedestals.iter().position(|p| p.looseness.is_some())
-    }
-
     /// Index of a probe by name.
     pub fn probe(&self, name: &str) -> Option<usize> {
         self.probes.iter().position(|p| p.name == name)

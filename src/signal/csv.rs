@@ -854,11 +854,6 @@ impl CsvStream {
             .collect()
     }
 
-    /// Whether the file has a tacho/keyphasor column.
-    pub fn has_tacho(&self) -> bool {
-        self.columns.iter().any(|c| matches!(c, Column::Tacho))
-    }
-
     /// Line of a parser byte offset (a second pass over the file, for errors only).
     fn line_of(&self, pos: Option<&::csv::Position>) -> u64 {
         pos.map_or(self.header_line, |p| {

@@ -494,21 +494,6 @@ impl OrderSpectrum {
         normalise(&mut self.phasors, x.len());
     }
 
-    /// Normalise an unnormalised real DFT of length `n` into phasors.
-    pub fn from_dft(
-        mut dft: Vec<Complex64>,
-        n: usize,
-        revolutions: usize,
-        samples_per_rev: usize,
-    ) -> Self {
-        normalise(&mut dft, n);
-        OrderSpectrum {
-            revolutions,
-            samples_per_rev,
-            phasors: dft,
-        }
-    }
-
     /// Order of bin j: `j / R`.
     pub fn order(&self, j: usize) -> f64 {
         j as f64 / self.revolutions.max(1) as f64
