@@ -1566,3 +1566,40 @@ fn orders_are_named_as_their_fractions() {
         assert_eq!(order_name(order), name, "{order}");
     }
 }
+
+/// A window is the samples it names, bit for bit, at the time of its first sample, with
+/// the record's speed and angle origin; one outside the record is refused.
+#[test]
+fn a_window_is_the_part_of_the_record_it_names() {
+    let (fs, n) = (1000.0, 500);
+    let y: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+    let z: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos()).collect();
+    let speed = RotorSpeed::given_hz(25.0);
+    let s = Signal::new(
+        fs,
+        0.25,
+        vec![
+            Channel::new("y", LengthUnit::Um, y.clone()),
+            Channel::new("z", LengthUnit::Mm, z.clone()),
+        ],
+    )
+    .unwrap()
+    .with_speed(speed)
+    .unwrap();
+    let w = s.window(120, 200).unwrap();
+    assert_eq!(w.len(), 200);
+    assert_eq!(w.fs_hz(), fs);
+    assert_eq!(w.t0_s(), 0.25 + 120.0 / fs);
+    assert_eq!(w.speed(), Some(&speed));
+    assert_eq!(w.channels()[0].samples_m, y[120..320]);
+    assert_eq!(w.channels()[1].samples_m, z[120..320]);
+    assert_eq!(w.channels()[1].unit, LengthUnit::Mm);
+    assert_eq!(w.channels()[1].name, "z");
+    // The whole record is a window of itself; without a speed, the window has none.
+    assert_eq!(s.window(0, n).unwrap(), s);
+    let bare = Signal::new(fs, 0.0, vec![Channel::new("y", LengthUnit::Um, y)]).unwrap();
+    assert_eq!(bare.window(10, 20).unwrap().speed(), None);
+    for (start, len) in [(400, 101), (n, 2), (usize::MAX, 2), (0, 1)] {
+        assert!(s.window(start, len).is_err(), "{start}+{len}");
+    }
+}

@@ -93,12 +93,11 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         }
         None => identify::default_model()?,
     };
-    let cfg = rotordx::features::FeatureConfig {
-        y_channel: a.input.y.clone(),
-        z_channel: a.input.z.clone(),
-        speed_hz: a.input.rpm.map(|r| r / 60.0),
-        ..Default::default()
-    };
+    let cfg = rotordx::features::FeatureConfig::for_channels(
+        a.input.y.clone(),
+        a.input.z.clone(),
+        a.input.rpm,
+    );
     let signal =
         rotordx::diagnose::with_spin(a.input.load_vertical_horizontal(&cfg)?, &cfg, a.spin)?;
     let fv = rotordx::features::extract(&signal, &cfg)?;

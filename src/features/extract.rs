@@ -56,6 +56,21 @@ impl Default for FeatureConfig {
 }
 
 impl FeatureConfig {
+    /// The default configuration reading the channels and the speed a user names (the
+    /// CLI's `--y`, `--z` and `--rpm`): `rpm` in rev/min, stored as `speed_hz = rpm / 60`.
+    pub fn for_channels(
+        y_channel: Option<String>,
+        z_channel: Option<String>,
+        rpm: Option<f64>,
+    ) -> Self {
+        FeatureConfig {
+            y_channel,
+            z_channel,
+            speed_hz: rpm.map(|r| r / 60.0),
+            ..Self::default()
+        }
+    }
+
     /// Check every value; the error names the key and the constraint.
     pub fn validate(&self) -> Result<(), FeatureError> {
         let bad = |key, constraint: String| Err(FeatureError::InvalidConfig { key, constraint });

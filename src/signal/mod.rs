@@ -492,6 +492,36 @@ impl Signal {
         Ok(self)
     }
 
+    /// The `len` samples from sample `start` of every channel as a signal of their own:
+    /// the same rate, names and units, the speed (and its angle origin, an absolute time)
+    /// of this signal, and the start time of sample `start`:
+    ///
+    /// ```text
+    /// t0_window = t0 + start / fs
+    /// ```
+    /// Errors when the window is not inside the record or is shorter than two samples.
+    pub fn window(&self, start: usize, len: usize) -> Result<Signal, SignalError> {
+        let end = start
+            .checked_add(len)
+            .filter(|&end| end <= self.len())
+            .ok_or_else(|| {
+                SignalError::Invalid(format!(
+                    "window of {len} samples from sample {start} is outside the record's {}",
+                    self.len()
+                ))
+            })?;
+        let channels = self
+            .channels
+            .iter()
+            .map(|c| Channel::new(c.name.clone(), c.unit, c.samples_m[start..end].to_vec()))
+            .collect();
+        let w = Signal::new(self.fs_hz, self.t0_s + start as f64 / self.fs_hz, channels)?;
+        match self.speed {
+            Some(sp) => w.with_speed(sp),
+            None => Ok(w),
+        }
+    }
+
     /// The same record with its speed forgotten (feature extraction then estimates it).
     pub fn without_speed(mut self) -> Self {
         self.speed = None;

@@ -24,7 +24,7 @@ use crate::dataset::Severity;
 use crate::diagnose::{
     self, DiagnoseError, DiagnoseParams, DiagnosisReport, ReferenceRanges, ValidDiagnoseParams,
 };
-use crate::signal::{Channel, CsvStream, MotionForm, Signal, SignalError, SpeedSource};
+use crate::signal::{CsvStream, MotionForm, Signal, SignalError, SpeedSource};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -272,28 +272,7 @@ pub fn trend_of_signal(
     let (n, dp) = params.check(signal.fs_hz(), signal.len())?;
     let mut windows = Vec::new();
     for (i, start) in (0..=signal.len() - n).step_by(n).enumerate() {
-        let chans = signal
-            .channels()
-            .iter()
-            .map(|c| {
-                Channel::new(
-                    c.name.clone(),
-                    c.unit,
-                    c.samples_m
-                        .get(start..start + n)
-                        .unwrap_or_default()
-                        .to_vec(),
-                )
-            })
-            .collect();
-        let mut s = Signal::new(
-            signal.fs_hz(),
-            signal.t0_s() + start as f64 / signal.fs_hz(),
-            chans,
-        )?;
-        if let Some(sp) = signal.speed() {
-            s = s.with_speed(*sp)?;
-        }
+        let s = signal.window(start, n)?;
         windows.push(diagnose_window(i, &s, model, ranges, &dp)?);
     }
     let summary = TrendSummary::of(&windows);

@@ -1,0 +1,186 @@
+//! Inverse identification: estimate the looseness parameters from a measured signal.
+//!
+//! Stage 1 (fast): one gradient-boosted **median** regressor per target on the feature
+//! vector — log10(k_b1/k_b), log10(δ1), log10(c_bl) — trained with the absolute-error loss
+//! ([`TreeEnsemble::fit_lad`]: the k_b1/k_b target is bimodal, healthy at 0 and floating
+//! pedestals at −2…−4 looking alike, and a squared loss answers between the modes), with
+//! split-conformal 90 % intervals:
+//! `ŷ ± q`, q the ⌈0.9(n+1)⌉-th smallest |y − ŷ| on a calibration split of machines
+//! never used for fitting (Vovk et al. 2005; Lei et al. 2018, JASA 113).
+//!
+//! Stage 2 (physical): starting from stage 1, Nelder–Mead over (log10 k_b1/k_b, log10 δ1)
+//! on the rotor model, minimising the distance between the measured and simulated
+//! looseness features (subharmonic and harmonic ratios, truncation index, log p-p), each
+//! evaluation a short simulation at the measured speed.
+
+mod figure;
+mod refine;
+mod stage1;
+
+pub use figure::*;
+pub use refine::*;
+pub use stage1::*;
+
+use crate::classify::ClassifyError;
+
+/// Errors of identification.
+#[derive(Debug, thiserror::Error)]
+pub enum IdentifyError {
+    /// Dataset or input problem.
+    #[error("{0}")]
+    Input(String),
+    /// Backend failure.
+    #[error("identification model: {0}")]
+    Model(String),
+    /// The dataset could not be read.
+    #[error(transparent)]
+    Dataset(#[from] ClassifyError),
+    /// The labels table could not be read or has no row for a signal.
+    #[error(transparent)]
+    Labels(#[from] crate::dataset::LabelsError),
+    /// The rotor model with the trial parameters is invalid.
+    #[error(transparent)]
+    Rotor(#[from] crate::model::ModelError),
+    /// The trial parameters cannot be applied to the rotor.
+    #[error(transparent)]
+    Overrides(crate::dynamics::DynamicsError),
+    /// A trial simulation failed.
+    #[error("identification model: {0}")]
+    Simulation(#[source] crate::dynamics::DynamicsError),
+    /// A regressor failed to fit, or a stored one is malformed.
+    #[error("identification model: {0}")]
+    Regressor(String),
+    /// The model could not be (de)serialised.
+    #[error("identification model: {0}")]
+    Json(#[source] serde_json::Error),
+    /// Compressing the model failed.
+    #[error("identification model: {0}")]
+    Compress(#[source] std::io::Error),
+    /// The model file could not be written.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
+    /// The model embedded in the binary does not load.
+    #[error("{0}")]
+    Embedded(#[source] Box<IdentifyError>),
+}
+
+impl IdentifyError {
+    /// Whether a dataset, file, rotor or parameter given is at fault (else the
+    /// regression backend or a simulation failed).
+    pub fn is_input(&self) -> bool {
+        match self {
+            IdentifyError::Input(_)
+            | IdentifyError::Dataset(_)
+            | IdentifyError::Labels(_)
+            | IdentifyError::Rotor(_)
+            | IdentifyError::Overrides(_)
+            | IdentifyError::Write(_) => true,
+            IdentifyError::Model(_)
+            | IdentifyError::Simulation(_)
+            | IdentifyError::Regressor(_)
+            | IdentifyError::Json(_)
+            | IdentifyError::Compress(_)
+            | IdentifyError::Embedded(_) => false,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::stage1::read_targets;
+    use super::*;
+
+    /// The shipped model loads; the same model with one tree child pointing outside its
+    /// table is refused with the target named, not walked.
+    #[test]
+    fn a_damaged_booster_is_refused_on_load() {
+        let m = IdentifyModel::from_bytes(DEFAULT_MODEL_BYTES, "embedded").unwrap();
+        let mut v = serde_json::to_value(&m).unwrap();
+        let left = &mut v["targets"][0]["booster"]["left"];
+        let n = left.as_array().unwrap().len();
+        let inner = v["targets"][0]["booster"]["feature"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .position(|f| f.as_u64() != Some(u64::from(u16::MAX)))
+            .unwrap();
+        v["targets"][0]["booster"]["left"][inner] = serde_json::json!(n + 5);
+        let e = IdentifyModel::from_bytes(v.to_string().as_bytes(), "damaged.json")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("damaged.json") && e.contains("target kb1_ratio"),
+            "{e}"
+        );
+    }
+
+    const HEADER: &str =
+        "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only,family";
+
+    fn dir_with_labels(name: &str, rows: &[&str]) -> std::path::PathBuf {
+        let dir =
+            std::env::temp_dir().join(format!("rotordx-identify-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = format!("{HEADER}\n{}\n", rows.join("\n"));
+        std::fs::write(dir.join("labels.csv"), text).unwrap();
+        dir
+    }
+
+    const ROWS: [&str; 3] = [
+        "a,0,tight,false,P-1,1,2e7,1e-5,100,1500,inf,false,jeffcott",
+        "b,1,severe,true,P-1,0.001,2e7,1e-4,1000,1500,30,false,jeffcott",
+        "c,2,slight,true,P-1,0.1,2e7,1e-6,10,1500,30,false,jeffcott",
+    ];
+
+    /// The budget limit: (0, 3600] s, refused with the key and the value.
+    #[test]
+    fn budget_must_be_positive_and_at_most_an_hour() {
+        for ok in [1e-3, 30.0, MAX_BUDGET_S] {
+            assert!(check_budget(ok).is_ok(), "{ok}");
+        }
+        for bad in [-1.0, 0.0, f64::NAN, f64::INFINITY, 3600.5] {
+            let e = check_budget(bad).unwrap_err().to_string();
+            assert!(e.starts_with("budget must be in (0, 3600] s, got "), "{e}");
+        }
+    }
+
+    /// Targets follow the ids, not the row order: log10 of (kb1_ratio, δ1, c_bl).
+    #[test]
+    fn targets_are_joined_by_id() {
+        let ids: Vec<String> = ["b", "c", "a"].iter().map(|s| s.to_string()).collect();
+        let want = vec![[-3.0, -4.0, 3.0], [-1.0, -6.0, 1.0], [0.0, -5.0, 2.0]];
+        let ordered = read_targets(&dir_with_labels("ordered", &ROWS), &ids).unwrap();
+        let shuffled = read_targets(
+            &dir_with_labels("shuffled", &[ROWS[2], ROWS[0], ROWS[1]]),
+            &ids,
+        )
+        .unwrap();
+        for got in [&ordered, &shuffled] {
+            assert_eq!(got.len(), 3);
+            for (g, w) in got.iter().zip(&want) {
+                assert!(
+                    g.iter().zip(w).all(|(g, w)| (g - w).abs() < 1e-12),
+                    "{got:?}"
+                );
+            }
+        }
+    }
+
+    /// A signal without a row, or with a target that is not positive, is an error naming
+    /// the file (and the line of the offending row).
+    #[test]
+    fn a_missing_id_or_a_bad_target_is_an_error() {
+        let dir = dir_with_labels("missing", &ROWS[..2]);
+        let ids: Vec<String> = ["a", "c"].iter().map(|s| s.to_string()).collect();
+        let e = read_targets(&dir, &ids).unwrap_err().to_string();
+        assert!(e.contains("labels.csv") && e.contains("`c`"), "{e}");
+
+        let bad = "c,2,slight,true,P-1,0.1,2e7,0,10,1500,30,false,jeffcott";
+        let dir = dir_with_labels("zero", &[ROWS[0], bad]);
+        let e = read_targets(&dir, &ids).unwrap_err().to_string();
+        assert!(
+            e.contains("labels.csv:3:8:") && e.contains("delta1_m"),
+            "{e}"
+        );
+    }
+}

@@ -1,0 +1,235 @@
+//! Stage 2: Nelder–Mead over (log10 k_b1/k_b, log10 δ1) on the rotor model from the stage-1
+//! estimate, each evaluation a short simulation at the measured speed whose looseness
+//! features are compared with the measured ones.
+
+use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
+use serde::Serialize;
+use super::{Estimate, IdentifyError};
+
+/// The longest stage-2 time budget [`refine`] accepts (s).
+pub const MAX_BUDGET_S: f64 = 3600.0;
+
+/// Check a stage-2 time budget: in (0, [`MAX_BUDGET_S`]] s. [`refine`] calls it; a caller
+/// may call it first to refuse a bad budget before stage 1.
+pub fn check_budget(budget_s: f64) -> Result<(), IdentifyError> {
+    if budget_s.is_finite() && budget_s > 0.0 && budget_s <= MAX_BUDGET_S {
+        Ok(())
+    } else {
+        Err(IdentifyError::Input(format!(
+            "budget must be in (0, {MAX_BUDGET_S}] s, got {budget_s}"
+        )))
+    }
+}
+
+/// Stage-2 result.
+#[derive(Debug, Clone, Serialize)]
+pub struct Refinement {
+    /// Fitted k_b1/k_b.
+    pub kb1_ratio: f64,
+    /// Fitted δ1 (m).
+    pub delta1_m: f64,
+    /// Feature distance at the start and at the optimum.
+    pub residual_start: f64,
+    /// Residual at the optimum.
+    pub residual: f64,
+    /// Simulations run.
+    pub evaluations: usize,
+    /// Wall time (s).
+    pub wall_s: f64,
+}
+
+const FIT_FEATURES: [&str; 10] = [
+    "sub_ratio_2",
+    "sub_ratio_3",
+    "sub_ratio_4",
+    "sub_ratio_5",
+    "sub_ratio_6",
+    "ratio_2x",
+    "ratio_3x",
+    "ratio_4x",
+    "truncation_index",
+    "pp_m",
+];
+
+fn fit_vector(fv: &FeatureVector) -> Vec<f64> {
+    FIT_FEATURES
+        .iter()
+        .map(|n| {
+            let v = fv.by_name(n).flatten().unwrap_or(0.0);
+            if *n == "pp_m" {
+                (v.max(1e-9) * 1e6).ln()
+            } else {
+                v
+            }
+        })
+        .collect()
+}
+
+/// The looseness of one stage-2 forward simulation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FitParams {
+    /// Speed (rev/min).
+    pub rpm: f64,
+    /// k_b1/k_b.
+    pub kb1_ratio: f64,
+    /// Clearance δ1 (m).
+    pub delta1_m: f64,
+    /// Damping of the loose link c_bl (N·s/m).
+    pub cbl_ns_m: f64,
+}
+
+/// Simulate `base` with the looseness of `fit` (300 settling and 60 recorded revolutions
+/// at 64 samples per revolution): the stage-2 forward model.
+pub fn simulate_fit(
+    base: &crate::model::RotorSpec,
+    fit: &FitParams,
+) -> Result<crate::dynamics::Response, IdentifyError> {
+    let FitParams {
+        rpm,
+        kb1_ratio: ratio,
+        delta1_m: delta1,
+        cbl_ns_m: cbl,
+    } = *fit;
+    let mut spec = base.clone();
+    crate::dynamics::LooseOverrides {
+        kb1_ratio: Some(ratio),
+        delta1: Some(delta1),
+        cbl: Some(cbl),
+        ..Default::default()
+    }
+    .apply(&mut spec)
+    .map_err(IdentifyError::Overrides)?;
+    let model = spec.validate()?;
+    let p = crate::reproduce::case_sim_params(
+        rpm,
+        &crate::reproduce::ReproduceParams {
+            settle_revs: 300,
+            record_revs: 60,
+            steps_per_rev: 256,
+            ..Default::default()
+        },
+    );
+    let p = p.validate().map_err(IdentifyError::Simulation)?;
+    crate::dynamics::simulate(&model, &p).map_err(IdentifyError::Simulation)
+}
+
+/// Where stage 2 starts and how long it may search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefineParams {
+    /// Start k_b1/k_b (stage 1's estimate).
+    pub kb1_ratio: f64,
+    /// Start δ1 (m).
+    pub delta1_m: f64,
+    /// c_bl of every simulation (N·s/m; stage 1's estimate).
+    pub cbl_ns_m: f64,
+    /// Time budget (s), checked by [`check_budget`].
+    pub budget_s: f64,
+}
+
+impl RefineParams {
+    /// Stage 2 from the stage-1 estimates (`kb1_ratio`, `delta1_m`, `cbl_ns_m`; NaN for
+    /// one that is missing) with a time budget.
+    pub fn from_estimates(estimates: &[Estimate], budget_s: f64) -> Self {
+        let get = |n: &str| {
+            estimates
+                .iter()
+                .find(|e| e.name == n)
+                .map_or(f64::NAN, |e| e.value)
+        };
+        Self {
+            kb1_ratio: get("kb1_ratio"),
+            delta1_m: get("delta1_m"),
+            cbl_ns_m: get("cbl_ns_m"),
+            budget_s,
+        }
+    }
+}
+
+/// Stage 2: refine (k_b1/k_b, δ1) by Nelder–Mead on simulations of `base` at the measured
+/// speed; `progress(evaluations, elapsed_s)` after each simulation.
+pub fn refine(
+    base: &crate::model::RotorSpec,
+    measured: &FeatureVector,
+    params: &RefineParams,
+    progress: &dyn Fn(usize, f64),
+) -> Result<Refinement, IdentifyError> {
+    let RefineParams {
+        kb1_ratio: start_ratio,
+        delta1_m: start_delta1,
+        cbl_ns_m: cbl,
+        budget_s,
+    } = *params;
+    let start = (start_ratio, start_delta1);
+    check_budget(budget_s)?;
+    let t0 = std::time::Instant::now();
+    let rpm = measured.speed.speed_hz * 60.0;
+    let target = fit_vector(measured);
+    let evaluations = std::cell::Cell::new(0usize);
+    let eval = |x: [f64; 2]| -> f64 {
+        evaluations.set(evaluations.get() + 1);
+        progress(evaluations.get(), t0.elapsed().as_secs_f64());
+        let ratio = 10f64.powf(x[0].clamp(-4.0, 0.0));
+        let delta1 = 10f64.powf(x[1].clamp(-6.0, -2.0));
+        let fit = FitParams {
+            rpm,
+            kb1_ratio: ratio,
+            delta1_m: delta1,
+            cbl_ns_m: cbl,
+        };
+        let Ok(r) = simulate_fit(base, &fit) else {
+            return f64::INFINITY;
+        };
+        let Ok(sig) = r.to_signal() else {
+            return f64::INFINITY;
+        };
+        let Ok(mut ex) = FeatureExtractor::new(FeatureConfig::default()) else {
+            return f64::INFINITY;
+        };
+        let Ok(fv) = ex.extract(&sig) else {
+            return f64::INFINITY;
+        };
+        fit_vector(&fv)
+            .iter()
+            .zip(&target)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    // A coarse grid (k_b1/k_b 1e-4…1 in half decades × δ1 5 µm…1 mm) against local minima,
+    // then Nelder–Mead (coefficients 1, 2, 0.5, 0.5) in log10 space from the best of the grid
+    // and the stage-1 start.
+    let mut x0 = [start.0.max(1e-4).log10(), start.1.max(1e-6).log10()];
+    let mut f0 = eval(x0);
+    // The start's residual, simulated once (the grid may replace x0 and f0 below).
+    let residual_start = f0;
+    'grid: for i in 0..9 {
+        for j in 0..5 {
+            if t0.elapsed().as_secs_f64() > 0.5 * budget_s {
+                break 'grid;
+            }
+            let x = [-4.0 + 0.5 * i as f64, -5.3 + 0.575 * j as f64];
+            let fx = eval(x);
+            if fx < f0 {
+                x0 = x;
+                f0 = fx;
+            }
+        }
+    }
+    let mut objective = |x: [f64; 2]| eval(x);
+    let keep_going = || t0.elapsed().as_secs_f64() < budget_s && evaluations.get() < 400;
+    let best = crate::optimize::nelder_mead_2d(
+        &mut objective,
+        x0,
+        Some(f0),
+        &crate::optimize::NelderMeadOptions::default(),
+        &keep_going,
+    );
+    Ok(Refinement {
+        kb1_ratio: 10f64.powf(best.x[0].clamp(-4.0, 0.0)),
+        delta1_m: 10f64.powf(best.x[1].clamp(-6.0, -2.0)),
+        residual_start,
+        residual: best.f,
+        evaluations: evaluations.get(),
+        wall_s: t0.elapsed().as_secs_f64(),
+    })
+}
