@@ -576,7 +576,9 @@ fn a_three_probe_response_becomes_a_signal_with_unique_names() {
     let f3 = rotordx::features::extract(&three, &cfg).unwrap();
     let f2 = rotordx::features::extract(&two, &cfg).unwrap();
     let bits = |f: &rotordx::features::FeatureVector| {
-        f.iter().map(|(_, v)| v.map(f64::to_bits)).collect::<Vec<_>>()
+        f.iter()
+            .map(|(_, v)| v.map(f64::to_bits))
+            .collect::<Vec<_>>()
     };
     assert_eq!(bits(&f3), bits(&f2));
 }

@@ -172,5 +172,8 @@ fn refinement_simulates_its_start_point_once() {
     assert_eq!(r.evaluations, 3, "{r:?}");
     assert_eq!(calls.take(), [1, 2, 3]);
     assert!(r.residual <= r.residual_start, "{r:?}");
-    assert!(r.residual_start.is_finite() && r.residual_start > 0.0, "{r:?}");
+    assert!(
+        r.residual_start.is_finite() && r.residual_start > 0.0,
+        "{r:?}"
+    );
 }

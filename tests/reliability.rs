@@ -512,7 +512,10 @@ fn parameter_edges_simulate_to_finite_samples() {
     looseness(&mut huge, 1e-9, 1e-9);
     cases.push(("unbalance ×10⁴, k_b1 and δ1 tiny".into(), huge, 20000.0));
     for (what, spec, rpm) in &cases {
-        assert!(check_run(spec, *rpm, what).unwrap(), "{what}: no finite response");
+        assert!(
+            check_run(spec, *rpm, what).unwrap(),
+            "{what}: no finite response"
+        );
     }
 }
 

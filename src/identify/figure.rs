@@ -1,8 +1,8 @@
 //! The comparison figure of a measured and a simulated response (waveform, line spectrum,
 //! orbit), drawn with the [`crate::plot`] toolkit.
 
-use crate::features::FeatureVector;
 use super::IdentifyError;
+use crate::features::FeatureVector;
 
 /// Spectral lines `(order, amplitude µm)`.
 pub type LineList = Vec<(f64, f64)>;

@@ -2,9 +2,9 @@
 //! estimate, each evaluation a short simulation at the measured speed whose looseness
 //! features are compared with the measured ones.
 
+use super::{Estimate, IdentifyError};
 use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
 use serde::Serialize;
-use super::{Estimate, IdentifyError};
 
 /// The longest stage-2 time budget [`refine`] accepts (s).
 pub const MAX_BUDGET_S: f64 = 3600.0;

@@ -2,10 +2,10 @@
 //! split-conformal 90 % intervals (see the module docs of [`crate::identify`]); its training,
 //! validation on another dataset and the shipped model.
 
-use crate::classify::{Dataset, GbtParams, Scaler, TreeEnsemble, grouped_holdout};
+use super::IdentifyError;
+use crate::classify::{grouped_holdout, Dataset, GbtParams, Scaler, TreeEnsemble};
 use crate::features::FeatureVector;
 use serde::{Deserialize, Serialize};
-use super::IdentifyError;
 
 /// The boosting settings of stage 1: 300 rounds of depth-6 trees with ≥ 30 rows per leaf
 /// and η = 0.08, chosen on the grouped hold-out of the training spec (median error of
@@ -67,7 +67,10 @@ fn predict_rows(model: &TreeEnsemble, x: &ndarray::Array2<f64>) -> Vec<f64> {
 /// The log10 targets of every signal of `ids`, in that order, from the dataset's
 /// `labels.csv` (the shared reader, joined by id). A missing row or a target that is not
 /// a positive number is an error naming the file and line.
-pub(super) fn read_targets(dir: &std::path::Path, ids: &[String]) -> Result<Vec<[f64; 3]>, IdentifyError> {
+pub(super) fn read_targets(
+    dir: &std::path::Path,
+    ids: &[String],
+) -> Result<Vec<[f64; 3]>, IdentifyError> {
     let table = crate::dataset::LabelsTable::read(&dir.join("labels.csv"))?;
     ids.iter()
         .map(|id| {

@@ -1,10 +1,13 @@
 //! The modal analysis of a model as the `modal` command runs it: checked parameters, the
 //! Campbell diagram and critical speeds over a speed range, and its report.
 
-use crate::fe::{LinkStiffness, assemble};
+use super::{
+    campbell, critical_speeds, critical_speeds_in, rpm_to_rad_s, undamped_natural_frequencies,
+    Campbell, CriticalSpeed, ModalError, ReducedModal, Whirl,
+};
+use crate::fe::{assemble, LinkStiffness};
 use crate::model::Model;
 use serde::Serialize;
-use super::{Campbell, CriticalSpeed, ModalError, ReducedModal, Whirl, campbell, critical_speeds, critical_speeds_in, rpm_to_rad_s, undamped_natural_frequencies};
 
 /// Parameters of a modal analysis (validated by [`ModalParams::validate`]).
 #[derive(Debug, Clone, PartialEq)]

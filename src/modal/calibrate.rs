@@ -1,10 +1,10 @@
 //! Calibration of a model parameter (a disc mass, the bearing stiffness) to a measured first
 //! forward critical speed; the calibrated value is an output, never written back.
 
-use crate::fe::{LinkStiffness, assemble};
+use super::{critical_speeds, ModalError, Whirl};
+use crate::fe::{assemble, LinkStiffness};
 use crate::model::{Model, RotorSpec};
 use serde::Serialize;
-use super::{ModalError, Whirl, critical_speeds};
 
 /// What calibration adjusts.
 #[derive(Debug, Clone, PartialEq)]

@@ -1,9 +1,9 @@
 //! The Campbell diagram and the 1X critical speeds: speeds Ω at which a lightly damped
 //! mode's ω_d(Ω) = Ω.
 
+use super::{modes, rpm_to_rad_s, state_matrix, ModalError, Mode, ReducedModal, Whirl};
 use crate::fe::System;
 use serde::Serialize;
-use super::{ModalError, Mode, ReducedModal, Whirl, modes, rpm_to_rad_s, state_matrix};
 
 /// A Campbell diagram: modes at each speed.
 #[derive(Debug, Clone, Serialize)]

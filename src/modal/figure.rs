@@ -55,8 +55,7 @@ impl Figure for CampbellFigure<'_> {
                 .flat_map(|(&rpm, ms)| {
                     ms.iter()
                         .filter(move |m| {
-                            m.whirl == whirl
-                                && m.damping_ratio < CRITICAL_DAMPING_CUTOFF
+                            m.whirl == whirl && m.damping_ratio < CRITICAL_DAMPING_CUTOFF
                         })
                         .map(move |m| (rpm, m.freq_hz()))
                 })

@@ -24,8 +24,8 @@ pub use analysis::*;
 pub use calibrate::*;
 pub use critical::*;
 pub use figure::{campbell_figure, CampbellFigure};
-pub use modes::{modes, refine_mode, state_matrix, Mode, Whirl};
 use modes::whirl_of;
+pub use modes::{modes, refine_mode, state_matrix, Mode, Whirl};
 pub use ritz::*;
 
 use crate::linalg::LinalgError;

@@ -2,12 +2,12 @@
 //! refinement of an eigenpair of the quadratic eigenproblem (see the module docs of
 //! [`crate::modal`] for the state-space form and the whirl rule).
 
+use super::ModalError;
 use crate::fe::System;
-use crate::linalg::{LinalgError, eig};
+use crate::linalg::{eig, LinalgError};
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
 use serde::Serialize;
-use super::ModalError;
 
 /// Whirl direction of a mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

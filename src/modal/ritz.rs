@@ -1,11 +1,11 @@
 //! Reduced modal models: undamped modes, Ritz bases (modes below a cut-off plus correction
 //! vectors) and the damped modes of the projected system.
 
+use super::{refine_mode, state_matrix, whirl_of, ModalError, Mode, CRITICAL_DAMPING_CUTOFF};
 use crate::fe::System;
-use crate::linalg::{LinalgError, eig};
+use crate::linalg::{eig, LinalgError};
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
-use super::{CRITICAL_DAMPING_CUTOFF, ModalError, Mode, refine_mode, state_matrix, whirl_of};
 
 /// Undamped natural frequencies (Hz) at rest, ascending (see [`natural_frequencies`]).
 pub fn undamped_natural_frequencies(sys: &System) -> Result<Vec<f64>, ModalError> {

@@ -4,8 +4,8 @@ use super::{cases, form_matches, PaperCase, Reading, ReproduceError};
 use crate::dynamics::{simulate, LooseOverrides, Response, SimParams, SpeedProfile};
 use crate::model::{presets, LooseLaw, RotorSpec};
 use crate::report::{dominant_lines, Line};
-use crate::signal::spectrum::line_spectrum;
 use crate::signal::motion::{classify_motion, MotionConfig, MotionForm, PoincareSection};
+use crate::signal::spectrum::line_spectrum;
 use serde::Serialize;
 
 /// Where the study's damping goes.
