@@ -1182,7 +1182,7 @@ fn line_spectrum_is_unchanged_by_the_move_and_reads_k_over_n_lines_true() {
         };
         assert_eq!(bits(&got), bits(&want), "len {len}, fs {fs}, f_ref {f_ref}");
         assert_eq!(
-            bits(&rotordx::report::line_spectrum(&x, fs, f_ref)),
+            bits(&rotordx::signal::spectrum::line_spectrum(&x, fs, f_ref)),
             bits(&want)
         );
     }
@@ -1541,5 +1541,65 @@ fn the_single_precision_power_spectrum_matches_the_double_precision_one() {
                 .sqrt()
         };
         assert!((a1(&p32) / a1(&p64) - 1.0).abs() < 1e-5, "scale {scale}");
+    }
+}
+
+/// Order names (analytic): the fractions with denominators up to 12 by their lowest terms,
+/// anything else to three decimals (an order too small for any fraction is not `0X`).
+#[test]
+fn orders_are_named_as_their_fractions() {
+    use rotordx::signal::order::order_name;
+    for (order, name) in [
+        (1.0, "1X"),
+        (2.0, "2X"),
+        (0.5, "1X/2"),
+        (1.0 / 3.0, "1X/3"),
+        (0.3333, "1X/3"),
+        (1.5, "3X/2"),
+        (4.0 / 3.0, "4X/3"),
+        (2.0 / 3.0, "2X/3"),
+        (1.0 / 12.0, "1X/12"),
+        (1.01, "1X"),
+        (0.437, "0.437X"),
+        (0.01, "0.010X"),
+    ] {
+        assert_eq!(order_name(order), name, "{order}");
+    }
+}
+
+/// A window is the samples it names, bit for bit, at the time of its first sample, with
+/// the record's speed and angle origin; one outside the record is refused.
+#[test]
+fn a_window_is_the_part_of_the_record_it_names() {
+    let (fs, n) = (1000.0, 500);
+    let y: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+    let z: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos()).collect();
+    let speed = RotorSpeed::given_hz(25.0);
+    let s = Signal::new(
+        fs,
+        0.25,
+        vec![
+            Channel::new("y", LengthUnit::Um, y.clone()),
+            Channel::new("z", LengthUnit::Mm, z.clone()),
+        ],
+    )
+    .unwrap()
+    .with_speed(speed)
+    .unwrap();
+    let w = s.window(120, 200).unwrap();
+    assert_eq!(w.len(), 200);
+    assert_eq!(w.fs_hz(), fs);
+    assert_eq!(w.t0_s(), 0.25 + 120.0 / fs);
+    assert_eq!(w.speed(), Some(&speed));
+    assert_eq!(w.channels()[0].samples_m, y[120..320]);
+    assert_eq!(w.channels()[1].samples_m, z[120..320]);
+    assert_eq!(w.channels()[1].unit, LengthUnit::Mm);
+    assert_eq!(w.channels()[1].name, "z");
+    // The whole record is a window of itself; without a speed, the window has none.
+    assert_eq!(s.window(0, n).unwrap(), s);
+    let bare = Signal::new(fs, 0.0, vec![Channel::new("y", LengthUnit::Um, y)]).unwrap();
+    assert_eq!(bare.window(10, 20).unwrap().speed(), None);
+    for (start, len) in [(400, 101), (n, 2), (usize::MAX, 2), (0, 1)] {
+        assert!(s.window(start, len).is_err(), "{start}+{len}");
     }
 }

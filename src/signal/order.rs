@@ -57,6 +57,24 @@ pub fn choose_revolutions(available: usize) -> usize {
     0
 }
 
+/// Name an order as a fraction, e.g. 0.3333 → `1X/3`, 1.5 → `3X/2`, 2 → `2X`: the first
+/// denominator up to 12 whose numerator is within 0.02/den of an integer ≥ 1, else the
+/// order to three decimals (`0.437X`).
+pub fn order_name(order: f64) -> String {
+    for den in 1..=12u32 {
+        let num = (order * den as f64).round();
+        if num >= 1.0 && (order * den as f64 - num).abs() < 0.02 {
+            let num = num as u32;
+            return if den == 1 {
+                format!("{num}X")
+            } else {
+                format!("{num}X/{den}")
+            };
+        }
+    }
+    format!("{order:.3}X")
+}
+
 /// M for `samples_per_rev` = fs/speed (see the module docs); `None` if below the minimum.
 pub fn choose_samples_per_rev(samples_per_rev: f64) -> Option<usize> {
     let cap = samples_per_rev.min(MAX_SAMPLES_PER_REV as f64);
@@ -116,6 +134,12 @@ pub(crate) fn cubic_at(x: &[f64], u: f64) -> f64 {
 /// Each of `xs` at fractional indices `u0 + m·step`, m = 0..len, into `out` (Catmull–Rom,
 /// see [`cubic_at`]); the weights are computed once per point for all channels and the
 /// output buffers are reused.
+///
+/// The crate's one `unsafe`: the two calls of the SSE2 kernel. Rust (1.95) still requires
+/// an `unsafe` block to call a `#[target_feature]` function from a function without that
+/// attribute, even where the feature is in the target's baseline (SSE2 on x86-64); a
+/// kernel in plain two-lane Rust measured slower (see benches/README.md).
+#[allow(unsafe_code)]
 fn resample_channels(xs: &[&[f64]], u0: f64, step: f64, len: usize, out: &mut Vec<Vec<f64>>) {
     let n = xs.first().map_or(0, |x| x.len());
     out.resize_with(xs.len(), Vec::new);
@@ -468,21 +492,6 @@ impl OrderSpectrum {
         self.revolutions = revolutions;
         self.samples_per_rev = samples_per_rev;
         normalise(&mut self.phasors, x.len());
-    }
-
-    /// Normalise an unnormalised real DFT of length `n` into phasors.
-    pub fn from_dft(
-        mut dft: Vec<Complex64>,
-        n: usize,
-        revolutions: usize,
-        samples_per_rev: usize,
-    ) -> Self {
-        normalise(&mut dft, n);
-        OrderSpectrum {
-            revolutions,
-            samples_per_rev,
-            phasors: dft,
-        }
     }
 
     /// Order of bin j: `j / R`.
