@@ -243,9 +243,9 @@ pub fn change_features(
     baseline: impl Fn(&str) -> Option<f64>,
     rpm: (f64, f64),
 ) -> [f64; 26] {
-    let get = |f: &dyn Fn(&str) -> Option<f64>, n: &str| f(n).filter(|v| v.is_finite());
-    let (c, b): (&dyn Fn(&str) -> Option<f64>, &dyn Fn(&str) -> Option<f64>) =
-        (&current, &baseline);
+    type Lookup<'a> = &'a dyn Fn(&str) -> Option<f64>;
+    let get = |f: Lookup, n: &str| f(n).filter(|v| v.is_finite());
+    let (c, b): (Lookup, Lookup) = (&current, &baseline);
     let nan = f64::NAN;
     let log_ratio = |n: &str| match (get(c, n), get(b, n)) {
         (Some(x), Some(y)) if x > 0.0 && y > 0.0 => (x / y).ln(),
@@ -259,8 +259,7 @@ pub fn change_features(
         (Some(x), Some(y)) => x - y,
         _ => nan,
     };
-    let amp_z = |f: &dyn Fn(&str) -> Option<f64>| match (get(f, "amp_1x_m"), get(f, "yz_1x_ratio"))
-    {
+    let amp_z = |f: Lookup| match (get(f, "amp_1x_m"), get(f, "yz_1x_ratio")) {
         (Some(a), Some(r)) if r > 0.0 => Some(a / r),
         _ => None,
     };

@@ -336,7 +336,3 @@ pub fn bounds(v: &[f64]) -> (f64, f64) {
 pub fn response_figure(fig: &ResponseFigure, path: &Path) -> Result<(), PlotError> {
     render(fig, path, (900, 1000))
 }
-
-/// Moved to [`crate::trend::trend_figure`] (each stage owns its figures); kept here while
-/// the `diagnose` command draws it by this path.
-pub use crate::trend::trend_figure;

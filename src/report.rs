@@ -3,9 +3,7 @@
 use crate::dynamics::{Response, Stats};
 use crate::plot::ResponseFigure;
 use crate::signal::order::order_name;
-/// Moved to [`crate::signal::spectrum::line_spectrum`]; kept here while `diagnose` reads it
-/// by this path.
-pub use crate::signal::spectrum::line_spectrum;
+use crate::signal::spectrum::line_spectrum;
 use crate::signal::SpectrumPlanner;
 use serde::Serialize;
 

@@ -438,7 +438,7 @@ fn run_windows(
     };
     let trend = rotordx::trend::trend_stream(stream, model, ranges, &params, &mut progress)?;
     if let Some(p) = &a.plot {
-        rotordx::plot::trend_figure(&trend, p).map_err(CliError::input)?;
+        rotordx::trend::trend_figure(&trend, p).map_err(CliError::input)?;
     }
     if a.json {
         super::print(

@@ -1290,7 +1290,7 @@ pub fn figure(
             .collect(),
         y_um: y.samples_m[start..].iter().map(|v| v * 1e6).collect(),
         z_um: z.map(|z| z.samples_m[start..].iter().map(|v| v * 1e6).collect()),
-        spectrum: crate::report::line_spectrum(&y.samples_m, fs, f_rot)
+        spectrum: crate::signal::spectrum::line_spectrum(&y.samples_m, fs, f_rot)
             .into_iter()
             .map(|(f, a)| (f, a * 1e6))
             .collect(),
