@@ -47,6 +47,9 @@ pub enum Error {
     /// Reproduction of the paper.
     #[error(transparent)]
     Reproduce(#[from] crate::reproduce::ReproduceError),
+    /// Machine twins.
+    #[error(transparent)]
+    Twin(#[from] crate::twin::TwinError),
     /// Figures.
     #[error(transparent)]
     Plot(#[from] crate::plot::PlotError),
@@ -74,6 +77,7 @@ impl Error {
             Error::Trend(e) => e.is_input(),
             Error::Identify(e) => e.is_input(),
             Error::Reproduce(e) => e.is_input(),
+            Error::Twin(e) => e.is_input(),
             Error::Plot(e) => e.is_input(),
             Error::Write(e) => e.is_input(),
         }

@@ -58,6 +58,9 @@ pub mod identify;
 /// Reproduction of Ma et al. (2011).
 pub mod reproduce;
 
+/// Machine twins: a severity model trained for one rotor file (`rotordx twin`).
+pub mod twin;
+
 // Support.
 pub mod error;
 pub mod io;

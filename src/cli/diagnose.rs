@@ -285,8 +285,18 @@ pub struct DiagnoseArgs {
 
 /// Load the model (`--model` or the embedded default) and its reference ranges, then run.
 pub fn run_with_model(a: DiagnoseArgs) -> Result<(), CliError> {
+    // A twin (`rotordx twin`) carries its own reference ranges, used when --ranges is absent.
+    let mut twin_ranges = None;
     let model = match &a.model {
-        Some(p) => rotordx::classify::ModelArtifact::load(p)?,
+        // Diagnoser::new checks the model against this extractor.
+        Some(p) => {
+            let (m, twin) = rotordx::twin::load_model(p)?;
+            if let Some(t) = twin {
+                eprintln!("model: {}", t.describe());
+                twin_ranges = Some(t.ranges);
+            }
+            m
+        }
         None => diagnose::default_model()?,
     };
     let ranges = match &a.ranges {
@@ -297,7 +307,10 @@ pub fn run_with_model(a: DiagnoseArgs) -> Result<(), CliError> {
             serde_json::from_str(&t)
                 .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", p.display())))?
         }
-        None => diagnose::default_ranges()?,
+        None => match twin_ranges {
+            Some(r) => r,
+            None => diagnose::default_ranges()?,
+        },
     };
     let name = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
     let diagnoser = diagnose::Diagnoser::new(model, ranges).map_err(|e| match name(&a.model) {

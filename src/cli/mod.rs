@@ -10,6 +10,7 @@ mod modal;
 mod reproduce;
 mod simulate;
 mod train;
+mod twin;
 
 use clap::{Args, Parser, Subcommand};
 use rotordx::model::{self, Model, RotorSpec};
@@ -54,6 +55,9 @@ enum Command {
     Train(train::TrainArgs),
     /// Evaluate a model artifact on a dataset (also one it was not trained on).
     Evaluate(train::EvaluateArgs),
+    /// Train a severity model for one machine from its rotor file (a twin), optionally
+    /// calibrated on a tight record.
+    Twin(twin::TwinArgs),
 }
 
 /// A progress bar on stderr (hidden when stderr is not a terminal).
@@ -234,5 +238,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::TrainIdentify(a) => identify::run_train(a),
         Command::Train(a) => train::run_train(a),
         Command::Evaluate(a) => train::run_evaluate(a),
+        Command::Twin(a) => twin::run(a),
     }
 }

@@ -108,6 +108,12 @@ pub fn run_train(a: TrainArgs) -> Result<(), CliError> {
 }
 
 pub fn run_evaluate(a: EvaluateArgs) -> Result<(), CliError> {
+    if rotordx::twin::is_twin_file(&a.model) {
+        // A twin's model, scored as `evaluate_dir` scores a plain artifact.
+        let report = rotordx::twin::evaluate_dir(&a.model, &a.dataset, a.min_snr_db)?;
+        super::print(&report.to_string());
+        return Ok(());
+    }
     let artifact = classify::ModelArtifact::load(&a.model)?;
     if artifact.feature_names == rotordx::monitor::pair_feature_names() {
         // A baseline model: every later run of a machine against its first run, as it

@@ -805,3 +805,63 @@ pub fn dataset_extractor() -> Result<FeatureExtractor, DatasetError> {
     FeatureExtractor::new(FeatureConfig::default())
         .map_err(|e| DatasetError::Features { id: 0, source: e })
 }
+
+/// [`StageTimes`] summed over the signals of an in-memory run (CPU s, all threads).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct StageTotals {
+    /// Signals generated.
+    pub signals: usize,
+    /// Sum of the signals' [`StageTimes`].
+    pub cpu: StageTimes,
+    /// Wall time of the whole run (s).
+    pub wall_s: f64,
+}
+
+/// Generate signals `0..spec.signals` **in memory**: simulated, measured and extracted
+/// exactly as [`generate_one`] does for `rotordx generate`, on `threads` workers
+/// (`None`: rayon's global pool), with no file written and the measured samples dropped
+/// once their features are taken. The records come back in id order and, like a dataset
+/// on disk, do not depend on the thread count (one fresh extractor per signal; every
+/// draw from (seed, id) streams). `progress(done, total)` is called after each signal.
+pub fn generate_records(
+    spec: &super::ValidGenerationSpec,
+    families: &[Family],
+    threads: Option<usize>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Vec<SignalRecord>, StageTotals), DatasetError> {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    super::store::check_threads(threads)?;
+    let start = std::time::Instant::now();
+    let total = spec.signals;
+    let done = AtomicUsize::new(0);
+    progress(0, total);
+    let out = super::store::on_threads(threads, || {
+        (0..total)
+            .into_par_iter()
+            .map(|id| {
+                let mut ex = dataset_extractor()?;
+                let (rec, _, times) = generate_one_timed(spec, families, id, &mut ex)?;
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                Ok((rec, times))
+            })
+            .collect::<Result<Vec<_>, DatasetError>>()
+    })?;
+    let mut totals = StageTotals {
+        signals: out.len(),
+        ..StageTotals::default()
+    };
+    let records = out
+        .into_iter()
+        .map(|(rec, t)| {
+            let c = &mut totals.cpu;
+            c.simulate_s += t.simulate_s;
+            c.setup_s += t.setup_s;
+            c.integrate_s += t.integrate_s;
+            c.measure_features_s += t.measure_features_s;
+            rec
+        })
+        .collect();
+    totals.wall_s = start.elapsed().as_secs_f64();
+    Ok((records, totals))
+}

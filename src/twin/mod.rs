@@ -1,0 +1,794 @@
+//! # Machine twins: a severity model for one machine, trained from its rotor file
+//!
+//! ```text
+//! machine.toml ─load_rotor→ TwinRotor ─twin_spec(rpm, k_b)→ ValidGenerationSpec
+//!   ─generate_records (in memory, reduced solver)→ [SignalRecord] ─records_dataset→ Dataset
+//!   ─classify::train (gbt, calibration, grouped hold-out)→ ModelArtifact
+//!   + ReferenceRanges + FittedOn ─TwinArtifact::save→ machine.rdxm
+//! (tight.csv ─calibrate→ Calibration: k_b, unbalance, probe gain → narrower spec)
+//! ```
+//!
+//! The generation spec is the shipped training spec (`datasets/specs/train.toml`, built in)
+//! with its rotor families replaced by the one rotor file, its per-item machine variation
+//! (`[variation.each]`: bearings ±40 %, foundations ±50 %, discs ±15 %, …), fault ranges,
+//! unbalance, measurement, noise and confounder settings kept, the speed replaced by the
+//! twin's range and the loose pedestal's k_b drawn around the file's own value:
+//!
+//! ```text
+//! k_b ~ log-uniform [k_file / 10, 10 · k_file]        (design-only)
+//! ```
+//! Two decades: the span the training spec and the paper's sweep (4e6–4e8 N/m) give the
+//! paper's rotor around its 4e7 N/m. The foundation is the least-known value of a design
+//! (grout, shims, frame, bolt preload), so the twin must not trust the file's number; a
+//! calibrated twin replaces this range by the fitted k_b ± 3σ.
+//!
+//! Signals are generated with the reduced solver ([`crate::dynamics::Solver::Reduced`]),
+//! in memory, features extracted once per signal, on a rayon pool; the records depend only
+//! on (seed, id), so a twin is identical for any thread count. Training is the default
+//! model's: ordinal gradient boosting on the shape features with temperature calibration
+//! on out-of-fold scores ([`crate::classify::train`]); the grouped hold-out (20 % of the
+//! simulated machines, never seen by the fit) is printed beside the artifact.
+
+// File and option data reach this module: no panicking shortcuts (RELIABILITY.md).
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
+mod artifact;
+mod calibrate;
+
+pub use artifact::{load_model, FittedOn, HoldoutSummary, TwinArtifact, TwinInfo, TWIN_MAGIC};
+pub use calibrate::{calibrate, Calibration, CalibrationParams, Estimate, LinearityCheck};
+
+use crate::classify::{self, AlgoChoice, Algorithm, Dataset, TrainParams, TrainReport};
+use crate::dataset::{
+    self, Dist, Family, GenerationSpec, RotorSource, SignalRecord, SpecSolver, StageTotals,
+    ValidGenerationSpec,
+};
+use crate::diagnose::{FeatureRange, ReferenceRanges};
+use crate::model::{Model, RotorSpec};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The training spec a twin follows (its variation, fault, measurement and confounders).
+pub const TRAIN_SPEC_TOML: &str = include_str!("../../datasets/specs/train.toml");
+
+/// Smallest and largest number of signals of a twin.
+pub const SIGNALS_RANGE: std::ops::RangeInclusive<usize> = 40..=200_000;
+
+/// Half-width of the design-only k_b range, in decades around the file's value.
+pub const KB_DECADES_DESIGN: f64 = 1.0;
+
+/// Errors of the twin stage.
+#[derive(Debug, thiserror::Error)]
+pub enum TwinError {
+    /// The rotor file does not load or validate.
+    #[error("rotor file {path}: {source}")]
+    Rotor {
+        /// Rotor file.
+        path: String,
+        /// Cause.
+        #[source]
+        source: crate::model::ModelError,
+    },
+    /// The rotor file lacks what a twin needs (a loose pedestal first, the node-6 probes).
+    #[error("rotor file {path}: {message}")]
+    RotorUnsuitable {
+        /// Rotor file.
+        path: String,
+        /// What is missing.
+        message: String,
+    },
+    /// A parameter out of its range (the message names it).
+    #[error("{0}")]
+    Params(String),
+    /// A baseline record that cannot calibrate the twin (not linear, another speed, …).
+    #[error("baseline {path}: {message}")]
+    Baseline {
+        /// The record.
+        path: String,
+        /// Why.
+        message: String,
+    },
+    /// A file that is not a twin artifact, or a damaged one.
+    #[error("twin artifact {path}: {message}")]
+    Artifact {
+        /// File.
+        path: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Reading a file failed.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// File.
+        path: String,
+        /// Cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Generation of the twin's signals.
+    #[error(transparent)]
+    Dataset(#[from] dataset::DatasetError),
+    /// Training.
+    #[error(transparent)]
+    Classify(#[from] classify::ClassifyError),
+    /// The linear model of the rotor (stability, harmonic response).
+    #[error(transparent)]
+    Dynamics(#[from] crate::dynamics::DynamicsError),
+    /// Eigen-analysis of the rotor (stability check).
+    #[error(transparent)]
+    Modal(#[from] crate::modal::ModalError),
+    /// Feature extraction of the baseline record.
+    #[error(transparent)]
+    Feature(#[from] crate::features::FeatureError),
+    /// Writing the artifact.
+    #[error(transparent)]
+    Write(#[from] crate::io::WriteError),
+}
+
+impl TwinError {
+    /// Bad rotor files, parameters, baselines and artifacts are input; a failure of the
+    /// generation, training or linear algebra is internal unless its stage says otherwise.
+    pub fn is_input(&self) -> bool {
+        match self {
+            TwinError::Rotor { .. }
+            | TwinError::RotorUnsuitable { .. }
+            | TwinError::Params(_)
+            | TwinError::Baseline { .. }
+            | TwinError::Artifact { .. }
+            | TwinError::Read { .. } => true,
+            TwinError::Dataset(e) => e.is_input(),
+            TwinError::Classify(e) => e.is_input(),
+            TwinError::Dynamics(e) => e.is_input(),
+            TwinError::Modal(e) => e.is_input(),
+            TwinError::Feature(e) => e.is_input(),
+            TwinError::Write(e) => e.is_input(),
+        }
+    }
+}
+
+/// A rotor file loaded for a twin: its spec, validated model, name and content hash.
+#[derive(Debug, Clone)]
+pub struct TwinRotor {
+    /// The path it was read from (for messages).
+    pub path: String,
+    /// File name (no directory), as the artifact records it.
+    pub file_name: String,
+    /// `sha256:<hex>` of the file bytes.
+    pub sha256: String,
+    /// The raw spec (the generation varies it).
+    pub spec: RotorSpec,
+    /// The validated model.
+    pub model: Model,
+}
+
+impl TwinRotor {
+    /// The loose pedestal's foundation stiffness k_b in the file (N/m).
+    pub fn kb_n_m(&self) -> f64 {
+        self.spec.pedestals.first().map_or(f64::NAN, |p| p.ky_n_m)
+    }
+}
+
+/// Read, parse and validate a rotor file for a twin. Errors name the file; a twin also
+/// needs the diagnosis convention (the loose pedestal first, probes `n6y` and `n6z`).
+pub fn load_rotor(path: &Path) -> Result<TwinRotor, TwinError> {
+    let p = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| TwinError::Read {
+        path: p.clone(),
+        source,
+    })?;
+    let text = String::from_utf8(bytes.clone()).map_err(|e| TwinError::RotorUnsuitable {
+        path: p.clone(),
+        message: format!("not UTF-8 text: {e}"),
+    })?;
+    let rotor_err = |source| TwinError::Rotor {
+        path: p.clone(),
+        source,
+    };
+    let spec = RotorSpec::from_toml_str(&text, &p).map_err(rotor_err)?;
+    let model = spec.validate().map_err(rotor_err)?;
+    let unsuitable = |message: String| TwinError::RotorUnsuitable {
+        path: p.clone(),
+        message,
+    };
+    if spec
+        .pedestals
+        .first()
+        .is_none_or(|ped| ped.looseness.is_none())
+    {
+        return Err(unsuitable(
+            "pedestals[0] must be the loose pedestal (with a [pedestals.looseness] table)".into(),
+        ));
+    }
+    for probe in ["n6y", "n6z"] {
+        if !spec.probes.iter().any(|q| q.name == probe) {
+            return Err(unsuitable(format!(
+                "needs a probe named `{probe}` on the loose pedestal's bearing journal"
+            )));
+        }
+    }
+    Ok(TwinRotor {
+        path: p,
+        file_name: path
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+        sha256: classify::sha256_tagged(&bytes),
+        spec,
+        model,
+    })
+}
+
+/// Speeds (rev/min) a twin may be built for, as a diagnosis accepts them.
+pub const RPM_RANGE: std::ops::RangeInclusive<f64> = crate::diagnose::RPM_RANGE;
+
+/// Speeds checked for linear stability across a twin's range.
+const STABILITY_SPEEDS: usize = 7;
+
+/// Check that the rotor file's linear (tight) model is stable at every speed of
+/// `[lo, hi]` rev/min (sampled at [`STABILITY_SPEEDS`] speeds, ends included): a mode whose
+/// damping ratio is ≤ 0 (an eigenvalue λ of the state matrix with Re λ ≥ 0, typically the
+/// bearings' cross-coupled stiffness k_yz − k_zy overcoming their damping) makes every
+/// simulated response grow without bound, so the file cannot support a twin there.
+/// Errors name the file, the speed and the bearing coefficients to look at.
+pub fn check_speed_range(rotor: &TwinRotor, lo: f64, hi: f64) -> Result<(), TwinError> {
+    if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+        return Err(TwinError::Params(format!(
+            "--rpm-range must be LO,HI with LO ≤ HI, got {lo},{hi}"
+        )));
+    }
+    if !(RPM_RANGE.contains(&lo) && RPM_RANGE.contains(&hi)) {
+        return Err(TwinError::Params(format!(
+            "--rpm-range {lo},{hi} rev/min lies outside {}–{} rev/min, the speeds a diagnosis accepts",
+            RPM_RANGE.start(),
+            RPM_RANGE.end()
+        )));
+    }
+    let sys = crate::fe::assemble(&rotor.model, crate::fe::LinkStiffness::Tight);
+    let n = if hi > lo { STABILITY_SPEEDS } else { 1 };
+    for k in 0..n {
+        let rpm = if n == 1 {
+            lo
+        } else {
+            lo + (hi - lo) * k as f64 / (n - 1) as f64
+        };
+        let modes = crate::modal::modes(&sys, crate::modal::rpm_to_rad_s(rpm))?;
+        if let Some(m) = modes.iter().find(|m| m.damping_ratio <= 0.0) {
+            return Err(TwinError::Params(format!(
+                "--rpm-range {lo},{hi}: the rotor file {} is linearly unstable at {rpm:.0} rev/min (a {:.1} Hz mode with damping ratio {:.3}; check the bearings' cross-coupled k_yz/k_zy against their damping): its bearings do not allow this speed",
+                rotor.path,
+                m.freq_hz(),
+                m.damping_ratio
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// What a twin is generated over: speed, support stiffness and the calibrated values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwinDraws {
+    /// Speed (rev/min).
+    pub rpm: Dist,
+    /// k_b of the loose pedestal (N/m).
+    pub kb_n_m: Dist,
+    /// Unbalance magnitude relative to the file's (None: the training spec's decade).
+    pub unbalance_scale: Option<Dist>,
+    /// Unbalance phase added to the file's (rad) (None: any phase).
+    pub unbalance_phase_rad: Option<Dist>,
+    /// SNR (dB) (None: the training spec's 10–40 dB).
+    pub snr_db: Option<Dist>,
+    /// Sampling rate (Hz) and record length (s) of the record to diagnose (None: the
+    /// training spec's, the rate raised where it would not resolve 10X).
+    pub fs_hz: Option<f64>,
+    /// Record length (s).
+    pub record_s: Option<f64>,
+    /// Probe gain error ± half-range (None: the training spec's).
+    pub gain_error: Option<f64>,
+    /// Unbalance on the file's discs as written (calibrated) instead of on any disc.
+    pub unbalance_as_file: bool,
+}
+
+impl TwinDraws {
+    /// Design-only: the speed range and k_b over ± [`KB_DECADES_DESIGN`] decades around the
+    /// file's value; everything else as the training spec.
+    pub fn design(rotor: &TwinRotor, lo: f64, hi: f64) -> Self {
+        let kb = rotor.kb_n_m();
+        let f = 10f64.powf(KB_DECADES_DESIGN);
+        Self {
+            rpm: if hi > lo {
+                Dist::Uniform { uniform: [lo, hi] }
+            } else {
+                Dist::Fixed(lo)
+            },
+            kb_n_m: Dist::LogUniform {
+                log_uniform: [kb / f, kb * f],
+            },
+            unbalance_scale: None,
+            unbalance_phase_rad: None,
+            snr_db: None,
+            fs_hz: None,
+            record_s: None,
+            gain_error: None,
+            unbalance_as_file: false,
+        }
+    }
+}
+
+/// The twin's generation spec: [`TRAIN_SPEC_TOML`] with the one rotor, the twin's draws,
+/// `signals`, `seed` and the reduced solver.
+pub fn twin_spec(
+    rotor: &TwinRotor,
+    draws: &TwinDraws,
+    signals: usize,
+    seed: u64,
+) -> Result<ValidGenerationSpec, TwinError> {
+    let base = GenerationSpec::from_toml_str(TRAIN_SPEC_TOML, "datasets/specs/train.toml")?;
+    let mut s = base.into_inner();
+    s.name = "twin".into();
+    s.signals = signals;
+    s.seed = seed;
+    s.rotor = RotorSource {
+        preset: None,
+        model: Some(rotor.file_name.clone()),
+        family: Vec::new(),
+    };
+    s.fault.kb_n_m = draws.kb_n_m;
+    s.operation.rpm = draws.rpm;
+    if let Some(u) = draws.unbalance_scale {
+        s.operation.unbalance_scale = u;
+    }
+    if let Some(p) = draws.unbalance_phase_rad {
+        s.operation.unbalance_phase_rad = p;
+    }
+    if draws.unbalance_as_file {
+        s.operation.unbalance_location = dataset::UnbalanceLocation::File;
+    }
+    let m = &mut s.measurement;
+    m.solver = SpecSolver::Reduced;
+    if let Some(snr) = draws.snr_db {
+        m.snr_db = snr;
+    }
+    if let Some(g) = draws.gain_error {
+        m.gain_error = g;
+    }
+    if let Some(r) = draws.record_s {
+        m.record_s = r;
+    }
+    let (_, rpm_hi) = draws.rpm.bounds();
+    // 10X must be resolved (2.5 samples per period of the 10th order).
+    let need = 2.5 * 10.0 * rpm_hi / 60.0;
+    m.fs_hz = draws.fs_hz.unwrap_or(m.fs_hz).max(need.ceil());
+    s.validate().map_err(|e| TwinError::Params(format!("twin spec: {e}")))
+}
+
+/// Twin parameters (unchecked); [`TwinParams::validate`] is the way to use them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TwinParams {
+    /// Rotor file.
+    pub rotor: PathBuf,
+    /// Speed range (rev/min); a calibrated twin takes the baseline's speed instead.
+    pub rpm_range: Option<(f64, f64)>,
+    /// Signals to generate.
+    pub signals: usize,
+    /// Master seed (generation, splits, learner).
+    pub seed: u64,
+    /// Worker threads (None: all cores).
+    pub threads: Option<usize>,
+    /// Grouped CV folds of the training (the temperature calibration's out-of-fold scores).
+    pub folds: usize,
+    /// A tight record to calibrate on.
+    pub baseline: Option<CalibrationParams>,
+}
+
+impl Default for TwinParams {
+    fn default() -> Self {
+        Self {
+            rotor: PathBuf::new(),
+            rpm_range: None,
+            signals: 2000,
+            seed: 42,
+            threads: None,
+            folds: 5,
+            baseline: None,
+        }
+    }
+}
+
+/// Checked [`TwinParams`] with the rotor loaded.
+#[derive(Debug, Clone)]
+pub struct ValidTwinParams {
+    params: TwinParams,
+    rotor: TwinRotor,
+}
+
+impl ValidTwinParams {
+    /// The parameters.
+    pub fn get(&self) -> &TwinParams {
+        &self.params
+    }
+
+    /// The loaded rotor.
+    pub fn rotor(&self) -> &TwinRotor {
+        &self.rotor
+    }
+}
+
+impl TwinParams {
+    /// Check the parameters and load the rotor file: signals in [`SIGNALS_RANGE`], folds
+    /// 2–10, a speed range (or a baseline), the rotor loadable and stable over the range.
+    pub fn validate(self) -> Result<ValidTwinParams, TwinError> {
+        if !SIGNALS_RANGE.contains(&self.signals) {
+            return Err(TwinError::Params(format!(
+                "--signals must be in {}..={}, got {}",
+                SIGNALS_RANGE.start(),
+                SIGNALS_RANGE.end(),
+                self.signals
+            )));
+        }
+        if !(2..=10).contains(&self.folds) {
+            return Err(TwinError::Params(format!(
+                "folds must be in 2..=10, got {}",
+                self.folds
+            )));
+        }
+        if let Some(t) = self.threads {
+            if t == 0 || t > 1024 {
+                return Err(TwinError::Params(format!(
+                    "--threads must be in 1..=1024, got {t}"
+                )));
+            }
+        }
+        if self.rpm_range.is_none() && self.baseline.is_none() {
+            return Err(TwinError::Params(
+                "give --rpm-range LO,HI (design-only twin) or --baseline tight.csv (calibrated twin)"
+                    .into(),
+            ));
+        }
+        let rotor = load_rotor(&self.rotor)?;
+        if let Some((lo, hi)) = self.rpm_range {
+            if self.baseline.is_none() && hi <= lo {
+                return Err(TwinError::Params(format!(
+                    "--rpm-range must be LO,HI with LO < HI, got {lo},{hi}"
+                )));
+            }
+            check_speed_range(&rotor, lo, hi)?;
+        }
+        Ok(ValidTwinParams {
+            params: self,
+            rotor,
+        })
+    }
+}
+
+/// Where a twin's time went.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct TwinTimes {
+    /// Calibration on the baseline (s, wall).
+    pub calibrate_s: f64,
+    /// Generation (per-signal CPU sums and wall).
+    pub generation: StageTotals,
+    /// Training with CV, calibration and the grouped hold-out (s, wall).
+    pub train_s: f64,
+    /// Whole run (s, wall).
+    pub total_s: f64,
+}
+
+/// What [`build`] produced.
+#[derive(Debug)]
+pub struct TwinReport {
+    /// The artifact (not yet written).
+    pub artifact: TwinArtifact,
+    /// The training report (CV, calibration temperature, grouped hold-out).
+    pub train: TrainReport,
+    /// The calibration, for a `--baseline` twin.
+    pub calibration: Option<Calibration>,
+    /// Timings.
+    pub times: TwinTimes,
+    /// Worker threads used.
+    pub threads: usize,
+}
+
+/// Stages of [`build`] reported to the progress callback.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TwinStage {
+    /// Fitting the linear model to the baseline.
+    Calibrate,
+    /// Generating signals: `(done, total)`.
+    Generate,
+    /// Training (`(0, 1)` at the start, `(1, 1)` at the end).
+    Train,
+}
+
+/// Build a twin: (calibrate,) generate in memory, train, wrap with the reference ranges.
+/// `progress(stage, done, total)` reports on the way (the CLI draws it on stderr).
+pub fn build(
+    params: &ValidTwinParams,
+    progress: &(dyn Fn(TwinStage, usize, usize) + Sync),
+) -> Result<TwinReport, TwinError> {
+    let start = std::time::Instant::now();
+    let p = params.get();
+    let rotor = params.rotor();
+    let mut times = TwinTimes::default();
+    let (draws, calibration) = match &p.baseline {
+        Some(cp) => {
+            progress(TwinStage::Calibrate, 0, 1);
+            let t = std::time::Instant::now();
+            let cal = calibrate(rotor, cp)?;
+            times.calibrate_s = t.elapsed().as_secs_f64();
+            progress(TwinStage::Calibrate, 1, 1);
+            (cal.draws(rotor), Some(cal))
+        }
+        None => {
+            let (lo, hi) = p
+                .rpm_range
+                .ok_or_else(|| TwinError::Params("--rpm-range is required".into()))?;
+            (TwinDraws::design(rotor, lo, hi), None)
+        }
+    };
+    let spec = twin_spec(rotor, &draws, p.signals, p.seed)?;
+    let families = vec![Family::single(&family_label(rotor), rotor.spec.clone())];
+    let (records, gen) = dataset::generate_records(&spec, &families, p.threads, &|d, t| {
+        progress(TwinStage::Generate, d, t)
+    })?;
+    times.generation = gen;
+    let spec_toml = toml::to_string(&*spec)
+        .map_err(|e| TwinError::Params(format!("twin spec does not serialise: {e}")))?;
+    let data = records_dataset(&records, &family_label(rotor))?
+        .with_provenance(
+            crate::features::FEATURE_SET_VERSION,
+            classify::sha256_tagged(spec_toml.as_bytes()),
+        );
+    progress(TwinStage::Train, 0, 1);
+    let t = std::time::Instant::now();
+    let tp = TrainParams {
+        algo: AlgoChoice::One(Algorithm::Gbt),
+        folds: p.folds,
+        seed: p.seed,
+        features: Some(crate::features::Feature::model_inputs()),
+        ..TrainParams::default()
+    }
+    .validate()?;
+    let train = classify::train(&data, &tp)?;
+    times.train_s = t.elapsed().as_secs_f64();
+    progress(TwinStage::Train, 1, 1);
+    let ranges = ranges_of(&data);
+    let (rpm_lo, rpm_hi) = draws.rpm.bounds();
+    let (kb_lo, kb_hi) = draws.kb_n_m.bounds();
+    let (balanced, false_alarm) = classify::loose_vs_tight(&train.holdout);
+    let fitted_on = FittedOn {
+        rotor_file: rotor.file_name.clone(),
+        rotor_sha256: rotor.sha256.clone(),
+        rotor_name: rotor.spec.name.clone(),
+        rpm_range: (rpm_lo, rpm_hi),
+        kb_range_n_m: (kb_lo, kb_hi),
+        signals: p.signals as u64,
+        seed: p.seed,
+        spec_sha256: data.manifest_checksum.clone(),
+        calibrated: calibration.as_ref().map(Calibration::summary),
+        rotordx_version: env!("CARGO_PKG_VERSION").to_string(),
+    };
+    let holdout = HoldoutSummary {
+        signals: train.holdout.n as u64,
+        balanced_accuracy: train.holdout.balanced_accuracy,
+        loose_balanced_accuracy: balanced,
+        false_alarm_rate: false_alarm,
+        ece: train.holdout.ece,
+    };
+    // The artifact holds its own copy of the model (decoded from its binary form, so
+    // exactly what a saved artifact loads); the report keeps the one it prints.
+    let model = classify::ModelArtifact::from_binary(&train.artifact.to_binary()?, "<memory>")?;
+    let artifact = TwinArtifact::new(model, ranges, fitted_on, holdout)?;
+    times.total_s = start.elapsed().as_secs_f64();
+    Ok(TwinReport {
+        artifact,
+        train,
+        calibration,
+        times,
+        threads: p.threads.unwrap_or_else(rayon::current_num_threads),
+    })
+}
+
+/// The family label of a twin's records: the rotor file's stem.
+fn family_label(rotor: &TwinRotor) -> String {
+    Path::new(&rotor.file_name)
+        .file_stem()
+        .map_or_else(|| rotor.spec.name.clone(), |s| s.to_string_lossy().into_owned())
+}
+
+/// The labelled feature table of in-memory records, as `Dataset::load` would read the
+/// same records from disk: every feature of the extractor, label = severity index, group
+/// = machine, SNR, speed, k_b1/k_b, stiffness loss and the confounder flag (a 2X force,
+/// bow, probe runout or speed wander drawn).
+pub fn records_dataset(records: &[SignalRecord], family: &str) -> Result<Dataset, TwinError> {
+    let names: Vec<String> = crate::features::definitions()
+        .iter()
+        .map(|d| d.name.to_string())
+        .collect();
+    let n = records.len();
+    let mut x = ndarray::Array2::<f64>::from_elem((n, names.len()), f64::NAN);
+    for (i, r) in records.iter().enumerate() {
+        if r.features.len() != names.len() {
+            return Err(TwinError::Params(format!(
+                "signal {}: {} features, the extractor names {}",
+                r.plan.id,
+                r.features.len(),
+                names.len()
+            )));
+        }
+        for (j, v) in r.features.iter().enumerate() {
+            if let Some(cell) = x.get_mut([i, j]) {
+                // An infinite feature would be refused by the dataset; it is absent.
+                *cell = if v.is_finite() { *v } else { f64::NAN };
+            }
+        }
+    }
+    let labels = records.iter().map(|r| r.plan.severity.index()).collect();
+    let groups = records.iter().map(|r| r.plan.group).collect();
+    let mut data = Dataset::new(
+        x,
+        names,
+        labels,
+        classify::SEVERITIES.iter().map(|s| s.to_string()).collect(),
+        groups,
+    )?
+    .with_ids(records.iter().map(|r| format!("{:06}", r.plan.id)).collect())?
+    .with_snr_db(records.iter().map(|r| r.plan.snr_db).collect())?
+    .with_rpm(records.iter().map(|r| r.plan.rpm).collect())?
+    .with_families(vec![family.to_string(); n])?;
+    data.kb1_ratio = records.iter().map(|r| r.plan.kb1_ratio).collect();
+    data.stiffness_loss = records.iter().map(|r| r.physics.stiffness_loss).collect();
+    data.confounded = records
+        .iter()
+        .map(|r| {
+            r.plan.confounders.as_ref().is_some_and(|c| {
+                c.misalignment_2x > 0.0
+                    || c.bow_m > 0.0
+                    || c.slow_roll_1x[0] + c.slow_roll_2x[0] + c.glitch[0] > 0.0
+                    || c.speed_wander[0] > 0.0
+            })
+        })
+        .collect();
+    Ok(data)
+}
+
+/// Linear-interpolated quantile of sorted values (NaN when empty).
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    let pos = q * (sorted.len() - 1) as f64;
+    let i = pos.floor() as usize;
+    let f = pos - pos.floor();
+    let a = sorted.get(i).copied().unwrap_or(f64::NAN);
+    let b = sorted.get(i + 1).copied().unwrap_or(a);
+    a * (1.0 - f) + b * f
+}
+
+/// Reference ranges of an in-memory dataset, with the statistics of
+/// [`ReferenceRanges::from_dataset`] (healthy = tight-class 5th/50th/95th percentiles,
+/// overall min/max per feature; non-finite values and unknown speeds left out).
+pub fn ranges_of(data: &Dataset) -> ReferenceRanges {
+    let tight = data.label_names.iter().position(|l| l == "tight");
+    let mut rpm = (f64::INFINITY, f64::NEG_INFINITY);
+    for r in data.rpm.iter().filter(|r| r.is_finite()) {
+        rpm = (rpm.0.min(*r), rpm.1.max(*r));
+    }
+    let mut features = BTreeMap::new();
+    for (k, name) in data.feature_names.iter().enumerate() {
+        let col = data.features.column(k);
+        let mut all: Vec<f64> = col.iter().copied().filter(|v| v.is_finite()).collect();
+        let mut healthy: Vec<f64> = col
+            .iter()
+            .zip(&data.labels)
+            .filter(|(v, l)| v.is_finite() && Some(**l) == tight)
+            .map(|(v, _)| *v)
+            .collect();
+        all.sort_by(f64::total_cmp);
+        healthy.sort_by(f64::total_cmp);
+        features.insert(
+            name.clone(),
+            FeatureRange {
+                healthy_p5: quantile(&healthy, 0.05),
+                healthy_p50: quantile(&healthy, 0.5),
+                healthy_p95: quantile(&healthy, 0.95),
+                min: all.first().copied().unwrap_or(f64::NAN),
+                max: all.last().copied().unwrap_or(f64::NAN),
+            },
+        );
+    }
+    ReferenceRanges {
+        feature_set_version: data.feature_set_version,
+        rpm,
+        features,
+    }
+}
+
+/// The text `rotordx twin` prints: what was fitted, the grouped hold-out, where the time went.
+impl std::fmt::Display for TwinReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(f, "{}", self.artifact.describe())?;
+        if let Some(c) = &self.calibration {
+            writeln!(f, "\ncalibration on the tight record:")?;
+            for line in c.summary() {
+                writeln!(f, "  {line}")?;
+            }
+        }
+        let t = &self.times;
+        let g = &t.generation;
+        let per = |s: f64| 1e3 * s / g.signals.max(1) as f64;
+        writeln!(
+            f,
+            "\ngeneration: {} signals in {:.1} s on {} threads (reduced solver, in memory); per signal (CPU ms): setup {:.1}, integration {:.1}, measure + features {:.1}, total {:.1}",
+            g.signals,
+            g.wall_s,
+            self.threads,
+            per(g.cpu.setup_s),
+            per(g.cpu.integrate_s),
+            per(g.cpu.measure_features_s),
+            per(g.cpu.simulate_s + g.cpu.measure_features_s)
+        )?;
+        writeln!(
+            f,
+            "training: {:.1} s; calibration {:.1} s; total {:.1} s",
+            t.train_s, t.calibrate_s, t.total_s
+        )?;
+        if let Some(cv) = &self.train.artifact.provenance.cv {
+            writeln!(
+                f,
+                "grouped {}-fold CV: balanced accuracy {:.4} ± {:.4}",
+                cv.folds, cv.balanced_accuracy_mean, cv.balanced_accuracy_std
+            )?;
+        }
+        if let Some((temp, before, after)) = self.train.calibration {
+            writeln!(
+                f,
+                "temperature on out-of-fold scores: T = {temp:.3}, NLL {before:.4} → {after:.4}"
+            )?;
+        }
+        writeln!(
+            f,
+            "\ngrouped hold-out ({} signals of simulated machines the fit never saw, model alone):",
+            self.train.holdout.n
+        )?;
+        write!(f, "{}", self.train.holdout.to_text())?;
+        let h = &self.artifact.info.holdout;
+        writeln!(
+            f,
+            "loose vs tight: balanced accuracy {:.4}, false alarms {:.1} %",
+            h.loose_balanced_accuracy,
+            100.0 * h.false_alarm_rate
+        )
+    }
+}
+
+/// Whether `path` holds a twin artifact (starts with [`TWIN_MAGIC`]); false when unreadable.
+pub fn is_twin_file(path: &Path) -> bool {
+    use std::io::Read;
+    let mut head = [0u8; 8];
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok()
+        && &head == TWIN_MAGIC
+}
+
+/// `rotordx evaluate --model twin.rdxm`: the twin's model on a dataset directory, with the
+/// metrics and the detection view of [`classify::evaluate_dir`] (no report files).
+pub fn evaluate_dir(
+    model: &Path,
+    dataset: &Path,
+    min_snr_db: Option<f64>,
+) -> Result<classify::EvaluationReport, TwinError> {
+    let (artifact, _) = load_model(model)?;
+    let data = Dataset::load(dataset)?;
+    let data = match min_snr_db {
+        Some(min) => data.with_min_snr_db(min)?,
+        None => data,
+    };
+    let metrics = classify::evaluate(&artifact, &data)?;
+    let detection = classify::evaluate_detection(&artifact, &data)?;
+    Ok(classify::EvaluationReport {
+        algorithm: artifact.algorithm,
+        metrics,
+        detection,
+        written: Vec::new(),
+    })
+}
