@@ -26,3 +26,4 @@ mod reproduce;
 mod signal;
 mod speed_options;
 mod trend;
+mod twin;

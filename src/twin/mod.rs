@@ -220,12 +220,15 @@ pub fn load_rotor(path: &Path) -> Result<TwinRotor, TwinError> {
 /// Speeds (rev/min) a twin may be built for, as a diagnosis accepts them.
 pub const RPM_RANGE: std::ops::RangeInclusive<f64> = crate::diagnose::RPM_RANGE;
 
+/// Damping ratio below −this counts as unstable.
+const STABILITY_TOLERANCE: f64 = 1e-4;
+
 /// Speeds checked for linear stability across a twin's range.
 const STABILITY_SPEEDS: usize = 7;
 
 /// Check that the rotor file's linear (tight) model is stable at every speed of
 /// `[lo, hi]` rev/min (sampled at [`STABILITY_SPEEDS`] speeds, ends included): a mode whose
-/// damping ratio is ≤ 0 (an eigenvalue λ of the state matrix with Re λ ≥ 0, typically the
+/// damping ratio is below −10⁻⁴ (an eigenvalue λ of the state matrix with Re λ ≥ 0, typically the
 /// bearings' cross-coupled stiffness k_yz − k_zy overcoming their damping) makes every
 /// simulated response grow without bound, so the file cannot support a twin there.
 /// Errors name the file, the speed and the bearing coefficients to look at.
@@ -251,7 +254,14 @@ pub fn check_speed_range(rotor: &TwinRotor, lo: f64, hi: f64) -> Result<(), Twin
             lo + (hi - lo) * k as f64 / (n - 1) as f64
         };
         let modes = crate::modal::modes(&sys, crate::modal::rpm_to_rad_s(rpm))?;
-        if let Some(m) = modes.iter().find(|m| m.damping_ratio <= 0.0) {
+        // The modes the simulation resolves (below 20 orders of the top speed); a damping
+        // ratio within round-off of 0 (the eigen-solver's error on a stiff mode) is not
+        // an instability.
+        let f_max = 20.0 * hi / 60.0;
+        if let Some(m) = modes
+            .iter()
+            .find(|m| m.damping_ratio < -STABILITY_TOLERANCE && m.freq_hz() <= f_max)
+        {
             return Err(TwinError::Params(format!(
                 "--rpm-range {lo},{hi}: the rotor file {} is linearly unstable at {rpm:.0} rev/min (a {:.1} Hz mode with damping ratio {:.3}; check the bearings' cross-coupled k_yz/k_zy against their damping): its bearings do not allow this speed",
                 rotor.path,
