@@ -33,7 +33,10 @@ fn small_spec(signals: usize) -> (rotordx::dataset::ValidGenerationSpec, Vec<Fam
 #[test]
 fn in_memory_records_are_the_generators_for_any_thread_count() {
     let (spec, fams) = small_spec(6);
-    assert_eq!(spec.measurement.solver, rotordx::dataset::SpecSolver::Reduced);
+    assert_eq!(
+        spec.measurement.solver,
+        rotordx::dataset::SpecSolver::Reduced
+    );
     let (one, totals) = dataset::generate_records(&spec, &fams, Some(1), &|_, _| {}).unwrap();
     let (two, _) = dataset::generate_records(&spec, &fams, Some(2), &|_, _| {}).unwrap();
     assert_eq!(totals.signals, 6);
@@ -43,11 +46,19 @@ fn in_memory_records_are_the_generators_for_any_thread_count() {
         let bits = |r: &rotordx::dataset::SignalRecord| -> Vec<u64> {
             r.features.iter().map(|v| v.to_bits()).collect()
         };
-        assert_eq!(bits(a), bits(b), "signal {id}: threads changed the features");
+        assert_eq!(
+            bits(a),
+            bits(b),
+            "signal {id}: threads changed the features"
+        );
         // The record `rotordx generate` writes for the same spec and id.
         let mut ex = dataset::dataset_extractor().unwrap();
         let (disk, _) = dataset::generate_one(&spec, &fams, id, &mut ex).unwrap();
-        assert_eq!(bits(a), bits(&disk), "signal {id}: differs from generate_one");
+        assert_eq!(
+            bits(a),
+            bits(&disk),
+            "signal {id}: differs from generate_one"
+        );
         assert_eq!(a.plan, disk.plan);
     }
     // The twin draws k_b over two decades around the file's 4e7 N/m.
@@ -62,7 +73,11 @@ fn records_dataset_carries_labels_groups_and_detection_columns() {
     let (recs, _) = dataset::generate_records(&spec, &fams, None, &|_, _| {}).unwrap();
     let data = twin::records_dataset(&recs, "ma2011").unwrap();
     assert_eq!(data.len(), 8);
-    assert_eq!(data.groups, vec![0, 0, 0, 0, 1, 1, 1, 1], "4 runs per machine");
+    assert_eq!(
+        data.groups,
+        vec![0, 0, 0, 0, 1, 1, 1, 1],
+        "4 runs per machine"
+    );
     for (i, r) in recs.iter().enumerate() {
         assert_eq!(data.labels[i], r.plan.severity.index());
         assert_eq!(data.kb1_ratio[i], r.plan.kb1_ratio);
@@ -73,7 +88,11 @@ fn records_dataset_carries_labels_groups_and_detection_columns() {
     let lo = rpm.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = rpm.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     assert_eq!(ranges.rpm, (lo, hi));
-    let j = data.feature_names.iter().position(|n| n == "nl_score").unwrap();
+    let j = data
+        .feature_names
+        .iter()
+        .position(|n| n == "nl_score")
+        .unwrap();
     let col: Vec<f64> = (0..8).map(|i| data.features[[i, j]]).collect();
     let r = ranges.features["nl_score"];
     assert_eq!(r.min, col.iter().copied().fold(f64::INFINITY, f64::min));
@@ -91,14 +110,29 @@ fn twin_cli_writes_an_artifact_that_diagnose_uses_with_its_ranges() {
     let run = bin()
         .args(["twin", "--rotor"])
         .arg(&rotor)
-        .args(["--rpm-range", "3000,5000", "--signals", "60", "--seed", "3", "--out"])
+        .args([
+            "--rpm-range",
+            "3000,5000",
+            "--signals",
+            "60",
+            "--seed",
+            "3",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     assert!(stdout.contains("grouped hold-out"), "{stdout}");
-    assert!(stdout.contains("per signal (CPU ms)"), "{stdout}");
+    assert!(
+        stdout.contains("per signal (ms of thread wall time"),
+        "{stdout}"
+    );
     let (model, info) = twin::load_model(&out).unwrap();
     let info = info.expect("a twin");
     assert_eq!(model.algorithm.name(), "gbt");
@@ -110,9 +144,11 @@ fn twin_cli_writes_an_artifact_that_diagnose_uses_with_its_ranges() {
     assert!(info.ranges.rpm.0 >= 3000.0 && info.ranges.rpm.1 <= 5000.0);
     // Nothing but the artifact in its directory from this run (the temp file renamed).
     let dir = out.parent().unwrap();
-    assert!(!std::fs::read_dir(dir)
+    assert!(!std::fs::read_dir(dir).unwrap().any(|e| e
         .unwrap()
-        .any(|e| e.unwrap().file_name().to_string_lossy().contains("small.rdxm.tmp")));
+        .file_name()
+        .to_string_lossy()
+        .contains("small.rdxm.tmp")));
 
     let rec = tmp("fast.csv");
     simulate_node6(&rec, "6500", "1");
@@ -136,7 +172,10 @@ fn twin_cli_writes_an_artifact_that_diagnose_uses_with_its_ranges() {
         "the twin's own speed range: {twin_out}"
     );
     let (default_out, _) = diag(None);
-    assert!(!default_out.contains("outside the training range"), "{default_out}");
+    assert!(
+        !default_out.contains("outside the training range"),
+        "{default_out}"
+    );
 }
 
 /// The calibration recovers the simulator's k_b and unbalance from a tight record: the
@@ -146,12 +185,32 @@ fn twin_cli_writes_an_artifact_that_diagnose_uses_with_its_ranges() {
 fn calibration_recovers_the_simulated_support_stiffness() {
     let rec = tmp("tight_kb.csv");
     let run = bin()
-        .args(["simulate", "--rpm", "3000", "--kb", "1.2e8", "--kb1-ratio", "1"])
-        .args(["--settle", "1", "--duration", "2", "--probes", "n6y,n6z", "--out"])
+        .args([
+            "simulate",
+            "--rpm",
+            "3000",
+            "--kb",
+            "1.2e8",
+            "--kb1-ratio",
+            "1",
+        ])
+        .args([
+            "--settle",
+            "1",
+            "--duration",
+            "2",
+            "--probes",
+            "n6y,n6z",
+            "--out",
+        ])
         .arg(&rec)
         .output()
         .unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let cal = twin::calibrate(
         &ma2011(),
         &CalibrationParams {
@@ -189,7 +248,11 @@ fn expect_input_error(args: &[&str], out: &PathBuf, needles: &[&str]) {
         assert!(err.contains(n), "{args:?}: `{n}` not in: {err}");
     }
     // An existing artifact is left as it was.
-    assert_eq!(std::fs::read(out).unwrap(), b"old", "{args:?} touched the output");
+    assert_eq!(
+        std::fs::read(out).unwrap(),
+        b"old",
+        "{args:?} touched the output"
+    );
 }
 
 #[test]
@@ -247,7 +310,17 @@ fn bad_input_names_the_file_or_parameter_and_writes_nothing() {
         &["--rpm-range"],
     );
     expect_input_error(
-        &["twin", "--rotor", r, "--rpm-range", "1500,7000", "--signals", "3", "--out", o],
+        &[
+            "twin",
+            "--rotor",
+            r,
+            "--rpm-range",
+            "1500,7000",
+            "--signals",
+            "3",
+            "--out",
+            o,
+        ],
         &out,
         &["--signals"],
     );
@@ -294,14 +367,34 @@ fn a_baseline_of_another_speed_or_a_loose_one_is_refused() {
     let tight = tmp("tight3000.csv");
     simulate_node6(&tight, "3000", "1");
     expect_input_error(
-        &["twin", "--rotor", r, "--baseline", tight.to_str().unwrap(), "--rpm", "4500", "--out", o],
+        &[
+            "twin",
+            "--rotor",
+            r,
+            "--baseline",
+            tight.to_str().unwrap(),
+            "--rpm",
+            "4500",
+            "--out",
+            o,
+        ],
         &out,
         &["tight3000.csv", "another speed"],
     );
     let loose = tmp("loose4000.csv");
     simulate_node6(&loose, "4000", "0.0055");
     expect_input_error(
-        &["twin", "--rotor", r, "--baseline", loose.to_str().unwrap(), "--rpm", "4000", "--out", o],
+        &[
+            "twin",
+            "--rotor",
+            r,
+            "--baseline",
+            loose.to_str().unwrap(),
+            "--rpm",
+            "4000",
+            "--out",
+            o,
+        ],
         &out,
         &["loose4000.csv", "not a linear record"],
     );

@@ -363,10 +363,7 @@ fn fit_one(
         .map_or(0, |(i, _)| i);
     let step = (hi - lo) / (n - 1) as f64;
     let at = |i: usize| grid.get(i).map_or(lo, |g| g.0);
-    let (mut a, mut b) = (
-        at(best).max(lo + step) - step,
-        (at(best) + step).min(hi),
-    );
+    let (mut a, mut b) = (at(best).max(lo + step) - step, (at(best) + step).min(hi));
     let g = 0.5 * (5f64.sqrt() - 1.0);
     let eval = |lk: f64| -> Result<(Complex64, f64, f64), TwinError> {
         let (hy, hz) = receptance(spec, lk.exp(), omega, probes)?;
@@ -438,7 +435,12 @@ pub fn calibrate(rotor: &TwinRotor, p: &CalibrationParams) -> Result<Calibration
     let (_, _, _, res0) = fit_one(&rotor.spec, &m, probes, kb_file, r_bound)?;
     let relative_residual = (res0 / measured_power.max(f64::MIN_POSITIVE)).sqrt();
     // The same fit on machines drawn around the file (the twin's per-item variation).
-    let spec = twin_spec(rotor, &TwinDraws::design(rotor, m.rpm, m.rpm), MC_MACHINES * 4, 1)?;
+    let spec = twin_spec(
+        rotor,
+        &TwinDraws::design(rotor, m.rpm, m.rpm),
+        MC_MACHINES * 4,
+        1,
+    )?;
     let families = vec![Family::single("calibration", rotor.spec.clone())];
     let mut fits = Vec::with_capacity(MC_MACHINES + 1);
     for machine in 0..MC_MACHINES {

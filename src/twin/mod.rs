@@ -367,7 +367,8 @@ pub fn twin_spec(
     // 10X must be resolved (2.5 samples per period of the 10th order).
     let need = 2.5 * 10.0 * rpm_hi / 60.0;
     m.fs_hz = draws.fs_hz.unwrap_or(m.fs_hz).max(need.ceil());
-    s.validate().map_err(|e| TwinError::Params(format!("twin spec: {e}")))
+    s.validate()
+        .map_err(|e| TwinError::Params(format!("twin spec: {e}")))
 }
 
 /// Twin parameters (unchecked); [`TwinParams::validate`] is the way to use them.
@@ -480,6 +481,21 @@ pub struct TwinTimes {
     pub train_s: f64,
     /// Whole run (s, wall).
     pub total_s: f64,
+    /// Process CPU time (user + system, s) of the generation and of the training, where
+    /// the platform reports it ([`process_cpu_s`]); the per-signal stage times above are
+    /// per-thread wall clock, which a loaded machine inflates.
+    pub cpu_s: Option<(f64, f64)>,
+}
+
+/// User + system CPU time of this process so far (s), from `/proc/self/stat` (fields 14
+/// and 15, in clock ticks of 1/100 s, Linux's `USER_HZ`); `None` elsewhere.
+pub fn process_cpu_s() -> Option<f64> {
+    let text = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // After the parenthesised command name: state is field 3, utime 14, stime 15.
+    let rest = text.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok());
+    Some((tick(11)? + tick(12)?) / 100.0)
 }
 
 /// What [`build`] produced.
@@ -535,6 +551,7 @@ pub fn build(
         }
     };
     let spec = twin_spec(rotor, &draws, p.signals, p.seed)?;
+    let cpu0 = process_cpu_s();
     let families = vec![Family::single(&family_label(rotor), rotor.spec.clone())];
     let (records, gen) = dataset::generate_records(&spec, &families, p.threads, &|d, t| {
         progress(TwinStage::Generate, d, t)
@@ -542,11 +559,11 @@ pub fn build(
     times.generation = gen;
     let spec_toml = toml::to_string(&*spec)
         .map_err(|e| TwinError::Params(format!("twin spec does not serialise: {e}")))?;
-    let data = records_dataset(&records, &family_label(rotor))?
-        .with_provenance(
-            crate::features::FEATURE_SET_VERSION,
-            classify::sha256_tagged(spec_toml.as_bytes()),
-        );
+    let data = records_dataset(&records, &family_label(rotor))?.with_provenance(
+        crate::features::FEATURE_SET_VERSION,
+        classify::sha256_tagged(spec_toml.as_bytes()),
+    );
+    let cpu1 = process_cpu_s();
     progress(TwinStage::Train, 0, 1);
     let t = std::time::Instant::now();
     let tp = TrainParams {
@@ -559,6 +576,10 @@ pub fn build(
     .validate()?;
     let train = classify::train(&data, &tp)?;
     times.train_s = t.elapsed().as_secs_f64();
+    times.cpu_s = match (cpu0, cpu1, process_cpu_s()) {
+        (Some(a), Some(b), Some(c)) => Some((b - a, c - b)),
+        _ => None,
+    };
     progress(TwinStage::Train, 1, 1);
     let ranges = ranges_of(&data);
     let (rpm_lo, rpm_hi) = draws.rpm.bounds();
@@ -599,9 +620,10 @@ pub fn build(
 
 /// The family label of a twin's records: the rotor file's stem.
 fn family_label(rotor: &TwinRotor) -> String {
-    Path::new(&rotor.file_name)
-        .file_stem()
-        .map_or_else(|| rotor.spec.name.clone(), |s| s.to_string_lossy().into_owned())
+    Path::new(&rotor.file_name).file_stem().map_or_else(
+        || rotor.spec.name.clone(),
+        |s| s.to_string_lossy().into_owned(),
+    )
 }
 
 /// The labelled feature table of in-memory records, as `Dataset::load` would read the
@@ -640,7 +662,12 @@ pub fn records_dataset(records: &[SignalRecord], family: &str) -> Result<Dataset
         classify::SEVERITIES.iter().map(|s| s.to_string()).collect(),
         groups,
     )?
-    .with_ids(records.iter().map(|r| format!("{:06}", r.plan.id)).collect())?
+    .with_ids(
+        records
+            .iter()
+            .map(|r| format!("{:06}", r.plan.id))
+            .collect(),
+    )?
     .with_snr_db(records.iter().map(|r| r.plan.snr_db).collect())?
     .with_rpm(records.iter().map(|r| r.plan.rpm).collect())?
     .with_families(vec![family.to_string(); n])?;
@@ -727,7 +754,7 @@ impl std::fmt::Display for TwinReport {
         let per = |s: f64| 1e3 * s / g.signals.max(1) as f64;
         writeln!(
             f,
-            "\ngeneration: {} signals in {:.1} s on {} threads (reduced solver, in memory); per signal (CPU ms): setup {:.1}, integration {:.1}, measure + features {:.1}, total {:.1}",
+            "\ngeneration: {} signals in {:.1} s on {} threads (reduced solver, in memory); per signal (ms of thread wall time, summed over threads): setup {:.1}, integration {:.1}, measure + features {:.1}, total {:.1}",
             g.signals,
             g.wall_s,
             self.threads,
@@ -741,6 +768,13 @@ impl std::fmt::Display for TwinReport {
             "training: {:.1} s; calibration {:.1} s; total {:.1} s",
             t.train_s, t.calibrate_s, t.total_s
         )?;
+        if let Some((gen_cpu, train_cpu)) = t.cpu_s {
+            writeln!(
+                f,
+                "process CPU (user + system): generation {gen_cpu:.1} s ({:.1} ms per signal), training {train_cpu:.1} s",
+                1e3 * gen_cpu / g.signals.max(1) as f64
+            )?;
+        }
         if let Some(cv) = &self.train.artifact.provenance.cv {
             writeln!(
                 f,
