@@ -606,3 +606,156 @@ fn pair_drift_moves_later_runs_within_the_spec_and_keeps_the_machine() {
     spec.variation.baseline_pairs = false;
     assert!(spec.validate().unwrap_err().contains("pair_drift"));
 }
+
+/// `dataset.parquet` read back with the parquet crate's reader holds the values of the three
+/// CSVs (reference: the CSV writer), joined by id (not by row order): every column of
+/// labels.csv, params.csv and features.csv, floats bit for bit, an empty or NaN cell null;
+/// and `signals.arrow` holds every `.npy` signal (y, z, keyphasor trace) by id. Run on the
+/// tiny spec and on the confounder spec (keyphasor traces, y-only signals, and the columns
+/// that labels.csv and params.csv share).
+#[test]
+fn parquet_and_arrow_files_hold_the_csv_and_npy_values_by_id() {
+    let (tiny_spec, tiny_text) = tiny();
+    let a = tmpdir("parquet-tiny");
+    generate(&tiny_spec, &opts(&a, &tiny_text, (0, 1), None), &|_, _| {}).unwrap();
+    check_columnar(&a, 12);
+    let (spec, text) = spec_file("confounders.toml");
+    let spec = GenerationSpec {
+        signals: 8,
+        ..spec.into_inner()
+    }
+    .validate()
+    .unwrap();
+    let b = tmpdir("parquet-confounders");
+    generate(&spec, &opts(&b, &text, (0, 1), None), &|_, _| {}).unwrap();
+    check_columnar(&b, 8);
+    let header = std::fs::read_to_string(b.join("params.csv")).unwrap();
+    assert!(header.lines().next().unwrap().contains(",keyphasor,"));
+    // verify covers the columnar files.
+    let m = read_manifest(&b).unwrap();
+    assert!(m.checksums.contains_key(DATASET_PARQUET) && m.checksums.contains_key(SIGNALS_ARROW));
+    std::fs::write(b.join(DATASET_PARQUET), b"PAR1").unwrap();
+    assert!(verify(&b)
+        .unwrap_err()
+        .to_string()
+        .contains(DATASET_PARQUET));
+}
+
+fn check_columnar(dir: &Path, n: usize) {
+    use arrow_array::cast::AsArray;
+    use arrow_array::types::{Float64Type, Int64Type};
+    use arrow_array::Array;
+    use std::collections::HashMap;
+    let file = std::fs::File::open(dir.join(DATASET_PARQUET)).unwrap();
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file)
+        .unwrap()
+        .build()
+        .unwrap();
+    let batches: Vec<_> = reader.map(|b| b.unwrap()).collect();
+    let rows: usize = batches.iter().map(|b| b.num_rows()).sum();
+    assert_eq!(rows, n);
+    // The CSVs, each row keyed by its id.
+    let csv = |name: &str| -> (Vec<String>, HashMap<String, Vec<String>>) {
+        let text = std::fs::read_to_string(dir.join(name)).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows = lines
+            .map(|l| {
+                let f: Vec<String> = l.split(',').map(String::from).collect();
+                (f[0].clone(), f)
+            })
+            .collect();
+        (header, rows)
+    };
+    let labels = csv("labels.csv");
+    let params = csv("params.csv");
+    let features = csv("features.csv");
+    let mut checked = 0;
+    for batch in &batches {
+        let schema = batch.schema();
+        let ids = batch
+            .column_by_name("id")
+            .unwrap()
+            .as_primitive::<Int64Type>();
+        for r in 0..batch.num_rows() {
+            let id = ids.value(r).to_string();
+            for (table, (header, by_id)) in [
+                ("labels", &labels),
+                ("params", &params),
+                ("features", &features),
+            ] {
+                let row = &by_id[&id];
+                for (j, col) in header.iter().enumerate().skip(1) {
+                    // A name an earlier table has takes the table's prefix.
+                    let earlier = table != "labels" && labels.0.contains(col)
+                        || table == "features" && params.0.contains(col);
+                    let name = if earlier {
+                        format!("{table}_{col}")
+                    } else {
+                        col.clone()
+                    };
+                    let c = batch
+                        .column_by_name(&name)
+                        .unwrap_or_else(|| panic!("no column {name} in {:?}", schema));
+                    let cell = row[j].as_str();
+                    if cell.is_empty() || cell == "NaN" {
+                        assert!(c.is_null(r), "{name} of {id}: `{cell}` should be null");
+                        continue;
+                    }
+                    assert!(!c.is_null(r), "{name} of {id} is null, CSV `{cell}`");
+                    match c.data_type() {
+                        arrow_schema::DataType::Float64 => {
+                            let v = c.as_primitive::<Float64Type>().value(r);
+                            let want: f64 = cell.parse().unwrap();
+                            assert_eq!(v.to_bits(), want.to_bits(), "{name} of {id}");
+                        }
+                        arrow_schema::DataType::Int64 => {
+                            let v = c.as_primitive::<Int64Type>().value(r);
+                            assert_eq!(v.to_string(), cell, "{name} of {id}");
+                        }
+                        arrow_schema::DataType::Boolean => {
+                            let v = c.as_boolean().value(r);
+                            assert_eq!(v.to_string(), cell, "{name} of {id}");
+                        }
+                        arrow_schema::DataType::Utf8 => {
+                            assert_eq!(c.as_string::<i32>().value(r), cell, "{name} of {id}");
+                        }
+                        t => panic!("{name}: unexpected type {t}"),
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        // Every column comes from one of the CSVs (id once).
+        let width = labels.0.len() + params.0.len() - 1 + features.0.len() - 1;
+        assert_eq!(batch.num_columns(), width);
+    }
+    assert!(checked > n * 40, "{checked} cells compared");
+    // signals.arrow: each signal's samples equal its .npy columns.
+    let file = std::fs::File::open(dir.join(SIGNALS_ARROW)).unwrap();
+    let reader = arrow_ipc::reader::FileReader::try_new(file, None).unwrap();
+    let mut seen = 0;
+    for batch in reader {
+        let batch = batch.unwrap();
+        let ids = batch.column(0).as_primitive::<Int64Type>();
+        for r in 0..batch.num_rows() {
+            let id = ids.value(r);
+            let npy = std::fs::read(dir.join(format!("signals/{id:06}.npy"))).unwrap();
+            let mut channels = parse_npy(&npy).unwrap().into_iter();
+            let list = |k: usize| {
+                let c = batch.column(k).as_list::<i32>();
+                (!c.is_null(r)).then(|| c.value(r).as_primitive::<Float64Type>().values().to_vec())
+            };
+            let y_only = labels.1[&id.to_string()][11] == "true";
+            assert_eq!(list(2), channels.next(), "y of {id}");
+            assert_eq!(
+                list(3),
+                if y_only { None } else { channels.next() },
+                "z of {id}"
+            );
+            assert_eq!(list(4), channels.next(), "keyphasor of {id}");
+            seen += 1;
+        }
+    }
+    assert_eq!(seen, n);
+}

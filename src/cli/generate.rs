@@ -2,7 +2,7 @@
 
 use super::{progress_bar, CliError};
 use clap::{Args, Subcommand};
-use rotordx::dataset::{self, GenerateOptions, GenerationSpec, SignalFormat};
+use rotordx::dataset::{self, GenerateOptions, SignalFormat};
 use std::path::PathBuf;
 
 /// Arguments of `rotordx generate`.
@@ -48,19 +48,7 @@ fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
 }
 
 pub fn run(a: GenerateArgs) -> Result<(), CliError> {
-    let text = std::fs::read_to_string(&a.spec)
-        .map_err(|e| CliError::input(anyhow::anyhow!("cannot read {}: {e}", a.spec.display())))?;
-    let mut text_used = text.clone();
-    let mut spec = GenerationSpec::from_toml_str(&text, &a.spec.display().to_string())?;
-    if let Some(c) = a.count {
-        spec = GenerationSpec {
-            signals: c,
-            ..spec.into_inner()
-        }
-        .validate()
-        .map_err(|e| CliError::input(anyhow::anyhow!("--count: {e}")))?;
-        text_used.push_str(&format!("\n# --count {c}\n"));
-    }
+    let (spec, text_used) = dataset::read_spec(&a.spec, a.count)?;
     let signals = a.signals;
     let shard = match &a.shard {
         Some(s) => parse_shard(s)?,

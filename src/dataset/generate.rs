@@ -413,6 +413,30 @@ pub fn load_spec(
     Ok((spec, fams))
 }
 
+/// A generation spec file as `rotordx generate` (and the Python `generate`) reads it:
+/// the checked spec, with `count` (when given) replacing its number of signals, and the
+/// text to keep for provenance (`spec.source.toml`), the override noted at its end.
+pub fn read_spec(
+    path: &std::path::Path,
+    count: Option<usize>,
+) -> Result<(super::ValidGenerationSpec, String), DatasetError> {
+    let text = std::fs::read_to_string(path).map_err(|e| DatasetError::Io {
+        path: path.display().to_string(),
+        message: format!("cannot read the spec: {e}"),
+    })?;
+    let spec = GenerationSpec::from_toml_str(&text, &path.display().to_string())?;
+    let Some(c) = count else {
+        return Ok((spec, text));
+    };
+    let spec = GenerationSpec {
+        signals: c,
+        ..spec.into_inner()
+    }
+    .validate()
+    .map_err(|e| DatasetError::Invalid(format!("--count: {e}")))?;
+    Ok((spec, format!("{text}\n# --count {c}\n")))
+}
+
 /// The rotor families of a spec, loaded and validated (`dir` resolves relative model paths).
 /// A single `preset`/`model` is one family of weight 1. A `[[rotor.family]]` rotor must keep
 /// the diagnosis convention: the loose pedestal first (`pedestals[0]` with a

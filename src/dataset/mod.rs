@@ -15,6 +15,8 @@
 //!                      misalignment_2x,bow_um,probe_runout_um,speed_wander
 //! params.csv           id,fs_hz,record_s,unbalance_scale,unbalance_phase_rad,gain,dc_bias_um,runout_um,…
 //! features.csv         id,<feature names in extractor order> (NaN = absent, e.g. orbit on y-only)
+//! dataset.parquet      labels + params + features, one row per signal (`columnar`)
+//! signals.arrow        npy signals only: every signal in one Arrow IPC file (`columnar`)
 //! manifest.json        spec, seed, versions, counts, SHA-256 of every file — written last
 //! ```
 //! A `[confounders]` table (2X misalignment, bow, probe runout, speed wander, coloured noise,
@@ -25,6 +27,7 @@
 //! killed run leaves nothing that a later run trusts but is truncated, and `generate` on an
 //! existing directory verifies what is there and produces only what is missing.
 
+mod columnar;
 mod confound;
 mod examples;
 mod generate;
@@ -33,6 +36,7 @@ mod refeature;
 mod spec;
 mod store;
 
+pub use columnar::{signals_batch, signals_schema, DATASET_PARQUET, SIGNALS_ARROW};
 pub use confound::{ConfounderPlan, ConfounderSpec, PhysicsLabels};
 pub use examples::*;
 pub use generate::*;

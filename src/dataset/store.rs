@@ -394,7 +394,9 @@ fn fmt_f(v: f64) -> String {
     }
 }
 
-/// Write labels.csv, params.csv, features.csv and (last) manifest.json from the records.
+/// Write labels.csv, params.csv, features.csv, their columnar forms ([`super::columnar`]:
+/// dataset.parquet, and signals.arrow for npy signals) and (last) manifest.json from the
+/// records.
 pub fn finalize(
     dir: &Path,
     spec: &GenerationSpec,
@@ -514,6 +516,13 @@ pub fn finalize(
     ] {
         write_atomic(&dir.join(name), text.as_bytes())?;
         checksums.insert(name.to_string(), sha256_hex(text.as_bytes()));
+    }
+    // The same table for ML pipelines, and the signals in one columnar file.
+    let table = super::columnar::write_table(dir, &labels, &params, &features)?;
+    checksums.insert(super::DATASET_PARQUET.to_string(), table);
+    if signals == SignalFormat::Npy {
+        let sum = super::columnar::write_signals(dir, &records)?;
+        checksums.insert(super::SIGNALS_ARROW.to_string(), sum);
     }
     let spec_bytes =
         std::fs::read(dir.join("spec.toml")).map_err(|e| io_err(&dir.join("spec.toml"), e))?;

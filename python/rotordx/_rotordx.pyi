@@ -1,0 +1,69 @@
+"""Type stubs of the native module (python/src/lib.rs)."""
+
+import os
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+FEATURE_SET_VERSION: int
+FEATURE_NAMES: list[str]
+
+FloatArray = npt.NDArray[np.float64]
+PathLike = str | os.PathLike[str]
+
+def simulate(
+    *,
+    preset: str | None = None,
+    rotor: PathLike | None = None,
+    rpm: float = 4000.0,
+    ramp: tuple[float, float] | None = None,
+    kb1_ratio: float | None = None,
+    kb_n_m: float | None = None,
+    delta1_m: float | None = None,
+    cbl_ns_m: float | None = None,
+    law: Literal["continuous", "secant"] | None = None,
+    steps_per_rev: int = 512,
+    settle_s: float = 2.0,
+    duration_s: float = 2.0,
+    fs_hz: float = 10240.0,
+    from_steady_state: bool = False,
+    solver: Literal["auto", "reference", "modal", "reduced"] = "auto",
+    probes: list[str] | None = None,
+) -> dict[str, Any]:
+    """Simulate the rotor with the loose pedestal; see ``help(rotordx.simulate)``."""
+
+def features(
+    y: FloatArray,
+    *,
+    fs_hz: float,
+    z: FloatArray | None = None,
+    rpm: float | None = None,
+) -> dict[str, float]:
+    """The feature vector of a record (name -> value, nan where absent)."""
+
+def diagnose(
+    y: FloatArray,
+    *,
+    fs_hz: float,
+    z: FloatArray | None = None,
+    rpm: float | None = None,
+    last_revs: int | None = None,
+    spin: Literal["auto", "y-to-z", "z-to-y"] = "auto",
+    baseline: tuple[FloatArray, FloatArray | None, float] | None = None,
+    model: PathLike | None = None,
+    ranges: PathLike | None = None,
+) -> dict[str, Any]:
+    """Diagnose a record: the dict ``rotordx diagnose --json`` prints."""
+
+def generate(
+    spec: PathLike,
+    out: PathLike,
+    threads: int | None = None,
+    *,
+    shard: tuple[int, int] | None = None,
+    count: int | None = None,
+    signals: Literal["npy", "csv", "none"] = "npy",
+) -> str:
+    """Generate a labelled dataset; returns its directory."""

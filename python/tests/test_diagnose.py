@@ -1,0 +1,187 @@
+"""simulate -> features -> diagnose on the paper's cases, the CLI's answer on the same
+record, errors and the GIL.
+
+References: Ma et al. (2011), the k_b1/k_b = 0.0055 case at 4000 rev/min is loose (a P-3
+response); a tight pedestal (k_b1 = k_b, the linear rotor) reads tight. The CLI
+(`rotordx diagnose --json` on the same samples) is the reference for the dict."""
+
+import json
+import math
+import subprocess
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import rotordx
+
+RPM = 4000.0
+
+
+@pytest.fixture(scope="module")
+def loose():
+    return rotordx.simulate(preset="ma2011", rpm=RPM, kb1_ratio=0.0055, settle_s=1.0, duration_s=1.0)
+
+
+@pytest.fixture(scope="module")
+def tight():
+    return rotordx.simulate(preset="ma2011", rpm=RPM, kb1_ratio=1.0, settle_s=1.0, duration_s=1.0)
+
+
+def test_simulate_returns_the_probe_channels(loose):
+    n = len(loose["t_s"])
+    assert n == round(1.0 * loose["fs_hz"])
+    for k in ("t_s", "y_m", "z_m"):
+        assert loose[k].dtype == np.float64 and loose[k].shape == (n,)
+    assert set(loose["channels"]) == {"n6y", "n6z"}
+    assert np.array_equal(loose["channels"]["n6y"], loose["y_m"])
+    assert loose["t_s"][1] - loose["t_s"][0] == pytest.approx(1.0 / loose["fs_hz"])
+    # the summary is `rotordx simulate --json`: its p-p is the array's
+    pp = {p["name"]: p["pp_um"] for p in loose["summary"]["probes"]}
+    assert pp["n6y"] == pytest.approx(np.ptp(loose["y_m"]) * 1e6, rel=1e-12)
+    assert loose["motion_form"] is not None
+
+
+def test_loose_case_reads_loose_and_tight_case_reads_tight(loose, tight):
+    d = rotordx.diagnose(loose["y_m"], z=loose["z_m"], fs_hz=loose["fs_hz"], rpm=RPM)
+    assert d["severity"] != "tight", d["severity"]
+    assert d["loose_probability"] >= 0.5
+    assert d["nonlinearity"]["significant"]
+    t = rotordx.diagnose(tight["y_m"], z=tight["z_m"], fs_hz=tight["fs_hz"], rpm=RPM)
+    assert t["severity"] == "tight"
+    assert not t["nonlinearity"]["significant"]
+    assert t["loose_probability"] < 0.5
+    assert set(d["probabilities"]) == {"tight", "slight", "moderate", "severe"}
+
+
+def test_features_are_the_ones_diagnose_reads(loose):
+    f = rotordx.features(loose["y_m"], z=loose["z_m"], fs_hz=loose["fs_hz"], rpm=RPM)
+    assert list(f) == rotordx.FEATURE_NAMES
+    d = rotordx.diagnose(loose["y_m"], z=loose["z_m"], fs_hz=loose["fs_hz"], rpm=RPM, spin="y-to-z")
+    for name, v in f.items():
+        w = d["features"][name]
+        if w is None:
+            assert math.isnan(v), name
+        else:
+            assert v == w, name
+    # y only: the orbit features are absent
+    fy = rotordx.features(loose["y_m"], fs_hz=loose["fs_hz"], rpm=RPM)
+    absent = {k for k, v in fy.items() if math.isnan(v)}
+    assert absent and not any(math.isnan(f[k]) for k in absent), absent
+
+
+def _cli_json(rotordx_bin, tmp_path, y, z, fs, *args):
+    path = tmp_path / "rec.csv"
+    with open(path, "w") as fh:
+        fh.write("y_m,z_m\n")
+        for a, b in zip(y, z):
+            fh.write(f"{a!r},{b!r}\n")
+    out = subprocess.run(
+        [rotordx_bin, "diagnose", str(path), "--fs", repr(fs), "--json", *args],
+        check=True, capture_output=True, text=True,
+    )
+    return json.loads(out.stdout)
+
+
+def test_the_dict_is_what_diagnose_json_prints(loose, rotordx_bin, tmp_path):
+    y, z, fs = loose["y_m"], loose["z_m"], loose["fs_hz"]
+    for py_kw, cli in ((dict(rpm=RPM), ["--rpm", "4000"]), ({}, []), (dict(rpm=RPM, last_revs=30), ["--rpm", "4000", "--last-revs", "30"])):
+        got = rotordx.diagnose(y, z=z, fs_hz=fs, **py_kw)
+        want = _cli_json(rotordx_bin, tmp_path, y, z, fs, *cli)
+        assert got == want, py_kw
+
+
+def test_baseline_is_the_cli_baseline(loose, tight, rotordx_bin, tmp_path):
+    got = rotordx.diagnose(loose["y_m"], z=loose["z_m"], fs_hz=loose["fs_hz"], rpm=RPM,
+                           baseline=(tight["y_m"], tight["z_m"], tight["fs_hz"]))
+    assert got["baseline"] is not None
+    base = tmp_path / "base.csv"
+    with open(base, "w") as fh:
+        fh.write("y_m,z_m\n")
+        for a, b in zip(tight["y_m"], tight["z_m"]):
+            fh.write(f"{a!r},{b!r}\n")
+    want = _cli_json(rotordx_bin, tmp_path, loose["y_m"], loose["z_m"], loose["fs_hz"], "--rpm", "4000", "--baseline", str(base))
+    assert got == want
+
+
+def test_a_strided_array_is_read_as_its_copy(loose):
+    y = np.repeat(loose["y_m"], 2)  # every sample twice; [::2] is a strided view of y_m
+    strided = y[::2]
+    assert not strided.flags["C_CONTIGUOUS"]
+    a = rotordx.features(strided, fs_hz=loose["fs_hz"], rpm=RPM)
+    b = rotordx.features(np.ascontiguousarray(strided), fs_hz=loose["fs_hz"], rpm=RPM)
+    assert json.dumps(a) == json.dumps(b)
+
+
+def test_bad_input_raises_value_error_with_the_library_message(loose):
+    y, fs = loose["y_m"], loose["fs_hz"]
+    with pytest.raises(ValueError, match="rpm must be in 100–30000 rev/min, got 50"):
+        rotordx.diagnose(y, fs_hz=fs, rpm=50.0)
+    with pytest.raises(ValueError, match="at least 2 samples"):
+        rotordx.diagnose(np.array([], dtype=np.float64), fs_hz=fs)
+    with pytest.raises(ValueError, match="float64 array, got a 1-D array of dtype int64"):
+        rotordx.features(np.arange(1000), fs_hz=fs)
+    with pytest.raises(ValueError, match="float64"):
+        rotordx.diagnose(y.astype(np.float32), fs_hz=fs)
+    with pytest.raises(ValueError, match="float64"):
+        rotordx.diagnose(list(y), fs_hz=fs)
+    with pytest.raises(ValueError, match="float64 array, got a 2-D"):
+        rotordx.diagnose(np.stack([y, y]), fs_hz=fs)
+    with pytest.raises(ValueError, match="not finite"):
+        rotordx.diagnose(np.full(4096, np.nan), fs_hz=fs)
+    with pytest.raises(ValueError, match="sampling rate"):
+        rotordx.features(y, fs_hz=-1.0)
+    with pytest.raises(ValueError, match="spin must be one of auto, y-to-z, z-to-y"):
+        rotordx.diagnose(y, fs_hz=fs, spin="clockwise")
+    with pytest.raises(ValueError, match="kb1-ratio must be in"):
+        rotordx.simulate(kb1_ratio=2.0, duration_s=0.1)
+    with pytest.raises(ValueError, match="rpm must be in"):
+        rotordx.simulate(rpm=-5.0)
+    with pytest.raises(ValueError, match="cannot read"):
+        rotordx.diagnose(y, fs_hz=fs, model="/nonexistent/model.rdxm")
+    with pytest.raises(ValueError, match="cannot read the spec"):
+        rotordx.generate("/nonexistent/spec.toml", "/tmp/never")
+
+
+def test_help_reads_well():
+    doc = rotordx.diagnose.__doc__
+    assert doc.startswith("diagnose(y, *, fs_hz, z=None, rpm=None")
+    assert "rotordx diagnose --json" in doc and "ValueError" in doc
+    assert rotordx.generate.__doc__.startswith("generate(spec, out, threads=None, *")
+
+
+def _timed(work, threads):
+    ts = [threading.Thread(target=work) for _ in range(threads)]
+    t0 = time.perf_counter()
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
+    return time.perf_counter() - t0
+
+
+def test_the_gil_is_released_so_two_threads_run_in_parallel():
+    """Two threads each diagnosing a 2^16-sample record against one thread doing both
+    records: with the GIL held the pair could not beat 1.0x; the bar is set at 1.3x so a
+    busy 2-core machine does not fail it (the measured figure is in python/README.md)."""
+    rng = np.random.default_rng(1)
+    fs = 10240.0
+    t = np.arange(1 << 16) / fs
+    y = 1e-5 * np.sin(2 * np.pi * RPM / 60 * t) + 1e-7 * rng.standard_normal(t.size)
+    z = 1e-5 * np.cos(2 * np.pi * RPM / 60 * t) + 1e-7 * rng.standard_normal(t.size)
+    rotordx.diagnose(y, z=z, fs_hz=fs, rpm=RPM)  # warm-up (model load)
+    reps = 3
+
+    def work():
+        for _ in range(reps):
+            rotordx.diagnose(y, z=z, fs_hz=fs, rpm=RPM)
+
+    best = 0.0
+    for _ in range(3):
+        one = _timed(lambda: [work() for _ in range(2)], 1)
+        two = _timed(work, 2)
+        best = max(best, one / two)
+        if best >= 1.3:
+            break
+    assert best >= 1.3, f"two threads only {best:.2f}x one"
