@@ -76,7 +76,7 @@ def _cli_json(rotordx_bin, tmp_path, y, z, fs, *args):
     with open(path, "w") as fh:
         fh.write("y_m,z_m\n")
         for a, b in zip(y, z):
-            fh.write(f"{a!r},{b!r}\n")
+            fh.write(f"{float(a)!r},{float(b)!r}\n")
     out = subprocess.run(
         [rotordx_bin, "diagnose", str(path), "--fs", repr(fs), "--json", *args],
         check=True, capture_output=True, text=True,
@@ -100,7 +100,7 @@ def test_baseline_is_the_cli_baseline(loose, tight, rotordx_bin, tmp_path):
     with open(base, "w") as fh:
         fh.write("y_m,z_m\n")
         for a, b in zip(tight["y_m"], tight["z_m"]):
-            fh.write(f"{a!r},{b!r}\n")
+            fh.write(f"{float(a)!r},{float(b)!r}\n")
     want = _cli_json(rotordx_bin, tmp_path, loose["y_m"], loose["z_m"], loose["fs_hz"], "--rpm", "4000", "--baseline", str(base))
     assert got == want
 
@@ -145,10 +145,12 @@ def test_bad_input_raises_value_error_with_the_library_message(loose):
 
 
 def test_help_reads_well():
+    import inspect
+
+    assert str(inspect.signature(rotordx.diagnose)).startswith("(y, *, fs_hz, z=None, rpm=None")
+    assert str(inspect.signature(rotordx.generate)).startswith("(spec, out, threads=None, *")
     doc = rotordx.diagnose.__doc__
-    assert doc.startswith("diagnose(y, *, fs_hz, z=None, rpm=None")
     assert "rotordx diagnose --json" in doc and "ValueError" in doc
-    assert rotordx.generate.__doc__.startswith("generate(spec, out, threads=None, *")
 
 
 def _timed(work, threads):
