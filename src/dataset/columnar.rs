@@ -20,10 +20,10 @@
 //! params.csv writes NaN for a signal without confounders). The schema's metadata lists the
 //! columns of each table (`rotordx.labels`, `rotordx.params`, `rotordx.features`, JSON).
 //!
-//! Why Arrow IPC for the signals and not a Parquet list column: on a 2,000-signal dataset
-//! (benches/README.md, "Columnar signals") the IPC file is read memory-mapped by pyarrow
-//! without a copy, and pandas reads it several times faster than the Parquet file, which
-//! is barely smaller (noisy float64 samples do not compress).
+//! Why Arrow IPC for the signals and not a Parquet list column (measured on a 2,000-signal
+//! dataset, python/README.md "Measured"): the same size (147 MB: noisy float64 samples do
+//! not compress), but pyarrow reads the IPC file memory-mapped, without a copy, in 6 ms
+//! against 1.4 s for the Parquet file, and pandas in 0.8 s against 1.5 s.
 
 use super::{DatasetError, SignalRecord};
 use arrow_array::builder::{

@@ -1,0 +1,59 @@
+"""The binding's overhead and its scaling over threads (python/README.md, "Measured").
+
+Simulates the paper's loose case (k_b1/k_b = 0.0055, 4000 rev/min), keeps 2^16 samples,
+writes them to REC.npy for the Rust reference (`cargo run --release --example
+diagnose_timing -- REC.npy 10240 4000`), then times `rotordx.diagnose` on them: the median
+of single calls, and two threads each running the calls against one thread running both.
+
+    python examples/python/timing.py /tmp/rec.npy
+"""
+
+import statistics
+import sys
+import threading
+import time
+
+import numpy as np
+
+import rotordx
+
+N = 1 << 16
+RPM = 4000.0
+
+
+def main() -> None:
+    path = sys.argv[1] if len(sys.argv) > 1 else "rec.npy"
+    r = rotordx.simulate(rpm=RPM, kb1_ratio=0.0055, settle_s=1.0, duration_s=N / 10240.0 + 0.01)
+    y, z, fs = r["y_m"][:N].copy(), r["z_m"][:N].copy(), r["fs_hz"]
+    np.save(path, np.stack([y, z], axis=1))
+    call = lambda: rotordx.diagnose(y, z=z, fs_hz=fs, rpm=RPM)  # noqa: E731
+    call()
+    times = []
+    for _ in range(20):
+        t = time.perf_counter()
+        call()
+        times.append((time.perf_counter() - t) * 1e3)
+    times.sort()
+    print(f"{N} samples: median {statistics.median(times):.2f} ms, best {times[0]:.2f} ms over 20 calls")
+    reps = 8
+
+    def work():
+        for _ in range(reps):
+            call()
+
+    t = time.perf_counter()
+    work()
+    work()
+    one = time.perf_counter() - t
+    ts = [threading.Thread(target=work) for _ in range(2)]
+    t = time.perf_counter()
+    for th in ts:
+        th.start()
+    for th in ts:
+        th.join()
+    two = time.perf_counter() - t
+    print(f"{2 * reps} calls: one thread {one:.2f} s, two threads {two:.2f} s: {one / two:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
