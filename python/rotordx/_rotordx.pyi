@@ -40,6 +40,7 @@ def features(
     fs_hz: float,
     z: FloatArray | None = None,
     rpm: float | None = None,
+    probe_angles: tuple[float, float] | None = None,
 ) -> dict[str, float]:
     """The feature vector of a record (name -> value, nan where absent)."""
 
@@ -51,9 +52,12 @@ def diagnose(
     rpm: float | None = None,
     last_revs: int | None = None,
     spin: Literal["auto", "y-to-z", "z-to-y"] = "auto",
+    probe_angles: tuple[float, float] | None = None,
     baseline: tuple[FloatArray, FloatArray | None, float] | None = None,
+    baseline_rpm: float | None = None,
     model: PathLike | None = None,
     ranges: PathLike | None = None,
+    baseline_model: PathLike | None = None,
 ) -> dict[str, Any]:
     """Diagnose a record: the dict ``rotordx diagnose --json`` prints."""
 

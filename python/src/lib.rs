@@ -18,8 +18,8 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rotordx::classify::ModelArtifact;
-use rotordx::diagnose::{DiagnoseParams, DiagnosisReport, ReferenceRanges, ValidDiagnoseParams};
-use rotordx::signal::{Channel, LengthUnit, Signal};
+use rotordx::diagnose::{Context, DiagnoseParams, Diagnoser, DiagnosisReport, ReferenceRanges};
+use rotordx::signal::{Channel, LengthUnit, ProbeFrame, Signal};
 use std::borrow::Cow;
 use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
@@ -229,30 +229,33 @@ fn simulate<'py>(
 /// ``y`` is the vertical displacement (m) of the left bearing, ``z`` the horizontal one
 /// (optional: orbit features need it), both 1-D numpy float64 arrays of equal length
 /// sampled at ``fs_hz``. ``rpm`` is the rotor speed (rev/min); without it the speed is
-/// estimated from the spectrum.
+/// estimated from the spectrum; ``probe_angles=(a, b)`` (degrees) rotates probes that are
+/// not vertical and horizontal into that frame first, as ``diagnose`` does.
 ///
 /// Returns a dict feature name -> float in the extractor's order (``nan`` where a feature
 /// is absent, e.g. the orbit features without ``z``). Raises ``ValueError`` for a record
 /// that cannot be analysed (too short, non-finite samples, wrong dtype).
 #[pyfunction]
-#[pyo3(signature = (y, *, fs_hz, z=None, rpm=None))]
+#[pyo3(signature = (y, *, fs_hz, z=None, rpm=None, probe_angles=None))]
 fn features<'py>(
     py: Python<'py>,
     y: &Bound<'py, PyAny>,
     fs_hz: f64,
     z: Option<&Bound<'py, PyAny>>,
     rpm: Option<f64>,
+    probe_angles: Option<(f64, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let y = samples("y", y)?;
     let z = z.map(|z| samples("z", z)).transpose()?;
     let (y, z) = (view(&y), z.as_ref().map(view));
     let fv = py
         .detach(|| -> Result<_, rotordx::Error> {
-            let s = signal(y.into_owned(), z.map(Cow::into_owned), fs_hz)?;
             let cfg = rotordx::features::FeatureConfig {
                 speed_hz: rpm.map(|r| r / 60.0),
                 ..Default::default()
             };
+            let s = signal(y.into_owned(), z.map(Cow::into_owned), fs_hz)?;
+            let s = rotordx::diagnose::with_frame(s, &cfg, frame(probe_angles)?)?;
             Ok(rotordx::features::extract(&s, &cfg)?)
         })
         .map_err(py_err)?;
@@ -263,66 +266,67 @@ fn features<'py>(
     Ok(out)
 }
 
-/// A severity model and the reference ranges of its training data.
-struct Loaded {
-    model: ModelArtifact,
-    ranges: ReferenceRanges,
-}
+/// The embedded models' [`Diagnoser`], built once per process.
+static EMBEDDED: OnceLock<Arc<Diagnoser>> = OnceLock::new();
 
-/// The embedded default model, loaded once per process.
-static DEFAULT_MODEL: OnceLock<Arc<Loaded>> = OnceLock::new();
-
-/// The model of `rotordx diagnose [--model M] [--ranges R]`.
-fn load_model(
+/// The [`Diagnoser`] of `rotordx diagnose [--model M] [--ranges R] [--baseline-model B]`.
+fn diagnoser(
     model: Option<PathBuf>,
     ranges: Option<PathBuf>,
-) -> Result<Arc<Loaded>, rotordx::Error> {
-    use rotordx::diagnose::{check_model, default_model, default_ranges, DiagnoseError};
-    if model.is_none() && ranges.is_none() {
-        if let Some(m) = DEFAULT_MODEL.get() {
-            return Ok(m.clone());
-        }
+    baseline_model: Option<PathBuf>,
+) -> Result<Arc<Diagnoser>, rotordx::Error> {
+    use rotordx::diagnose::{default_model, default_ranges, DiagnoseError};
+    let embedded = model.is_none() && ranges.is_none() && baseline_model.is_none();
+    if let Some(d) = EMBEDDED.get().filter(|_| embedded) {
+        return Ok(d.clone());
     }
+    let named = |p: &std::path::Path, e: &dyn std::fmt::Display| {
+        DiagnoseError::Input(format!("{}: {e}", p.display()))
+    };
     let m = match &model {
-        Some(p) => {
-            let m = ModelArtifact::load(p)?;
-            check_model(&m).map_err(|e| DiagnoseError::Input(format!("{}: {e}", p.display())))?;
-            m
-        }
+        Some(p) => ModelArtifact::load(p)?,
         None => default_model()?,
     };
-    let r = match &ranges {
+    let r: ReferenceRanges = match &ranges {
         Some(p) => {
             let t = std::fs::read_to_string(p)
                 .map_err(|e| DiagnoseError::Input(format!("cannot read {}: {e}", p.display())))?;
-            serde_json::from_str(&t)
-                .map_err(|e| DiagnoseError::Input(format!("{}: {e}", p.display())))?
+            serde_json::from_str(&t).map_err(|e| named(p, &e))?
         }
         None => default_ranges()?,
     };
-    let loaded = Arc::new(Loaded {
-        model: m,
-        ranges: r,
-    });
-    if model.is_none() && ranges.is_none() {
-        let _ = DEFAULT_MODEL.set(loaded.clone());
+    let d = Diagnoser::new(m, r).map_err(|e| match &model {
+        Some(p) => named(p, &e),
+        None => e,
+    })?;
+    let d = match &baseline_model {
+        Some(p) => d
+            .with_pair_model(ModelArtifact::load(p)?)
+            .map_err(|e| named(p, &e))?,
+        None => d,
+    };
+    let d = Arc::new(d);
+    if embedded {
+        let _ = EMBEDDED.set(d.clone());
     }
-    Ok(loaded)
+    Ok(d)
 }
 
-/// The one library call of [`diagnose`] (with or without a baseline record).
+/// The probe frame of `probe_angles=(a, b)` (degrees; `None`: vertical and horizontal).
+fn frame(probe_angles: Option<(f64, f64)>) -> Result<Option<ProbeFrame>, rotordx::Error> {
+    Ok(probe_angles
+        .map(|(a, b)| ProbeFrame::from_degrees(a, b))
+        .transpose()?)
+}
+
+/// The one library call of [`diagnose`]: the record in its context, through the
+/// [`Diagnoser`] that the CLI uses too.
 fn run_diagnosis(
+    d: &Diagnoser,
     signal: &Signal,
-    baseline: Option<&Signal>,
-    m: &Loaded,
-    params: &ValidDiagnoseParams,
+    context: &Context,
 ) -> Result<DiagnosisReport, rotordx::Error> {
-    Ok(match baseline {
-        Some(b) => {
-            rotordx::diagnose::diagnose_with_baseline(signal, b, &m.model, &m.ranges, params)?
-        }
-        None => rotordx::diagnose::diagnose(signal, &m.model, &m.ranges, params)?,
-    })
+    Ok(d.diagnose(signal, context)?)
 }
 
 /// A baseline record `(y, z, fs_hz)` (z may be ``None``).
@@ -334,9 +338,11 @@ type Baseline<'py> = (Bound<'py, PyAny>, Option<Bound<'py, PyAny>>, f64);
 /// displacement in metres, sampled at ``fs_hz``. Options as the CLI's: ``rpm`` (rev/min,
 /// 100-30000; estimated when not given: give it when known), ``last_revs`` (analyse only
 /// the last N revolutions), ``spin`` (``"auto"``, ``"y-to-z"``, ``"z-to-y"``),
-/// ``baseline=(y, z, fs_hz)`` (a record of the same machine when it was tight, at the same
-/// speed), ``model`` (a model artifact file; default the embedded model) and ``ranges``
-/// (its reference-ranges JSON).
+/// ``probe_angles=(a, b)`` (degrees: where the y and z probes point, when not vertical and
+/// horizontal), ``baseline=(y, z, fs_hz)`` (a record of the same machine when it was
+/// tight) with ``baseline_rpm`` (its speed when known), ``model`` (a model artifact file;
+/// default the embedded model), ``ranges`` (its reference-ranges JSON) and
+/// ``baseline_model`` (the pair model used with a baseline).
 ///
 /// Returns the report as a dict, equal to what ``rotordx diagnose --json`` prints:
 /// ``severity``, ``probabilities``, ``loose_probability``, ``nonlinearity``,
@@ -345,8 +351,8 @@ type Baseline<'py> = (Bound<'py, PyAny>, Option<Bound<'py, PyAny>>, f64);
 /// dtype, an unreadable model file) and ``RuntimeError`` for an internal failure.
 #[pyfunction]
 #[pyo3(signature = (
-    y, *, fs_hz, z=None, rpm=None, last_revs=None, spin="auto", baseline=None, model=None,
-    ranges=None
+    y, *, fs_hz, z=None, rpm=None, last_revs=None, spin="auto", probe_angles=None,
+    baseline=None, baseline_rpm=None, model=None, ranges=None, baseline_model=None
 ))]
 #[allow(clippy::too_many_arguments)]
 fn diagnose<'py>(
@@ -357,9 +363,12 @@ fn diagnose<'py>(
     rpm: Option<f64>,
     last_revs: Option<usize>,
     spin: &str,
+    probe_angles: Option<(f64, f64)>,
     baseline: Option<Baseline<'py>>,
+    baseline_rpm: Option<f64>,
     model: Option<PathBuf>,
     ranges: Option<PathBuf>,
+    baseline_model: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let spin = choice("spin", spin)?;
     let y = samples("y", y)?;
@@ -378,19 +387,20 @@ fn diagnose<'py>(
         .map(|(by, bz, bfs)| (view(by), bz.as_ref().map(view), *bfs));
     let report = py
         .detach(|| -> Result<_, rotordx::Error> {
-            let params = DiagnoseParams {
+            let mut context = Context::new(DiagnoseParams {
                 rpm,
                 last_revs,
                 spin,
+                probe_frame: frame(probe_angles)?,
                 ..DiagnoseParams::default()
-            }
-            .validate()?;
-            let m = load_model(model, ranges)?;
+            })?;
+            let d = diagnoser(model, ranges, baseline_model)?;
             let s = signal(y.into_owned(), z.map(Cow::into_owned), fs_hz)?;
-            let b = base
-                .map(|(by, bz, bfs)| signal(by.into_owned(), bz.map(Cow::into_owned), bfs))
-                .transpose()?;
-            run_diagnosis(&s, b.as_ref(), &m, &params)
+            if let Some((by, bz, bfs)) = base {
+                let b = signal(by.into_owned(), bz.map(Cow::into_owned), bfs)?;
+                context = context.with_baseline(b, baseline_rpm)?;
+            }
+            run_diagnosis(&d, &s, &context)
         })
         .map_err(py_err)?;
     to_py(py, &report)

@@ -105,6 +105,19 @@ def test_baseline_is_the_cli_baseline(loose, tight, rotordx_bin, tmp_path):
     assert got == want
 
 
+def test_probe_angles_are_the_cli_probe_angles(loose, rotordx_bin, tmp_path):
+    # the probes at +45 and -45 degrees: the record they would see
+    c, s = np.cos(np.pi / 4), np.sin(np.pi / 4)
+    y, z = loose["y_m"], loose["z_m"]
+    u1, u2 = c * y + s * z, c * y - s * z
+    got = rotordx.diagnose(u1, z=u2, fs_hz=loose["fs_hz"], rpm=RPM, probe_angles=(45.0, -45.0))
+    want = _cli_json(rotordx_bin, tmp_path, u1, u2, loose["fs_hz"], "--rpm", "4000", "--probe-angles", "45,-45")
+    assert got == want
+    assert got["severity"] != "tight"
+    with pytest.raises(ValueError, match="20"):
+        rotordx.diagnose(u1, z=u2, fs_hz=loose["fs_hz"], probe_angles=(10.0, 15.0))
+
+
 def test_a_strided_array_is_read_as_its_copy(loose):
     y = np.repeat(loose["y_m"], 2)  # every sample twice; [::2] is a strided view of y_m
     strided = y[::2]
