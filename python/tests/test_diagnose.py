@@ -112,7 +112,7 @@ def test_probe_angles_are_the_cli_probe_angles(loose, rotordx_bin, tmp_path):
     u1, u2 = c * y + s * z, c * y - s * z
     # the CLI takes the two angles as two values (`45,-45` is refused: reported)
     got = rotordx.diagnose(u1, z=u2, fs_hz=loose["fs_hz"], rpm=RPM, probe_angles=(45.0, -45.0))
-    want = _cli_json(rotordx_bin, tmp_path, u1, u2, loose["fs_hz"], "--rpm", "4000", "--probe-angles", "45", "-45")
+    want = _cli_json(rotordx_bin, tmp_path, u1, u2, loose["fs_hz"], "--rpm", "4000", "--probe-angles", "45,-45")
     assert got == want
     assert got["severity"] != "tight"
     with pytest.raises(ValueError, match="20"):
