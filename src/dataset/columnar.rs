@@ -199,16 +199,14 @@ pub fn write_table(
                 .iter()
                 .map(|r| r.get(j).copied().unwrap_or(""))
                 .collect();
-            if j == 0 {
-                if k > 0 {
-                    let ids = &tables[0].1 .1;
-                    if let Some(i) = (0..n).find(|&i| ids[i].first() != rows[i].first()) {
-                        return Err(corrupt(format!(
-                            "{DATASET_PARQUET}: row {i} of {table}.csv is not the same signal as in labels.csv"
-                        )));
-                    }
-                    continue;
+            if j == 0 && k > 0 {
+                let ids = &tables[0].1 .1;
+                if let Some(i) = (0..n).find(|&i| ids[i].first() != rows[i].first()) {
+                    return Err(corrupt(format!(
+                        "{DATASET_PARQUET}: row {i} of {table}.csv is not the same signal as in labels.csv"
+                    )));
                 }
+                continue;
             }
             let name = if taken.contains(*col) {
                 format!("{table}_{col}")
