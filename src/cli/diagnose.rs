@@ -77,7 +77,6 @@ pub struct SignalArgs {
     #[arg(
         long,
         value_delimiter = ',',
-        num_args = 2,
         allow_hyphen_values = true,
         value_name = "A,B"
     )]
