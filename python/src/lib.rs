@@ -24,6 +24,13 @@ use std::borrow::Cow;
 use std::path::PathBuf;
 use std::sync::{Arc, OnceLock};
 
+/// The allocator of the library's buffers inside the extension. Under glibc malloc in a
+/// Python process every buffer above the mmap threshold (a 2^16-sample channel is 512 KiB)
+/// was mapped and unmapped on each call — page faults that made `diagnose` 1.4-1.6x the
+/// same call in a Rust binary and serialised threads on the kernel's memory map.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// The Python exception of a library error: `ValueError` for bad input, else
 /// `RuntimeError`; the message is the error and its sources, `: `-separated (a source the
 /// message already shows is not repeated), as the CLI prints it.
