@@ -132,11 +132,11 @@ fn classify_dataset() -> rotordx::classify::Dataset {
         g.push(group);
     }
     let names = (0..m).map(|j| format!("f{j}")).collect();
-    let labels = rotordx::classify::SEVERITIES
-        .iter()
-        .map(|s| s.to_string())
+    let y = y
+        .into_iter()
+        .map(|c| rotordx::dataset::Severity::ALL[c])
         .collect();
-    rotordx::classify::Dataset::new(x, names, y, labels, g).expect("dataset")
+    rotordx::classify::Dataset::new(x, names, y, g).expect("dataset")
 }
 
 fn classify(c: &mut Criterion) {

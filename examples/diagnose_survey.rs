@@ -7,7 +7,7 @@
 //! Per dataset: the 4-class balanced accuracy, loose (k_b1/k_b < 0.5) vs healthy
 //! (k_b1 = k_b) balanced accuracy, false alarms, loose and severe recall, and how many
 //! speeds were misread by more than 1 %.
-use rotordx::dataset::{parse_npy, SignalRecord};
+use rotordx::dataset::{parse_npy, Severity, SignalRecord};
 use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
 use rotordx::dynamics::signal_out::yz_signal;
 use rotordx::signal::{estimate_speed, SpectrumPlanner, SpeedSearch};
@@ -160,10 +160,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     rec.physics.stiffness_loss,
                     rec.plan.delta1_m * 1e6,
                     rec.max_yb_um,
-                    r.probabilities.get("tight").copied().unwrap_or(f64::NAN),
-                    r.probabilities.get("slight").copied().unwrap_or(f64::NAN),
-                    r.probabilities.get("moderate").copied().unwrap_or(f64::NAN),
-                    r.probabilities.get("severe").copied().unwrap_or(f64::NAN),
+                    r.probabilities.get(&Severity::Tight).copied().unwrap_or(f64::NAN),
+                    r.probabilities.get(&Severity::Slight).copied().unwrap_or(f64::NAN),
+                    r.probabilities.get(&Severity::Moderate).copied().unwrap_or(f64::NAN),
+                    r.probabilities.get(&Severity::Severe).copied().unwrap_or(f64::NAN),
                     r.nonlinearity.robust.present
                 )?;
             }

@@ -23,7 +23,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let data = Dataset::load(train_dir.as_ref())?.select_features(&inputs)?;
     let heldout = Dataset::load(heldout_dir.as_ref())?.select_features(&inputs)?;
     let k = data.n_classes();
-    let fold = grouped_holdout(&data.labels, &data.groups, k, 0.2, 42)?;
+    let fold = grouped_holdout(&data.label_indices(), &data.groups, k, 0.2, 42)?;
     let (train, test) = (data.subset(&fold.train), data.subset(&fold.test));
     let params = GbtParams::default();
     println!(
@@ -42,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let forust = GbtModel::fit(
         GbtKind::Ordinal,
         train.features.view(),
-        &train.labels,
+        &train.label_indices(),
         k,
         &params,
         42,
@@ -85,7 +85,13 @@ fn scores(d: &Dataset, proba: &dyn Fn(&[f64]) -> Vec<f64>) -> Metrics {
     for (mut out, row) in p.rows_mut().into_iter().zip(d.features.rows()) {
         out.assign(&ndarray::Array1::from(proba(&row.to_vec())));
     }
-    Metrics::compute(&d.labels, p.view(), &d.label_names, &d.snr_db, &d.rpm)
+    Metrics::compute(
+        &d.label_indices(),
+        p.view(),
+        &d.label_names(),
+        &d.snr_db,
+        &d.rpm,
+    )
 }
 
 /// K − 1 cumulative boosters P(class > k) fitted by the `gbdt` crate (log-likelihood
@@ -111,7 +117,7 @@ impl ExactOrdinal {
                     .features
                     .rows()
                     .into_iter()
-                    .zip(&d.labels)
+                    .zip(&d.label_indices())
                     .map(|(r, &c)| {
                         let label = if c > level { 1.0 } else { -1.0 };
                         gbdt::decision_tree::Data::new_training_data(

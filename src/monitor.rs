@@ -24,6 +24,7 @@ use crate::classify::{
     baseline_gate, gate_probabilities, ClassifyError, Dataset, DetectionScore, ModelArtifact,
     RobustEvidence,
 };
+use crate::features::Feature;
 use serde::Serialize;
 
 /// 1X amplitude ratio (either way) above which the response counts as changed.
@@ -59,11 +60,11 @@ pub struct BaselineComparison {
     pub findings: Vec<String>,
 }
 
-/// Compare the current record's features with the baseline's, both looked up by name
+/// Compare the current record's features with the baseline's, both looked up by feature
 /// (`rpm` is the speed of each record in rev/min, when known).
 pub fn compare(
-    current: impl Fn(&str) -> Option<f64>,
-    baseline: impl Fn(&str) -> Option<f64>,
+    current: impl Fn(Feature) -> Option<f64>,
+    baseline: impl Fn(Feature) -> Option<f64>,
     rpm: (Option<f64>, Option<f64>),
 ) -> BaselineComparison {
     let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
@@ -71,15 +72,15 @@ pub fn compare(
         (Some(a), Some(b)) => (a - b).abs() <= SPEED_TOLERANCE * b.abs().max(1e-9),
         _ => true,
     };
-    let ratio = |n: &str| match (finite(current(n)), finite(baseline(n))) {
+    let ratio = |f: Feature| match (finite(current(f)), finite(baseline(f))) {
         (Some(a), Some(b)) if a > 0.0 && b > 0.0 && comparable => Some(a / b),
         _ => None,
     };
-    let amp_1x_ratio = ratio("amp_1x_m");
-    let yz_ratio_change = ratio("yz_1x_ratio");
+    let amp_1x_ratio = ratio(Feature::Amp1x);
+    let yz_ratio_change = ratio(Feature::YzOneXRatio);
     let inclination_change_deg = match (
-        finite(current("orbit_inclination_rad")),
-        finite(baseline("orbit_inclination_rad")),
+        finite(current(Feature::OrbitInclination)),
+        finite(baseline(Feature::OrbitInclination)),
     ) {
         (Some(a), Some(b)) if comparable => {
             let d = (a - b).rem_euclid(std::f64::consts::PI).to_degrees();
@@ -88,8 +89,8 @@ pub fn compare(
         _ => None,
     };
     let ellipticity_change = match (
-        finite(current("orbit_ellipticity")),
-        finite(baseline("orbit_ellipticity")),
+        finite(current(Feature::OrbitEllipticity)),
+        finite(baseline(Feature::OrbitEllipticity)),
     ) {
         (Some(a), Some(b)) if comparable => Some((a - b).abs()),
         _ => None,
@@ -139,8 +140,7 @@ pub fn pair_study(
 ) -> Result<Vec<DetectionScore>, ClassifyError> {
     let proba = artifact.predict_dataset(data)?;
     let tight = artifact.tight_index();
-    let col = |n: &str| data.feature_names.iter().position(|f| f == n);
-    let value = |i: usize, n: &str| col(n).map(|j| data.features[[i, j]]);
+    let value = |i: usize, f: Feature| data.feature_column(f).map(|j| data.features[[i, j]]);
     let mut first_of_group = std::collections::BTreeMap::new();
     for (i, g) in data.groups.iter().enumerate() {
         first_of_group.entry(*g).or_insert(i);
@@ -155,7 +155,7 @@ pub fn pair_study(
         }
         let rpm = |r: usize| Some(data.rpm[r]).filter(|v| v.is_finite());
         let cmp = compare(|n| value(i, n), |n| value(b, n), (rpm(i), rpm(b)));
-        let ev = RobustEvidence::from_features(|n| value(i, n));
+        let ev = RobustEvidence::from_features(|f| value(i, f));
         let row = proba.row(i).to_vec();
         alone.push(loose(&row));
         let mut g = row.clone();
@@ -237,29 +237,29 @@ pub fn pair_feature_names() -> Vec<String> {
 }
 
 /// [`CHANGE_FEATURES`] of a current record against its baseline (features looked up by
-/// name; `rpm` the two speeds in rev/min).
+/// feature; `rpm` the two speeds in rev/min).
 pub fn change_features(
-    current: impl Fn(&str) -> Option<f64>,
-    baseline: impl Fn(&str) -> Option<f64>,
+    current: impl Fn(Feature) -> Option<f64>,
+    baseline: impl Fn(Feature) -> Option<f64>,
     rpm: (f64, f64),
 ) -> [f64; 26] {
-    type Lookup<'a> = &'a dyn Fn(&str) -> Option<f64>;
-    let get = |f: Lookup, n: &str| f(n).filter(|v| v.is_finite());
+    type Lookup<'a> = &'a dyn Fn(Feature) -> Option<f64>;
+    let get = |f: Lookup, n: Feature| f(n).filter(|v| v.is_finite());
     let (c, b): (Lookup, Lookup) = (&current, &baseline);
     let nan = f64::NAN;
-    let log_ratio = |n: &str| match (get(c, n), get(b, n)) {
+    let log_ratio = |n: Feature| match (get(c, n), get(b, n)) {
         (Some(x), Some(y)) if x > 0.0 && y > 0.0 => (x / y).ln(),
         _ => nan,
     };
-    let soft_log_ratio = |n: &str| match (get(c, n), get(b, n)) {
+    let soft_log_ratio = |n: Feature| match (get(c, n), get(b, n)) {
         (Some(x), Some(y)) => ((x.max(0.0) + 1e-3) / (y.max(0.0) + 1e-3)).ln(),
         _ => nan,
     };
-    let diff = |n: &str| match (get(c, n), get(b, n)) {
+    let diff = |n: Feature| match (get(c, n), get(b, n)) {
         (Some(x), Some(y)) => x - y,
         _ => nan,
     };
-    let amp_z = |f: Lookup| match (get(f, "amp_1x_m"), get(f, "yz_1x_ratio")) {
+    let amp_z = |f: Lookup| match (get(f, Feature::Amp1x), get(f, Feature::YzOneXRatio)) {
         (Some(a), Some(r)) if r > 0.0 => Some(a / r),
         _ => None,
     };
@@ -268,56 +268,56 @@ pub fn change_features(
         _ => nan,
     };
     let half_pi = std::f64::consts::FRAC_PI_2;
-    let inclination = match diff("orbit_inclination_rad") {
+    let inclination = match diff(Feature::OrbitInclination) {
         d if d.is_finite() => (d + half_pi).rem_euclid(std::f64::consts::PI) - half_pi,
         d => d,
     };
     let mean_offset = match (
-        get(c, "mean_offset_rel"),
-        get(c, "pp_m"),
-        get(b, "mean_offset_rel"),
-        get(b, "pp_m"),
+        get(c, Feature::MeanOffset),
+        get(c, Feature::PeakToPeak),
+        get(b, Feature::MeanOffset),
+        get(b, Feature::PeakToPeak),
     ) {
         (Some(mc), Some(pc), Some(mb), Some(pb)) if pb > 0.0 => (mc * pc - mb * pb) / pb,
         _ => nan,
     };
-    let base = |n: &str| get(b, n).unwrap_or(nan);
+    let base = |n: Feature| get(b, n).unwrap_or(nan);
     let rpm_rel = if rpm.1 > 0.0 && rpm.0.is_finite() {
         rpm.0 / rpm.1 - 1.0
     } else {
         nan
     };
     [
-        log_ratio("amp_1x_m"),
+        log_ratio(Feature::Amp1x),
         chg_amp_z,
-        log_ratio("yz_1x_ratio"),
+        log_ratio(Feature::YzOneXRatio),
         inclination,
-        diff("orbit_ellipticity"),
-        diff("orbit_precession"),
-        log_ratio("pp_m"),
+        diff(Feature::OrbitEllipticity),
+        diff(Feature::OrbitPrecession),
+        log_ratio(Feature::PeakToPeak),
         mean_offset,
-        soft_log_ratio("ratio_2x"),
-        soft_log_ratio("nl_ratio"),
-        soft_log_ratio("harmonic_ratio"),
-        soft_log_ratio("fractional_ratio"),
-        soft_log_ratio("nl_ratio_z"),
-        diff("nl_score"),
-        diff("nl_frac_score"),
-        diff("nl_upper_score"),
-        diff("truncation_index"),
-        diff("clean_kurtosis"),
-        diff("yz_distortion_db"),
-        diff("spectral_entropy"),
-        base("nl_score"),
-        base("nl_frac_score"),
-        base("nl_upper_score"),
-        base("ratio_2x"),
-        base("orbit_ellipticity"),
+        soft_log_ratio(Feature::Ratio2x),
+        soft_log_ratio(Feature::NlRatio),
+        soft_log_ratio(Feature::HarmonicRatio),
+        soft_log_ratio(Feature::FractionalRatio),
+        soft_log_ratio(Feature::NlRatioZ),
+        diff(Feature::NlScore),
+        diff(Feature::NlFracScore),
+        diff(Feature::NlUpperScore),
+        diff(Feature::TruncationIndex),
+        diff(Feature::CleanKurtosis),
+        diff(Feature::YzDistortionDb),
+        diff(Feature::SpectralEntropy),
+        base(Feature::NlScore),
+        base(Feature::NlFracScore),
+        base(Feature::NlUpperScore),
+        base(Feature::Ratio2x),
+        base(Feature::OrbitEllipticity),
         rpm_rel,
     ]
 }
 
-/// The value of feature `name` in the mirror image of a record (z negated: the other spin
+/// The value of feature `feature` in the mirror image of a record (z negated: the other spin
 /// sense, or a horizontal probe counted the other way). Negating z conjugates the orbit:
 /// the whirl sense and the signed area change sign, the 1X major axis θ becomes π − θ
 /// (mod π); the magnitudes, y-only quantities, loop counts and the '8' shape are unchanged.
@@ -325,11 +325,11 @@ pub fn change_features(
 /// which the mirror image turns into its crests; it is returned as recorded
 /// ([`MIRROR_APPROXIMATED`]; the real mirrored held-out records read 0.791 against 0.800,
 /// `reports/baseline/`).
-pub fn mirrored_value(name: &str, v: f64) -> f64 {
+pub fn mirrored_value(feature: Feature, v: f64) -> f64 {
     // MIRROR_APPROXIMATED falls through to `v`.
-    match name {
-        "orbit_precession" | "orbit_area_m2" => -v,
-        "orbit_inclination_rad" if v.is_finite() => {
+    match feature {
+        Feature::OrbitPrecession | Feature::OrbitArea => -v,
+        Feature::OrbitInclination if v.is_finite() => {
             let m = (std::f64::consts::PI - v).rem_euclid(std::f64::consts::PI);
             // π − 0 is π, outside [0, π): it is the same axis as 0.
             if m >= std::f64::consts::PI {
@@ -344,7 +344,7 @@ pub fn mirrored_value(name: &str, v: f64) -> f64 {
 
 /// The features [`mirrored_value`] returns as recorded although the mirror image changes
 /// them (not derivable from the feature table).
-pub const MIRROR_APPROXIMATED: [&str; 1] = ["truncation_index_z"];
+pub const MIRROR_APPROXIMATED: [Feature; 1] = [Feature::TruncationIndexZ];
 
 /// The baseline model's training table from a dataset of baseline pairs
 /// (`variation.baseline_pairs`): one row per later run of a machine, its
@@ -369,7 +369,7 @@ pub fn pair_dataset(
         first_of_group.entry(*g).or_insert(i);
     }
     let names = pair_feature_names();
-    let inputs = crate::features::Feature::model_inputs();
+    let inputs = Feature::model_input_features();
     let mut rows: Vec<f64> = Vec::new();
     let mut keep = Vec::new();
     for i in 0..data.len() {
@@ -378,18 +378,18 @@ pub fn pair_dataset(
             continue;
         }
         let mirrored = crate::rng::Rng::new(seed, data.groups[i], 31).uniform() < mirror_fraction;
-        let value = |r: usize, n: &str| {
-            col.get(n).map(|&j| {
+        let value = |r: usize, f: Feature| {
+            col.get(f.name()).map(|&j| {
                 let v = data.features[[r, j]];
                 if mirrored {
-                    mirrored_value(n, v)
+                    mirrored_value(f, v)
                 } else {
                     v
                 }
             })
         };
-        for n in &inputs {
-            rows.push(value(i, n).unwrap_or(f64::NAN));
+        for f in &inputs {
+            rows.push(value(i, *f).unwrap_or(f64::NAN));
         }
         let chg = change_features(|n| value(i, n), |n| value(b, n), (data.rpm[i], data.rpm[b]));
         rows.extend(
@@ -410,7 +410,6 @@ pub fn pair_dataset(
         features,
         names,
         keep.iter().map(|&i| data.labels[i]).collect(),
-        data.label_names.clone(),
         keep.iter().map(|&i| data.groups[i]).collect(),
     )?
     .with_families(keep.iter().map(|&i| data.families[i].clone()).collect())?
@@ -459,26 +458,26 @@ pub fn evaluate_pairs(
 mod tests {
     use super::*;
 
-    fn look(v: &'static [(&'static str, f64)]) -> impl Fn(&str) -> Option<f64> {
+    fn look(v: &'static [(Feature, f64)]) -> impl Fn(Feature) -> Option<f64> {
         move |n| v.iter().find(|(k, _)| *k == n).map(|(_, x)| *x)
     }
 
     #[test]
     fn an_unchanged_record_is_unchanged_and_a_moved_orbit_is_not() {
         let base = &[
-            ("amp_1x_m", 10e-6),
-            ("yz_1x_ratio", 1.0),
-            ("orbit_inclination_rad", 3.1),
-            ("orbit_ellipticity", 0.5),
+            (Feature::Amp1x, 10e-6),
+            (Feature::YzOneXRatio, 1.0),
+            (Feature::OrbitInclination, 3.1),
+            (Feature::OrbitEllipticity, 0.5),
         ];
         let same = compare(look(base), look(base), (Some(3000.0), Some(3000.0)));
         assert!(!same.changed && same.findings.is_empty());
         // Inclination wraps at π: 3.1 rad and 0.05 rad are 10° apart, not 170°.
         let wrapped = &[
-            ("amp_1x_m", 10e-6),
-            ("yz_1x_ratio", 1.0),
-            ("orbit_inclination_rad", 0.05),
-            ("orbit_ellipticity", 0.5),
+            (Feature::Amp1x, 10e-6),
+            (Feature::YzOneXRatio, 1.0),
+            (Feature::OrbitInclination, 0.05),
+            (Feature::OrbitEllipticity, 0.5),
         ];
         let w = compare(look(wrapped), look(base), (Some(3000.0), Some(3000.0)));
         let d = w.inclination_change_deg.unwrap();
@@ -488,10 +487,10 @@ mod tests {
         );
         assert!(!w.changed);
         let moved = &[
-            ("amp_1x_m", 16e-6),
-            ("yz_1x_ratio", 1.0),
-            ("orbit_inclination_rad", 3.1),
-            ("orbit_ellipticity", 0.5),
+            (Feature::Amp1x, 16e-6),
+            (Feature::YzOneXRatio, 1.0),
+            (Feature::OrbitInclination, 3.1),
+            (Feature::OrbitEllipticity, 0.5),
         ];
         let m = compare(look(moved), look(base), (Some(3000.0), Some(3000.0)));
         assert!(m.changed && m.findings.len() == 1, "{:?}", m.findings);

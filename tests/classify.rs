@@ -8,6 +8,7 @@
 use crate::common::{bin, scratch, write_dataset, Rng};
 use ndarray::Array2;
 use rotordx::classify::*;
+use rotordx::dataset::Severity;
 use std::path::PathBuf;
 
 const LEARNED: [Algorithm; 7] = [
@@ -19,10 +20,6 @@ const LEARNED: [Algorithm; 7] = [
     Algorithm::Svm,
     Algorithm::LinfaTree,
 ];
-
-fn labels4() -> Vec<String> {
-    SEVERITIES.iter().map(|s| s.to_string()).collect()
-}
 
 /// `groups` machines × `per_group` signals, class = group % 4, `n_feat` features:
 /// feature 0 and features 3.. = 3·class·(j+1) + U(−0.2, 0.2), the 2X/3X ratios follow the
@@ -59,7 +56,8 @@ fn separable(groups: u64, per_group: usize, n_feat: usize, seed: u64) -> Dataset
         "h3x_over_rms".to_string(),
     ];
     names.extend((3..n_feat).map(|j| format!("f_{j}")));
-    Dataset::new(x, names, y, labels4(), g)
+    let y = y.into_iter().map(|c| Severity::ALL[c]).collect();
+    Dataset::new(x, names, y, g)
         .unwrap()
         .with_snr_db(snr)
         .unwrap()
@@ -84,7 +82,7 @@ fn params(algo: AlgoChoice, folds: usize, seed: u64) -> ValidTrainParams {
 #[test]
 fn separable_data_gives_accuracy_one_for_every_algorithm() {
     let data = separable(24, 10, 6, 1);
-    let ho = grouped_holdout(&data.labels, &data.groups, 4, 0.25, 7).unwrap();
+    let ho = grouped_holdout(&data.label_indices(), &data.groups, 4, 0.25, 7).unwrap();
     let (train, test) = (data.subset(&ho.train), data.subset(&ho.test));
     for a in LEARNED {
         let art = fit_artifact(a, &train, 42, &BaselineParams::default(), None).unwrap();

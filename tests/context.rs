@@ -141,12 +141,13 @@ fn mirrored_features_are_the_features_of_the_mirrored_record() {
         if name == "phase_1x_rad" {
             continue; // y's phase: unchanged, but the wrap at ±π makes it no test
         }
-        if rotordx::monitor::MIRROR_APPROXIMATED.contains(&name) {
+        let feature = rotordx::features::Feature::from_name(name).unwrap();
+        if rotordx::monitor::MIRROR_APPROXIMATED.contains(&feature) {
             // Documented as not derivable: it must really differ (else the list is stale).
             assert!((va - vb).abs() > 1e-9, "{name} is unchanged by the mirror");
             continue;
         }
-        let want = rotordx::monitor::mirrored_value(name, va);
+        let want = rotordx::monitor::mirrored_value(feature, va);
         let scale = want.abs().max(vb.abs()).max(1e-300);
         let close = (want - vb).abs() <= 1e-6 * scale.max(1e-12)
             || (name == "orbit_inclination_rad" && (want - vb).abs() > std::f64::consts::PI - 1e-6);

@@ -32,6 +32,28 @@ fn severe_rows() -> Vec<Vec<String>> {
         .collect()
 }
 
+/// `diagnose --json` lists the class probabilities tight → slight → moderate → severe
+/// (the severity order, not the alphabet), and so does `--windows --json`.
+#[test]
+fn json_probabilities_are_in_severity_order() {
+    for extra in [vec![], vec!["--windows", "0.5"]] {
+        let out = stdout_of(
+            bin()
+                .arg("diagnose")
+                .arg(example("moderate.csv"))
+                .args(&extra)
+                .arg("--json"),
+        );
+        let text = String::from_utf8(out).unwrap();
+        let at = text.find("\"probabilities\"").expect("probabilities");
+        let pos: Vec<usize> = ["tight", "slight", "moderate", "severe"]
+            .iter()
+            .map(|c| at + text[at..].find(&format!("\"{c}\"")).expect(c))
+            .collect();
+        assert!(pos.windows(2).all(|w| w[0] < w[1]), "{extra:?}: {pos:?}");
+    }
+}
+
 /// The examples are simulated at known fault states (reference: the simulator's labels).
 /// The tight machine must read tight; every loose one must read loose (not tight) with its
 /// true class among the two most probable (the shipped model confuses adjacent severities,
@@ -319,15 +341,13 @@ fn ranges_dataset() -> rotordx::classify::Dataset {
             100.0 + 2.0 * i as f64
         }
     });
-    let labels: Vec<usize> = (0..n).map(|i| i % 4).collect();
+    let labels = (0..n)
+        .map(|i| rotordx::dataset::Severity::ALL[i % 4])
+        .collect();
     rotordx::classify::Dataset::new(
         x,
         vec!["f_a".into(), "f_b".into()],
         labels,
-        rotordx::classify::SEVERITIES
-            .iter()
-            .map(|s| s.to_string())
-            .collect(),
         (0..n as u64).collect(),
     )
     .unwrap()

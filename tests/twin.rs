@@ -79,7 +79,7 @@ fn records_dataset_carries_labels_groups_and_detection_columns() {
         "4 runs per machine"
     );
     for (i, r) in recs.iter().enumerate() {
-        assert_eq!(data.labels[i], r.plan.severity.index());
+        assert_eq!(data.labels[i], r.plan.severity);
         assert_eq!(data.kb1_ratio[i], r.plan.kb1_ratio);
         assert_eq!(data.rpm[i], r.plan.rpm);
     }

@@ -12,6 +12,7 @@
 //! overall level), e.g. ISO 13373-3 guidance and vendor vibration charts.
 
 use super::{ClassifyError, Scaler};
+use crate::features::Feature;
 use serde::{Deserialize, Serialize};
 
 /// What the rule needs: the names of the two ratio features (harmonic amplitude divided
@@ -35,8 +36,8 @@ pub struct BaselineParams {
 impl Default for BaselineParams {
     fn default() -> Self {
         BaselineParams {
-            h2x_feature: "h2x_over_rms".into(),
-            h3x_feature: "h3x_over_rms".into(),
+            h2x_feature: Feature::H2xOverRms.name().into(),
+            h3x_feature: Feature::H3xOverRms.name().into(),
             threshold: 0.3,
             no_line_class: "tight".into(),
             one_line_class: "moderate".into(),

@@ -17,26 +17,13 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use super::{sha256_hex, sha256_tagged, ClassifyError};
-use crate::dataset::{parse_f64, LabelsError, LabelsTable, Severity};
+use crate::dataset::{parse_f64, LabelsError, LabelsTable, Manifest, Severity};
 use ndarray::Array2;
-use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The class names, in label-index order: [`Severity::NAMES`].
 pub const SEVERITIES: [&str; 4] = Severity::NAMES;
-
-/// `manifest.json` (unknown keys are allowed and ignored).
-#[derive(Debug, Clone, Deserialize)]
-pub struct Manifest {
-    /// Version of the feature extractor that wrote `features.csv`.
-    pub feature_set_version: u32,
-    /// The ordered feature names.
-    pub feature_names: Vec<String>,
-    /// File checksums (see the module docs for which are verified).
-    #[serde(default)]
-    pub checksums: BTreeMap<String, serde_json::Value>,
-}
 
 /// A labelled feature table: one row per signal.
 #[derive(Debug, Clone)]
@@ -47,10 +34,8 @@ pub struct Dataset {
     pub features: Array2<f64>,
     /// Ordered feature names (columns of `features`).
     pub feature_names: Vec<String>,
-    /// Label index per row, into `label_names`.
-    pub labels: Vec<usize>,
-    /// Class names.
-    pub label_names: Vec<String>,
+    /// Severity class per row.
+    pub labels: Vec<Severity>,
     /// Simulated machine per row; splits never share a group.
     pub groups: Vec<u64>,
     /// Signal-to-noise ratio per row (dB; `inf` = noise-free, `NaN` = unknown).
@@ -87,12 +72,11 @@ impl Dataset {
     /// `s0, s1, …`, SNR to `inf`, speed to `NaN`, the feature-set version to 0 and the
     /// manifest checksum to `memory`; override them with the `with_*` methods.
     ///
-    /// Fails when the sizes disagree or a label is out of range.
+    /// Fails when the sizes disagree.
     pub fn new(
         features: Array2<f64>,
         feature_names: Vec<String>,
-        labels: Vec<usize>,
-        label_names: Vec<String>,
+        labels: Vec<Severity>,
         groups: Vec<u64>,
     ) -> Result<Self, ClassifyError> {
         let n = features.nrows();
@@ -120,19 +104,6 @@ impl Dataset {
                 ),
             ));
         }
-        if let Some((i, &l)) = labels
-            .iter()
-            .enumerate()
-            .find(|(_, &l)| l >= label_names.len())
-        {
-            return Err(ds_err(
-                m,
-                format!(
-                    "label {l} of row {i} is out of range ({} classes)",
-                    label_names.len()
-                ),
-            ));
-        }
         if let Some(i) = features.iter().position(|v| v.is_infinite()) {
             return Err(ds_err(
                 m,
@@ -150,7 +121,6 @@ impl Dataset {
             features,
             feature_names,
             labels,
-            label_names,
             groups,
             snr_db: vec![f64::INFINITY; n],
             rpm: vec![f64::NAN; n],
@@ -229,9 +199,24 @@ impl Dataset {
         self.len() == 0
     }
 
-    /// Number of classes.
+    /// Number of classes (the four severities).
     pub fn n_classes(&self) -> usize {
-        self.label_names.len()
+        Severity::ALL.len()
+    }
+
+    /// The class names in label-index order ([`SEVERITIES`]), as a classifier stores them.
+    pub fn label_names(&self) -> Vec<String> {
+        SEVERITIES.iter().map(|s| s.to_string()).collect()
+    }
+
+    /// The column of feature `f`, `None` when the table does not hold it.
+    pub fn feature_column(&self, f: crate::features::Feature) -> Option<usize> {
+        self.feature_names.iter().position(|n| n == f.name())
+    }
+
+    /// The label index ([`Severity::index`]) per row, as the learners take them.
+    pub fn label_indices(&self) -> Vec<usize> {
+        self.labels.iter().map(|s| s.index()).collect()
     }
 
     /// The rows `idx` as a new dataset (same names and provenance).
@@ -248,7 +233,6 @@ impl Dataset {
             features,
             feature_names: self.feature_names.clone(),
             labels: idx.iter().map(|&i| self.labels[i]).collect(),
-            label_names: self.label_names.clone(),
             groups: idx.iter().map(|&i| self.groups[i]).collect(),
             snr_db: pick(&self.snr_db),
             rpm: pick(&self.rpm),
@@ -369,7 +353,7 @@ impl Dataset {
                     message: format!("signal `{id}` has no row in labels.csv"),
                 });
             };
-            out_labels.push(l.severity.index());
+            out_labels.push(l.severity);
             groups.push(l.group);
             snr.push(l.snr_db);
             rpm.push(l.rpm);
@@ -400,7 +384,6 @@ impl Dataset {
             features,
             feature_names: manifest.feature_names,
             labels: out_labels,
-            label_names: SEVERITIES.iter().map(|s| s.to_string()).collect(),
             groups,
             snr_db: snr,
             rpm,
@@ -428,7 +411,7 @@ fn verify_checksum(
     bytes: &[u8],
     manifest_path: &str,
 ) -> Result<(), ClassifyError> {
-    let Some(serde_json::Value::String(expected)) = manifest.checksums.get(name) else {
+    let Some(expected) = manifest.checksums.get(name) else {
         return Ok(());
     };
     let hex = expected.strip_prefix("sha256:").unwrap_or(expected);

@@ -22,6 +22,8 @@
 //! removes the false alarms on clean healthy machines while a floating pedestal (linear,
 //! no lines) still reads loose when the model is near certain.
 
+use crate::features::Feature;
+
 /// −log₁₀ p a confounder-proof line subset must reach to count as evidence of a
 /// nonlinearity (p < 10⁻⁵ per subset and channel).
 pub const ROBUST_EVIDENCE_SCORE: f64 = 5.0;
@@ -36,17 +38,17 @@ pub const NO_EVIDENCE_ODDS: f64 = 1.0 / 9.0;
 
 /// The features the gate reads (any may be absent, e.g. z on a y-only record): the four
 /// scores, then the line contents relative to 1X.
-pub const EVIDENCE_FEATURES: [&str; 10] = [
-    "nl_frac_score",
-    "nl_upper_score",
-    "nl_frac_score_z",
-    "nl_upper_score_z",
-    "fractional_ratio",
-    "fractional_ratio_z",
-    "ratio_3x",
-    "ratio_4x",
-    "ratio_5x",
-    "ratio_6x",
+pub const EVIDENCE_FEATURES: [Feature; 10] = [
+    Feature::NlFracScore,
+    Feature::NlUpperScore,
+    Feature::NlFracScoreZ,
+    Feature::NlUpperScoreZ,
+    Feature::FractionalRatio,
+    Feature::FractionalRatioZ,
+    Feature::Ratio3x,
+    Feature::Ratio4x,
+    Feature::Ratio5x,
+    Feature::Ratio6x,
 ];
 
 /// The confounder-proof line scores of one record.
@@ -62,15 +64,15 @@ pub struct RobustEvidence {
 }
 
 impl RobustEvidence {
-    /// From feature values looked up by name (absent or NaN values count as 0).
-    pub fn from_features(get: impl Fn(&str) -> Option<f64>) -> Self {
-        let score = |n: &str| get(n).filter(|v| v.is_finite()).unwrap_or(0.0);
+    /// From feature values looked up by feature (absent or NaN values count as 0).
+    pub fn from_features(get: impl Fn(Feature) -> Option<f64>) -> Self {
+        let score = |f: Feature| get(f).filter(|v| v.is_finite()).unwrap_or(0.0);
         let fractional_score = score(EVIDENCE_FEATURES[0]).max(score(EVIDENCE_FEATURES[2]));
         let upper_harmonic_score = score(EVIDENCE_FEATURES[1]).max(score(EVIDENCE_FEATURES[3]));
         let fractional_content = score(EVIDENCE_FEATURES[4]).max(score(EVIDENCE_FEATURES[5]));
         let upper_content = EVIDENCE_FEATURES[6..]
             .iter()
-            .map(|n| score(n).powi(2))
+            .map(|f| score(*f).powi(2))
             .sum::<f64>()
             .sqrt();
         let fractional =
@@ -244,16 +246,16 @@ mod tests {
         // The loose classes keep their proportions.
         assert!((p[3] / p[1] - 0.40 / 0.25).abs() < 1e-12);
 
-        let strong = RobustEvidence::from_features(|n| match n {
-            "nl_upper_score_z" => Some(5.0),
-            "ratio_3x" => Some(0.01),
+        let strong = RobustEvidence::from_features(|f| match f {
+            Feature::NlUpperScoreZ => Some(5.0),
+            Feature::Ratio3x => Some(0.01),
             _ => None,
         });
         assert!(strong.present);
         // Significant but below −60 dB of 1X (a noise-free simulation's numerical floor).
-        let tiny = RobustEvidence::from_features(|n| match n {
-            "nl_frac_score" => Some(300.0),
-            "fractional_ratio" => Some(6e-6),
+        let tiny = RobustEvidence::from_features(|f| match f {
+            Feature::NlFracScore => Some(300.0),
+            Feature::FractionalRatio => Some(6e-6),
             _ => None,
         });
         assert!(!tiny.present);

@@ -40,13 +40,14 @@ mod scaler;
 mod split;
 mod train;
 
+pub use crate::dataset::Manifest;
 pub use artifact::{
     FeatureMismatch, ModelArtifact, Prediction, Provenance, ARTIFACT_FORMAT_VERSION,
     MAX_ARTIFACT_BYTES,
 };
 pub use baseline::{BaselineParams, BaselineRule};
 pub use boost::{GbtKind, GbtModel, GbtParams, TreeEnsemble};
-pub use dataset::{Dataset, Manifest, SEVERITIES};
+pub use dataset::{Dataset, SEVERITIES};
 pub use evidence::{
     baseline_gate, gate_probabilities, gate_probabilities_with, scale_loose_odds, DetectionScore,
     RobustEvidence, EVIDENCE_FEATURES, MIN_EVIDENCE_RATIO, NO_EVIDENCE_ODDS, ROBUST_EVIDENCE_SCORE,

@@ -347,12 +347,12 @@ pub fn fit_artifact(
     let z = scaler.transform(data.features.view());
     let ctx = FitContext {
         feature_names: &data.feature_names,
-        label_names: &data.label_names,
+        label_names: &data.label_names(),
         scaler: &scaler,
         seed,
         baseline,
     };
-    let model = FittedModel::fit(algorithm, z.view(), &data.labels, &ctx)?;
+    let model = FittedModel::fit(algorithm, z.view(), &data.label_indices(), &ctx)?;
     let n_groups = data
         .groups
         .iter()
@@ -361,7 +361,7 @@ pub fn fit_artifact(
     ModelArtifact::new(
         data.feature_set_version,
         data.feature_names.clone(),
-        data.label_names.clone(),
+        data.label_names().clone(),
         scaler,
         model,
         Provenance {
@@ -401,7 +401,7 @@ fn cross_validate_oof(
     let mut oof: OofScores = (Vec::new(), Vec::new());
     let p = params.get();
     let folds = grouped_stratified_kfold(
-        &data.labels,
+        &data.label_indices(),
         &data.groups,
         data.n_classes(),
         p.folds,
@@ -416,7 +416,7 @@ fn cross_validate_oof(
         fit_s += t0.elapsed().as_secs_f64();
         if let FittedModel::Gbt { model } = &art.model {
             let z = art.scaler.transform(test.features.view());
-            for (r, &l) in z.rows().into_iter().zip(&test.labels) {
+            for (r, &l) in z.rows().into_iter().zip(&test.label_indices()) {
                 oof.0.push(model.scores(&r.to_vec()));
                 oof.1.push(l);
             }
@@ -528,7 +528,7 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
         return Err(ClassifyError::Params("no algorithm could run".into()));
     };
     let ho = grouped_holdout(
-        &data.labels,
+        &data.label_indices(),
         &data.groups,
         data.n_classes(),
         p.holdout_fraction,
@@ -569,9 +569,9 @@ pub fn train(data: &Dataset, params: &ValidTrainParams) -> Result<TrainReport, C
             // One prediction serves the family's metrics and the pooled detection table.
             let proba = m.predict_dataset(&test_data)?;
             let metrics = Metrics::compute(
-                &test_data.labels,
+                &test_data.label_indices(),
                 proba.view(),
-                &test_data.label_names,
+                &test_data.label_names(),
                 &test_data.snr_db,
                 &test_data.rpm,
             );
@@ -673,18 +673,18 @@ pub fn evaluate(artifact: &ModelArtifact, data: &Dataset) -> Result<Metrics, Cla
             artifact.feature_set_version, data.feature_set_version
         )));
     }
-    if artifact.label_names != data.label_names {
+    if artifact.label_names != data.label_names() {
         return Err(ClassifyError::Params(format!(
             "the model's classes [{}] differ from the dataset's [{}]",
             artifact.label_names.join(", "),
-            data.label_names.join(", ")
+            data.label_names().join(", ")
         )));
     }
     let proba = artifact.predict_proba(data.features.view())?;
     Ok(Metrics::compute(
-        &data.labels,
+        &data.label_indices(),
         proba.view(),
-        &data.label_names,
+        &data.label_names(),
         &data.snr_db,
         &data.rpm,
     ))
@@ -721,7 +721,7 @@ const GATE_STUDY: [(f64, &str); 4] = [
 fn has_detection_labels(data: &Dataset) -> bool {
     data.feature_names
         .iter()
-        .any(|f| f == super::EVIDENCE_FEATURES[0])
+        .any(|f| f == super::EVIDENCE_FEATURES[0].name())
         && data.kb1_ratio.iter().any(|v| v.is_finite())
 }
 
@@ -733,12 +733,13 @@ fn detection_from_proba(
     data: &Dataset,
 ) -> (Metrics, Vec<super::DetectionScore>) {
     use super::{gate_probabilities_with, DetectionScore, RobustEvidence, NO_EVIDENCE_ODDS};
-    let col = |n: &str| data.feature_names.iter().position(|f| f == n);
+    use crate::features::Feature;
+    let col = |f: Feature| data.feature_column(f);
     let loose_call = |row: &[f64]| super::argmax(row.iter()) != tight;
     let n = data.labels.len();
     let (k, c) = (&data.kb1_ratio, &data.confounded);
     let evidence: Vec<RobustEvidence> = (0..n)
-        .map(|i| RobustEvidence::from_features(|name| col(name).map(|j| data.features[[i, j]])))
+        .map(|i| RobustEvidence::from_features(|f| col(f).map(|j| data.features[[i, j]])))
         .collect();
     let model_alone: Vec<bool> = (0..n).map(|i| loose_call(&proba.row(i).to_vec())).collect();
     // The shipped gate, applied once: the τ study and the gated metrics read it.
@@ -800,9 +801,9 @@ fn detection_from_proba(
         k,
         c,
     ));
-    let full_test = |name: &str| col(name).map(|j| data.features.column(j).to_owned());
-    if let Some(y) = full_test("nl_score") {
-        let z = full_test("nl_score_z");
+    let full_test = |f: Feature| col(f).map(|j| data.features.column(j).to_owned());
+    if let Some(y) = full_test(Feature::NlScore) {
+        let z = full_test(Feature::NlScoreZ);
         let called: Vec<bool> = (0..n)
             .map(|i| {
                 let zi = z.as_ref().map_or(f64::NAN, |z| z[i]);
@@ -822,9 +823,9 @@ fn detection_from_proba(
         }
     }
     let metrics = Metrics::compute(
-        &data.labels,
+        &data.label_indices(),
         proba.view(),
-        &data.label_names,
+        &data.label_names(),
         &data.snr_db,
         &data.rpm,
     );

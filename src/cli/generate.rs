@@ -223,10 +223,11 @@ pub fn run_dataset(a: DatasetArgs) -> Result<(), CliError> {
         }
         DatasetCmd::Merge { out, shards } => {
             let m = dataset::merge(&out, &shards)?;
+            let signals = m.spec.as_ref().map_or(0, |s| s.signals);
             super::print(&format!(
                 "{}: merged {} signals from {} shards",
                 out.display(),
-                m.spec.signals,
+                signals,
                 shards.len()
             ));
         }

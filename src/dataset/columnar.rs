@@ -79,7 +79,7 @@ impl AtomicFile {
         let file = self
             .file
             .into_inner()
-            .map_err(|e| io_err(&self.tmp, e.error()))?;
+            .map_err(|e| io_err(&self.tmp, e.into_error()))?;
         file.sync_all().map_err(|e| io_err(&self.tmp, e))?;
         std::fs::rename(&self.tmp, &self.path).map_err(|e| io_err(&self.path, e))?;
         Ok(self
@@ -102,11 +102,8 @@ impl Write for AtomicFile {
     }
 }
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> DatasetError {
-    DatasetError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    }
+fn io_err(path: &Path, e: std::io::Error) -> DatasetError {
+    DatasetError::io(path, e)
 }
 
 /// A CSV text as written by [`super::finalize`] (no quoting): header and rows of cells.
@@ -232,9 +229,10 @@ pub fn write_table(
         .set_compression(parquet::basic::Compression::SNAPPY)
         .build();
     let mut w = parquet::arrow::ArrowWriter::try_new(&mut file, schema, Some(props))
-        .map_err(|e| io_err(&path, e))?;
-    w.write(&batch).map_err(|e| io_err(&path, e))?;
-    w.close().map_err(|e| io_err(&path, e))?;
+        .map_err(|e| DatasetError::format(&path, e))?;
+    w.write(&batch)
+        .map_err(|e| DatasetError::format(&path, e))?;
+    w.close().map_err(|e| DatasetError::format(&path, e))?;
     file.commit()
 }
 
@@ -261,7 +259,7 @@ pub fn signals_batch(dir: &Path, records: &[&SignalRecord]) -> Result<RecordBatc
         let p = &rec.plan;
         let path = dir.join(format!("signals/{:06}.npy", p.id));
         let bytes = std::fs::read(&path).map_err(|e| io_err(&path, e))?;
-        let channels = super::parse_npy(&bytes).map_err(|e| io_err(&path, e))?;
+        let channels = super::parse_npy(&bytes).map_err(|e| DatasetError::format(&path, e))?;
         let journal = p.journal_channels();
         let keyphasor = p.confounders.as_ref().is_some_and(|c| c.keyphasor);
         if channels.len() != journal + keyphasor as usize {
@@ -308,14 +306,15 @@ pub fn write_signals(dir: &Path, records: &[SignalRecord]) -> Result<String, Dat
     let path = dir.join(SIGNALS_ARROW);
     let mut file = AtomicFile::create(&path)?;
     let schema = signals_schema();
-    let mut w =
-        arrow_ipc::writer::FileWriter::try_new(&mut file, &schema).map_err(|e| io_err(&path, e))?;
+    let mut w = arrow_ipc::writer::FileWriter::try_new(&mut file, &schema)
+        .map_err(|e| DatasetError::format(&path, e))?;
     let refs: Vec<&SignalRecord> = records.iter().collect();
     for chunk in refs.chunks(SIGNALS_BATCH) {
         let batch = signals_batch(dir, chunk)?;
-        w.write(&batch).map_err(|e| io_err(&path, e))?;
+        w.write(&batch)
+            .map_err(|e| DatasetError::format(&path, e))?;
     }
-    w.finish().map_err(|e| io_err(&path, e))?;
+    w.finish().map_err(|e| DatasetError::format(&path, e))?;
     drop(w);
     file.commit()
 }

@@ -134,10 +134,7 @@ y_only_fraction = 0.0
 /// Write every example into `dir`.
 pub fn write_examples(dir: &std::path::Path) -> Result<Vec<String>, DatasetError> {
     use std::fmt::Write;
-    std::fs::create_dir_all(dir).map_err(|e| DatasetError::Io {
-        path: dir.display().to_string(),
-        message: e.to_string(),
-    })?;
+    std::fs::create_dir_all(dir).map_err(|e| DatasetError::io(dir, e))?;
     let spec = GenerationSpec::from_toml_str(SPEC, "<examples spec>")?;
     let base = presets::spec("ma2011")?;
     let mut written = Vec::new();

@@ -403,10 +403,7 @@ fn load_rotor(
 pub fn load_spec(
     path: &std::path::Path,
 ) -> Result<(super::ValidGenerationSpec, Vec<Family>), DatasetError> {
-    let text = std::fs::read_to_string(path).map_err(|e| DatasetError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|e| DatasetError::io(path, e))?;
     let spec = GenerationSpec::from_toml_str(&text, &path.display().to_string())?;
     let dir = path.parent().unwrap_or(std::path::Path::new("."));
     let fams = families(&spec, dir)?;
@@ -420,9 +417,9 @@ pub fn read_spec(
     path: &std::path::Path,
     count: Option<usize>,
 ) -> Result<(super::ValidGenerationSpec, String), DatasetError> {
-    let text = std::fs::read_to_string(path).map_err(|e| DatasetError::Io {
+    let text = std::fs::read_to_string(path).map_err(|source| DatasetError::ReadSpec {
         path: path.display().to_string(),
-        message: format!("cannot read the spec: {e}"),
+        source,
     })?;
     let spec = GenerationSpec::from_toml_str(&text, &path.display().to_string())?;
     let Some(c) = count else {

@@ -32,6 +32,7 @@ mod confound;
 mod examples;
 mod generate;
 mod labels;
+mod manifest;
 mod refeature;
 mod spec;
 mod store;
@@ -45,6 +46,7 @@ pub use labels::{
     LabelRow, LabelsError, LabelsTable, CONFOUNDER_LABEL_COLUMNS, LABEL_COLUMNS,
     PHYSICS_LABEL_COLUMNS, REQUIRED_LABEL_COLUMNS,
 };
+pub use manifest::{read_manifest, Manifest};
 pub use refeature::*;
 pub use spec::*;
 pub use store::*;
@@ -74,13 +76,37 @@ pub enum DatasetError {
         /// Cause.
         source: crate::features::FeatureError,
     },
-    /// File error.
-    #[error("{path}: {message}")]
+    /// A file that cannot be read or written.
+    #[error("{path}: {source}")]
     Io {
         /// Path.
         path: String,
         /// Cause.
-        message: String,
+        source: std::io::Error,
+    },
+    /// A spec file that cannot be read.
+    #[error("{path}: cannot read the spec: {source}")]
+    ReadSpec {
+        /// Path.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// A JSON file (manifest, record) that does not parse or serialise.
+    #[error("{path}: {source}")]
+    Json {
+        /// Path.
+        path: String,
+        /// Cause.
+        source: serde_json::Error,
+    },
+    /// Any other file content or encoding error (TOML, npy, Parquet, Arrow).
+    #[error("{path}: {source}")]
+    Format {
+        /// Path.
+        path: String,
+        /// Cause.
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// A dataset that does not verify.
     #[error("{0}")]
@@ -104,11 +130,40 @@ impl DatasetError {
     }
 }
 
+impl DatasetError {
+    /// A read or write failure of `path`.
+    pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
+        DatasetError::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+
+    /// A JSON file `path` that does not parse or serialise.
+    pub(crate) fn json(path: &std::path::Path, source: serde_json::Error) -> Self {
+        DatasetError::Json {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+
+    /// Any other content or encoding error of `path`.
+    pub(crate) fn format(
+        path: &std::path::Path,
+        source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
+    ) -> Self {
+        DatasetError::Format {
+            path: path.display().to_string(),
+            source: source.into(),
+        }
+    }
+}
+
 impl From<crate::io::WriteError> for DatasetError {
     fn from(e: crate::io::WriteError) -> Self {
         DatasetError::Io {
             path: e.path,
-            message: e.source.to_string(),
+            source: e.source,
         }
     }
 }

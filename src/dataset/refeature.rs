@@ -27,32 +27,30 @@ pub fn refeature(dir: &Path, opts: &RefeatureOptions) -> Result<usize, DatasetEr
     use rayon::prelude::*;
     check_threads(opts.threads)?;
     let manifest = read_manifest(dir)?;
-    if manifest.signals_format != super::SignalFormat::Npy {
+    let (spec, signals_format) = manifest.generation(dir)?;
+    if signals_format != super::SignalFormat::Npy {
         return Err(DatasetError::Invalid(format!(
             "{}: refeature needs stored .npy signals (this dataset has {:?})",
             dir.display(),
-            manifest.signals_format
+            signals_format
         )));
     }
-    let io = |p: &Path, e: &dyn std::fmt::Display| DatasetError::Io {
-        path: p.display().to_string(),
-        message: e.to_string(),
-    };
-    let n = manifest.spec.signals;
+    let n = spec.signals;
     let work = || {
         (0..n).into_par_iter().try_for_each(|id| {
             let rp = dir.join(format!("records/{id:06}.json"));
-            let text = std::fs::read_to_string(&rp).map_err(|e| io(&rp, &e))?;
-            let mut rec: SignalRecord = serde_json::from_str(&text).map_err(|e| io(&rp, &e))?;
+            let text = std::fs::read_to_string(&rp).map_err(|e| DatasetError::io(&rp, e))?;
+            let mut rec: SignalRecord =
+                serde_json::from_str(&text).map_err(|e| DatasetError::json(&rp, e))?;
             let sp = dir.join(format!("signals/{id:06}.npy"));
-            let bytes = std::fs::read(&sp).map_err(|e| io(&sp, &e))?;
+            let bytes = std::fs::read(&sp).map_err(|e| DatasetError::io(&sp, e))?;
             if sha256_hex(&bytes) != rec.signal_sha256 {
                 return Err(DatasetError::Corrupt(format!(
                     "{}: checksum does not match its record",
                     sp.display()
                 )));
             }
-            let channels = parse_npy(&bytes).map_err(|e| io(&sp, &e))?;
+            let channels = parse_npy(&bytes).map_err(|e| DatasetError::format(&sp, e))?;
             let feat = |e| DatasetError::Features { id, source: e };
             let mut sig =
                 crate::dynamics::signal_out::yz_signal(&channels, rec.fs_hz, rec.plan.rpm)
@@ -70,12 +68,12 @@ pub fn refeature(dir: &Path, opts: &RefeatureOptions) -> Result<usize, DatasetEr
                 }
                 Err(e) => return Err(feat(e)),
             };
-            let json = serde_json::to_vec(&rec).map_err(|e| io(&rp, &e))?;
+            let json = serde_json::to_vec(&rec).map_err(|e| DatasetError::json(&rp, e))?;
             write_atomic(&rp, &json)?;
             Ok(())
         })
     };
     on_threads(opts.threads, work)?;
-    finalize(dir, &manifest.spec, manifest.signals_format)?;
+    finalize(dir, spec, signals_format)?;
     Ok(n)
 }

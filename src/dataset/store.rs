@@ -5,8 +5,8 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use super::{
-    dataset_extractor, families, family_label, generate_one_timed, DatasetError, GenerationSpec,
-    Severity, SignalRecord, UnbalanceLocation, ValidGenerationSpec,
+    dataset_extractor, families, family_label, generate_one_timed, read_manifest, DatasetError,
+    GenerationSpec, Manifest, Severity, SignalRecord, UnbalanceLocation, ValidGenerationSpec,
 };
 use crate::io::write_atomic;
 use serde::{Deserialize, Serialize};
@@ -190,11 +190,8 @@ fn csv_bytes(channels: &[Vec<f64>], fs: f64, keyphasor: bool) -> Vec<u8> {
     s.into_bytes()
 }
 
-fn io_err(path: &Path, e: impl std::fmt::Display) -> DatasetError {
-    DatasetError::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    }
+fn io_err(path: &Path, e: std::io::Error) -> DatasetError {
+    DatasetError::io(path, e)
 }
 
 fn signal_name(id: usize, f: SignalFormat) -> Option<String> {
@@ -272,7 +269,7 @@ pub fn generate(
     }
     // The effective spec (after CLI overrides) must agree with an existing dataset's.
     let spec_path = dir.join("spec.toml");
-    let effective = toml::to_string(spec).map_err(|e| io_err(&spec_path, e))?;
+    let effective = toml::to_string(spec).map_err(|e| DatasetError::format(&spec_path, e))?;
     match std::fs::read_to_string(&spec_path) {
         Ok(existing) if existing != effective => {
             return Err(DatasetError::Invalid(format!(
@@ -317,8 +314,8 @@ pub fn generate(
                     rec.signal_sha256 = sha256_hex(&bytes);
                     write_atomic(&dir.join(name), &bytes)?;
                 }
-                let json =
-                    serde_json::to_vec(&rec).map_err(|e| io_err(&record_path(dir, id), e))?;
+                let json = serde_json::to_vec(&rec)
+                    .map_err(|e| DatasetError::json(&record_path(dir, id), e))?;
                 write_atomic(&record_path(dir, id), &json)?;
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, ids.len());
                 Ok([
@@ -361,29 +358,6 @@ pub fn generate(
         measure_features_s,
         write_s,
     })
-}
-
-/// The manifest (`manifest.json`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Manifest {
-    /// Dataset name.
-    pub name: String,
-    /// The spec.
-    pub spec: GenerationSpec,
-    /// Master seed.
-    pub seed: u64,
-    /// rotordx version.
-    pub rotordx_version: String,
-    /// Feature-set version.
-    pub feature_set_version: u32,
-    /// Feature names in column order.
-    pub feature_names: Vec<String>,
-    /// Signal storage.
-    pub signals_format: SignalFormat,
-    /// Signals per severity.
-    pub counts: BTreeMap<String, usize>,
-    /// SHA-256 of every file (relative path → hex).
-    pub checksums: BTreeMap<String, String>,
 }
 
 fn fmt_f(v: f64) -> String {
@@ -529,17 +503,17 @@ pub fn finalize(
     checksums.insert("spec.toml".into(), sha256_hex(&spec_bytes));
     let manifest = Manifest {
         name: spec.name.clone(),
-        spec: spec.clone(),
+        spec: Some(spec.clone()),
         seed: spec.seed,
         rotordx_version: env!("CARGO_PKG_VERSION").to_string(),
         feature_set_version: crate::features::FEATURE_SET_VERSION,
         feature_names: names,
-        signals_format: signals,
+        signals_format: Some(signals),
         counts,
         checksums,
     };
     let json = serde_json::to_string_pretty(&manifest)
-        .map_err(|e| io_err(&dir.join("manifest.json"), e))?;
+        .map_err(|e| DatasetError::json(&dir.join("manifest.json"), e))?;
     write_atomic(&dir.join("manifest.json"), json.as_bytes())?;
     Ok(manifest)
 }
@@ -654,13 +628,6 @@ impl MachineColumns {
     }
 }
 
-/// Read a dataset's manifest.
-pub fn read_manifest(dir: &Path) -> Result<Manifest, DatasetError> {
-    let p = dir.join("manifest.json");
-    let text = std::fs::read_to_string(&p).map_err(|e| io_err(&p, e))?;
-    serde_json::from_str(&text).map_err(|e| io_err(&p, e))
-}
-
 /// Verify every checksum of the manifest; returns the number of files checked.
 pub fn verify(dir: &Path) -> Result<usize, DatasetError> {
     let m = read_manifest(dir)?;
@@ -692,7 +659,7 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Manifest, DatasetError> {
     let signals: SignalFormat = fmt_text
         .trim()
         .parse()
-        .map_err(|e: String| io_err(&first.join("signals_format.txt"), e))?;
+        .map_err(|e: String| DatasetError::format(&first.join("signals_format.txt"), e))?;
     for sub in ["records", "signals"] {
         std::fs::create_dir_all(out.join(sub)).map_err(|e| io_err(&out.join(sub), e))?;
     }
@@ -753,17 +720,16 @@ pub struct DatasetInfo {
 /// Counts and ranges from the records.
 pub fn info(dir: &Path) -> Result<DatasetInfo, DatasetError> {
     let m = read_manifest(dir)?;
+    let (spec, signals_format) = m.generation(dir)?;
     let mut motion_forms = BTreeMap::new();
     let mut families = BTreeMap::new();
     let mut ranges: BTreeMap<String, (f64, f64)> = BTreeMap::new();
     let mut contact = 0;
-    for id in 0..m.spec.signals {
-        let rec = read_trusted(dir, id, m.signals_format)
+    for id in 0..spec.signals {
+        let rec = read_trusted(dir, id, signals_format)
             .ok_or_else(|| DatasetError::Corrupt(format!("signal {id} missing or corrupt")))?;
         *motion_forms.entry(rec.motion_form.clone()).or_insert(0) += 1;
-        *families
-            .entry(family_label(&m.spec, &rec.plan))
-            .or_insert(0) += 1;
+        *families.entry(family_label(spec, &rec.plan)).or_insert(0) += 1;
         contact += rec.contact as usize;
         let p = &rec.plan;
         for (k, v) in [
@@ -785,8 +751,8 @@ pub fn info(dir: &Path) -> Result<DatasetInfo, DatasetError> {
         }
     }
     Ok(DatasetInfo {
+        signals: spec.signals,
         name: m.name,
-        signals: m.spec.signals,
         counts: m.counts,
         motion_forms,
         contact,

@@ -18,7 +18,7 @@ use super::{
     SeverityModel, ValidDiagnoseParams,
 };
 use crate::dataset::Severity;
-use crate::features::FeatureVector;
+use crate::features::{Feature, FeatureVector};
 use crate::signal::Signal;
 use serde::Serialize;
 
@@ -161,11 +161,11 @@ pub fn diagnose_against(
         .map(|(fb, _)| fb)
         .unwrap_or(&each[0].0);
     let comparison = crate::monitor::compare(
-        |n| fv.by_name(n).flatten(),
-        |n| nearest.by_name(n).flatten(),
+        |x| fv.get(x),
+        |x| nearest.get(x),
         (Some(rpm), Some(nearest.speed.rpm())),
     );
-    let amp = |f: &FeatureVector| f.by_name("amp_1x_m").flatten().filter(|a| *a > 0.0);
+    let amp = |f: &FeatureVector| f.get(Feature::Amp1x).filter(|a| *a > 0.0);
     let history_amp_1x_log_spread = (each.len() >= 2).then(|| {
         let a: Vec<f64> = each.iter().filter_map(|(f, _)| amp(f)).collect();
         let (lo, hi) = a
@@ -260,8 +260,8 @@ fn pair_probabilities(
 ) -> Result<Vec<(String, f64)>, DiagnoseError> {
     let get = |v: &FeatureVector, n: &str| v.by_name(n).flatten();
     let chg = crate::monitor::change_features(
-        |n| get(f, n),
-        |n| get(fb, n),
+        |x| f.get(x),
+        |x| fb.get(x),
         (f.speed.rpm(), fb.speed.rpm()),
     );
     let row: Vec<f64> = pairs

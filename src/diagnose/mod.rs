@@ -15,7 +15,7 @@ use crate::classify::{gate_probabilities, RobustEvidence, ROBUST_EVIDENCE_SCORE}
 mod baseline;
 mod diagnoser;
 use crate::dataset::Severity;
-use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
+use crate::features::{Feature, FeatureConfig, FeatureExtractor, FeatureVector};
 use crate::signal::{MotionForm, ProbeFrame, Signal, SpeedSource};
 pub use baseline::{
     diagnose_against, Baseline, BaselineSummary, PAIR_LOOSE_THRESHOLD, PAIR_SPEED_TOLERANCE,
@@ -113,14 +113,17 @@ pub struct FeatureRange {
     pub max: f64,
 }
 
+/// Linear-interpolated quantile of sorted values (NaN when empty).
 fn quantile(sorted: &[f64], q: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
     }
     let pos = q * (sorted.len() - 1) as f64;
-    let (i, f) = (pos.floor() as usize, pos - pos.floor());
-    let j = (i + 1).min(sorted.len() - 1);
-    sorted[i] * (1.0 - f) + sorted[j] * f
+    let i = pos.floor() as usize;
+    let f = pos - pos.floor();
+    let a = sorted.get(i).copied().unwrap_or(f64::NAN);
+    let b = sorted.get(i + 1).copied().unwrap_or(a);
+    a * (1.0 - f) + b * f
 }
 
 impl ReferenceRanges {
@@ -130,46 +133,45 @@ impl ReferenceRanges {
     /// values and unknown speeds are left out of the statistics.
     pub fn from_dataset(dir: &std::path::Path) -> Result<Self, DiagnoseError> {
         let data = crate::classify::Dataset::load(dir).map_err(DiagnoseError::Dataset)?;
-        let header = &data.feature_names;
-        let tight_label = data.label_names.iter().position(|l| l == "tight");
-        let mut all: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
-        let mut tight: Vec<Vec<f64>> = vec![Vec::new(); header.len()];
+        Ok(Self::from_data(&data))
+    }
+
+    /// From an in-memory dataset: healthy = tight-class 5th/50th/95th percentiles, overall
+    /// min/max per feature, the speed range; non-finite values and unknown speeds are
+    /// left out.
+    pub fn from_data(data: &crate::classify::Dataset) -> Self {
         let mut rpm = (f64::INFINITY, f64::NEG_INFINITY);
-        for (i, row) in data.features.rows().into_iter().enumerate() {
-            let is_tight = tight_label.is_some() && data.labels.get(i).copied() == tight_label;
-            if let Some(r) = data.rpm.get(i).copied().filter(|r| r.is_finite()) {
-                rpm = (rpm.0.min(r), rpm.1.max(r));
-            }
-            for (k, &v) in row.iter().enumerate() {
-                if v.is_finite() {
-                    all[k].push(v);
-                    if is_tight {
-                        tight[k].push(v);
-                    }
-                }
-            }
+        for r in data.rpm.iter().filter(|r| r.is_finite()) {
+            rpm = (rpm.0.min(*r), rpm.1.max(*r));
         }
         let mut features = BTreeMap::new();
-        for (k, name) in header.iter().enumerate() {
-            let (mut a, mut t) = (all[k].clone(), tight[k].clone());
-            a.sort_by(f64::total_cmp);
-            t.sort_by(f64::total_cmp);
+        for (k, name) in data.feature_names.iter().enumerate() {
+            let col = data.features.column(k);
+            let mut all: Vec<f64> = col.iter().copied().filter(|v| v.is_finite()).collect();
+            let mut healthy: Vec<f64> = col
+                .iter()
+                .zip(&data.labels)
+                .filter(|(v, l)| v.is_finite() && **l == Severity::Tight)
+                .map(|(v, _)| *v)
+                .collect();
+            all.sort_by(f64::total_cmp);
+            healthy.sort_by(f64::total_cmp);
             features.insert(
                 name.clone(),
                 FeatureRange {
-                    healthy_p5: quantile(&t, 0.05),
-                    healthy_p50: quantile(&t, 0.5),
-                    healthy_p95: quantile(&t, 0.95),
-                    min: a.first().copied().unwrap_or(f64::NAN),
-                    max: a.last().copied().unwrap_or(f64::NAN),
+                    healthy_p5: quantile(&healthy, 0.05),
+                    healthy_p50: quantile(&healthy, 0.5),
+                    healthy_p95: quantile(&healthy, 0.95),
+                    min: all.first().copied().unwrap_or(f64::NAN),
+                    max: all.last().copied().unwrap_or(f64::NAN),
                 },
             );
         }
-        Ok(Self {
+        Self {
             feature_set_version: data.feature_set_version,
             rpm,
             features,
-        })
+        }
     }
 }
 
@@ -341,8 +343,8 @@ pub struct DiagnosisReport {
     pub severity: Severity,
     /// The maintenance action of that class.
     pub action: String,
-    /// Class probabilities.
-    pub probabilities: BTreeMap<String, f64>,
+    /// Class probabilities, tight → severe (so in the JSON too).
+    pub probabilities: BTreeMap<Severity, f64>,
     /// P(loose) = 1 − P(tight), behind the evidence gate.
     pub loose_probability: f64,
     /// P(loose) of the model alone, before the evidence gate.
@@ -451,51 +453,51 @@ pub fn zone_of(pp_um: f64, rpm: f64) -> Zone {
 }
 
 /// Looseness indicators: (feature, message template with `{v}`), larger = looser.
-const INDICATORS: &[(&str, &str)] = &[
+const INDICATORS: &[(Feature, &str)] = &[
     (
-        "nl_ratio",
+        Feature::NlRatio,
         "non-1X lines at {v} of 1X (noise-corrected; a linear rotor shows none)",
     ),
     (
-        "family_ratio_2",
+        Feature::Family2,
         "X/2 family at {v} of 1X: subharmonic of order 2",
     ),
     (
-        "family_ratio_3",
+        Feature::Family3,
         "X/3 family at {v} of 1X: subharmonic of order 3",
     ),
     (
-        "family_ratio_4",
+        Feature::Family4,
         "X/4 family at {v} of 1X: subharmonic of order 4",
     ),
     (
-        "family_ratio_5",
+        Feature::Family5,
         "X/5 family at {v} of 1X: subharmonic of order 5",
     ),
     (
-        "family_ratio_6",
+        Feature::Family6,
         "X/6 family at {v} of 1X: subharmonic of order 6",
     ),
     (
-        "harmonic_ratio",
+        Feature::HarmonicRatio,
         "harmonics 2X–6X at {v} of 1X (noise-corrected)",
     ),
     (
-        "truncation_index",
+        Feature::TruncationIndex,
         "waveform truncated near troughs, index {v}",
     ),
     (
-        "yz_distortion_db",
+        Feature::YzDistortionDb,
         "vertical waveform {v} dB more distorted than horizontal",
     ),
-    ("ratio_3x", "3X at {v} of 1X"),
-    ("orbit_inner_loops", "orbit: inner loops {v} per revolution"),
-    ("orbit_figure8", "orbit '8'-shape indicator {v}"),
+    (Feature::Ratio3x, "3X at {v} of 1X"),
+    (Feature::OrbitLoops, "orbit: inner loops {v} per revolution"),
+    (Feature::OrbitFigure8, "orbit '8'-shape indicator {v}"),
     (
-        "spectral_entropy",
+        Feature::SpectralEntropy,
         "spectral entropy {v} (lines spread over many orders)",
     ),
-    ("zero_one_k", "0–1 test K = {v} (chaotic above 0.5)"),
+    (Feature::ZeroOneK, "0–1 test K = {v} (chaotic above 0.5)"),
 ];
 
 /// Diagnose a signal with a model and the training data's reference ranges.
@@ -523,9 +525,12 @@ pub fn diagnose(
             && !r.nonlinearity.robust.present
     };
     let first = if params.spin == SpinSense::Auto {
-        let feature = |n: &str| first.features.get(n).copied().flatten();
-        let backward = feature("orbit_precession").is_some_and(|p| p < 0.0)
-            && feature("orbit_ellipticity").is_some_and(|e| e >= MIRROR_MIN_ELLIPTICITY);
+        let backward = first
+            .feature(Feature::OrbitPrecession)
+            .is_some_and(|p| p < 0.0)
+            && first
+                .feature(Feature::OrbitEllipticity)
+                .is_some_and(|e| e >= MIRROR_MIN_ELLIPTICITY);
         if backward && reads_loose(&first) {
             mirror_reading(&mut ex, &signal, first, model, ranges)?
         } else {
@@ -895,7 +900,7 @@ fn report(
     let mut probs = model
         .probabilities(&values)
         .map_err(DiagnoseError::Classifier)?;
-    let robust = RobustEvidence::from_features(|n| fv.by_name(n).flatten());
+    let robust = RobustEvidence::from_features(|f| fv.get(f));
     let tight = probs.iter().position(|(c, _)| c == "tight");
     let model_loose_probability = 1.0 - tight.map_or(0.0, |t| probs[t].1);
     let evidence_present = against.is_some() || robust.present;
@@ -932,15 +937,27 @@ fn report(
             Severity::NAMES.join(", ")
         ))
     })?;
+    let probabilities = probs
+        .iter()
+        .map(|(c, p)| {
+            Severity::from_name(c).map(|s| (s, *p)).ok_or_else(|| {
+                DiagnoseError::Model(format!(
+                    "the model's class `{c}` is not a severity (expected {})",
+                    Severity::NAMES.join(", ")
+                ))
+            })
+        })
+        .collect::<Result<BTreeMap<_, _>, _>>()?;
     let rpm = fv.speed.rpm();
     let rpm_source = fv.speed.source;
     let rpm_confidence = rpm_source.confidence();
-    let pp_um = fv.by_name("pp_m").flatten().unwrap_or(f64::NAN) * 1e6;
+    let pp_um = fv.get(Feature::PeakToPeak).unwrap_or(f64::NAN) * 1e6;
     let mut evidence: Vec<Evidence> = INDICATORS
         .iter()
-        .filter_map(|(name, msg)| {
-            let v = fv.by_name(name).flatten()?;
-            let r = ranges.features.get(*name)?;
+        .filter_map(|(f, msg)| {
+            let name = f.name();
+            let v = fv.get(*f)?;
+            let r = ranges.features.get(name)?;
             let width = (r.healthy_p95 - r.healthy_p5)
                 .abs()
                 .max(1e-12 * r.healthy_p95.abs().max(1e-300));
@@ -1006,23 +1023,23 @@ fn report(
     if !outside.is_empty() {
         warnings.push(format!("out of the training range: {}", outside.join(", ")));
     }
-    let get = |n: &str| fv.by_name(n).flatten();
-    let score = get("nl_score").unwrap_or(0.0);
-    let score_z = get("nl_score_z");
-    let nl_ratio_z = get("nl_ratio_z").unwrap_or(0.0);
+    let get = |f: Feature| fv.get(f);
+    let score = get(Feature::NlScore).unwrap_or(0.0);
+    let score_z = get(Feature::NlScoreZ);
+    let nl_ratio_z = get(Feature::NlRatioZ).unwrap_or(0.0);
     let flagged = |sc: f64| sc >= NONLINEARITY_SIGNIFICANT;
     let strong = |r: f64| r >= crate::classify::MIN_EVIDENCE_RATIO;
     let by_test = flagged(score) || score_z.is_some_and(flagged);
-    let significant = (flagged(score) && strong(get("nl_ratio").unwrap_or(0.0)))
+    let significant = (flagged(score) && strong(get(Feature::NlRatio).unwrap_or(0.0)))
         || (score_z.is_some_and(flagged) && strong(nl_ratio_z));
     let nonlinearity = Nonlinearity {
         score,
         score_z,
         significant,
         below_dynamic_range: by_test && !significant,
-        nl_ratio: get("nl_ratio").unwrap_or(0.0),
-        harmonic_ratio: get("harmonic_ratio").unwrap_or(0.0),
-        fractional_ratio: get("fractional_ratio").unwrap_or(0.0),
+        nl_ratio: get(Feature::NlRatio).unwrap_or(0.0),
+        harmonic_ratio: get(Feature::HarmonicRatio).unwrap_or(0.0),
+        fractional_ratio: get(Feature::FractionalRatio).unwrap_or(0.0),
         robust,
     };
     let loose_probability = 1.0 - tight.map_or(0.0, |t| probs[t].1);
@@ -1078,7 +1095,7 @@ fn report(
         baseline: against.as_ref().map(|b| b.comparison.clone()),
         baseline_model: against.map(|b| b.summary),
         limits,
-        probabilities: probs.into_iter().collect(),
+        probabilities,
         motion_form: fv.motion_form(),
         rpm,
         rpm_source,
@@ -1116,18 +1133,20 @@ pub fn clipped_fraction(x: &[f64]) -> f64 {
 }
 
 impl DiagnosisReport {
+    /// The reported value of feature `f`, `None` when absent.
+    pub fn feature(&self, f: Feature) -> Option<f64> {
+        self.features.get(f.name()).copied().flatten()
+    }
+
     /// Plain text (µm, rev/min).
     pub fn to_text(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
         let _ = writeln!(s, "severity: {}", self.severity.name().to_uppercase());
-        let probs: Vec<String> = crate::dataset::Severity::NAMES
+        let probs: Vec<String> = self
+            .probabilities
             .iter()
-            .filter_map(|c| {
-                self.probabilities
-                    .get(*c)
-                    .map(|p| format!("{c} {:.0} %", p * 100.0))
-            })
+            .map(|(c, p)| format!("{c} {:.0} %", p * 100.0))
             .collect();
         let _ = writeln!(s, "probabilities: {}", probs.join(", "));
         let _ = writeln!(
@@ -1264,10 +1283,7 @@ pub fn figure(
     let keep = ((20.0 / f_rot.max(1e-9)) * fs).ceil() as usize;
     let start = y.samples_m.len().saturating_sub(keep.max(16));
     let n_sub = report
-        .features
-        .get("dominant_sub_order")
-        .copied()
-        .flatten()
+        .feature(Feature::DominantSub)
         .unwrap_or(1.0)
         .round()
         .max(1.0) as usize;
@@ -1279,7 +1295,7 @@ pub fn figure(
             report.severity,
             report
                 .probabilities
-                .get(report.severity.name())
+                .get(&report.severity)
                 .copied()
                 .unwrap_or(0.0)
                 * 100.0,
@@ -1317,8 +1333,9 @@ pub fn html_report(
     let mut bars = String::from(
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="420" height="130" font-family="sans-serif" font-size="13">"#,
     );
-    for (i, c) in crate::dataset::Severity::NAMES.iter().enumerate() {
-        let p = report.probabilities.get(*c).copied().unwrap_or(0.0);
+    for (i, s) in Severity::ALL.into_iter().enumerate() {
+        let c = s.name();
+        let p = report.probabilities.get(&s).copied().unwrap_or(0.0);
         let y = 8 + i as i32 * 30;
         let color = ["#2e7d32", "#f9a825", "#ef6c00", "#c62828"][i];
         let _ = write!(

@@ -142,10 +142,18 @@ impl Feature {
     /// The names of the model-input features: every feature that is not
     /// [scale-dependent](Self::is_scale_dependent), in vector order.
     pub fn model_inputs() -> Vec<String> {
+        Feature::model_input_features()
+            .into_iter()
+            .map(|f| f.name().to_string())
+            .collect()
+    }
+
+    /// The features of [`Feature::model_inputs`], in vector order.
+    pub fn model_input_features() -> Vec<Feature> {
         FEATURES
             .iter()
             .filter(|d| !d.feature.is_scale_dependent())
-            .map(|d| d.name.to_string())
+            .map(|d| d.feature)
             .collect()
     }
 

@@ -3,7 +3,7 @@
 //! features are compared with the measured ones.
 
 use super::{Estimate, IdentifyError};
-use crate::features::{FeatureConfig, FeatureExtractor, FeatureVector};
+use crate::features::{Feature, FeatureConfig, FeatureExtractor, FeatureVector};
 use serde::Serialize;
 
 /// The longest stage-2 time budget [`refine`] accepts (s).
@@ -38,25 +38,25 @@ pub struct Refinement {
     pub wall_s: f64,
 }
 
-const FIT_FEATURES: [&str; 10] = [
-    "sub_ratio_2",
-    "sub_ratio_3",
-    "sub_ratio_4",
-    "sub_ratio_5",
-    "sub_ratio_6",
-    "ratio_2x",
-    "ratio_3x",
-    "ratio_4x",
-    "truncation_index",
-    "pp_m",
+const FIT_FEATURES: [Feature; 10] = [
+    Feature::Sub2,
+    Feature::Sub3,
+    Feature::Sub4,
+    Feature::Sub5,
+    Feature::Sub6,
+    Feature::Ratio2x,
+    Feature::Ratio3x,
+    Feature::Ratio4x,
+    Feature::TruncationIndex,
+    Feature::PeakToPeak,
 ];
 
 fn fit_vector(fv: &FeatureVector) -> Vec<f64> {
     FIT_FEATURES
         .iter()
-        .map(|n| {
-            let v = fv.by_name(n).flatten().unwrap_or(0.0);
-            if *n == "pp_m" {
+        .map(|&f| {
+            let v = fv.get(f).unwrap_or(0.0);
+            if f == Feature::PeakToPeak {
                 (v.max(1e-9) * 1e6).ln()
             } else {
                 v

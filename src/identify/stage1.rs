@@ -113,9 +113,15 @@ pub fn train(
 ) -> Result<(IdentifyModel, IdentifyValidation), IdentifyError> {
     let ds = Dataset::load(dir)?;
     let y = read_targets(dir, &ds.ids)?;
-    let outer = grouped_holdout(&ds.labels, &ds.groups, ds.n_classes(), 0.2, seed)?;
+    let outer = grouped_holdout(&ds.label_indices(), &ds.groups, ds.n_classes(), 0.2, seed)?;
     let rest = ds.subset(&outer.train);
-    let inner = grouped_holdout(&rest.labels, &rest.groups, rest.n_classes(), 0.25, seed + 1)?;
+    let inner = grouped_holdout(
+        &rest.label_indices(),
+        &rest.groups,
+        rest.n_classes(),
+        0.25,
+        seed + 1,
+    )?;
     let fit_idx: Vec<usize> = inner.train.iter().map(|&i| outer.train[i]).collect();
     let cal_idx: Vec<usize> = inner.test.iter().map(|&i| outer.train[i]).collect();
     let test_idx = outer.test.clone();

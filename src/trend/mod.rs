@@ -24,6 +24,7 @@ use crate::dataset::Severity;
 use crate::diagnose::{
     self, DiagnoseError, DiagnoseParams, DiagnosisReport, ReferenceRanges, ValidDiagnoseParams,
 };
+use crate::features::Feature;
 use crate::signal::{CsvStream, MotionForm, Signal, SignalError, SpeedSource};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -118,8 +119,8 @@ pub struct WindowDiagnosis {
     pub rpm_source: SpeedSource,
     /// Most probable severity class (behind the evidence gate).
     pub severity: Severity,
-    /// Class probabilities behind the evidence gate, by class name.
-    pub probabilities: BTreeMap<String, f64>,
+    /// Class probabilities behind the evidence gate, tight → severe.
+    pub probabilities: BTreeMap<Severity, f64>,
     /// P(loose) of the model alone, before the evidence gate.
     pub model_loose_probability: f64,
     /// P(loose) behind the evidence gate.
@@ -149,12 +150,7 @@ impl WindowDiagnosis {
             probabilities: r.probabilities.clone(),
             model_loose_probability: r.model_loose_probability,
             loose_probability: r.loose_probability,
-            amp_1x_um: r
-                .features
-                .get("amp_1x_m")
-                .copied()
-                .flatten()
-                .map(|a| a * 1e6),
+            amp_1x_um: r.feature(Feature::Amp1x).map(|a| a * 1e6),
             pp_um: r.pp_um,
             motion_form: r.motion_form,
             robust_evidence: r.nonlinearity.robust.present,
@@ -349,11 +345,7 @@ impl Trend {
                 SpeedSource::Tacho => "tacho".to_string(),
                 SpeedSource::Estimated { confidence } => format!("est {confidence:.2}"),
             };
-            let p = w
-                .probabilities
-                .get(w.severity.name())
-                .copied()
-                .unwrap_or(0.0);
+            let p = w.probabilities.get(&w.severity).copied().unwrap_or(0.0);
             let _ = writeln!(
                 s,
                 "{:>6} {:>8.2} {:>16.1}  {:<9}  {:<8}  {:>7.0} %  {:>8.0} % → {:>5.0} %     {:>7}  {:>8.1}  {:<6}  {:<8}  {}",

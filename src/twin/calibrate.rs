@@ -246,7 +246,7 @@ fn measure(p: &CalibrationParams) -> Result<Measured, TwinError> {
         .map_err(|e| refuse(p, e.to_string()))?;
     let a = ex.analyse(&signal)?;
     let fv = ex.features_of(&a);
-    let ev = crate::classify::RobustEvidence::from_features(|n| fv.by_name(n).flatten());
+    let ev = crate::classify::RobustEvidence::from_features(|f| fv.get(f));
     let linearity = LinearityCheck {
         fractional_score: ev.fractional_score,
         upper_harmonic_score: ev.upper_harmonic_score,

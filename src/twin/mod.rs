@@ -43,9 +43,8 @@ use crate::dataset::{
     self, Dist, Family, GenerationSpec, RotorSource, SignalRecord, SpecSolver, StageTotals,
     ValidGenerationSpec,
 };
-use crate::diagnose::{FeatureRange, ReferenceRanges};
+use crate::diagnose::ReferenceRanges;
 use crate::model::{Model, RotorSpec};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The training spec a twin follows (its variation, fault, measurement and confounders).
@@ -653,24 +652,18 @@ pub fn records_dataset(records: &[SignalRecord], family: &str) -> Result<Dataset
             }
         }
     }
-    let labels = records.iter().map(|r| r.plan.severity.index()).collect();
+    let labels = records.iter().map(|r| r.plan.severity).collect();
     let groups = records.iter().map(|r| r.plan.group).collect();
-    let mut data = Dataset::new(
-        x,
-        names,
-        labels,
-        classify::SEVERITIES.iter().map(|s| s.to_string()).collect(),
-        groups,
-    )?
-    .with_ids(
-        records
-            .iter()
-            .map(|r| format!("{:06}", r.plan.id))
-            .collect(),
-    )?
-    .with_snr_db(records.iter().map(|r| r.plan.snr_db).collect())?
-    .with_rpm(records.iter().map(|r| r.plan.rpm).collect())?
-    .with_families(vec![family.to_string(); n])?;
+    let mut data = Dataset::new(x, names, labels, groups)?
+        .with_ids(
+            records
+                .iter()
+                .map(|r| format!("{:06}", r.plan.id))
+                .collect(),
+        )?
+        .with_snr_db(records.iter().map(|r| r.plan.snr_db).collect())?
+        .with_rpm(records.iter().map(|r| r.plan.rpm).collect())?
+        .with_families(vec![family.to_string(); n])?;
     data.kb1_ratio = records.iter().map(|r| r.plan.kb1_ratio).collect();
     data.stiffness_loss = records.iter().map(|r| r.physics.stiffness_loss).collect();
     data.confounded = records
@@ -687,56 +680,9 @@ pub fn records_dataset(records: &[SignalRecord], family: &str) -> Result<Dataset
     Ok(data)
 }
 
-/// Linear-interpolated quantile of sorted values (NaN when empty).
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let pos = q * (sorted.len() - 1) as f64;
-    let i = pos.floor() as usize;
-    let f = pos - pos.floor();
-    let a = sorted.get(i).copied().unwrap_or(f64::NAN);
-    let b = sorted.get(i + 1).copied().unwrap_or(a);
-    a * (1.0 - f) + b * f
-}
-
-/// Reference ranges of an in-memory dataset, with the statistics of
-/// [`ReferenceRanges::from_dataset`] (healthy = tight-class 5th/50th/95th percentiles,
-/// overall min/max per feature; non-finite values and unknown speeds left out).
+/// Reference ranges of an in-memory dataset: [`ReferenceRanges::from_data`].
 pub fn ranges_of(data: &Dataset) -> ReferenceRanges {
-    let tight = data.label_names.iter().position(|l| l == "tight");
-    let mut rpm = (f64::INFINITY, f64::NEG_INFINITY);
-    for r in data.rpm.iter().filter(|r| r.is_finite()) {
-        rpm = (rpm.0.min(*r), rpm.1.max(*r));
-    }
-    let mut features = BTreeMap::new();
-    for (k, name) in data.feature_names.iter().enumerate() {
-        let col = data.features.column(k);
-        let mut all: Vec<f64> = col.iter().copied().filter(|v| v.is_finite()).collect();
-        let mut healthy: Vec<f64> = col
-            .iter()
-            .zip(&data.labels)
-            .filter(|(v, l)| v.is_finite() && Some(**l) == tight)
-            .map(|(v, _)| *v)
-            .collect();
-        all.sort_by(f64::total_cmp);
-        healthy.sort_by(f64::total_cmp);
-        features.insert(
-            name.clone(),
-            FeatureRange {
-                healthy_p5: quantile(&healthy, 0.05),
-                healthy_p50: quantile(&healthy, 0.5),
-                healthy_p95: quantile(&healthy, 0.95),
-                min: all.first().copied().unwrap_or(f64::NAN),
-                max: all.last().copied().unwrap_or(f64::NAN),
-            },
-        );
-    }
-    ReferenceRanges {
-        feature_set_version: data.feature_set_version,
-        rpm,
-        features,
-    }
+    ReferenceRanges::from_data(data)
 }
 
 /// The text `rotordx twin` prints: what was fitted, the grouped hold-out, where the time went.

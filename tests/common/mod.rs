@@ -223,8 +223,8 @@ pub fn write_dataset(dir: &Path, data: &rotordx::classify::Dataset) {
             "{},{},{},{},P-1,0.01,2e7,1e-5,100,{},{},false\n",
             data.ids[i],
             data.groups[i],
-            data.label_names[data.labels[i]],
-            data.labels[i] > 1,
+            data.labels[i],
+            data.labels[i].index() > 1,
             data.rpm[i],
             data.snr_db[i]
         ));
