@@ -83,3 +83,16 @@ impl Error {
         }
     }
 }
+
+/// The underlying error an error keeps as its [`source`](std::error::Error::source).
+pub type Cause = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+/// `message: cause` (or either alone when the other is empty or absent): the text of an
+/// error that states what failed and keeps the cause as its source.
+pub(crate) fn with_cause(message: &str, cause: Option<&Cause>) -> String {
+    match (message.is_empty(), cause) {
+        (_, None) => message.to_string(),
+        (true, Some(c)) => c.to_string(),
+        (false, Some(c)) => format!("{message}: {c}"),
+    }
+}

@@ -402,7 +402,8 @@ pub fn pair_dataset(
         ndarray::Array2::from_shape_vec((keep.len(), names.len()), rows).map_err(|e| {
             ClassifyError::Dataset {
                 path: "<pairs>".into(),
-                message: format!("pair table: {e}"),
+                message: "pair table".into(),
+                cause: Some(Box::new(e)),
             }
         })?;
     let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<f64>>();

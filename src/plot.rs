@@ -18,14 +18,40 @@ pub enum PlotError {
     /// Extension is not `.svg` or `.png`.
     #[error("plot file {0} must end in .svg or .png")]
     Extension(String),
-    /// Drawing or writing failed.
-    #[error("cannot draw {path}: {message}")]
+    /// Drawing failed.
+    #[error("cannot draw {path}: {source}")]
     Draw {
         /// Output path.
         path: String,
-        /// Backend message.
-        message: String,
+        /// The drawing error.
+        source: DrawError,
     },
+    /// The drawn file could not be moved into place.
+    #[error("cannot draw {path}: {source}")]
+    Io {
+        /// Output path.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+}
+
+/// A drawing failure of a figure: the plotting backend's error (whose type depends on
+/// the backend, so it is kept as its description) or the figure's own reason.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct DrawError(pub String);
+
+impl From<&str> for DrawError {
+    fn from(m: &str) -> Self {
+        DrawError(m.to_string())
+    }
+}
+
+impl From<String> for DrawError {
+    fn from(m: String) -> Self {
+        DrawError(m)
+    }
 }
 
 impl PlotError {
@@ -76,12 +102,13 @@ fn temp_path(path: &Path, format: Format) -> PathBuf {
 /// A figure that can be drawn on any plotters backend.
 pub trait Figure {
     /// Draw onto the root area.
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawError>;
 }
 
-/// Convert any displayable drawing error into a message.
-pub fn msg<E: std::fmt::Debug>(e: E) -> String {
-    format!("{e:?}")
+/// A plotting backend's error as a [`DrawError`] (its description: the error type is
+/// generic over the backend and need not be `'static`).
+pub fn msg<E: std::fmt::Debug>(e: E) -> DrawError {
+    DrawError(format!("{e:?}"))
 }
 
 /// Draw a figure to `path` (SVG or PNG by extension) via a temporary file and a rename.
@@ -89,9 +116,9 @@ pub fn render<F: Figure>(figure: &F, path: &Path, size: (u32, u32)) -> Result<()
     register_font();
     let format = format_of(path)?;
     let tmp = temp_path(path, format);
-    let err = |m: String| PlotError::Draw {
+    let err = |source: DrawError| PlotError::Draw {
         path: path.display().to_string(),
-        message: m,
+        source,
     };
     let result = match format {
         Format::Svg => {
@@ -107,9 +134,12 @@ pub fn render<F: Figure>(figure: &F, path: &Path, size: (u32, u32)) -> Result<()
         let _ = std::fs::remove_file(&tmp);
         return Err(err(m));
     }
-    std::fs::rename(&tmp, path).map_err(|e| {
+    std::fs::rename(&tmp, path).map_err(|source| {
         let _ = std::fs::remove_file(&tmp);
-        err(e.to_string())
+        PlotError::Io {
+            path: path.display().to_string(),
+            source,
+        }
     })
 }
 
@@ -122,9 +152,9 @@ pub fn to_svg_string<F: Figure>(figure: &F, size: (u32, u32)) -> Result<String, 
         figure
             .draw(&root)
             .and_then(|_| root.present().map_err(msg))
-            .map_err(|m| PlotError::Draw {
+            .map_err(|source| PlotError::Draw {
                 path: "<svg string>".into(),
-                message: m,
+                source,
             })?;
     }
     Ok(out)
@@ -138,7 +168,7 @@ pub fn panel<'a, DB: DrawingBackend>(
     y: std::ops::Range<f64>,
     x_desc: &str,
     y_desc: &str,
-) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, String> {
+) -> Result<ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>, DrawError> {
     let mut ch = ChartBuilder::on(area)
         .margin(8)
         .x_label_area_size(32)
@@ -175,7 +205,10 @@ pub struct ResponseFigure {
 }
 
 impl Figure for ResponseFigure {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), crate::plot::DrawError> {
         root.fill(&WHITE).map_err(msg)?;
         let root = root.titled(&self.title, ("sans-serif", 20)).map_err(msg)?;
         let panels = root.split_evenly((3, 1));

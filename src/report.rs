@@ -173,11 +173,11 @@ pub fn response_figure(
     y: &str,
     z: &str,
     title: &str,
-) -> Result<ResponseFigure, String> {
+) -> Result<ResponseFigure, crate::plot::DrawError> {
     let yi = r
         .channel(y)
         .or_else(|| (!r.names.is_empty()).then_some(0))
-        .ok_or_else(|| "no channel to plot".to_string())?;
+        .ok_or_else(|| crate::plot::DrawError::from("no channel to plot"))?;
     let zi = r.channel(z);
     let f_rot = r.rpm / 60.0;
     Ok(ResponseFigure {

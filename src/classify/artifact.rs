@@ -136,11 +136,21 @@ fn art_err(origin: &str, message: impl Into<String>) -> ClassifyError {
     ClassifyError::Artifact {
         origin: origin.to_string(),
         message: message.into(),
+        cause: None,
+    }
+}
+
+/// [`art_err`] keeping the underlying error as the source.
+fn art_cause(origin: &str, message: &str, cause: impl Into<crate::error::Cause>) -> ClassifyError {
+    ClassifyError::Artifact {
+        origin: origin.to_string(),
+        message: message.to_string(),
+        cause: Some(cause.into()),
     }
 }
 
 fn canonical(value: &serde_json::Value, origin: &str) -> Result<Vec<u8>, ClassifyError> {
-    serde_json::to_vec(value).map_err(|e| art_err(origin, format!("cannot serialise: {e}")))
+    serde_json::to_vec(value).map_err(|e| art_cause(origin, "cannot serialise", e))
 }
 
 /// Magic bytes of the binary form.
@@ -156,7 +166,7 @@ fn inflate(bytes: &[u8], origin: &str) -> Result<Option<Vec<u8>>, ClassifyError>
     flate2::read::GzDecoder::new(bytes)
         .take(MAX_ARTIFACT_BYTES + 1)
         .read_to_end(&mut out)
-        .map_err(|e| art_err(origin, format!("bad gzip data: {e}")))?;
+        .map_err(|e| art_cause(origin, "bad gzip data", e))?;
     if out.len() as u64 > MAX_ARTIFACT_BYTES {
         return Err(art_err(
             origin,
@@ -192,8 +202,8 @@ impl ModelArtifact {
     }
 
     fn value_without_checksum(&self) -> Result<serde_json::Value, ClassifyError> {
-        let mut v = serde_json::to_value(self)
-            .map_err(|e| art_err("<memory>", format!("cannot serialise: {e}")))?;
+        let mut v =
+            serde_json::to_value(self).map_err(|e| art_cause("<memory>", "cannot serialise", e))?;
         if let Some(m) = v.as_object_mut() {
             m.remove("checksum");
         }
@@ -215,8 +225,8 @@ impl ModelArtifact {
     /// The compact binary form (module docs).
     pub fn to_binary(&self) -> Result<Vec<u8>, ClassifyError> {
         use sha2::{Digest, Sha256};
-        let payload = postcard::to_stdvec(self)
-            .map_err(|e| art_err("<memory>", format!("cannot encode: {e}")))?;
+        let payload =
+            postcard::to_stdvec(self).map_err(|e| art_cause("<memory>", "cannot encode", e))?;
         let mut out = Vec::with_capacity(BINARY_MAGIC.len() + payload.len() + 32);
         out.extend_from_slice(BINARY_MAGIC);
         out.extend_from_slice(&payload);
@@ -242,7 +252,7 @@ impl ModelArtifact {
             ));
         }
         let a: ModelArtifact = postcard::from_bytes(payload)
-            .map_err(|e| art_err(origin, format!("unexpected content: {e}")))?;
+            .map_err(|e| art_cause(origin, "unexpected content", e))?;
         a.validate(origin)?;
         Ok(a)
     }
@@ -296,14 +306,8 @@ impl ModelArtifact {
         let inflated = inflate(bytes, origin)?;
         let bytes = inflated.as_deref().unwrap_or(bytes);
         let mut v: serde_json::Value = serde_json::from_slice(bytes).map_err(|e| {
-            art_err(
-                origin,
-                format!(
-                    "not valid JSON at line {}, column {}: {e}",
-                    e.line(),
-                    e.column()
-                ),
-            )
+            let at = format!("not valid JSON at line {}, column {}", e.line(), e.column());
+            art_cause(origin, &at, e)
         })?;
         let Some(obj) = v.as_object_mut() else {
             return Err(art_err(origin, "not a JSON object"));
@@ -331,8 +335,8 @@ impl ModelArtifact {
                 format!("checksum mismatch: file says {stated}, content hashes to {actual} (the file was modified or damaged)"),
             ));
         }
-        let mut a: ModelArtifact = serde_json::from_value(v)
-            .map_err(|e| art_err(origin, format!("unexpected content: {e}")))?;
+        let mut a: ModelArtifact =
+            serde_json::from_value(v).map_err(|e| art_cause(origin, "unexpected content", e))?;
         a.checksum = stated;
         a.validate(origin)?;
         Ok(a)
@@ -349,7 +353,7 @@ impl ModelArtifact {
         let inflated = inflate(bytes, origin)?;
         let bytes = inflated.as_deref().unwrap_or(bytes);
         let a: ModelArtifact = serde_json::from_slice(bytes)
-            .map_err(|e| art_err(origin, format!("unexpected content: {e}")))?;
+            .map_err(|e| art_cause(origin, "unexpected content", e))?;
         a.validate(origin)?;
         Ok(a)
     }
@@ -406,7 +410,7 @@ impl ModelArtifact {
         if let FittedModel::Gbt { model } = &self.model {
             model
                 .check(m)
-                .map_err(|e| art_err(origin, format!("boosted trees: {e}")))?;
+                .map_err(|e| art_cause(origin, "boosted trees", e))?;
         }
         let zero = Array2::<f64>::zeros((1, m));
         let smoke = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
@@ -418,7 +422,7 @@ impl ModelArtifact {
                 origin,
                 format!("model returns {} probabilities", p.ncols()),
             )),
-            Ok(Err(e)) => Err(art_err(origin, format!("model cannot predict: {e}"))),
+            Ok(Err(e)) => Err(art_cause(origin, "model cannot predict", e)),
             Err(_) => Err(art_err(
                 origin,
                 "model panics on prediction (damaged content)",

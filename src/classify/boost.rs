@@ -16,6 +16,37 @@
 //! the threshold (x < threshold goes left, as in forust) and the child for a missing
 //! value; for a leaf its weight. Predictions equal forust's own to round-off (tested).
 
+/// A boosted-tree ensemble that cannot be fitted or does not hold together.
+#[derive(Debug, thiserror::Error)]
+pub enum BoostError {
+    /// The ensemble's tables or the training data are inconsistent (what is wrong).
+    #[error("{0}")]
+    Invalid(String),
+    /// forust could not grow a tree.
+    #[error(transparent)]
+    Forust(#[from] forust_ml::errors::ForustError),
+    /// One booster of a model does not hold together.
+    #[error("booster {index}: {source}")]
+    Booster {
+        /// Position of the booster.
+        index: usize,
+        /// What is wrong with it.
+        source: Box<BoostError>,
+    },
+}
+
+impl BoostError {
+    fn invalid(message: impl Into<String>) -> Self {
+        BoostError::Invalid(message.into())
+    }
+}
+
+impl From<&str> for BoostError {
+    fn from(m: &str) -> Self {
+        BoostError::Invalid(m.to_string())
+    }
+}
+
 use serde::{Deserialize, Serialize};
 
 /// Settings of the boosters (forust-ml names).
@@ -107,7 +138,7 @@ impl TreeEnsemble {
     }
 
     /// Copy a fitted forust booster into the flat form.
-    fn from_forust(b: &forust_ml::GradientBooster) -> Result<Self, String> {
+    fn from_forust(b: &forust_ml::GradientBooster) -> Result<Self, BoostError> {
         let mut e = TreeEnsemble::empty(b.base_score);
         for tree in &b.trees {
             let offset = e.feature.len();
@@ -116,10 +147,10 @@ impl TreeEnsemble {
             for (i, n) in tree.nodes.iter().enumerate() {
                 pos.insert(n.num, offset + i);
             }
-            let at = |num: usize| -> Result<u32, String> {
-                pos.get(&num)
-                    .map(|&p| p as u32)
-                    .ok_or_else(|| format!("tree refers to missing node {num}"))
+            let at = |num: usize| -> Result<u32, BoostError> {
+                pos.get(&num).map(|&p| p as u32).ok_or_else(|| {
+                    BoostError::invalid(format!("tree refers to missing node {num}"))
+                })
             };
             e.roots.push(offset as u32);
             for n in &tree.nodes {
@@ -158,7 +189,7 @@ impl TreeEnsemble {
     }
 
     /// Check the table's shape (children in range, equal column lengths).
-    pub fn check(&self, n_features: usize) -> Result<(), String> {
+    pub fn check(&self, n_features: usize) -> Result<(), BoostError> {
         let n = self.feature.len();
         if [
             self.value.len(),
@@ -177,11 +208,16 @@ impl TreeEnsemble {
         for i in 0..n {
             if self.feature[i] != LEAF {
                 if self.feature[i] as usize >= n_features {
-                    return Err(format!("node {i} splits on feature {}", self.feature[i]));
+                    return Err(BoostError::invalid(format!(
+                        "node {i} splits on feature {}",
+                        self.feature[i]
+                    )));
                 }
                 for c in [self.left[i], self.right[i], self.missing[i]] {
                     if c as usize >= n || c as usize == i {
-                        return Err(format!("node {i} has child {c} out of order"));
+                        return Err(BoostError::invalid(format!(
+                            "node {i} has child {c} out of order"
+                        )));
                     }
                 }
             }
@@ -249,13 +285,13 @@ impl TreeEnsemble {
         y: &[f64],
         params: &GbtParams,
         seed: u64,
-    ) -> Result<TreeEnsemble, String> {
+    ) -> Result<TreeEnsemble, BoostError> {
         let (rows, cols) = x.dim();
         if rows == 0 || rows != y.len() || y.iter().any(|v| !v.is_finite()) {
-            return Err(format!(
+            return Err(BoostError::invalid(format!(
                 "cannot fit {rows} rows with {} finite targets",
                 y.len()
-            ));
+            )));
         }
         let data = col_major(x);
         let m = forust_ml::Matrix::new(&data, rows, cols);
@@ -277,8 +313,7 @@ impl TreeEnsemble {
                 .set_learning_rate(1.0)
                 .set_base_score(0.0)
                 .set_initialize_base_score(false);
-            b.fit_unweighted(&m, &sign, None)
-                .map_err(|e| e.to_string())?;
+            b.fit_unweighted(&m, &sign, None)?;
             let mut tree = TreeEnsemble::from_forust(&b)?;
             for (l, row) in leaf.iter_mut().zip(&row_vecs) {
                 *l = tree.leaf_of(0, row).ok_or("a row reached no leaf")?;
@@ -360,13 +395,13 @@ impl GbtModel {
         n_classes: usize,
         params: &GbtParams,
         seed: u64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, BoostError> {
         let (rows, cols) = x.dim();
         if rows == 0 || rows != y.len() || n_classes < 2 {
-            return Err(format!(
+            return Err(BoostError::invalid(format!(
                 "cannot fit {n_classes} classes on {rows} rows with {} labels",
                 y.len()
-            ));
+            )));
         }
         let data = col_major(x);
         let m = forust_ml::Matrix::new(&data, rows, cols);
@@ -382,14 +417,14 @@ impl GbtModel {
         for (k, t) in targets.iter().enumerate() {
             let positives = t.iter().filter(|&&v| v > 0.5).count();
             if positives == 0 || positives == rows {
-                return Err(format!(
+                return Err(BoostError::invalid(format!(
                     "booster {k}: the training rows hold one class only"
-                ));
+                )));
             }
             let mut b = forust_booster(params, seed.wrapping_add(k as u64))
                 .set_iterations(params.iterations)
                 .set_learning_rate(params.learning_rate);
-            b.fit_unweighted(&m, t, None).map_err(|e| e.to_string())?;
+            b.fit_unweighted(&m, t, None)?;
             boosters.push(TreeEnsemble::from_forust(&b)?);
         }
         Ok(GbtModel {
@@ -486,25 +521,30 @@ impl GbtModel {
     }
 
     /// Check every booster's table against `n_features` and the class count.
-    pub fn check(&self, n_features: usize) -> Result<(), String> {
+    pub fn check(&self, n_features: usize) -> Result<(), BoostError> {
         let want = match self.kind {
             GbtKind::Ordinal => self.n_classes.saturating_sub(1),
             GbtKind::OneVsRest => self.n_classes,
         };
         if self.n_classes < 2 || self.boosters.len() != want {
-            return Err(format!(
+            return Err(BoostError::invalid(format!(
                 "{} boosters for {} classes ({:?})",
                 self.boosters.len(),
                 self.n_classes,
                 self.kind
-            ));
+            )));
         }
         if !(self.temperature.is_finite() && self.temperature > 0.0) {
-            return Err(format!("temperature {} must be > 0", self.temperature));
+            return Err(BoostError::invalid(format!(
+                "temperature {} must be > 0",
+                self.temperature
+            )));
         }
         for (i, b) in self.boosters.iter().enumerate() {
-            b.check(n_features)
-                .map_err(|e| format!("booster {i}: {e}"))?;
+            b.check(n_features).map_err(|e| BoostError::Booster {
+                index: i,
+                source: Box::new(e),
+            })?;
         }
         Ok(())
     }

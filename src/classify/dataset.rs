@@ -64,6 +64,7 @@ fn ds_err(path: &str, message: impl Into<String>) -> ClassifyError {
     ClassifyError::Dataset {
         path: path.to_string(),
         message: message.into(),
+        cause: None,
     }
 }
 
@@ -313,7 +314,8 @@ impl Dataset {
                 path: manifest_path.clone(),
                 line: e.line() as u64,
                 column: e.column() as u64,
-                message: e.to_string(),
+                message: String::new(),
+                cause: Some(Box::new(e)),
             })?;
         if let Some(d) = first_duplicate(&manifest.feature_names) {
             return Err(ds_err(
@@ -351,6 +353,7 @@ impl Dataset {
                     line: *line,
                     column: 1,
                     message: format!("signal `{id}` has no row in labels.csv"),
+                    cause: None,
                 });
             };
             out_labels.push(l.severity);
@@ -371,14 +374,19 @@ impl Dataset {
                     line: l.line,
                     column: 1,
                     message: format!("signal `{id}` has no row in features.csv"),
+                    cause: None,
                 });
             }
         }
         if n == 0 {
             return Err(ds_err(&dir_s, "features.csv has no rows"));
         }
-        let features = Array2::from_shape_vec((n, m), rows)
-            .map_err(|e| ds_err(&dir_s, format!("feature table shape: {e}")))?;
+        let features =
+            Array2::from_shape_vec((n, m), rows).map_err(|e| ClassifyError::Dataset {
+                path: dir_s.clone(),
+                message: "feature table shape".into(),
+                cause: Some(Box::new(e)),
+            })?;
         Ok(Dataset {
             ids: ids.into_iter().map(|(s, _)| s).collect(),
             features,
@@ -446,7 +454,8 @@ fn csv_error(path: &str, e: csv::Error) -> ClassifyError {
         path: path.to_string(),
         line,
         column,
-        message: e.to_string(),
+        message: String::new(),
+        cause: Some(Box::new(e)),
     }
 }
 
@@ -464,6 +473,7 @@ fn parse_features(
         line,
         column,
         message,
+        cause: None,
     };
     if header.get(0) != Some("id") {
         return Err(perr(1, 1, "first column must be `id`".into()));
@@ -537,10 +547,12 @@ impl From<LabelsError> for ClassifyError {
                 line,
                 column,
                 message,
+                cause: None,
             },
             LabelsError::Missing { path, id } => ClassifyError::Dataset {
                 path,
                 message: format!("signal `{id}` has no row"),
+                cause: None,
             },
         }
     }

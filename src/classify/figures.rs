@@ -14,7 +14,10 @@ pub struct ConfusionFigure<'a> {
 }
 
 impl Figure for ConfusionFigure<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), crate::plot::DrawError> {
         root.fill(&WHITE).map_err(msg)?;
         let k = self.matrix.labels.len().max(1);
         // Tick at the middle of cell i; rows are drawn top-down, so the y axis is reversed.
@@ -93,7 +96,10 @@ pub struct ReliabilityFigure<'a> {
 }
 
 impl Figure for ReliabilityFigure<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), crate::plot::DrawError> {
         root.fill(&WHITE).map_err(msg)?;
         let mut chart = ChartBuilder::on(root)
             .caption(

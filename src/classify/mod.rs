@@ -46,7 +46,7 @@ pub use artifact::{
     MAX_ARTIFACT_BYTES,
 };
 pub use baseline::{BaselineParams, BaselineRule};
-pub use boost::{GbtKind, GbtModel, GbtParams, TreeEnsemble};
+pub use boost::{BoostError, GbtKind, GbtModel, GbtParams, TreeEnsemble};
 pub use dataset::{Dataset, SEVERITIES};
 pub use evidence::{
     baseline_gate, gate_probabilities, gate_probabilities_with, scale_loose_odds, DetectionScore,
@@ -79,7 +79,7 @@ pub enum ClassifyError {
         source: std::io::Error,
     },
     /// A dataset file is malformed at a known place.
-    #[error("{path}:{line}:{column}: {message}")]
+    #[error("{path}:{line}:{column}: {}", crate::error::with_cause(.message, .cause.as_ref()))]
     Parse {
         /// File path.
         path: String,
@@ -87,38 +87,50 @@ pub enum ClassifyError {
         line: u64,
         /// 1-based column number (field index for CSV).
         column: u64,
-        /// What is wrong.
+        /// What is wrong (empty when the parser's error says it).
         message: String,
+        /// The parser's error, when there is one.
+        #[source]
+        cause: Option<crate::error::Cause>,
     },
     /// A dataset is inconsistent as a whole (sizes, names, checksums).
-    #[error("dataset {path}: {message}")]
+    #[error("dataset {path}: {}", crate::error::with_cause(.message, .cause.as_ref()))]
     Dataset {
         /// Dataset directory or `<memory>`.
         path: String,
         /// What is wrong.
         message: String,
+        /// The underlying error, when there is one.
+        #[source]
+        cause: Option<crate::error::Cause>,
     },
     /// Invalid parameters (the constraint and the value).
     #[error("invalid parameter: {0}")]
     Params(String),
     /// An artifact is malformed, of an unknown version, or fails its checksum.
-    #[error("model artifact {origin}: {message}")]
+    #[error("model artifact {origin}: {}", crate::error::with_cause(.message, .cause.as_ref()))]
     Artifact {
         /// File path or `<memory>`.
         origin: String,
         /// What is wrong.
         message: String,
+        /// The underlying error, when there is one.
+        #[source]
+        cause: Option<crate::error::Cause>,
     },
     /// The artifact's feature names differ from the running feature extractor's.
     #[error("{0}")]
     Features(#[from] FeatureMismatch),
     /// A backend failed to fit or predict.
-    #[error("{algorithm}: {message}")]
+    #[error("{algorithm}: {}", crate::error::with_cause(.message, .cause.as_ref()))]
     Backend {
         /// Algorithm name.
         algorithm: &'static str,
-        /// Backend message.
+        /// What failed (may be empty when the cause says it all).
         message: String,
+        /// The backend's error, when there is one.
+        #[source]
+        cause: Option<crate::error::Cause>,
     },
     /// Writing an output file failed.
     #[error(transparent)]

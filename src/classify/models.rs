@@ -296,6 +296,16 @@ fn backend(algorithm: Algorithm) -> impl Fn(String) -> ClassifyError {
     move |message| ClassifyError::Backend {
         algorithm: algorithm.name(),
         message,
+        cause: None,
+    }
+}
+
+/// The backend's own error as the cause (`context` says what failed, may be empty).
+fn backend_cause(algorithm: Algorithm) -> impl Fn(&str, crate::error::Cause) -> ClassifyError {
+    move |context, cause| ClassifyError::Backend {
+        algorithm: algorithm.name(),
+        message: context.to_string(),
+        cause: Some(cause),
     }
 }
 
@@ -305,7 +315,8 @@ fn to_dense(x: ArrayView2<f64>) -> Result<Mx, ClassifyError> {
     let values: Vec<f64> = x.iter().copied().collect();
     DenseMatrix::new(n, m, values, false).map_err(|e| ClassifyError::Backend {
         algorithm: "smartcore",
-        message: e.to_string(),
+        message: String::new(),
+        cause: Some(Box::new(e)),
     })
 }
 
@@ -371,7 +382,8 @@ impl Classifier for FittedModel {
             )));
         }
         let y32: Lab = y.iter().map(|&l| l as u32).collect();
-        let fe = |e: smartcore::error::Failed| err(e.to_string());
+        let cause = backend_cause(algorithm);
+        let fe = |e: smartcore::error::Failed| cause("", Box::new(e));
         Ok(match algorithm {
             Algorithm::Rf => {
                 let xd = to_dense(x)?;
@@ -381,7 +393,7 @@ impl Classifier for FittedModel {
                         .with_n_trees(1)
                         .with_seed(ctx.seed.wrapping_add(u64::from(i)));
                     let t = SmartForest::fit(&xd, &y32, params).map_err(fe)?;
-                    trees.push(strip_tree_stats(&t).map_err(&err)?);
+                    trees.push(strip_tree_stats(&t).map_err(|e| cause("", Box::new(e)))?);
                 }
                 FittedModel::Rf { trees, n_classes }
             }
@@ -410,7 +422,7 @@ impl Classifier for FittedModel {
                 };
                 let t = SmartTree::fit(&xd, &y32, params).map_err(fe)?;
                 FittedModel::Tree {
-                    model: strip_tree_stats(&t).map_err(&err)?,
+                    model: strip_tree_stats(&t).map_err(|e| cause("", Box::new(e)))?,
                     n_classes,
                 }
             }
@@ -439,7 +451,7 @@ impl Classifier for FittedModel {
                     .alpha(1e-3)
                     .max_iterations(200)
                     .fit(&ds)
-                    .map_err(|e| err(e.to_string()))?;
+                    .map_err(|e| cause("", Box::new(e)))?;
                 FittedModel::Logistic { model, n_classes }
             }
             Algorithm::Svm => {
@@ -456,7 +468,7 @@ impl Classifier for FittedModel {
                     let m = linfa_svm::Svm::<f64, Pr>::params()
                         .gaussian_kernel(eps)
                         .fit(&ds)
-                        .map_err(|e| err(format!("class {c}: {e}")))?;
+                        .map_err(|e| cause(&format!("class {c}"), Box::new(e)))?;
                     models.push(Some(m));
                 }
                 FittedModel::Svm {
@@ -468,9 +480,9 @@ impl Classifier for FittedModel {
                 let ds = linfa::Dataset::new(x.to_owned(), Array1::from(y.to_vec()));
                 let model = linfa_trees::DecisionTree::params()
                     .fit(&ds)
-                    .map_err(|e| err(e.to_string()))?;
+                    .map_err(|e| cause("", Box::new(e)))?;
                 FittedModel::LinfaTree {
-                    model: canonical_linfa_tree(&model).map_err(err)?,
+                    model: canonical_linfa_tree(&model).map_err(|e| cause("", Box::new(e)))?,
                     n_classes,
                 }
             }
@@ -497,7 +509,7 @@ impl Classifier for FittedModel {
                         &super::boost::GbtParams::default(),
                         ctx.seed,
                     )
-                    .map_err(err)?,
+                    .map_err(|e| cause("", Box::new(e)))?,
                 }
             }
         })
@@ -506,7 +518,8 @@ impl Classifier for FittedModel {
     fn predict_proba(&self, x: ArrayView2<f64>) -> Result<Array2<f64>, ClassifyError> {
         let algorithm = self.algorithm();
         let err = backend(algorithm);
-        let fe = |e: smartcore::error::Failed| err(e.to_string());
+        let cause = backend_cause(algorithm);
+        let fe = |e: smartcore::error::Failed| cause("", Box::new(e));
         let n = x.nrows();
         let k = self.n_classes();
         if n == 0 {
@@ -608,7 +621,9 @@ impl Classifier for FittedModel {
 /// smartcore tree nodes carry training statistics (`impurity`, `split_score`,
 /// `n_node_samples`) that prediction never reads; zeroing them shrinks a forest's JSON by
 /// about a third and its gzip by more. Works on any serialisable value holding `nodes`.
-fn strip_tree_stats<T: Serialize + serde::de::DeserializeOwned>(model: &T) -> Result<T, String> {
+fn strip_tree_stats<T: Serialize + serde::de::DeserializeOwned>(
+    model: &T,
+) -> Result<T, serde_json::Error> {
     fn walk(v: &mut serde_json::Value) {
         match v {
             serde_json::Value::Object(m) => {
@@ -630,9 +645,9 @@ fn strip_tree_stats<T: Serialize + serde::de::DeserializeOwned>(model: &T) -> Re
             _ => {}
         }
     }
-    let mut v = serde_json::to_value(model).map_err(|e| e.to_string())?;
+    let mut v = serde_json::to_value(model)?;
     walk(&mut v);
-    serde_json::from_value(v).map_err(|e| e.to_string())
+    serde_json::from_value(v)
 }
 
 /// linfa-trees keeps class frequencies in a `HashMap`: the modal class of an internal
@@ -642,7 +657,7 @@ fn strip_tree_stats<T: Serialize + serde::de::DeserializeOwned>(model: &T) -> Re
 /// possible: a split chosen differently when two candidate scores tie to the last bit.
 fn canonical_linfa_tree(
     model: &linfa_trees::DecisionTree<f64, usize>,
-) -> Result<linfa_trees::DecisionTree<f64, usize>, String> {
+) -> Result<linfa_trees::DecisionTree<f64, usize>, serde_json::Error> {
     fn walk(node: &mut serde_json::Value) {
         let Some(obj) = node.as_object_mut() else {
             return;
@@ -657,11 +672,11 @@ fn canonical_linfa_tree(
             }
         }
     }
-    let mut v = serde_json::to_value(model).map_err(|e| e.to_string())?;
+    let mut v = serde_json::to_value(model)?;
     if let Some(root) = v.get_mut("root_node") {
         walk(root);
     }
-    serde_json::from_value(v).map_err(|e| e.to_string())
+    serde_json::from_value(v)
 }
 
 fn normalise_rows(p: &mut Array2<f64>) {

@@ -341,6 +341,7 @@ pub fn fit_artifact(
         return Err(ClassifyError::Dataset {
             path: "<memory>".into(),
             message: "no rows to train on".into(),
+            cause: None,
         });
     }
     let scaler = Scaler::fit(data.features.view());
@@ -935,7 +936,8 @@ pub fn evaluate_dir(params: &EvaluateParams) -> Result<EvaluationReport, Classif
         )?;
         let json = serde_json::to_vec_pretty(&metrics).map_err(|e| ClassifyError::Backend {
             algorithm: "report",
-            message: e.to_string(),
+            message: String::new(),
+            cause: Some(Box::new(e)),
         })?;
         for (name, bytes) in [
             ("confusion.svg", conf.into_bytes()),

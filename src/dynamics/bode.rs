@@ -11,7 +11,10 @@ use std::path::Path;
 pub struct BodeFigure<'a>(pub &'a UnbalanceResponse);
 
 impl Figure for BodeFigure<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), crate::plot::DrawError> {
         let r = self.0;
         root.fill(&WHITE).map_err(msg)?;
         let root = root

@@ -88,7 +88,7 @@ impl crate::plot::Figure for ComparisonFigure {
     fn draw<DB: plotters::prelude::DrawingBackend>(
         &self,
         root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String> {
+    ) -> Result<(), crate::plot::DrawError> {
         use crate::plot::msg;
         use plotters::prelude::*;
         root.fill(&WHITE).map_err(msg)?;

@@ -49,7 +49,18 @@ pub enum IdentifyError {
     Simulation(#[source] crate::dynamics::DynamicsError),
     /// A regressor failed to fit, or a stored one is malformed.
     #[error("identification model: {0}")]
-    Regressor(String),
+    Regressor(#[source] crate::classify::BoostError),
+    /// A stored model that does not load (`origin`: file or `<embedded>`).
+    #[error("{origin}: {}", crate::error::with_cause(.message, Some(.cause)))]
+    Stored {
+        /// Where the model came from.
+        origin: String,
+        /// What is wrong (may be empty when the cause says it).
+        message: String,
+        /// The underlying error.
+        #[source]
+        cause: crate::error::Cause,
+    },
     /// The model could not be (de)serialised.
     #[error("identification model: {0}")]
     Json(#[source] serde_json::Error),
@@ -70,6 +81,7 @@ impl IdentifyError {
     pub fn is_input(&self) -> bool {
         match self {
             IdentifyError::Input(_)
+            | IdentifyError::Stored { .. }
             | IdentifyError::Dataset(_)
             | IdentifyError::Labels(_)
             | IdentifyError::Rotor(_)

@@ -233,19 +233,25 @@ impl IdentifyModel {
 
     /// Load from bytes (gzip or JSON).
     pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Self, IdentifyError> {
+        let stored =
+            |origin: &str, message: String, cause: crate::error::Cause| IdentifyError::Stored {
+                origin: origin.to_string(),
+                message,
+                cause,
+            };
         let mut out = Vec::new();
         let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
             use std::io::Read;
             flate2::read::GzDecoder::new(bytes)
                 .take(512 << 20)
                 .read_to_end(&mut out)
-                .map_err(|e| IdentifyError::Input(format!("{origin}: bad gzip data: {e}")))?;
+                .map_err(|e| stored(origin, "bad gzip data".into(), Box::new(e)))?;
             &out[..]
         } else {
             bytes
         };
         let m: Self = serde_json::from_slice(bytes)
-            .map_err(|e| IdentifyError::Input(format!("{origin}: {e}")))?;
+            .map_err(|e| stored(origin, String::new(), Box::new(e)))?;
         let names: Vec<&str> = crate::features::definitions()
             .iter()
             .map(|d| d.name)
@@ -258,7 +264,7 @@ impl IdentifyModel {
         for t in &m.targets {
             t.booster
                 .check(names.len())
-                .map_err(|e| IdentifyError::Input(format!("{origin}: target {}: {e}", t.name)))?;
+                .map_err(|e| stored(origin, format!("target {}", t.name), Box::new(e)))?;
         }
         Ok(m)
     }

@@ -13,7 +13,10 @@ use std::path::Path;
 pub struct CampbellFigure<'a>(pub &'a ModalReport);
 
 impl Figure for CampbellFigure<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), crate::plot::DrawError> {
         let r = self.0;
         root.fill(&WHITE).map_err(msg)?;
         let rpm_max = r.campbell.rpm.last().copied().unwrap_or(1.0).max(1.0);

@@ -51,7 +51,7 @@ impl crate::plot::Figure for Fig4Figure<'_> {
     fn draw<DB: plotters::prelude::DrawingBackend>(
         &self,
         root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    ) -> Result<(), String> {
+    ) -> Result<(), crate::plot::DrawError> {
         use crate::plot::msg;
         use plotters::prelude::*;
         root.fill(&WHITE).map_err(msg)?;

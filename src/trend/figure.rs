@@ -23,7 +23,10 @@ fn class_colour(s: Severity) -> RGBColor {
 pub struct TrendFigure<'a>(pub &'a Trend);
 
 impl Figure for TrendFigure<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, Shift>,
+    ) -> Result<(), crate::plot::DrawError> {
         let tr = self.0;
         root.fill(&WHITE).map_err(msg)?;
         let title = format!(
