@@ -604,7 +604,11 @@ fn pair_drift_moves_later_runs_within_the_spec_and_keeps_the_machine() {
     );
     // Drift without baseline pairs is refused.
     spec.variation.baseline_pairs = false;
-    assert!(spec.validate().unwrap_err().contains("pair_drift"));
+    assert!(spec
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("pair_drift"));
 }
 
 /// `dataset.parquet` read back with the parquet crate's reader holds the values of the three

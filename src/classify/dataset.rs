@@ -542,12 +542,13 @@ impl From<LabelsError> for ClassifyError {
                 line,
                 column,
                 message,
+                cause,
             } => ClassifyError::Parse {
                 path,
                 line,
                 column,
                 message,
-                cause: None,
+                cause,
             },
             LabelsError::Missing { path, id } => ClassifyError::Dataset {
                 path,

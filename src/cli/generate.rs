@@ -48,7 +48,12 @@ fn parse_shard(s: &str) -> Result<(usize, usize), CliError> {
 }
 
 pub fn run(a: GenerateArgs) -> Result<(), CliError> {
-    let (spec, text_used) = dataset::read_spec(&a.spec, a.count)?;
+    let (spec, text_used) = dataset::read_spec(&a.spec, a.count).map_err(|e| match e {
+        dataset::DatasetError::Count { .. } => {
+            CliError::input(anyhow::Error::new(e).context("--count"))
+        }
+        e => e.into(),
+    })?;
     let signals = a.signals;
     let shard = match &a.shard {
         Some(s) => parse_shard(s)?,

@@ -218,11 +218,12 @@ pub fn write_table(
         }
         metadata.insert(
             format!("rotordx.{table}"),
-            serde_json::to_string(&names).map_err(|e| corrupt(e.to_string()))?,
+            serde_json::to_string(&names).map_err(|e| DatasetError::Encode(Box::new(e)))?,
         );
     }
     let schema = Arc::new(Schema::new_with_metadata(fields, metadata));
-    let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| corrupt(e.to_string()))?;
+    let batch = RecordBatch::try_new(schema.clone(), arrays)
+        .map_err(|e| DatasetError::Encode(Box::new(e)))?;
     let path = dir.join(DATASET_PARQUET);
     let mut file = AtomicFile::create(&path)?;
     let props = parquet::file::properties::WriterProperties::builder()
@@ -294,7 +295,7 @@ pub fn signals_batch(dir: &Path, records: &[&SignalRecord]) -> Result<RecordBatc
             Arc::new(kp.finish()),
         ],
     )
-    .map_err(|e| corrupt(e.to_string()))
+    .map_err(|e| DatasetError::Encode(Box::new(e)))
 }
 
 /// Signals per record batch of `signals.arrow` (bounded memory while writing).

@@ -129,7 +129,7 @@ impl ConfounderSpec {
     }
 
     /// Check every constraint; messages name the key. `fs_hz` is the sampling rate.
-    pub fn validate(&self, fs_hz: f64) -> Result<(), String> {
+    pub fn validate(&self, fs_hz: f64) -> Result<(), super::SpecError> {
         self.misalignment_2x
             .check("confounders.misalignment_2x", 0.0, 5.0)?;
         self.bow_um.check("confounders.bow_um", 0.0, 1000.0)?;
@@ -142,7 +142,8 @@ impl ConfounderSpec {
             return Err(format!(
                 "confounders.machine_fraction must be in [0, 1], got {}",
                 self.machine_fraction
-            ));
+            )
+            .into());
         }
         self.speed_wander
             .check("confounders.speed_wander", 0.0, 0.1)?;
@@ -150,9 +151,7 @@ impl ConfounderSpec {
             .check("confounders.speed_wander_hz", 0.01, 100.0)?;
         let (whz, _) = self.speed_wander_hz.bounds();
         if whz <= 0.0 {
-            return Err(format!(
-                "confounders.speed_wander_hz must be > 0 Hz, got {whz}"
-            ));
+            return Err(format!("confounders.speed_wander_hz must be > 0 Hz, got {whz}").into());
         }
         if let Some(d) = &self.pink_snr_db {
             d.check("confounders.pink_snr_db", -20.0, 200.0)?;
@@ -169,9 +168,7 @@ impl ConfounderSpec {
         }
         let w = self.glitch_width_deg;
         if !(w.is_finite() && w > 0.0 && w <= 90.0) {
-            return Err(format!(
-                "confounders.glitch_width_deg must be in (0, 90], got {w}"
-            ));
+            return Err(format!("confounders.glitch_width_deg must be in (0, 90], got {w}").into());
         }
         // Band and mains frequencies only matter (and are only checked) when their option is
         // on: a default must never refuse a spec (e.g. one sampled below 4 kHz).
@@ -182,7 +179,8 @@ impl ConfounderSpec {
             return Err(format!(
                 "confounders.band_hz must satisfy 0 ≤ lo < hi ≤ fs/2 = {}, got [{lo}, {hi}]",
                 0.5 * fs_hz
-            ));
+            )
+            .into());
         }
         if self.line_hz.is_empty() {
             return Err("confounders.line_hz must list at least one frequency".into());
@@ -191,7 +189,8 @@ impl ConfounderSpec {
             return Err(format!(
                 "confounders.line_harmonics must be in 1..=50, got {}",
                 self.line_harmonics
-            ));
+            )
+            .into());
         }
         let pickup = self.line_pickup_um.bounds().1 > 0.0;
         for f in self.line_hz.iter().filter(|_| pickup) {
@@ -199,7 +198,8 @@ impl ConfounderSpec {
                 return Err(format!(
                     "confounders.line_hz entries must be in (0, fs/2 = {}), got {f}",
                     0.5 * fs_hz
-                ));
+                )
+                .into());
             }
         }
         Ok(())

@@ -430,7 +430,7 @@ pub fn read_spec(
         ..spec.into_inner()
     }
     .validate()
-    .map_err(|e| DatasetError::Invalid(format!("--count: {e}")))?;
+    .map_err(|source| DatasetError::Count { count: c, source })?;
     Ok((spec, format!("{text}\n# --count {c}\n")))
 }
 

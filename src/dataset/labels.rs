@@ -90,7 +90,7 @@ pub enum LabelsError {
         source: std::io::Error,
     },
     /// The content is malformed.
-    #[error("{path}:{line}:{column}: {message}")]
+    #[error("{path}:{line}:{column}: {}", crate::error::with_cause(.message, .cause.as_ref()))]
     Parse {
         /// File path.
         path: String,
@@ -100,6 +100,9 @@ pub enum LabelsError {
         column: u64,
         /// What is wrong.
         message: String,
+        /// The CSV parser's error, when there is one.
+        #[source]
+        cause: Option<crate::error::Cause>,
     },
     /// A signal has no row.
     #[error("{path}: no row for signal `{id}`")]
@@ -212,7 +215,8 @@ fn csv_error(path: &str, e: csv::Error) -> LabelsError {
         path: path.to_string(),
         line,
         column,
-        message: e.to_string(),
+        message: String::new(),
+        cause: Some(Box::new(e)),
     }
 }
 
@@ -224,6 +228,7 @@ fn parse(bytes: &[u8], path: &str) -> Result<BTreeMap<String, LabelRow>, LabelsE
         .from_reader(bytes);
     let header = rdr.headers().map_err(|e| csv_error(path, e))?.clone();
     let perr = |line: u64, column: u64, message: String| LabelsError::Parse {
+        cause: None,
         path: path.to_string(),
         line,
         column,

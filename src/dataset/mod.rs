@@ -111,9 +111,29 @@ pub enum DatasetError {
     /// A dataset that does not verify.
     #[error("{0}")]
     Corrupt(String),
-    /// Bad CLI-level option.
+    /// A spec file that does not parse or breaks a constraint (`origin` names the file).
+    #[error("{origin}: {cause}")]
+    SpecFile {
+        /// The file (or `<…>` for embedded text).
+        origin: String,
+        /// The TOML error or the [`SpecError`].
+        #[source]
+        cause: crate::error::Cause,
+    },
+    /// The columnar tables could not be encoded (an Arrow or JSON error).
+    #[error("{0}")]
+    Encode(#[source] crate::error::Cause),
+    /// Bad option.
     #[error("{0}")]
     Invalid(String),
+    /// A signal count that breaks the spec's constraint (`rotordx generate --count`).
+    #[error("{source}")]
+    Count {
+        /// The count given.
+        count: usize,
+        /// The constraint.
+        source: SpecError,
+    },
     /// The worker pool of the requested size could not be built.
     #[error("{0}")]
     Threads(#[source] rayon::ThreadPoolBuildError),
@@ -164,6 +184,54 @@ impl From<crate::io::WriteError> for DatasetError {
         DatasetError::Io {
             path: e.path,
             source: e.source,
+        }
+    }
+}
+
+/// A generation-spec constraint that does not hold (the message names the key, the
+/// constraint and the value).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct SpecError(pub String);
+
+impl From<String> for SpecError {
+    fn from(m: String) -> Self {
+        SpecError(m)
+    }
+}
+
+impl From<&str> for SpecError {
+    fn from(m: &str) -> Self {
+        SpecError(m.to_string())
+    }
+}
+
+/// A `.npy` file this reader does not take (what is wrong, and the parser's error when
+/// a number of the shape does not parse).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{message}{}", .cause.as_ref().map(|c| format!(": {c}")).unwrap_or_default())]
+pub struct NpyError {
+    /// What is wrong.
+    pub message: String,
+    /// The shape number that does not parse.
+    #[source]
+    pub cause: Option<std::num::ParseIntError>,
+}
+
+impl From<&str> for NpyError {
+    fn from(m: &str) -> Self {
+        NpyError {
+            message: m.to_string(),
+            cause: None,
+        }
+    }
+}
+
+impl From<String> for NpyError {
+    fn from(message: String) -> Self {
+        NpyError {
+            message,
+            cause: None,
         }
     }
 }

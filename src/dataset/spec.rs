@@ -406,15 +406,17 @@ impl GenerationSpec {
         text: &str,
         origin: &str,
     ) -> Result<ValidGenerationSpec, super::DatasetError> {
-        let spec: Self = toml::from_str(text)
-            .map_err(|e| super::DatasetError::Spec(format!("{origin}: {e}")))?;
-        spec.validate()
-            .map_err(|e| super::DatasetError::Spec(format!("{origin}: {e}")))
+        let file = |cause: crate::error::Cause| super::DatasetError::SpecFile {
+            origin: origin.to_string(),
+            cause,
+        };
+        let spec: Self = toml::from_str(text).map_err(|e| file(Box::new(e)))?;
+        spec.validate().map_err(|e| file(Box::new(e)))
     }
 
     /// Check every constraint (messages name the key): the way to the
     /// [`ValidGenerationSpec`] that generation takes.
-    pub fn validate(self) -> Result<ValidGenerationSpec, String> {
+    pub fn validate(self) -> Result<ValidGenerationSpec, super::SpecError> {
         self.check()?;
         Ok(ValidGenerationSpec(self))
     }
@@ -571,7 +573,7 @@ impl GenerationSpec {
                 m.y_only_fraction
             ));
         }
-        self.confounders.validate(m.fs_hz)
+        self.confounders.validate(m.fs_hz).map_err(|e| e.0)
     }
 
     /// `[rotor]`: exactly one of `preset`, `model` and a non-empty `[[rotor.family]]` list.

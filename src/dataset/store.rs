@@ -112,7 +112,7 @@ pub fn npy_bytes(channels: &[Vec<f64>]) -> Vec<u8> {
 
 /// Parse `.npy` bytes written by [`npy_bytes`] (little-endian f64, C order,
 /// shape `[rows, cols]`) into column vectors.
-pub fn parse_npy(bytes: &[u8]) -> Result<Vec<Vec<f64>>, String> {
+pub fn parse_npy(bytes: &[u8]) -> Result<Vec<Vec<f64>>, super::NpyError> {
     let (magic, hl) = match (bytes.get(..6), bytes.get(8..10)) {
         (Some(m), Some(&[lo, hi])) => (m, u16::from_le_bytes([lo, hi]) as usize),
         _ => return Err("not an .npy file".into()),
@@ -125,7 +125,7 @@ pub fn parse_npy(bytes: &[u8]) -> Result<Vec<Vec<f64>>, String> {
         .and_then(|h| std::str::from_utf8(h).ok())
         .ok_or("truncated .npy header")?;
     if !header.contains("'<f8'") || header.contains("'fortran_order': True") {
-        return Err(format!("unsupported .npy header {header}"));
+        return Err(format!("unsupported .npy header {header}").into());
     }
     let shape = header
         .split("'shape': (")
@@ -137,11 +137,14 @@ pub fn parse_npy(bytes: &[u8]) -> Result<Vec<Vec<f64>>, String> {
         .filter(|s| !s.trim().is_empty())
         .map(|s| s.trim().parse::<usize>())
         .collect::<Result<_, _>>()
-        .map_err(|e| format!("bad .npy shape `{shape}`: {e}"))?;
+        .map_err(|e| super::NpyError {
+            message: format!("bad .npy shape `{shape}`"),
+            cause: Some(e),
+        })?;
     let (rows, cols) = match dims[..] {
         [r, c] if c > 0 => (r, c),
         [r] => (r, 1),
-        _ => return Err(format!("bad .npy shape `{shape}`")),
+        _ => return Err(format!("bad .npy shape `{shape}`").into()),
     };
     let data = bytes.get(10 + hl..).unwrap_or_default();
     let need = rows.checked_mul(cols).and_then(|n| n.checked_mul(8));
@@ -150,7 +153,8 @@ pub fn parse_npy(bytes: &[u8]) -> Result<Vec<Vec<f64>>, String> {
             ".npy holds {} bytes of data, shape ({rows}, {cols}) needs {}",
             data.len(),
             need.map_or("more".to_string(), |n| n.to_string())
-        ));
+        )
+        .into());
     }
     let mut out = vec![Vec::with_capacity(rows); cols];
     for (chunk, col) in data.chunks_exact(8).zip((0..cols).cycle()) {
@@ -781,8 +785,8 @@ mod tests {
             }
             .validate()
             .unwrap_err();
-            assert!(e.starts_with("signals must be in 1..=10000000"), "{e}");
-            assert!(e.contains(&format!("got {bad}")), "{e}");
+            assert!(e.0.starts_with("signals must be in 1..=10000000"), "{e}");
+            assert!(e.0.contains(&format!("got {bad}")), "{e}");
         }
         for good in [1, 10_000_000] {
             let s = GenerationSpec {

@@ -32,12 +32,13 @@ pub enum ModelError {
         source: std::io::Error,
     },
     /// TOML syntax or unknown/missing key.
-    #[error("{path}: {message}")]
+    #[error("{path}: {source}")]
     Parse {
         /// File path (or `<preset NAME>`).
         path: String,
-        /// Parser message (includes line, column and key).
-        message: String,
+        /// The parser's error (its message includes line, column and key; boxed, it is
+        /// large).
+        source: Box<toml::de::Error>,
     },
     /// A value violates a constraint; `key` is the path such as `pedestals[0].looseness.delta1_m`.
     #[error("{key} {constraint}")]
@@ -62,9 +63,9 @@ impl ModelError {
 impl RotorSpec {
     /// Parse a rotor specification from TOML text; `origin` names the source in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ModelError> {
-        toml::from_str(text).map_err(|e| ModelError::Parse {
+        toml::from_str(text).map_err(|source| ModelError::Parse {
             path: origin.to_string(),
-            message: e.to_string(),
+            source: Box::new(source),
         })
     }
 

@@ -189,8 +189,7 @@ pub fn read_csv(bytes: &[u8], origin: &str, opts: &ReadOptions) -> Result<Signal
     // incrementally: records arrive in file order, so no per-line table is kept.
     let cursor = std::cell::Cell::new((0usize, 1u64));
     let line_of = |pos: Option<&::csv::Position>| line_at(bytes, &cursor, pos);
-    let parser_err =
-        |e: ::csv::Error| at(line_of(e.position()), 1, CsvProblem::Parser(e.to_string()));
+    let parser_err = |e: ::csv::Error| at(line_of(e.position()), 1, CsvProblem::Reader(e.into()));
 
     // Header.
     let header_line;
@@ -760,7 +759,7 @@ impl CsvStream {
                 let line = e
                     .position()
                     .map_or(1, |p| file_line_at(path, bom + p.byte()));
-                at(line, 1, CsvProblem::Parser(e.to_string()))
+                at(line, 1, CsvProblem::Reader(e.into()))
             })?;
             if !more {
                 return Err(at(1, 1, CsvProblem::Empty));
@@ -880,7 +879,7 @@ impl CsvStream {
                 Ok(m) => m,
                 Err(e) => {
                     let line = self.line_of(e.position());
-                    return Err(at(line, 1, CsvProblem::Parser(e.to_string())));
+                    return Err(at(line, 1, CsvProblem::Reader(e.into())));
                 }
             };
             if !more {
@@ -1000,7 +999,7 @@ fn first_cell(raw: &[u8], delimiter: u8) -> Result<f64, (usize, CsvProblem)> {
             parse_number(rec.get(0).unwrap_or_default(), delimiter == b';').map_err(|p| (1, p))
         }
         Ok(false) => Err((1, CsvProblem::NoData)),
-        Err(e) => Err((1, CsvProblem::Parser(e.to_string()))),
+        Err(e) => Err((1, CsvProblem::Reader(e.into()))),
     }
 }
 

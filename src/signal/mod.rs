@@ -694,9 +694,30 @@ pub enum CsvProblem {
         /// The limit.
         max: usize,
     },
-    /// The CSV parser itself failed (e.g. an I/O error while reading).
+    /// The record's time column does not give a usable step (what is wrong).
     #[error("{0}")]
     Parser(String),
+    /// The CSV parser itself failed (e.g. an I/O error while reading).
+    #[error("{0}")]
+    Reader(#[source] CsvReaderError),
+}
+
+/// The CSV parser's own error, shared so that a [`CsvProblem`] stays `Clone`; two are
+/// equal when they say the same.
+#[derive(Clone, Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct CsvReaderError(pub std::sync::Arc<::csv::Error>);
+
+impl PartialEq for CsvReaderError {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.to_string() == other.0.to_string()
+    }
+}
+
+impl From<::csv::Error> for CsvReaderError {
+    fn from(e: ::csv::Error) -> Self {
+        CsvReaderError(std::sync::Arc::new(e))
+    }
 }
 
 /// Errors of the signal stage.

@@ -97,6 +97,16 @@ fn art_err(path: &str, message: impl Into<String>) -> TwinError {
     TwinError::Artifact {
         path: path.to_string(),
         message: message.into(),
+        cause: None,
+    }
+}
+
+/// [`art_err`] keeping the decoder's error as the source.
+fn art_cause(path: &str, message: &str, cause: postcard::Error) -> TwinError {
+    TwinError::Artifact {
+        path: path.to_string(),
+        message: message.to_string(),
+        cause: Some(Box::new(cause)),
     }
 }
 
@@ -128,8 +138,8 @@ impl TwinArtifact {
             ranges: self.info.ranges.clone(),
             model: self.model.to_binary()?,
         };
-        let payload = postcard::to_stdvec(&file)
-            .map_err(|e| art_err("<memory>", format!("cannot encode: {e}")))?;
+        let payload =
+            postcard::to_stdvec(&file).map_err(|e| art_cause("<memory>", "cannot encode", e))?;
         let mut out = Vec::with_capacity(TWIN_MAGIC.len() + payload.len() + 32);
         out.extend_from_slice(TWIN_MAGIC);
         out.extend_from_slice(&payload);
@@ -154,7 +164,7 @@ impl TwinArtifact {
             ));
         }
         let f: TwinFile = postcard::from_bytes(payload)
-            .map_err(|e| art_err(origin, format!("unexpected content: {e}")))?;
+            .map_err(|e| art_cause(origin, "unexpected content", e))?;
         if f.format_version != TWIN_FORMAT_VERSION {
             return Err(art_err(
                 origin,

@@ -179,6 +179,20 @@ fn refuse(p: &CalibrationParams, message: impl Into<String>) -> TwinError {
     TwinError::Baseline {
         path: p.baseline.display().to_string(),
         message: message.into(),
+        cause: None,
+    }
+}
+
+/// [`refuse`] with the underlying error as the source (`message` may be empty).
+fn refuse_cause(
+    p: &CalibrationParams,
+    message: impl Into<String>,
+    cause: impl Into<crate::error::Cause>,
+) -> TwinError {
+    TwinError::Baseline {
+        path: p.baseline.display().to_string(),
+        message: message.into(),
+        cause: Some(cause.into()),
     }
 }
 
@@ -218,7 +232,7 @@ fn measure(p: &CalibrationParams) -> Result<Measured, TwinError> {
         source,
     })?;
     let signal = crate::signal::read_csv(&bytes, &origin, &crate::signal::ReadOptions::default())
-        .map_err(|e| refuse(p, e.to_string()))?;
+        .map_err(|e| refuse_cause(p, "", e))?;
     let mut ex = dataset::dataset_extractor()?;
     // The record's own speed (tacho or estimate), to check a given --rpm against.
     let own = ex.analyse(&signal)?;
@@ -243,7 +257,7 @@ fn measure(p: &CalibrationParams) -> Result<Measured, TwinError> {
     };
     let signal = signal
         .with_speed(crate::signal::RotorSpeed::given_rpm(rpm))
-        .map_err(|e| refuse(p, e.to_string()))?;
+        .map_err(|e| refuse_cause(p, "", e))?;
     let a = ex.analyse(&signal)?;
     let fv = ex.features_of(&a);
     let ev = crate::classify::RobustEvidence::from_features(|f| fv.get(f));
@@ -419,9 +433,10 @@ pub fn calibrate(rotor: &TwinRotor, p: &CalibrationParams) -> Result<Calibration
         ));
     }
     check_speed_range(rotor, m.rpm, m.rpm).map_err(|e| {
-        refuse(
+        refuse_cause(
             p,
-            format!("its speed {:.0} rev/min cannot be simulated: {e}", m.rpm),
+            format!("its speed {:.0} rev/min cannot be simulated", m.rpm),
+            e,
         )
     })?;
     let dofs = crate::dynamics::resolve_probes(&rotor.model, &["n6y".into(), "n6z".into()])?;

@@ -69,31 +69,48 @@ pub enum TwinError {
         source: crate::model::ModelError,
     },
     /// The rotor file lacks what a twin needs (a loose pedestal first, the node-6 probes).
-    #[error("rotor file {path}: {message}")]
+    #[error("rotor file {path}: {}", crate::error::with_cause(.message, .cause.as_ref()))]
     RotorUnsuitable {
         /// Rotor file.
         path: String,
         /// What is missing.
         message: String,
+        /// The underlying error, when there is one.
+        #[source]
+        cause: Option<crate::error::Cause>,
     },
     /// A parameter out of its range (the message names it).
     #[error("{0}")]
     Params(String),
+    /// The twin's generation spec does not hold or serialise (`what` says which).
+    #[error("{what}: {source}")]
+    Spec {
+        /// What failed.
+        what: &'static str,
+        /// The spec error.
+        source: crate::error::Cause,
+    },
     /// A baseline record that cannot calibrate the twin (not linear, another speed, …).
-    #[error("baseline {path}: {message}")]
+    #[error("baseline {path}: {}", crate::error::with_cause(.message, .cause.as_ref()))]
     Baseline {
         /// The record.
         path: String,
         /// Why.
         message: String,
+        /// The underlying error, when there is one.
+        #[source]
+        cause: Option<crate::error::Cause>,
     },
     /// A file that is not a twin artifact, or a damaged one.
-    #[error("twin artifact {path}: {message}")]
+    #[error("twin artifact {path}: {}", crate::error::with_cause(.message, .cause.as_ref()))]
     Artifact {
         /// File.
         path: String,
         /// What is wrong.
         message: String,
+        /// The underlying error, when there is one.
+        #[source]
+        cause: Option<crate::error::Cause>,
     },
     /// Reading a file failed.
     #[error("cannot read {path}: {source}")]
@@ -132,6 +149,7 @@ impl TwinError {
             TwinError::Rotor { .. }
             | TwinError::RotorUnsuitable { .. }
             | TwinError::Params(_)
+            | TwinError::Spec { .. }
             | TwinError::Baseline { .. }
             | TwinError::Artifact { .. }
             | TwinError::Read { .. } => true,
@@ -177,7 +195,8 @@ pub fn load_rotor(path: &Path) -> Result<TwinRotor, TwinError> {
     })?;
     let text = String::from_utf8(bytes.clone()).map_err(|e| TwinError::RotorUnsuitable {
         path: p.clone(),
-        message: format!("not UTF-8 text: {e}"),
+        message: "not UTF-8 text".into(),
+        cause: Some(Box::new(e)),
     })?;
     let rotor_err = |source| TwinError::Rotor {
         path: p.clone(),
@@ -186,6 +205,7 @@ pub fn load_rotor(path: &Path) -> Result<TwinRotor, TwinError> {
     let spec = RotorSpec::from_toml_str(&text, &p).map_err(rotor_err)?;
     let model = spec.validate().map_err(rotor_err)?;
     let unsuitable = |message: String| TwinError::RotorUnsuitable {
+        cause: None,
         path: p.clone(),
         message,
     };
@@ -366,8 +386,10 @@ pub fn twin_spec(
     // 10X must be resolved (2.5 samples per period of the 10th order).
     let need = 2.5 * 10.0 * rpm_hi / 60.0;
     m.fs_hz = draws.fs_hz.unwrap_or(m.fs_hz).max(need.ceil());
-    s.validate()
-        .map_err(|e| TwinError::Params(format!("twin spec: {e}")))
+    s.validate().map_err(|e| TwinError::Spec {
+        what: "twin spec",
+        source: Box::new(e),
+    })
 }
 
 /// Twin parameters (unchecked); [`TwinParams::validate`] is the way to use them.
@@ -556,8 +578,10 @@ pub fn build(
         progress(TwinStage::Generate, d, t)
     })?;
     times.generation = gen;
-    let spec_toml = toml::to_string(&*spec)
-        .map_err(|e| TwinError::Params(format!("twin spec does not serialise: {e}")))?;
+    let spec_toml = toml::to_string(&*spec).map_err(|e| TwinError::Spec {
+        what: "twin spec does not serialise",
+        source: Box::new(e),
+    })?;
     let data = records_dataset(&records, &family_label(rotor))?.with_provenance(
         crate::features::FEATURE_SET_VERSION,
         classify::sha256_tagged(spec_toml.as_bytes()),
