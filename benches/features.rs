@@ -44,8 +44,8 @@ fn signal_with_noise(fs: f64, with_speed: bool, noise_rms: f64) -> Signal {
         fs,
         0.0,
         vec![
-            Channel::new("y", LengthUnit::Um, y),
-            Channel::new("z", LengthUnit::Um, z),
+            Channel::from_metres("y", LengthUnit::Um, y),
+            Channel::from_metres("z", LengthUnit::Um, z),
         ],
     )
     .expect("valid synthetic signal");

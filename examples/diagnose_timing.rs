@@ -32,7 +32,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let chans = ["y", "z"]
             .iter()
             .zip(&channels)
-            .map(|(n, c)| Channel::new(*n, LengthUnit::M, c.clone()))
+            .map(|(n, c)| Channel::from_metres(*n, LengthUnit::M, c.clone()))
             .collect();
         let signal = Signal::new(fs, 0.0, chans)?;
         let report = diagnose(&signal, &model, &ranges, &params)?;

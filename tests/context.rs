@@ -116,7 +116,7 @@ fn mirrored_features_are_the_features_of_the_mirrored_record() {
             .enumerate()
             .map(|(i, c)| {
                 let sign = if i == 1 { -1.0 } else { 1.0 };
-                Channel::new(
+                Channel::from_metres(
                     c.name.clone(),
                     LengthUnit::Um,
                     c.samples_m.iter().map(|v| sign * v).collect(),

@@ -837,8 +837,8 @@ fn the_second_reading_of_a_late_starting_record_keeps_its_revolutions() {
             fs,
             t0,
             vec![
-                Channel::new("y", LengthUnit::Um, y.clone()),
-                Channel::new("z", LengthUnit::Um, z.clone()),
+                Channel::from_metres("y", LengthUnit::Um, y.clone()),
+                Channel::from_metres("z", LengthUnit::Um, z.clone()),
             ],
         )
         .unwrap()
@@ -1101,8 +1101,8 @@ fn last_revs_analyses_that_many_revolutions_of_a_late_starting_record() {
         fs,
         t0,
         vec![
-            Channel::new("y", LengthUnit::Um, wave(0.0)),
-            Channel::new("z", LengthUnit::Um, wave(-1.4)),
+            Channel::from_metres("y", LengthUnit::Um, wave(0.0)),
+            Channel::from_metres("z", LengthUnit::Um, wave(-1.4)),
         ],
     )
     .unwrap()

@@ -845,8 +845,8 @@ fn an_estimated_speed_analyses_every_whole_revolution_of_a_late_starting_record(
         fs,
         2.0137,
         vec![
-            rotordx::signal::Channel::new("y", rotordx::signal::LengthUnit::Um, y),
-            rotordx::signal::Channel::new("z", rotordx::signal::LengthUnit::Um, z),
+            rotordx::signal::Channel::from_metres("y", rotordx::signal::LengthUnit::Um, y),
+            rotordx::signal::Channel::from_metres("z", rotordx::signal::LengthUnit::Um, z),
         ],
     )
     .unwrap();

@@ -10,6 +10,7 @@ mod confound;
 mod context;
 mod dataset;
 mod diagnose;
+mod diagnoser;
 mod dynamics;
 mod families;
 mod fe;

@@ -606,8 +606,8 @@ fn csv_round_trip_preserves_samples_units_and_speed() {
         fs,
         0.25,
         vec![
-            Channel::new("y", LengthUnit::Um, y),
-            Channel::new("z", LengthUnit::Mm, z),
+            Channel::from_metres("y", LengthUnit::Um, y),
+            Channel::from_metres("z", LengthUnit::Mm, z),
         ],
     )
     .unwrap()
@@ -850,7 +850,7 @@ fn csv_time_tolerance_accepts_rounded_stamps() {
 
 #[test]
 fn signal_new_checks_its_invariants() {
-    let c = |n: &str, v: Vec<f64>| Channel::new(n, LengthUnit::Um, v);
+    let c = |n: &str, v: Vec<f64>| Channel::from_metres(n, LengthUnit::Um, v);
     assert!(Signal::new(0.0, 0.0, vec![c("y", vec![0.0; 4])]).is_err());
     assert!(Signal::new(f64::NAN, 0.0, vec![c("y", vec![0.0; 4])]).is_err());
     assert!(Signal::new(1.0, 0.0, vec![]).is_err());
@@ -1459,9 +1459,9 @@ fn every_resampling_kernel_gives_the_same_bits() {
             fs,
             0.0,
             vec![
-                Channel::new("y", LengthUnit::Um, y.clone()),
-                Channel::new("z", LengthUnit::Um, z.clone()),
-                Channel::new("w", LengthUnit::Um, y.clone()),
+                Channel::from_metres("y", LengthUnit::Um, y.clone()),
+                Channel::from_metres("z", LengthUnit::Um, z.clone()),
+                Channel::from_metres("w", LengthUnit::Um, y.clone()),
             ],
         )
         .unwrap();
@@ -1579,8 +1579,8 @@ fn a_window_is_the_part_of_the_record_it_names() {
         fs,
         0.25,
         vec![
-            Channel::new("y", LengthUnit::Um, y.clone()),
-            Channel::new("z", LengthUnit::Mm, z.clone()),
+            Channel::from_metres("y", LengthUnit::Um, y.clone()),
+            Channel::from_metres("z", LengthUnit::Mm, z.clone()),
         ],
     )
     .unwrap()
@@ -1597,7 +1597,7 @@ fn a_window_is_the_part_of_the_record_it_names() {
     assert_eq!(w.channels()[1].name, "z");
     // The whole record is a window of itself; without a speed, the window has none.
     assert_eq!(s.window(0, n).unwrap(), s);
-    let bare = Signal::new(fs, 0.0, vec![Channel::new("y", LengthUnit::Um, y)]).unwrap();
+    let bare = Signal::new(fs, 0.0, vec![Channel::from_metres("y", LengthUnit::Um, y)]).unwrap();
     assert_eq!(bare.window(10, 20).unwrap().speed(), None);
     for (start, len) in [(400, 101), (n, 2), (usize::MAX, 2), (0, 1)] {
         assert!(s.window(start, len).is_err(), "{start}+{len}");

@@ -5,7 +5,7 @@
 
 use crate::common::{bin, tmp_file, Rng};
 use rotordx::dataset::Severity;
-use rotordx::diagnose::{default_model, default_ranges, DiagnoseParams};
+use rotordx::diagnose::{default_model, default_ranges, DiagnoseParams, Diagnoser};
 use rotordx::signal::{read_csv, CsvProblem, CsvStream, ReadOptions, Signal, SpeedSource};
 use rotordx::trend::{trend_of_signal, trend_stream, TrendError, TrendParams};
 use std::f64::consts::TAU;
@@ -199,7 +199,7 @@ fn memory_windows(sig: &Signal, n: usize) -> Vec<Signal> {
                 .channels()
                 .iter()
                 .map(|c| {
-                    rotordx::signal::Channel::new(
+                    rotordx::signal::Channel::from_metres(
                         c.name.clone(),
                         c.unit,
                         c.samples_m[start..start + n].to_vec(),
@@ -270,7 +270,7 @@ fn streamed_trend_equals_the_in_memory_trend_and_finds_the_change() {
     let text = csv(&data, 0, true, "");
     let path = tmp("trend.csv");
     std::fs::write(&path, &text).unwrap();
-    let (model, ranges) = (default_model().unwrap(), default_ranges().unwrap());
+    let diagnoser = Diagnoser::new(default_model().unwrap(), default_ranges().unwrap()).unwrap();
     let origin = path.display().to_string();
     for rpm in [None, Some(4000.0)] {
         let params = TrendParams {
@@ -281,10 +281,10 @@ fn streamed_trend_equals_the_in_memory_trend_and_finds_the_change() {
             },
         };
         let mem = read_csv(text.as_bytes(), &origin, &ReadOptions::default()).unwrap();
-        let want = trend_of_signal(&mem, &origin, &model, &ranges, &params).unwrap();
+        let want = trend_of_signal(&mem, &origin, &diagnoser, &params).unwrap();
         let mut calls = Vec::new();
         let stream = CsvStream::open(&path, &ReadOptions::default()).unwrap();
-        let got = trend_stream(stream, &model, &ranges, &params, &mut |p| calls.push(*p)).unwrap();
+        let got = trend_stream(stream, &diagnoser, &params, &mut |p| calls.push(*p)).unwrap();
         assert_eq!(got, want, "rpm {rpm:?}");
         // Same windows, same numbers, bit for bit (PartialEq on f64 would let −0 = 0 pass).
         assert_eq!(
@@ -450,14 +450,14 @@ fn stream_errors_name_the_file_line_and_column() {
 fn trend_parameters_are_checked() {
     let path = tmp("params.csv");
     std::fs::write(&path, csv(&rows(2000, 1000.0, 2000, 5), 0, true, "")).unwrap();
-    let (model, ranges) = (default_model().unwrap(), default_ranges().unwrap());
+    let diagnoser = Diagnoser::new(default_model().unwrap(), default_ranges().unwrap()).unwrap();
     for w in [0.0, -1.0, f64::NAN, 0.01, 3.0] {
         let s = CsvStream::open(&path, &ReadOptions::default()).unwrap();
         let params = TrendParams {
             window_s: w,
             diagnose: DiagnoseParams::default(),
         };
-        let e = trend_stream(s, &model, &ranges, &params, &mut |_| {}).unwrap_err();
+        let e = trend_stream(s, &diagnoser, &params, &mut |_| {}).unwrap_err();
         assert!(
             matches!(e, TrendError::Params(_)) && e.is_input(),
             "{w}: {e}"

@@ -2,18 +2,9 @@
 
 use super::CliError;
 use clap::Args;
-use rotordx::diagnose::{self, DiagnoseParams, ReferenceRanges, SeverityModel};
+use rotordx::diagnose::{self, DiagnoseParams};
 use rotordx::signal::{LengthUnit, ReadOptions, Signal};
 use std::path::PathBuf;
-
-/// Whether a read failed only because a displacement column has no unit suffix at all
-/// (`y` rather than `y_um`); a suffix that is no known unit (`y_mils`) stays an error.
-fn lacks_unit_suffix(e: &rotordx::signal::SignalError) -> bool {
-    matches!(
-        e.csv_problem(),
-        Some(rotordx::signal::CsvProblem::UnknownUnit { unit, .. }) if unit.is_empty()
-    )
-}
 
 /// A file without unit suffixes is read in `unit`, and the user is told so and why (stderr).
 /// Every model input is scale-free, so the class does not depend on the unit; the p-p and the
@@ -33,19 +24,6 @@ fn note_read_as(origin: &str, unit: LengthUnit) {
     eprintln!(
         "note: {origin}: a displacement column has no unit suffix, so every displacement column is read {why}; the class does not depend on the unit, the p-p and the vibration zone do: give --unit m|mm|um or name the columns <name>_<unit>"
     );
-}
-
-/// Rows a streamed record without unit suffixes is probed on for its unit.
-const UNIT_PROBE_ROWS: usize = 4096;
-
-/// Largest peak-to-peak over the channels of `signal`, in `unit`.
-fn largest_pp_in(signal: &Signal, unit: LengthUnit) -> f64 {
-    signal
-        .channels()
-        .iter()
-        .map(|c| c.peak_to_peak_m() / unit.to_metres())
-        .filter(|pp| pp.is_finite())
-        .fold(0.0, f64::max)
 }
 
 /// Signal input options shared by `diagnose` and `features`.
@@ -101,20 +79,12 @@ impl SignalArgs {
         let bytes = std::fs::read(path)
             .map_err(|e| CliError::input(anyhow::anyhow!("cannot read {}: {e}", path.display())))?;
         let origin = path.display().to_string();
-        let read = |opts: &ReadOptions| rotordx::signal::read_csv(&bytes, &origin, opts);
-        let signal = match read(&self.read_options()) {
-            Err(e) if self.unit.is_none() && lacks_unit_suffix(&e) => {
-                let s = read(&self.read_options_in(LengthUnit::Um)).map_err(CliError::input)?;
-                let unit = rotordx::signal::unit_of_unlabelled(largest_pp_in(&s, LengthUnit::Um));
-                note_read_as(&origin, unit);
-                if unit == LengthUnit::Um {
-                    s
-                } else {
-                    read(&self.read_options_in(unit)).map_err(CliError::input)?
-                }
-            }
-            r => r.map_err(CliError::input)?,
-        };
+        let (signal, guessed) =
+            rotordx::signal::read_csv_any_unit(&bytes, &origin, &self.read_options())
+                .map_err(CliError::input)?;
+        if let Some(unit) = guessed {
+            note_read_as(&origin, unit);
+        }
         let chans: Vec<(String, LengthUnit)> = signal
             .channels()
             .iter()
@@ -131,15 +101,6 @@ impl SignalArgs {
             max_rows: self.max_rows,
             fs_hz: self.fs,
             ..ReadOptions::default()
-        }
-    }
-
-    /// [`SignalArgs::read_options`] with every displacement column read in `unit` (the
-    /// retry for a file whose columns carry no unit suffix).
-    pub fn read_options_in(&self, unit: LengthUnit) -> ReadOptions {
-        ReadOptions {
-            unit: Some(unit),
-            ..self.read_options()
         }
     }
 
@@ -180,17 +141,12 @@ impl SignalArgs {
                 names.get(pick).copied().unwrap_or("?")
             );
         }
-        if let Some((name, _)) = chans.get(pick) {
-            if rotordx::signal::is_horizontal_name(name) {
-                let found: Vec<String> = chans.iter().map(|(n, u)| format!("{n}_{u}")).collect();
-                return Err(CliError::input(anyhow::anyhow!(
-                    "{}: no vertical displacement column (found {}; `{}` is horizontal): name the vertical column with --y <name>",
-                    path.display(),
-                    found.join(", "),
-                    name
-                )));
-            }
-        }
+        rotordx::signal::checked_default_vertical(chans).map_err(|e| {
+            CliError::input(anyhow::anyhow!(
+                "{}: {e}: name the vertical column with --y <name>",
+                path.display()
+            ))
+        })?;
         Ok(())
     }
 
@@ -330,7 +286,7 @@ pub fn run_with_model(a: DiagnoseArgs) -> Result<(), CliError> {
 
 pub fn run(a: DiagnoseArgs, diagnoser: &diagnose::Diagnoser) -> Result<(), CliError> {
     if let Some(w) = a.windows {
-        return run_windows(&a, w, diagnoser.model(), diagnoser.ranges());
+        return run_windows(&a, w, diagnoser);
     }
     let signal = a.input.load()?;
     let mut context = diagnose::Context::new(a.input.params(a.last_revs, a.spin)?)?;
@@ -380,12 +336,7 @@ pub fn run(a: DiagnoseArgs, diagnoser: &diagnose::Diagnoser) -> Result<(), CliEr
 
 /// `--windows`: the record is streamed window by window ([`rotordx::trend::trend_stream`],
 /// bounded memory), progress on stderr, the trend on stdout, the trend figure at `--plot`.
-fn run_windows(
-    a: &DiagnoseArgs,
-    w: f64,
-    model: &dyn SeverityModel,
-    ranges: &ReferenceRanges,
-) -> Result<(), CliError> {
+fn run_windows(a: &DiagnoseArgs, w: f64, diagnoser: &diagnose::Diagnoser) -> Result<(), CliError> {
     if a.report.is_some() {
         return Err(CliError::input(anyhow::anyhow!(
             "--report is not available with --windows (use --plot for the trend figure and --json for the numbers)"
@@ -403,29 +354,11 @@ fn run_windows(
     // Rows/s from the start: the pre-scan of the file is part of the cost.
     let started = std::time::Instant::now();
     let origin = path.display().to_string();
-    let stream = match rotordx::signal::CsvStream::open(path, &input.read_options()) {
-        Err(e) if input.unit.is_none() && lacks_unit_suffix(&e) => {
-            let open = |unit| {
-                rotordx::signal::CsvStream::open(path, &input.read_options_in(unit))
-                    .map_err(CliError::input)
-            };
-            // The unit from the magnitude of the first rows (the bands are a factor 100
-            // apart, so a few revolutions tell them), then the stream from the start.
-            let mut probe = open(LengthUnit::Um)?;
-            let unit = match probe
-                .next_window(UNIT_PROBE_ROWS)
-                .map_err(CliError::input)?
-            {
-                Some(first) => {
-                    rotordx::signal::unit_of_unlabelled(largest_pp_in(&first, LengthUnit::Um))
-                }
-                None => LengthUnit::Um,
-            };
-            note_read_as(&origin, unit);
-            open(unit)?
-        }
-        r => r.map_err(CliError::input)?,
-    };
+    let (stream, guessed) = rotordx::signal::CsvStream::open_any_unit(path, &input.read_options())
+        .map_err(CliError::input)?;
+    if let Some(unit) = guessed {
+        note_read_as(&origin, unit);
+    }
     input.check_vertical(path, &stream.channels())?;
     let params = rotordx::trend::TrendParams {
         window_s: w,
@@ -448,7 +381,7 @@ fn run_windows(
             );
         }
     };
-    let trend = rotordx::trend::trend_stream(stream, model, ranges, &params, &mut progress)?;
+    let trend = rotordx::trend::trend_stream(stream, diagnoser, &params, &mut progress)?;
     if let Some(p) = &a.plot {
         rotordx::trend::trend_figure(&trend, p).map_err(CliError::input)?;
     }

@@ -8,7 +8,7 @@ use super::{
     DiagnoseError, DiagnoseParams, DiagnosisReport, ReferenceRanges, ValidDiagnoseParams,
 };
 use crate::classify::ModelArtifact;
-use crate::signal::Signal;
+use crate::signal::{check_default_vertical, Signal};
 
 /// What the user knows about the machine and the record: channels, speed, spin sense, probe
 /// frame ([`DiagnoseParams`], checked), and baseline records of the machine when it was tight.
@@ -56,7 +56,7 @@ impl Context {
 /// use rotordx::diagnose::{Context, Diagnoser};
 /// use rotordx::signal::{Channel, LengthUnit, Signal};
 /// // 2 s of a 1X vibration at 50 Hz (3000 rev/min), 10 µm, sampled at 5120 Hz.
-/// let y: Vec<f64> = (0..10240).map(|k| 1e-5 * (std::f64::consts::TAU * 50.0 * k as f64 / 5120.0).cos()).collect();
+/// let y: Vec<f64> = (0..10240).map(|k| 10.0 * (std::f64::consts::TAU * 50.0 * k as f64 / 5120.0).cos()).collect();
 /// let signal = Signal::new(5120.0, 0.0, vec![Channel::new("y", LengthUnit::Um, y)]).unwrap();
 /// let context = Context::new(rotordx::diagnose::DiagnoseParams { rpm: Some(3000.0), ..Default::default() }).unwrap();
 /// let report = Diagnoser::embedded().unwrap().diagnose(&signal, &context).unwrap();
@@ -116,12 +116,21 @@ impl Diagnoser {
     }
 
     /// Diagnose `signal` in `context`: against its baselines with the baseline model when
-    /// there are any ([`diagnose_against`]), else as one record ([`diagnose`]).
+    /// there are any ([`diagnose_against`]), else as one record ([`diagnose`]). Without a
+    /// named vertical channel (`params.y`), a record (or baseline) whose default vertical
+    /// channel is a horizontal one is refused
+    /// ([`crate::signal::check_default_vertical`]).
     pub fn diagnose(
         &self,
         signal: &Signal,
         context: &Context,
     ) -> Result<DiagnosisReport, DiagnoseError> {
+        if context.params.y.is_none() {
+            check_default_vertical(signal)?;
+            for b in &context.baselines {
+                check_default_vertical(&b.signal)?;
+            }
+        }
         if context.baselines.is_empty() {
             diagnose(signal, &self.model, &self.ranges, &context.params)
         } else {

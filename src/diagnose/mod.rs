@@ -859,7 +859,13 @@ fn last_revolutions(signal: &Signal, n: usize, rpm: Option<f64>) -> Result<Signa
     let chans = signal
         .channels()
         .iter()
-        .map(|c| crate::signal::Channel::new(c.name.clone(), c.unit, c.samples_m[start..].to_vec()))
+        .map(|c| {
+            crate::signal::Channel::from_metres(
+                c.name.clone(),
+                c.unit,
+                c.samples_m[start..].to_vec(),
+            )
+        })
         .collect();
     let s = Signal::new(
         signal.fs_hz(),

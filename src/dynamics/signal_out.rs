@@ -18,7 +18,7 @@ pub fn yz_signal(channels: &[Vec<f64>], fs_hz: f64, rpm: f64) -> Result<Signal, 
     let ch = channels
         .iter()
         .enumerate()
-        .map(|(i, c)| Channel::new(name(i), LengthUnit::Um, c.clone()))
+        .map(|(i, c)| Channel::from_metres(name(i), LengthUnit::Um, c.clone()))
         .collect();
     Signal::new(fs_hz, 0.0, ch).and_then(|s| s.with_speed(RotorSpeed::given_rpm(rpm)))
 }

@@ -490,7 +490,7 @@ fn assemble(
         match col {
             Column::Time => {}
             Column::Displacement { name, factor, unit } => {
-                channels.push(Channel::new(
+                channels.push(Channel::from_metres(
                     name.clone(),
                     *unit,
                     values.into_iter().map(|v| v * factor).collect(),

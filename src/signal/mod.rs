@@ -25,6 +25,7 @@ pub mod order;
 pub mod reduce;
 pub mod spectrum;
 pub mod speed;
+mod unlabelled;
 
 pub use self::csv::{
     load_csv, read_csv, save_csv, write_csv, CsvStream, ReadOptions, DEFAULT_MAX_ROWS,
@@ -38,6 +39,10 @@ pub use spectrum::{FullSpectrum, Spectrum, SpectrumPlanner, Window};
 pub use speed::{
     estimate_speed, estimate_speed_in, speed_from_pulses, SpeedEstimate, SpeedScratch, SpeedSearch,
     MAINS_HZ,
+};
+pub use unlabelled::{
+    check_default_vertical, checked_default_vertical, lacks_unit_suffix, read_csv_any_unit,
+    UNIT_PROBE_ROWS,
 };
 
 use serde::{Deserialize, Serialize};
@@ -395,8 +400,16 @@ impl Channel {
         }
     }
 
-    /// A channel from samples already in metres.
-    pub fn new(name: impl Into<String>, unit: LengthUnit, samples_m: Vec<f64>) -> Self {
+    /// A channel from samples in `unit` (converted to metres; the channel is written
+    /// back in `unit`): `Channel::new("y", LengthUnit::Mm, mm)` reads millimetres.
+    pub fn new(name: impl Into<String>, unit: LengthUnit, samples: Vec<f64>) -> Self {
+        let k = unit.to_metres();
+        let samples_m = samples.into_iter().map(|v| v * k).collect();
+        Self::from_metres(name, unit, samples_m)
+    }
+
+    /// A channel from samples already in metres, written in `unit`.
+    pub fn from_metres(name: impl Into<String>, unit: LengthUnit, samples_m: Vec<f64>) -> Self {
         Channel {
             name: name.into(),
             unit,
@@ -513,7 +526,7 @@ impl Signal {
         let channels = self
             .channels
             .iter()
-            .map(|c| Channel::new(c.name.clone(), c.unit, c.samples_m[start..end].to_vec()))
+            .map(|c| Channel::from_metres(c.name.clone(), c.unit, c.samples_m[start..end].to_vec()))
             .collect();
         let w = Signal::new(self.fs_hz, self.t0_s + start as f64 / self.fs_hz, channels)?;
         match self.speed {
@@ -763,6 +776,14 @@ pub enum SignalError {
         samples_per_rev: f64,
         /// Minimum.
         needed: usize,
+    },
+    /// No channel is named vertical and the one a diagnosis would take is horizontal.
+    #[error("no vertical displacement column (found {}; `{horizontal}` is horizontal)", .found.join(", "))]
+    NoVertical {
+        /// The displacement columns (`name_unit`).
+        found: Vec<String>,
+        /// The horizontal channel that would have been taken.
+        horizontal: String,
     },
     /// No speed could be estimated (no spectral lines in the search range).
     #[error("cannot estimate the rotor speed: {0}; give it explicitly (--rpm)")]

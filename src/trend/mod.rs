@@ -22,7 +22,7 @@ pub use figure::{trend_figure, TrendFigure};
 
 use crate::dataset::Severity;
 use crate::diagnose::{
-    self, DiagnoseError, DiagnoseParams, DiagnosisReport, ReferenceRanges, ValidDiagnoseParams,
+    Context, DiagnoseError, DiagnoseParams, Diagnoser, DiagnosisReport, ValidDiagnoseParams,
 };
 use crate::features::Feature;
 use crate::signal::{CsvStream, MotionForm, Signal, SignalError, SpeedSource};
@@ -103,6 +103,19 @@ impl TrendParams {
             )));
         }
         Ok((n as usize, diagnose))
+    }
+
+    /// [`TrendParams::check`], with the diagnosis context of every window (one-record
+    /// readings: no baselines).
+    fn context(&self, fs_hz: f64, rows: usize) -> Result<(usize, Context), TrendError> {
+        let (n, params) = self.check(fs_hz, rows)?;
+        Ok((
+            n,
+            Context {
+                params,
+                baselines: Vec::new(),
+            },
+        ))
     }
 }
 
@@ -244,15 +257,16 @@ pub struct Progress {
 fn diagnose_window(
     index: usize,
     w: &Signal,
-    model: &dyn diagnose::SeverityModel,
-    ranges: &ReferenceRanges,
-    params: &ValidDiagnoseParams,
+    diagnoser: &Diagnoser,
+    context: &Context,
 ) -> Result<WindowDiagnosis, TrendError> {
-    let r = diagnose::diagnose(w, model, ranges, params).map_err(|error| TrendError::Window {
-        index,
-        t0_s: w.t0_s(),
-        error: Box::new(error),
-    })?;
+    let r = diagnoser
+        .diagnose(w, context)
+        .map_err(|error| TrendError::Window {
+            index,
+            t0_s: w.t0_s(),
+            error: Box::new(error),
+        })?;
     WindowDiagnosis::from_report(index, w.t0_s(), &r)
 }
 
@@ -261,15 +275,14 @@ fn diagnose_window(
 pub fn trend_of_signal(
     signal: &Signal,
     source: &str,
-    model: &dyn diagnose::SeverityModel,
-    ranges: &ReferenceRanges,
+    diagnoser: &Diagnoser,
     params: &TrendParams,
 ) -> Result<Trend, TrendError> {
-    let (n, dp) = params.check(signal.fs_hz(), signal.len())?;
+    let (n, context) = params.context(signal.fs_hz(), signal.len())?;
     let mut windows = Vec::new();
     for (i, start) in (0..=signal.len() - n).step_by(n).enumerate() {
         let s = signal.window(start, n)?;
-        windows.push(diagnose_window(i, &s, model, ranges, &dp)?);
+        windows.push(diagnose_window(i, &s, diagnoser, &context)?);
     }
     let summary = TrendSummary::of(&windows);
     Ok(Trend {
@@ -288,18 +301,17 @@ pub fn trend_of_signal(
 /// [module docs](self)); `progress` is called after each window.
 pub fn trend_stream(
     mut stream: CsvStream,
-    model: &dyn diagnose::SeverityModel,
-    ranges: &ReferenceRanges,
+    diagnoser: &Diagnoser,
     params: &TrendParams,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Trend, TrendError> {
     let rows = stream.rows();
-    let (n, dp) = params.check(stream.fs_hz(), rows)?;
+    let (n, context) = params.context(stream.fs_hz(), rows)?;
     let total = rows / n;
     let mut windows = Vec::with_capacity(total);
     while let Some(w) = stream.next_window(n)? {
         let i = windows.len();
-        windows.push(diagnose_window(i, &w, model, ranges, &dp)?);
+        windows.push(diagnose_window(i, &w, diagnoser, &context)?);
         progress(&Progress {
             windows_done: windows.len(),
             windows_total: total,

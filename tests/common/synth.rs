@@ -43,7 +43,7 @@ pub fn add_noise(x: &mut [f64], snr_db: f64, seed: u64) {
 
 /// A y-only signal (unit um for writing).
 pub fn sig_y(fs: f64, y: Vec<f64>) -> Signal {
-    Signal::new(fs, 0.0, vec![Channel::new("y", LengthUnit::Um, y)]).unwrap()
+    Signal::new(fs, 0.0, vec![Channel::from_metres("y", LengthUnit::Um, y)]).unwrap()
 }
 
 /// A (y, z) signal.
@@ -52,8 +52,8 @@ pub fn sig_yz(fs: f64, y: Vec<f64>, z: Vec<f64>) -> Signal {
         fs,
         0.0,
         vec![
-            Channel::new("y", LengthUnit::Um, y),
-            Channel::new("z", LengthUnit::Um, z),
+            Channel::from_metres("y", LengthUnit::Um, y),
+            Channel::from_metres("z", LengthUnit::Um, z),
         ],
     )
     .unwrap()
