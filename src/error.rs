@@ -96,3 +96,43 @@ pub(crate) fn with_cause(message: &str, cause: Option<&Cause>) -> String {
         (false, Some(c)) => format!("{message}: {c}"),
     }
 }
+
+/// A parameter of a library call that breaks its constraint. `param` is the parameter's
+/// name in the library (the field of its parameter struct), by which a front end finds
+/// its own name for it (the CLI shows its option, `--windows`); the library's text says
+/// `label` instead: `the window length must be > 0 s, got 0`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{label} {message}")]
+pub struct ParamError {
+    /// The parameter's field name (`window_s`, `rpm_range`).
+    pub param: &'static str,
+    /// The parameter in words, as the library's message names it.
+    pub label: &'static str,
+    /// The constraint and the value given (`must be > 0 s, got 0`).
+    pub message: String,
+}
+
+impl ParamError {
+    /// A parameter error.
+    pub fn new(param: &'static str, label: &'static str, message: impl Into<String>) -> Self {
+        ParamError {
+            param,
+            label,
+            message: message.into(),
+        }
+    }
+}
+
+impl Error {
+    /// The parameter error this error is or was caused by, if any.
+    pub fn param_error(&self) -> Option<&ParamError> {
+        let mut e: Option<&(dyn std::error::Error + 'static)> = Some(self);
+        while let Some(x) = e {
+            if let Some(p) = x.downcast_ref::<ParamError>() {
+                return Some(p);
+            }
+            e = x.source();
+        }
+        None
+    }
+}

@@ -197,12 +197,43 @@ impl fmt::Display for CliError {
 impl<E: Into<rotordx::Error>> From<E> for CliError {
     fn from(e: E) -> Self {
         let e: rotordx::Error = e.into();
-        if e.is_input() {
-            CliError::Input(e.into())
+        let input = e.is_input();
+        // A parameter error names the parameter as the library does; the user gave it as
+        // an option, so the message names the option.
+        let e: anyhow::Error = match e
+            .param_error()
+            .and_then(|p| option_of(p.param).map(|o| (p, o)))
+        {
+            Some((p, option)) => {
+                let text = e
+                    .to_string()
+                    .replace(&p.to_string(), &format!("{option} {}", p.message));
+                anyhow::anyhow!(text)
+            }
+            None => e.into(),
+        };
+        if input {
+            CliError::Input(e)
         } else {
-            CliError::Internal(e.into())
+            CliError::Internal(e)
         }
     }
+}
+
+/// The command-line option of a library parameter ([`rotordx::error::ParamError::param`]).
+fn option_of(param: &str) -> Option<&'static str> {
+    Some(match param {
+        "window_s" => "--windows",
+        "rpm_range" => "--rpm-range",
+        "signals" => "--signals",
+        "threads" => "--threads",
+        "rpm" => "--rpm",
+        "speeds" => "--speeds",
+        "values" => "--values",
+        "shard" => "--shard",
+        "last_revs" => "--last-revs",
+        _ => return None,
+    })
 }
 
 /// Parse `LO:HI:STEP` (or `LO:HI` with a default step).

@@ -126,6 +126,9 @@ pub enum DatasetError {
     /// Bad option.
     #[error("{0}")]
     Invalid(String),
+    /// A parameter that breaks its constraint (a front end names it its own way).
+    #[error("{0}")]
+    Param(#[source] crate::error::ParamError),
     /// A signal count that breaks the spec's constraint (`rotordx generate --count`).
     #[error("{source}")]
     Count {

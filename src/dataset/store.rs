@@ -261,8 +261,10 @@ pub fn generate(
     use std::sync::atomic::{AtomicUsize, Ordering};
     let (si, sn) = opts.shard;
     if sn == 0 || si >= sn {
-        return Err(DatasetError::Invalid(format!(
-            "--shard must be i/N with 0 ≤ i < N, got {si}/{sn}"
+        return Err(DatasetError::Param(crate::error::ParamError::new(
+            "shard",
+            "the shard",
+            format!("must be i/N with 0 ≤ i < N, got {si}/{sn}"),
         )));
     }
     check_threads(opts.threads)?;

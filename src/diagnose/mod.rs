@@ -30,6 +30,9 @@ pub enum DiagnoseError {
     /// The signal cannot be analysed (too short, no speed, …): a user-input problem.
     #[error("{0}")]
     Input(String),
+    /// A parameter that breaks its constraint (a front end names it its own way).
+    #[error("{0}")]
+    Param(#[source] crate::error::ParamError),
     /// The model failed.
     #[error("model: {0}")]
     Model(String),
@@ -62,6 +65,7 @@ impl DiagnoseError {
     pub fn is_input(&self) -> bool {
         match self {
             DiagnoseError::Input(_)
+            | DiagnoseError::Param(_)
             | DiagnoseError::Dataset(_)
             | DiagnoseError::Signal(_)
             | DiagnoseError::Features(_)
@@ -846,7 +850,11 @@ fn last_revolutions(signal: &Signal, n: usize, rpm: Option<f64>) -> Result<Signa
         .map(|r| r / 60.0)
         .or_else(|| signal.speed().map(|s| s.speed_hz))
         .ok_or_else(|| {
-            DiagnoseError::Input("--last-revs needs a known speed (--rpm or a tacho column)".into())
+            DiagnoseError::Param(crate::error::ParamError::new(
+                "last_revs",
+                "a cut to the last revolutions",
+                "needs a known speed (a given speed or a tacho column)",
+            ))
         })?;
     // One revolution more than asked: the angle grid starts at a strobe (θ ≡ 0 relative
     // to the angle origin), which can fall up to a revolution into the cut, and the

@@ -81,15 +81,23 @@ impl ModalParams {
             return Err(ModalError::Invalid("speed range must be finite".into()));
         }
         if self.rpm_lo < 0.0 || self.rpm_hi <= self.rpm_lo || self.rpm_step <= 0.0 {
-            return Err(ModalError::Invalid(format!(
-                "--speeds must be LO:HI:STEP with 0 ≤ LO < HI and STEP > 0, got {}:{}:{}",
-                self.rpm_lo, self.rpm_hi, self.rpm_step
+            return Err(ModalError::Param(crate::error::ParamError::new(
+                "speeds",
+                "the speed range",
+                format!(
+                    "must be LO:HI:STEP with 0 ≤ LO < HI and STEP > 0, got {}:{}:{}",
+                    self.rpm_lo, self.rpm_hi, self.rpm_step
+                ),
             )));
         }
         if (self.rpm_hi - self.rpm_lo) / self.rpm_step > 10_000.0 {
-            return Err(ModalError::Invalid(format!(
-                "--speeds gives more than 10000 speeds ({}:{}:{}); use a larger STEP",
-                self.rpm_lo, self.rpm_hi, self.rpm_step
+            return Err(ModalError::Param(crate::error::ParamError::new(
+                "speeds",
+                "the speed range",
+                format!(
+                    "gives more than 10000 speeds ({}:{}:{}); use a larger STEP",
+                    self.rpm_lo, self.rpm_hi, self.rpm_step
+                ),
             )));
         }
         Ok(ValidModalParams(self))

@@ -50,6 +50,9 @@ pub enum ModalError {
     /// Bad analysis parameter.
     #[error("{0}")]
     Invalid(String),
+    /// A parameter that breaks its constraint (a front end names it its own way).
+    #[error("{0}")]
+    Param(#[source] crate::error::ParamError),
     /// Model error during calibration.
     #[error(transparent)]
     Model(#[from] ModelError),
@@ -58,6 +61,9 @@ pub enum ModalError {
 impl ModalError {
     /// A bad analysis parameter or rotor model is input; a decomposition failure is not.
     pub fn is_input(&self) -> bool {
-        matches!(self, ModalError::Invalid(_) | ModalError::Model(_))
+        matches!(
+            self,
+            ModalError::Invalid(_) | ModalError::Param(_) | ModalError::Model(_)
+        )
     }
 }

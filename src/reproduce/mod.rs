@@ -52,11 +52,17 @@ pub enum ReproduceError {
     /// Invalid parameters (the key, the constraint and the value).
     #[error("{0}")]
     Invalid(String),
+    /// A parameter that breaks its constraint (a front end names it its own way).
+    #[error("{0}")]
+    Param(#[source] crate::error::ParamError),
 }
 
 impl ReproduceError {
     /// A bad rotor model or parameter is input; everything else is an internal failure.
     pub fn is_input(&self) -> bool {
-        matches!(self, ReproduceError::Model(_) | ReproduceError::Invalid(_))
+        matches!(
+            self,
+            ReproduceError::Model(_) | ReproduceError::Invalid(_) | ReproduceError::Param(_)
+        )
     }
 }

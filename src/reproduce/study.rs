@@ -33,8 +33,10 @@ pub fn damping_study(
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<StudyRow>, ReproduceError> {
     if let Some(v) = values.iter().find(|v| !(v.is_finite() && **v >= 0.0)) {
-        return Err(ReproduceError::Invalid(format!(
-            "--values must be ≥ 0 N·s/m, got {v}"
+        return Err(ReproduceError::Param(crate::error::ParamError::new(
+            "values",
+            "every studied value",
+            format!("must be ≥ 0 N·s/m, got {v}"),
         )));
     }
     use rayon::prelude::*;

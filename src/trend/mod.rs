@@ -37,7 +37,7 @@ pub const MIN_WINDOW_SAMPLES: usize = 64;
 pub enum TrendError {
     /// A bad parameter (window length): user input.
     #[error("{0}")]
-    Params(String),
+    Params(#[source] crate::error::ParamError),
     /// A bad diagnosis parameter (speed, revolutions): user input.
     #[error(transparent)]
     Diagnose(Box<DiagnoseError>),
@@ -87,8 +87,10 @@ impl TrendParams {
     ) -> Result<(usize, ValidDiagnoseParams), TrendError> {
         let w = self.window_s;
         if !(w.is_finite() && w > 0.0) {
-            return Err(TrendError::Params(format!(
-                "--windows must be > 0 s, got {w}"
+            return Err(TrendError::Params(crate::error::ParamError::new(
+                "window_s",
+                "the window length",
+                format!("must be > 0 s, got {w}"),
             )));
         }
         let diagnose = self
@@ -98,9 +100,11 @@ impl TrendParams {
             .map_err(|e| TrendError::Diagnose(Box::new(e)))?;
         let n = (w * fs_hz).round();
         if !(n >= MIN_WINDOW_SAMPLES as f64 && n <= rows as f64) {
-            return Err(TrendError::Params(format!(
-                "--windows {w} s gives {n} samples per window; the record has {rows} (need {MIN_WINDOW_SAMPLES} ≤ window ≤ record)"
-            )));
+            return Err(TrendError::Params(crate::error::ParamError::new(
+                "window_s",
+                "the window length",
+                format!("{w} s gives {n} samples per window; the record has {rows} (need {MIN_WINDOW_SAMPLES} ≤ window ≤ record)"
+            ))));
         }
         Ok((n as usize, diagnose))
     }

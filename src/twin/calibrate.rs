@@ -240,13 +240,17 @@ fn measure(p: &CalibrationParams) -> Result<Measured, TwinError> {
     let rpm = match p.rpm {
         Some(r) => {
             if !(r.is_finite() && r > 0.0) {
-                return Err(TwinError::Params(format!("--rpm must be > 0, got {r}")));
+                return Err(TwinError::Params(crate::error::ParamError::new(
+                    "rpm",
+                    "the baseline's speed",
+                    format!("must be > 0, got {r}"),
+                )));
             }
             if ((own_rpm - r) / r).abs() > MAX_SPEED_MISMATCH {
                 return Err(refuse(
                     p,
                     format!(
-                        "the record runs at {own_rpm:.0} rev/min, not the --rpm {r:.0} given (more than {:.0} % apart): a baseline of another speed",
+                        "the record runs at {own_rpm:.0} rev/min, not the {r:.0} rev/min given (more than {:.0} % apart): a baseline of another speed",
                         100.0 * MAX_SPEED_MISMATCH
                     ),
                 ));

@@ -81,7 +81,10 @@ pub enum TwinError {
     },
     /// A parameter out of its range (the message names it).
     #[error("{0}")]
-    Params(String),
+    Params(#[source] crate::error::ParamError),
+    /// The features of the generated signals do not fit the extractor's names.
+    #[error("{0}")]
+    Features(String),
     /// The twin's generation spec does not hold or serialise (`what` says which).
     #[error("{what}: {source}")]
     Spec {
@@ -149,6 +152,7 @@ impl TwinError {
             TwinError::Rotor { .. }
             | TwinError::RotorUnsuitable { .. }
             | TwinError::Params(_)
+            | TwinError::Features(_)
             | TwinError::Spec { .. }
             | TwinError::Baseline { .. }
             | TwinError::Artifact { .. }
@@ -253,15 +257,21 @@ const STABILITY_SPEEDS: usize = 7;
 /// Errors name the file, the speed and the bearing coefficients to look at.
 pub fn check_speed_range(rotor: &TwinRotor, lo: f64, hi: f64) -> Result<(), TwinError> {
     if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-        return Err(TwinError::Params(format!(
-            "--rpm-range must be LO,HI with LO ≤ HI, got {lo},{hi}"
+        return Err(TwinError::Params(crate::error::ParamError::new(
+            "rpm_range",
+            "the speed range",
+            format!("must be LO,HI with LO ≤ HI, got {lo},{hi}"),
         )));
     }
     if !(RPM_RANGE.contains(&lo) && RPM_RANGE.contains(&hi)) {
-        return Err(TwinError::Params(format!(
-            "--rpm-range {lo},{hi} rev/min lies outside {}–{} rev/min, the speeds a diagnosis accepts",
-            RPM_RANGE.start(),
-            RPM_RANGE.end()
+        return Err(TwinError::Params(crate::error::ParamError::new(
+            "rpm_range",
+            "the speed range",
+            format!(
+                "{lo},{hi} rev/min lies outside {}–{} rev/min, the speeds a diagnosis accepts",
+                RPM_RANGE.start(),
+                RPM_RANGE.end()
+            ),
         )));
     }
     let sys = crate::fe::assemble(&rotor.model, crate::fe::LinkStiffness::Tight);
@@ -281,11 +291,15 @@ pub fn check_speed_range(rotor: &TwinRotor, lo: f64, hi: f64) -> Result<(), Twin
             .iter()
             .find(|m| m.damping_ratio < -STABILITY_TOLERANCE && m.freq_hz() <= f_max)
         {
-            return Err(TwinError::Params(format!(
-                "--rpm-range {lo},{hi}: the rotor file {} is linearly unstable at {rpm:.0} rev/min (a {:.1} Hz mode with damping ratio {:.3}; check the bearings' cross-coupled k_yz/k_zy against their damping): its bearings do not allow this speed",
-                rotor.path,
-                m.freq_hz(),
-                m.damping_ratio
+            return Err(TwinError::Params(crate::error::ParamError::new(
+                "rpm_range",
+                "the speed range",
+                format!(
+                    "{lo},{hi}: the rotor file {} is linearly unstable at {rpm:.0} rev/min (a {:.1} Hz mode with damping ratio {:.3}; check the bearings' cross-coupled k_yz/k_zy against their damping): its bearings do not allow this speed",
+                    rotor.path,
+                    m.freq_hz(),
+                    m.damping_ratio
+                ),
             )));
         }
     }
@@ -449,37 +463,47 @@ impl TwinParams {
     /// 2–10, a speed range (or a baseline), the rotor loadable and stable over the range.
     pub fn validate(self) -> Result<ValidTwinParams, TwinError> {
         if !SIGNALS_RANGE.contains(&self.signals) {
-            return Err(TwinError::Params(format!(
-                "--signals must be in {}..={}, got {}",
-                SIGNALS_RANGE.start(),
-                SIGNALS_RANGE.end(),
-                self.signals
+            return Err(TwinError::Params(crate::error::ParamError::new(
+                "signals",
+                "the signal count",
+                format!(
+                    "must be in {}..={}, got {}",
+                    SIGNALS_RANGE.start(),
+                    SIGNALS_RANGE.end(),
+                    self.signals
+                ),
             )));
         }
         if !(2..=10).contains(&self.folds) {
-            return Err(TwinError::Params(format!(
-                "folds must be in 2..=10, got {}",
-                self.folds
+            return Err(TwinError::Params(crate::error::ParamError::new(
+                "folds",
+                "folds",
+                format!("must be in 2..=10, got {}", self.folds),
             )));
         }
         if let Some(t) = self.threads {
             if t == 0 || t > 1024 {
-                return Err(TwinError::Params(format!(
-                    "--threads must be in 1..=1024, got {t}"
+                return Err(TwinError::Params(crate::error::ParamError::new(
+                    "threads",
+                    "the thread count",
+                    format!("must be in 1..=1024, got {t}"),
                 )));
             }
         }
         if self.rpm_range.is_none() && self.baseline.is_none() {
-            return Err(TwinError::Params(
-                "give --rpm-range LO,HI (design-only twin) or --baseline tight.csv (calibrated twin)"
-                    .into(),
-            ));
+            return Err(TwinError::Params(crate::error::ParamError::new(
+                "rpm_range",
+                "a speed range",
+                "LO,HI (design-only twin) or a baseline record (calibrated twin) is needed",
+            )));
         }
         let rotor = load_rotor(&self.rotor)?;
         if let Some((lo, hi)) = self.rpm_range {
             if self.baseline.is_none() && hi <= lo {
-                return Err(TwinError::Params(format!(
-                    "--rpm-range must be LO,HI with LO < HI, got {lo},{hi}"
+                return Err(TwinError::Params(crate::error::ParamError::new(
+                    "rpm_range",
+                    "the speed range",
+                    format!("must be LO,HI with LO < HI, got {lo},{hi}"),
                 )));
             }
             check_speed_range(&rotor, lo, hi)?;
@@ -565,9 +589,13 @@ pub fn build(
             (cal.draws(rotor), Some(cal))
         }
         None => {
-            let (lo, hi) = p
-                .rpm_range
-                .ok_or_else(|| TwinError::Params("--rpm-range is required".into()))?;
+            let (lo, hi) = p.rpm_range.ok_or_else(|| {
+                TwinError::Params(crate::error::ParamError::new(
+                    "rpm_range",
+                    "the speed range",
+                    "is required",
+                ))
+            })?;
             (TwinDraws::design(rotor, lo, hi), None)
         }
     };
@@ -662,7 +690,7 @@ pub fn records_dataset(records: &[SignalRecord], family: &str) -> Result<Dataset
     let mut x = ndarray::Array2::<f64>::from_elem((n, names.len()), f64::NAN);
     for (i, r) in records.iter().enumerate() {
         if r.features.len() != names.len() {
-            return Err(TwinError::Params(format!(
+            return Err(TwinError::Features(format!(
                 "signal {}: {} features, the extractor names {}",
                 r.plan.id,
                 r.features.len(),
