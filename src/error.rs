@@ -136,3 +136,15 @@ impl Error {
         None
     }
 }
+
+/// A name that is none of a type's spellings (the `FromStr` error of the enums with
+/// command-line names; the message lists the names it takes).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct UnknownName(pub String);
+
+impl From<String> for UnknownName {
+    fn from(m: String) -> Self {
+        UnknownName(m)
+    }
+}

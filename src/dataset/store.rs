@@ -27,10 +27,11 @@ pub enum SignalFormat {
 }
 
 impl std::str::FromStr for SignalFormat {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::error::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         crate::spelling::parse(s)
             .ok_or_else(|| format!("must be {}, got `{s}`", crate::spelling::one_of::<Self>("")))
+            .map_err(Into::into)
     }
 }
 
@@ -662,10 +663,13 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<Manifest, DatasetError> {
         GenerationSpec::from_toml_str(&spec_text, &first.join("spec.toml").display().to_string())?;
     let fmt_text = std::fs::read_to_string(first.join("signals_format.txt"))
         .map_err(|e| io_err(&first.join("signals_format.txt"), e))?;
-    let signals: SignalFormat = fmt_text
-        .trim()
-        .parse()
-        .map_err(|e: String| DatasetError::format(&first.join("signals_format.txt"), e))?;
+    let signals: SignalFormat =
+        fmt_text
+            .trim()
+            .parse()
+            .map_err(|e: crate::error::UnknownName| {
+                DatasetError::format(&first.join("signals_format.txt"), e)
+            })?;
     for sub in ["records", "signals"] {
         std::fs::create_dir_all(out.join(sub)).map_err(|e| io_err(&out.join(sub), e))?;
     }

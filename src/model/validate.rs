@@ -67,14 +67,16 @@ pub enum LooseLaw {
 }
 
 impl std::str::FromStr for LooseLaw {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        crate::spelling::parse(s).ok_or_else(|| {
-            format!(
-                "must be {}, got `{s}`",
-                crate::spelling::one_of::<Self>("`")
-            )
-        })
+    type Err = crate::error::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        crate::spelling::parse(s)
+            .ok_or_else(|| {
+                format!(
+                    "must be {}, got `{s}`",
+                    crate::spelling::one_of::<Self>("`")
+                )
+            })
+            .map_err(Into::into)
     }
 }
 
@@ -422,9 +424,9 @@ impl RotorSpec {
                     }
                     let law = match &l.law {
                         None => LooseLaw::Continuous,
-                        Some(s) => s
-                            .parse()
-                            .map_err(|m: String| invalid(k("looseness.law"), m))?,
+                        Some(s) => s.parse().map_err(|m: crate::error::UnknownName| {
+                            invalid(k("looseness.law"), m.0)
+                        })?,
                     };
                     Some(Looseness {
                         kb1,

@@ -24,10 +24,11 @@ pub enum BifParam {
 }
 
 impl std::str::FromStr for BifParam {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::error::UnknownName;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         crate::spelling::parse(s)
             .ok_or_else(|| format!("must be {}, got `{s}`", crate::spelling::one_of::<Self>("")))
+            .map_err(Into::into)
     }
 }
 

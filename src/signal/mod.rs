@@ -104,14 +104,16 @@ impl fmt::Display for LengthUnit {
 }
 
 impl std::str::FromStr for LengthUnit {
-    type Err = String;
+    type Err = crate::error::UnknownName;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        LengthUnit::from_suffix(s).ok_or_else(|| {
-            format!(
-                "unknown length unit `{s}` (use {})",
-                crate::spelling::one_of::<Self>("")
-            )
-        })
+        LengthUnit::from_suffix(s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown length unit `{s}` (use {})",
+                    crate::spelling::one_of::<Self>("")
+                )
+            })
+            .map_err(Into::into)
     }
 }
 

@@ -76,7 +76,7 @@ impl fmt::Display for MotionForm {
 }
 
 impl std::str::FromStr for MotionForm {
-    type Err = String;
+    type Err = crate::error::UnknownName;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "QP" => Ok(MotionForm::QuasiPeriodic),
@@ -88,7 +88,8 @@ impl std::str::FromStr for MotionForm {
                 .map(MotionForm::Periodic)
                 .ok_or_else(|| {
                     format!("unknown motion form `{s}` (expected P-1..P-12, QP or chaos)")
-                }),
+                })
+                .map_err(Into::into),
         }
     }
 }
