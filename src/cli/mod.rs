@@ -178,18 +178,30 @@ impl fmt::Display for CliError {
     /// message already shows (a `{source}` in the message) is not repeated.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let (CliError::Input(e) | CliError::Internal(e)) = self;
-        let mut text = String::new();
-        for cause in e.chain() {
-            let s = cause.to_string();
-            if text.is_empty() {
-                text = s;
-            } else if !text.contains(&s) {
-                text.push_str(": ");
-                text.push_str(&s);
-            }
-        }
-        f.write_str(&text)
+        f.write_str(&chain_text(e.chain()))
     }
+}
+
+/// The messages of an error chain, `: `-separated, a source the text already shows left out.
+fn chain_text<'a>(chain: impl Iterator<Item = &'a (dyn std::error::Error + 'static)>) -> String {
+    let mut text = String::new();
+    for cause in chain {
+        let s = cause.to_string();
+        if text.is_empty() {
+            text = s;
+        } else if !text.contains(&s) {
+            text.push_str(": ");
+            text.push_str(&s);
+        }
+    }
+    text
+}
+
+/// The chain of `e`, `e` first.
+fn chain_of(e: &rotordx::Error) -> impl Iterator<Item = &(dyn std::error::Error + 'static)> {
+    std::iter::successors(Some(e as &(dyn std::error::Error + 'static)), |c| {
+        c.source()
+    })
 }
 
 /// One exit-code rule: a library error is input (exit 2) or internal (exit 1) as its
@@ -205,12 +217,16 @@ impl<E: Into<rotordx::Error>> From<E> for CliError {
             .and_then(|p| option_of(p.param).map(|o| (p, o)))
         {
             Some((p, option)) => {
-                let text = e
-                    .to_string()
+                let text = chain_text(chain_of(&e))
                     .replace(&p.to_string(), &format!("{option} {}", p.message));
                 anyhow::anyhow!(text)
             }
-            None => e.into(),
+            None => match hint_of(&e) {
+                Some((library, cli)) => {
+                    anyhow::anyhow!(chain_text(chain_of(&e)).replace(&library, &cli))
+                }
+                None => e.into(),
+            },
         };
         if input {
             CliError::Input(e)
@@ -218,6 +234,22 @@ impl<E: Into<rotordx::Error>> From<E> for CliError {
             CliError::Internal(e)
         }
     }
+}
+
+/// A library hint in the text of `e` that the CLI says with its option: (the library's
+/// words, the CLI's). The hints are the library's constants; a wrapped error (a window of a
+/// trend, a feature extraction) keeps them in its text, so the text is what is matched.
+fn hint_of(e: &rotordx::Error) -> Option<(String, String)> {
+    let text = chain_text(chain_of(e));
+    let no_speed = format!("; {}", rotordx::signal::SPEED_HINT);
+    if text.contains("cannot estimate the rotor speed: ") && text.contains(&no_speed) {
+        return Some((no_speed.clone(), format!("{no_speed} (--rpm)")));
+    }
+    let unit = format!("({})", rotordx::diagnose::UNIT_HINT);
+    if text.contains(&unit) {
+        return Some((unit, "(check the unit suffix or --unit)".into()));
+    }
+    None
 }
 
 /// The command-line option of a library parameter ([`rotordx::error::ParamError::param`]).

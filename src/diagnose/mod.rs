@@ -30,6 +30,14 @@ pub enum DiagnoseError {
     /// The signal cannot be analysed (too short, no speed, …): a user-input problem.
     #[error("{0}")]
     Input(String),
+    /// A channel beyond 10 cm: not a shaft displacement, most likely a wrong unit.
+    #[error("channel `{channel}` reaches {max_m:.3e} m: not a shaft displacement ({UNIT_HINT})")]
+    NotDisplacement {
+        /// The channel.
+        channel: String,
+        /// Its largest absolute value (m).
+        max_m: f64,
+    },
     /// A parameter that breaks its constraint (a front end names it its own way).
     #[error("{0}")]
     Param(#[source] crate::error::ParamError),
@@ -65,6 +73,7 @@ impl DiagnoseError {
     pub fn is_input(&self) -> bool {
         match self {
             DiagnoseError::Input(_)
+            | DiagnoseError::NotDisplacement { .. }
             | DiagnoseError::Param(_)
             | DiagnoseError::Dataset(_)
             | DiagnoseError::Signal(_)
@@ -77,6 +86,10 @@ impl DiagnoseError {
         }
     }
 }
+
+/// What [`DiagnoseError::NotDisplacement`] asks the caller to check (a front end names its
+/// own option for the unit).
+pub const UNIT_HINT: &str = "check the unit suffix or the unit given";
 
 /// A severity model: the diagnose stage needs only names and probabilities.
 pub trait SeverityModel {
@@ -835,11 +848,10 @@ fn check_signal(signal: &Signal, y: Option<&str>) -> Result<(), DiagnoseError> {
             )));
         }
         if hi.abs().max(lo.abs()) > 0.1 {
-            return Err(DiagnoseError::Input(format!(
-                "channel `{}` reaches {:.3e} m: not a shaft displacement (check the unit suffix or --unit)",
-                c.name,
-                hi.abs().max(lo.abs())
-            )));
+            return Err(DiagnoseError::NotDisplacement {
+                channel: c.name.clone(),
+                max_m: hi.abs().max(lo.abs()),
+            });
         }
     }
     Ok(())

@@ -125,6 +125,10 @@ pub const UNLABELLED_METRES_MAX_PP: f64 = 1e-3;
 /// may show and still be read as millimetres by [`unit_of_unlabelled`]: 0.1 (100 µm).
 pub const UNLABELLED_MM_MAX_PP: f64 = 0.1;
 
+/// How [`SignalError::NoSpeed`] ends: what the caller can do (a front end names its own
+/// option for it).
+pub const SPEED_HINT: &str = "give it explicitly";
+
 /// The unit of a record whose displacement columns carry no unit suffix, from the largest
 /// channel peak-to-peak `pp` in the file's own numbers (the DC gap drops out):
 ///
@@ -788,7 +792,7 @@ pub enum SignalError {
         horizontal: String,
     },
     /// No speed could be estimated (no spectral lines in the search range).
-    #[error("cannot estimate the rotor speed: {0}; give it explicitly (--rpm)")]
+    #[error("cannot estimate the rotor speed: {0}; {SPEED_HINT}")]
     NoSpeed(String),
 }
 
