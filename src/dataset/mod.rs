@@ -32,6 +32,7 @@ mod confound;
 mod examples;
 mod generate;
 mod labels;
+mod manifest;
 mod refeature;
 mod spec;
 mod store;
@@ -45,6 +46,7 @@ pub use labels::{
     LabelRow, LabelsError, LabelsTable, CONFOUNDER_LABEL_COLUMNS, LABEL_COLUMNS,
     PHYSICS_LABEL_COLUMNS, REQUIRED_LABEL_COLUMNS,
 };
+pub use manifest::{read_manifest, Manifest};
 pub use refeature::*;
 pub use spec::*;
 pub use store::*;
@@ -74,20 +76,67 @@ pub enum DatasetError {
         /// Cause.
         source: crate::features::FeatureError,
     },
-    /// File error.
-    #[error("{path}: {message}")]
+    /// A file that cannot be read or written.
+    #[error("{path}: {source}")]
     Io {
         /// Path.
         path: String,
         /// Cause.
-        message: String,
+        source: std::io::Error,
+    },
+    /// A spec file that cannot be read.
+    #[error("{path}: cannot read the spec: {source}")]
+    ReadSpec {
+        /// Path.
+        path: String,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// A JSON file (manifest, record) that does not parse or serialise.
+    #[error("{path}: {source}")]
+    Json {
+        /// Path.
+        path: String,
+        /// Cause.
+        source: serde_json::Error,
+    },
+    /// Any other file content or encoding error (TOML, npy, Parquet, Arrow).
+    #[error("{path}: {source}")]
+    Format {
+        /// Path.
+        path: String,
+        /// Cause.
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// A dataset that does not verify.
     #[error("{0}")]
     Corrupt(String),
-    /// Bad CLI-level option.
+    /// A spec file that does not parse or breaks a constraint (`origin` names the file).
+    #[error("{origin}: {cause}")]
+    SpecFile {
+        /// The file (or `<…>` for embedded text).
+        origin: String,
+        /// The TOML error or the [`SpecError`].
+        #[source]
+        cause: crate::error::Cause,
+    },
+    /// The columnar tables could not be encoded (an Arrow or JSON error).
+    #[error("{0}")]
+    Encode(#[source] crate::error::Cause),
+    /// Bad option.
     #[error("{0}")]
     Invalid(String),
+    /// A parameter that breaks its constraint (a front end names it its own way).
+    #[error("{0}")]
+    Param(#[source] crate::error::ParamError),
+    /// A signal count that breaks the spec's constraint (`rotordx generate --count`).
+    #[error("{source}")]
+    Count {
+        /// The count given.
+        count: usize,
+        /// The constraint.
+        source: SpecError,
+    },
     /// The worker pool of the requested size could not be built.
     #[error("{0}")]
     Threads(#[source] rayon::ThreadPoolBuildError),
@@ -104,11 +153,88 @@ impl DatasetError {
     }
 }
 
+impl DatasetError {
+    /// A read or write failure of `path`.
+    pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
+        DatasetError::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+
+    /// A JSON file `path` that does not parse or serialise.
+    pub(crate) fn json(path: &std::path::Path, source: serde_json::Error) -> Self {
+        DatasetError::Json {
+            path: path.display().to_string(),
+            source,
+        }
+    }
+
+    /// Any other content or encoding error of `path`.
+    pub(crate) fn format(
+        path: &std::path::Path,
+        source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
+    ) -> Self {
+        DatasetError::Format {
+            path: path.display().to_string(),
+            source: source.into(),
+        }
+    }
+}
+
 impl From<crate::io::WriteError> for DatasetError {
     fn from(e: crate::io::WriteError) -> Self {
         DatasetError::Io {
             path: e.path,
-            message: e.source.to_string(),
+            source: e.source,
+        }
+    }
+}
+
+/// A generation-spec constraint that does not hold (the message names the key, the
+/// constraint and the value).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct SpecError(pub String);
+
+impl From<String> for SpecError {
+    fn from(m: String) -> Self {
+        SpecError(m)
+    }
+}
+
+impl From<&str> for SpecError {
+    fn from(m: &str) -> Self {
+        SpecError(m.to_string())
+    }
+}
+
+/// A `.npy` file this reader does not take (what is wrong, and the parser's error when
+/// a number of the shape does not parse).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{message}{}", .cause.as_ref().map(|c| format!(": {c}")).unwrap_or_default())]
+pub struct NpyError {
+    /// What is wrong.
+    pub message: String,
+    /// The shape number that does not parse.
+    #[source]
+    pub cause: Option<std::num::ParseIntError>,
+}
+
+impl From<&str> for NpyError {
+    fn from(m: &str) -> Self {
+        NpyError {
+            message: m.to_string(),
+            cause: None,
+        }
+    }
+}
+
+impl From<String> for NpyError {
+    fn from(message: String) -> Self {
+        NpyError {
+            message,
+            cause: None,
         }
     }
 }

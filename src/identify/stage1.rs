@@ -113,9 +113,15 @@ pub fn train(
 ) -> Result<(IdentifyModel, IdentifyValidation), IdentifyError> {
     let ds = Dataset::load(dir)?;
     let y = read_targets(dir, &ds.ids)?;
-    let outer = grouped_holdout(&ds.labels, &ds.groups, ds.n_classes(), 0.2, seed)?;
+    let outer = grouped_holdout(&ds.label_indices(), &ds.groups, ds.n_classes(), 0.2, seed)?;
     let rest = ds.subset(&outer.train);
-    let inner = grouped_holdout(&rest.labels, &rest.groups, rest.n_classes(), 0.25, seed + 1)?;
+    let inner = grouped_holdout(
+        &rest.label_indices(),
+        &rest.groups,
+        rest.n_classes(),
+        0.25,
+        seed + 1,
+    )?;
     let fit_idx: Vec<usize> = inner.train.iter().map(|&i| outer.train[i]).collect();
     let cal_idx: Vec<usize> = inner.test.iter().map(|&i| outer.train[i]).collect();
     let test_idx = outer.test.clone();
@@ -227,19 +233,25 @@ impl IdentifyModel {
 
     /// Load from bytes (gzip or JSON).
     pub fn from_bytes(bytes: &[u8], origin: &str) -> Result<Self, IdentifyError> {
+        let stored =
+            |origin: &str, message: String, cause: crate::error::Cause| IdentifyError::Stored {
+                origin: origin.to_string(),
+                message,
+                cause,
+            };
         let mut out = Vec::new();
         let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
             use std::io::Read;
             flate2::read::GzDecoder::new(bytes)
                 .take(512 << 20)
                 .read_to_end(&mut out)
-                .map_err(|e| IdentifyError::Input(format!("{origin}: bad gzip data: {e}")))?;
+                .map_err(|e| stored(origin, "bad gzip data".into(), Box::new(e)))?;
             &out[..]
         } else {
             bytes
         };
         let m: Self = serde_json::from_slice(bytes)
-            .map_err(|e| IdentifyError::Input(format!("{origin}: {e}")))?;
+            .map_err(|e| stored(origin, String::new(), Box::new(e)))?;
         let names: Vec<&str> = crate::features::definitions()
             .iter()
             .map(|d| d.name)
@@ -252,7 +264,7 @@ impl IdentifyModel {
         for t in &m.targets {
             t.booster
                 .check(names.len())
-                .map_err(|e| IdentifyError::Input(format!("{origin}: target {}: {e}", t.name)))?;
+                .map_err(|e| stored(origin, format!("target {}", t.name), Box::new(e)))?;
         }
         Ok(m)
     }

@@ -25,6 +25,7 @@ pub mod order;
 pub mod reduce;
 pub mod spectrum;
 pub mod speed;
+mod unlabelled;
 
 pub use self::csv::{
     load_csv, read_csv, save_csv, write_csv, CsvStream, ReadOptions, DEFAULT_MAX_ROWS,
@@ -38,6 +39,10 @@ pub use spectrum::{FullSpectrum, Spectrum, SpectrumPlanner, Window};
 pub use speed::{
     estimate_speed, estimate_speed_in, speed_from_pulses, SpeedEstimate, SpeedScratch, SpeedSearch,
     MAINS_HZ,
+};
+pub use unlabelled::{
+    check_default_vertical, checked_default_vertical, lacks_unit_suffix, read_csv_any_unit,
+    UNIT_PROBE_ROWS,
 };
 
 use serde::{Deserialize, Serialize};
@@ -99,14 +104,16 @@ impl fmt::Display for LengthUnit {
 }
 
 impl std::str::FromStr for LengthUnit {
-    type Err = String;
+    type Err = crate::error::UnknownName;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        LengthUnit::from_suffix(s).ok_or_else(|| {
-            format!(
-                "unknown length unit `{s}` (use {})",
-                crate::spelling::one_of::<Self>("")
-            )
-        })
+        LengthUnit::from_suffix(s)
+            .ok_or_else(|| {
+                format!(
+                    "unknown length unit `{s}` (use {})",
+                    crate::spelling::one_of::<Self>("")
+                )
+            })
+            .map_err(Into::into)
     }
 }
 
@@ -117,6 +124,10 @@ pub const UNLABELLED_METRES_MAX_PP: f64 = 1e-3;
 /// Largest peak-to-peak, in the file's own numbers, that an unlabelled displacement record
 /// may show and still be read as millimetres by [`unit_of_unlabelled`]: 0.1 (100 µm).
 pub const UNLABELLED_MM_MAX_PP: f64 = 0.1;
+
+/// How [`SignalError::NoSpeed`] ends: what the caller can do (a front end names its own
+/// option for it).
+pub const SPEED_HINT: &str = "give it explicitly";
 
 /// The unit of a record whose displacement columns carry no unit suffix, from the largest
 /// channel peak-to-peak `pp` in the file's own numbers (the DC gap drops out):
@@ -395,8 +406,16 @@ impl Channel {
         }
     }
 
-    /// A channel from samples already in metres.
-    pub fn new(name: impl Into<String>, unit: LengthUnit, samples_m: Vec<f64>) -> Self {
+    /// A channel from samples in `unit` (converted to metres; the channel is written
+    /// back in `unit`): `Channel::new("y", LengthUnit::Mm, mm)` reads millimetres.
+    pub fn new(name: impl Into<String>, unit: LengthUnit, samples: Vec<f64>) -> Self {
+        let k = unit.to_metres();
+        let samples_m = samples.into_iter().map(|v| v * k).collect();
+        Self::from_metres(name, unit, samples_m)
+    }
+
+    /// A channel from samples already in metres, written in `unit`.
+    pub fn from_metres(name: impl Into<String>, unit: LengthUnit, samples_m: Vec<f64>) -> Self {
         Channel {
             name: name.into(),
             unit,
@@ -513,7 +532,7 @@ impl Signal {
         let channels = self
             .channels
             .iter()
-            .map(|c| Channel::new(c.name.clone(), c.unit, c.samples_m[start..end].to_vec()))
+            .map(|c| Channel::from_metres(c.name.clone(), c.unit, c.samples_m[start..end].to_vec()))
             .collect();
         let w = Signal::new(self.fs_hz, self.t0_s + start as f64 / self.fs_hz, channels)?;
         match self.speed {
@@ -694,9 +713,30 @@ pub enum CsvProblem {
         /// The limit.
         max: usize,
     },
-    /// The CSV parser itself failed (e.g. an I/O error while reading).
+    /// The record's time column does not give a usable step (what is wrong).
     #[error("{0}")]
     Parser(String),
+    /// The CSV parser itself failed (e.g. an I/O error while reading).
+    #[error("{0}")]
+    Reader(#[source] CsvReaderError),
+}
+
+/// The CSV parser's own error, shared so that a [`CsvProblem`] stays `Clone`; two are
+/// equal when they say the same.
+#[derive(Clone, Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct CsvReaderError(pub std::sync::Arc<::csv::Error>);
+
+impl PartialEq for CsvReaderError {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.to_string() == other.0.to_string()
+    }
+}
+
+impl From<::csv::Error> for CsvReaderError {
+    fn from(e: ::csv::Error) -> Self {
+        CsvReaderError(std::sync::Arc::new(e))
+    }
 }
 
 /// Errors of the signal stage.
@@ -743,8 +783,16 @@ pub enum SignalError {
         /// Minimum.
         needed: usize,
     },
+    /// No channel is named vertical and the one a diagnosis would take is horizontal.
+    #[error("no vertical displacement column (found {}; `{horizontal}` is horizontal)", .found.join(", "))]
+    NoVertical {
+        /// The displacement columns (`name_unit`).
+        found: Vec<String>,
+        /// The horizontal channel that would have been taken.
+        horizontal: String,
+    },
     /// No speed could be estimated (no spectral lines in the search range).
-    #[error("cannot estimate the rotor speed: {0}; give it explicitly (--rpm)")]
+    #[error("cannot estimate the rotor speed: {0}; {SPEED_HINT}")]
     NoSpeed(String),
 }
 

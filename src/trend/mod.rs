@@ -22,8 +22,9 @@ pub use figure::{trend_figure, TrendFigure};
 
 use crate::dataset::Severity;
 use crate::diagnose::{
-    self, DiagnoseError, DiagnoseParams, DiagnosisReport, ReferenceRanges, ValidDiagnoseParams,
+    Context, DiagnoseError, DiagnoseParams, Diagnoser, DiagnosisReport, ValidDiagnoseParams,
 };
+use crate::features::Feature;
 use crate::signal::{CsvStream, MotionForm, Signal, SignalError, SpeedSource};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -36,7 +37,7 @@ pub const MIN_WINDOW_SAMPLES: usize = 64;
 pub enum TrendError {
     /// A bad parameter (window length): user input.
     #[error("{0}")]
-    Params(String),
+    Params(#[source] crate::error::ParamError),
     /// A bad diagnosis parameter (speed, revolutions): user input.
     #[error(transparent)]
     Diagnose(Box<DiagnoseError>),
@@ -86,8 +87,10 @@ impl TrendParams {
     ) -> Result<(usize, ValidDiagnoseParams), TrendError> {
         let w = self.window_s;
         if !(w.is_finite() && w > 0.0) {
-            return Err(TrendError::Params(format!(
-                "--windows must be > 0 s, got {w}"
+            return Err(TrendError::Params(crate::error::ParamError::new(
+                "window_s",
+                "the window length",
+                format!("must be > 0 s, got {w}"),
             )));
         }
         let diagnose = self
@@ -97,11 +100,26 @@ impl TrendParams {
             .map_err(|e| TrendError::Diagnose(Box::new(e)))?;
         let n = (w * fs_hz).round();
         if !(n >= MIN_WINDOW_SAMPLES as f64 && n <= rows as f64) {
-            return Err(TrendError::Params(format!(
-                "--windows {w} s gives {n} samples per window; the record has {rows} (need {MIN_WINDOW_SAMPLES} ≤ window ≤ record)"
-            )));
+            return Err(TrendError::Params(crate::error::ParamError::new(
+                "window_s",
+                "the window length",
+                format!("{w} s gives {n} samples per window; the record has {rows} (need {MIN_WINDOW_SAMPLES} ≤ window ≤ record)"
+            ))));
         }
         Ok((n as usize, diagnose))
+    }
+
+    /// [`TrendParams::check`], with the diagnosis context of every window (one-record
+    /// readings: no baselines).
+    fn context(&self, fs_hz: f64, rows: usize) -> Result<(usize, Context), TrendError> {
+        let (n, params) = self.check(fs_hz, rows)?;
+        Ok((
+            n,
+            Context {
+                params,
+                baselines: Vec::new(),
+            },
+        ))
     }
 }
 
@@ -118,8 +136,8 @@ pub struct WindowDiagnosis {
     pub rpm_source: SpeedSource,
     /// Most probable severity class (behind the evidence gate).
     pub severity: Severity,
-    /// Class probabilities behind the evidence gate, by class name.
-    pub probabilities: BTreeMap<String, f64>,
+    /// Class probabilities behind the evidence gate, tight → severe.
+    pub probabilities: BTreeMap<Severity, f64>,
     /// P(loose) of the model alone, before the evidence gate.
     pub model_loose_probability: f64,
     /// P(loose) behind the evidence gate.
@@ -149,12 +167,7 @@ impl WindowDiagnosis {
             probabilities: r.probabilities.clone(),
             model_loose_probability: r.model_loose_probability,
             loose_probability: r.loose_probability,
-            amp_1x_um: r
-                .features
-                .get("amp_1x_m")
-                .copied()
-                .flatten()
-                .map(|a| a * 1e6),
+            amp_1x_um: r.feature(Feature::Amp1x).map(|a| a * 1e6),
             pp_um: r.pp_um,
             motion_form: r.motion_form,
             robust_evidence: r.nonlinearity.robust.present,
@@ -248,15 +261,16 @@ pub struct Progress {
 fn diagnose_window(
     index: usize,
     w: &Signal,
-    model: &dyn diagnose::SeverityModel,
-    ranges: &ReferenceRanges,
-    params: &ValidDiagnoseParams,
+    diagnoser: &Diagnoser,
+    context: &Context,
 ) -> Result<WindowDiagnosis, TrendError> {
-    let r = diagnose::diagnose(w, model, ranges, params).map_err(|error| TrendError::Window {
-        index,
-        t0_s: w.t0_s(),
-        error: Box::new(error),
-    })?;
+    let r = diagnoser
+        .diagnose(w, context)
+        .map_err(|error| TrendError::Window {
+            index,
+            t0_s: w.t0_s(),
+            error: Box::new(error),
+        })?;
     WindowDiagnosis::from_report(index, w.t0_s(), &r)
 }
 
@@ -265,15 +279,14 @@ fn diagnose_window(
 pub fn trend_of_signal(
     signal: &Signal,
     source: &str,
-    model: &dyn diagnose::SeverityModel,
-    ranges: &ReferenceRanges,
+    diagnoser: &Diagnoser,
     params: &TrendParams,
 ) -> Result<Trend, TrendError> {
-    let (n, dp) = params.check(signal.fs_hz(), signal.len())?;
+    let (n, context) = params.context(signal.fs_hz(), signal.len())?;
     let mut windows = Vec::new();
     for (i, start) in (0..=signal.len() - n).step_by(n).enumerate() {
         let s = signal.window(start, n)?;
-        windows.push(diagnose_window(i, &s, model, ranges, &dp)?);
+        windows.push(diagnose_window(i, &s, diagnoser, &context)?);
     }
     let summary = TrendSummary::of(&windows);
     Ok(Trend {
@@ -292,18 +305,17 @@ pub fn trend_of_signal(
 /// [module docs](self)); `progress` is called after each window.
 pub fn trend_stream(
     mut stream: CsvStream,
-    model: &dyn diagnose::SeverityModel,
-    ranges: &ReferenceRanges,
+    diagnoser: &Diagnoser,
     params: &TrendParams,
     progress: &mut dyn FnMut(&Progress),
 ) -> Result<Trend, TrendError> {
     let rows = stream.rows();
-    let (n, dp) = params.check(stream.fs_hz(), rows)?;
+    let (n, context) = params.context(stream.fs_hz(), rows)?;
     let total = rows / n;
     let mut windows = Vec::with_capacity(total);
     while let Some(w) = stream.next_window(n)? {
         let i = windows.len();
-        windows.push(diagnose_window(i, &w, model, ranges, &dp)?);
+        windows.push(diagnose_window(i, &w, diagnoser, &context)?);
         progress(&Progress {
             windows_done: windows.len(),
             windows_total: total,
@@ -349,11 +361,7 @@ impl Trend {
                 SpeedSource::Tacho => "tacho".to_string(),
                 SpeedSource::Estimated { confidence } => format!("est {confidence:.2}"),
             };
-            let p = w
-                .probabilities
-                .get(w.severity.name())
-                .copied()
-                .unwrap_or(0.0);
+            let p = w.probabilities.get(&w.severity).copied().unwrap_or(0.0);
             let _ = writeln!(
                 s,
                 "{:>6} {:>8.2} {:>16.1}  {:<9}  {:<8}  {:>7.0} %  {:>8.0} % → {:>5.0} %     {:>7}  {:>8.1}  {:<6}  {:<8}  {}",

@@ -179,6 +179,20 @@ fn refuse(p: &CalibrationParams, message: impl Into<String>) -> TwinError {
     TwinError::Baseline {
         path: p.baseline.display().to_string(),
         message: message.into(),
+        cause: None,
+    }
+}
+
+/// [`refuse`] with the underlying error as the source (`message` may be empty).
+fn refuse_cause(
+    p: &CalibrationParams,
+    message: impl Into<String>,
+    cause: impl Into<crate::error::Cause>,
+) -> TwinError {
+    TwinError::Baseline {
+        path: p.baseline.display().to_string(),
+        message: message.into(),
+        cause: Some(cause.into()),
     }
 }
 
@@ -218,7 +232,7 @@ fn measure(p: &CalibrationParams) -> Result<Measured, TwinError> {
         source,
     })?;
     let signal = crate::signal::read_csv(&bytes, &origin, &crate::signal::ReadOptions::default())
-        .map_err(|e| refuse(p, e.to_string()))?;
+        .map_err(|e| refuse_cause(p, "", e))?;
     let mut ex = dataset::dataset_extractor()?;
     // The record's own speed (tacho or estimate), to check a given --rpm against.
     let own = ex.analyse(&signal)?;
@@ -226,13 +240,17 @@ fn measure(p: &CalibrationParams) -> Result<Measured, TwinError> {
     let rpm = match p.rpm {
         Some(r) => {
             if !(r.is_finite() && r > 0.0) {
-                return Err(TwinError::Params(format!("--rpm must be > 0, got {r}")));
+                return Err(TwinError::Params(crate::error::ParamError::new(
+                    "rpm",
+                    "the baseline's speed",
+                    format!("must be > 0, got {r}"),
+                )));
             }
             if ((own_rpm - r) / r).abs() > MAX_SPEED_MISMATCH {
                 return Err(refuse(
                     p,
                     format!(
-                        "the record runs at {own_rpm:.0} rev/min, not the --rpm {r:.0} given (more than {:.0} % apart): a baseline of another speed",
+                        "the record runs at {own_rpm:.0} rev/min, not the {r:.0} rev/min given (more than {:.0} % apart): a baseline of another speed",
                         100.0 * MAX_SPEED_MISMATCH
                     ),
                 ));
@@ -243,10 +261,10 @@ fn measure(p: &CalibrationParams) -> Result<Measured, TwinError> {
     };
     let signal = signal
         .with_speed(crate::signal::RotorSpeed::given_rpm(rpm))
-        .map_err(|e| refuse(p, e.to_string()))?;
+        .map_err(|e| refuse_cause(p, "", e))?;
     let a = ex.analyse(&signal)?;
     let fv = ex.features_of(&a);
-    let ev = crate::classify::RobustEvidence::from_features(|n| fv.by_name(n).flatten());
+    let ev = crate::classify::RobustEvidence::from_features(|f| fv.get(f));
     let linearity = LinearityCheck {
         fractional_score: ev.fractional_score,
         upper_harmonic_score: ev.upper_harmonic_score,
@@ -419,9 +437,10 @@ pub fn calibrate(rotor: &TwinRotor, p: &CalibrationParams) -> Result<Calibration
         ));
     }
     check_speed_range(rotor, m.rpm, m.rpm).map_err(|e| {
-        refuse(
+        refuse_cause(
             p,
-            format!("its speed {:.0} rev/min cannot be simulated: {e}", m.rpm),
+            format!("its speed {:.0} rev/min cannot be simulated", m.rpm),
+            e,
         )
     })?;
     let dofs = crate::dynamics::resolve_probes(&rotor.model, &["n6y".into(), "n6z".into()])?;

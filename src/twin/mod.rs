@@ -43,9 +43,8 @@ use crate::dataset::{
     self, Dist, Family, GenerationSpec, RotorSource, SignalRecord, SpecSolver, StageTotals,
     ValidGenerationSpec,
 };
-use crate::diagnose::{FeatureRange, ReferenceRanges};
+use crate::diagnose::ReferenceRanges;
 use crate::model::{Model, RotorSpec};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// The training spec a twin follows (its variation, fault, measurement and confounders).
@@ -70,31 +69,51 @@ pub enum TwinError {
         source: crate::model::ModelError,
     },
     /// The rotor file lacks what a twin needs (a loose pedestal first, the node-6 probes).
-    #[error("rotor file {path}: {message}")]
+    #[error("rotor file {path}: {}", crate::error::with_cause(.message, .cause.as_ref()))]
     RotorUnsuitable {
         /// Rotor file.
         path: String,
         /// What is missing.
         message: String,
+        /// The underlying error, when there is one.
+        #[source]
+        cause: Option<crate::error::Cause>,
     },
     /// A parameter out of its range (the message names it).
     #[error("{0}")]
-    Params(String),
+    Params(#[source] crate::error::ParamError),
+    /// The features of the generated signals do not fit the extractor's names.
+    #[error("{0}")]
+    Features(String),
+    /// The twin's generation spec does not hold or serialise (`what` says which).
+    #[error("{what}: {source}")]
+    Spec {
+        /// What failed.
+        what: &'static str,
+        /// The spec error.
+        source: crate::error::Cause,
+    },
     /// A baseline record that cannot calibrate the twin (not linear, another speed, …).
-    #[error("baseline {path}: {message}")]
+    #[error("baseline {path}: {}", crate::error::with_cause(.message, .cause.as_ref()))]
     Baseline {
         /// The record.
         path: String,
         /// Why.
         message: String,
+        /// The underlying error, when there is one.
+        #[source]
+        cause: Option<crate::error::Cause>,
     },
     /// A file that is not a twin artifact, or a damaged one.
-    #[error("twin artifact {path}: {message}")]
+    #[error("twin artifact {path}: {}", crate::error::with_cause(.message, .cause.as_ref()))]
     Artifact {
         /// File.
         path: String,
         /// What is wrong.
         message: String,
+        /// The underlying error, when there is one.
+        #[source]
+        cause: Option<crate::error::Cause>,
     },
     /// Reading a file failed.
     #[error("cannot read {path}: {source}")]
@@ -133,6 +152,8 @@ impl TwinError {
             TwinError::Rotor { .. }
             | TwinError::RotorUnsuitable { .. }
             | TwinError::Params(_)
+            | TwinError::Features(_)
+            | TwinError::Spec { .. }
             | TwinError::Baseline { .. }
             | TwinError::Artifact { .. }
             | TwinError::Read { .. } => true,
@@ -178,7 +199,8 @@ pub fn load_rotor(path: &Path) -> Result<TwinRotor, TwinError> {
     })?;
     let text = String::from_utf8(bytes.clone()).map_err(|e| TwinError::RotorUnsuitable {
         path: p.clone(),
-        message: format!("not UTF-8 text: {e}"),
+        message: "not UTF-8 text".into(),
+        cause: Some(Box::new(e)),
     })?;
     let rotor_err = |source| TwinError::Rotor {
         path: p.clone(),
@@ -187,6 +209,7 @@ pub fn load_rotor(path: &Path) -> Result<TwinRotor, TwinError> {
     let spec = RotorSpec::from_toml_str(&text, &p).map_err(rotor_err)?;
     let model = spec.validate().map_err(rotor_err)?;
     let unsuitable = |message: String| TwinError::RotorUnsuitable {
+        cause: None,
         path: p.clone(),
         message,
     };
@@ -234,15 +257,21 @@ const STABILITY_SPEEDS: usize = 7;
 /// Errors name the file, the speed and the bearing coefficients to look at.
 pub fn check_speed_range(rotor: &TwinRotor, lo: f64, hi: f64) -> Result<(), TwinError> {
     if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
-        return Err(TwinError::Params(format!(
-            "--rpm-range must be LO,HI with LO ≤ HI, got {lo},{hi}"
+        return Err(TwinError::Params(crate::error::ParamError::new(
+            "rpm_range",
+            "the speed range",
+            format!("must be LO,HI with LO ≤ HI, got {lo},{hi}"),
         )));
     }
     if !(RPM_RANGE.contains(&lo) && RPM_RANGE.contains(&hi)) {
-        return Err(TwinError::Params(format!(
-            "--rpm-range {lo},{hi} rev/min lies outside {}–{} rev/min, the speeds a diagnosis accepts",
-            RPM_RANGE.start(),
-            RPM_RANGE.end()
+        return Err(TwinError::Params(crate::error::ParamError::new(
+            "rpm_range",
+            "the speed range",
+            format!(
+                "{lo},{hi} rev/min lies outside {}–{} rev/min, the speeds a diagnosis accepts",
+                RPM_RANGE.start(),
+                RPM_RANGE.end()
+            ),
         )));
     }
     let sys = crate::fe::assemble(&rotor.model, crate::fe::LinkStiffness::Tight);
@@ -262,11 +291,15 @@ pub fn check_speed_range(rotor: &TwinRotor, lo: f64, hi: f64) -> Result<(), Twin
             .iter()
             .find(|m| m.damping_ratio < -STABILITY_TOLERANCE && m.freq_hz() <= f_max)
         {
-            return Err(TwinError::Params(format!(
-                "--rpm-range {lo},{hi}: the rotor file {} is linearly unstable at {rpm:.0} rev/min (a {:.1} Hz mode with damping ratio {:.3}; check the bearings' cross-coupled k_yz/k_zy against their damping): its bearings do not allow this speed",
-                rotor.path,
-                m.freq_hz(),
-                m.damping_ratio
+            return Err(TwinError::Params(crate::error::ParamError::new(
+                "rpm_range",
+                "the speed range",
+                format!(
+                    "{lo},{hi}: the rotor file {} is linearly unstable at {rpm:.0} rev/min (a {:.1} Hz mode with damping ratio {:.3}; check the bearings' cross-coupled k_yz/k_zy against their damping): its bearings do not allow this speed",
+                    rotor.path,
+                    m.freq_hz(),
+                    m.damping_ratio
+                ),
             )));
         }
     }
@@ -367,8 +400,10 @@ pub fn twin_spec(
     // 10X must be resolved (2.5 samples per period of the 10th order).
     let need = 2.5 * 10.0 * rpm_hi / 60.0;
     m.fs_hz = draws.fs_hz.unwrap_or(m.fs_hz).max(need.ceil());
-    s.validate()
-        .map_err(|e| TwinError::Params(format!("twin spec: {e}")))
+    s.validate().map_err(|e| TwinError::Spec {
+        what: "twin spec",
+        source: Box::new(e),
+    })
 }
 
 /// Twin parameters (unchecked); [`TwinParams::validate`] is the way to use them.
@@ -428,37 +463,47 @@ impl TwinParams {
     /// 2–10, a speed range (or a baseline), the rotor loadable and stable over the range.
     pub fn validate(self) -> Result<ValidTwinParams, TwinError> {
         if !SIGNALS_RANGE.contains(&self.signals) {
-            return Err(TwinError::Params(format!(
-                "--signals must be in {}..={}, got {}",
-                SIGNALS_RANGE.start(),
-                SIGNALS_RANGE.end(),
-                self.signals
+            return Err(TwinError::Params(crate::error::ParamError::new(
+                "signals",
+                "the signal count",
+                format!(
+                    "must be in {}..={}, got {}",
+                    SIGNALS_RANGE.start(),
+                    SIGNALS_RANGE.end(),
+                    self.signals
+                ),
             )));
         }
         if !(2..=10).contains(&self.folds) {
-            return Err(TwinError::Params(format!(
-                "folds must be in 2..=10, got {}",
-                self.folds
+            return Err(TwinError::Params(crate::error::ParamError::new(
+                "folds",
+                "folds",
+                format!("must be in 2..=10, got {}", self.folds),
             )));
         }
         if let Some(t) = self.threads {
             if t == 0 || t > 1024 {
-                return Err(TwinError::Params(format!(
-                    "--threads must be in 1..=1024, got {t}"
+                return Err(TwinError::Params(crate::error::ParamError::new(
+                    "threads",
+                    "the thread count",
+                    format!("must be in 1..=1024, got {t}"),
                 )));
             }
         }
         if self.rpm_range.is_none() && self.baseline.is_none() {
-            return Err(TwinError::Params(
-                "give --rpm-range LO,HI (design-only twin) or --baseline tight.csv (calibrated twin)"
-                    .into(),
-            ));
+            return Err(TwinError::Params(crate::error::ParamError::new(
+                "rpm_range",
+                "a speed range",
+                "LO,HI (design-only twin) or a baseline record (calibrated twin) is needed",
+            )));
         }
         let rotor = load_rotor(&self.rotor)?;
         if let Some((lo, hi)) = self.rpm_range {
             if self.baseline.is_none() && hi <= lo {
-                return Err(TwinError::Params(format!(
-                    "--rpm-range must be LO,HI with LO < HI, got {lo},{hi}"
+                return Err(TwinError::Params(crate::error::ParamError::new(
+                    "rpm_range",
+                    "the speed range",
+                    format!("must be LO,HI with LO < HI, got {lo},{hi}"),
                 )));
             }
             check_speed_range(&rotor, lo, hi)?;
@@ -544,9 +589,13 @@ pub fn build(
             (cal.draws(rotor), Some(cal))
         }
         None => {
-            let (lo, hi) = p
-                .rpm_range
-                .ok_or_else(|| TwinError::Params("--rpm-range is required".into()))?;
+            let (lo, hi) = p.rpm_range.ok_or_else(|| {
+                TwinError::Params(crate::error::ParamError::new(
+                    "rpm_range",
+                    "the speed range",
+                    "is required",
+                ))
+            })?;
             (TwinDraws::design(rotor, lo, hi), None)
         }
     };
@@ -557,8 +606,10 @@ pub fn build(
         progress(TwinStage::Generate, d, t)
     })?;
     times.generation = gen;
-    let spec_toml = toml::to_string(&*spec)
-        .map_err(|e| TwinError::Params(format!("twin spec does not serialise: {e}")))?;
+    let spec_toml = toml::to_string(&*spec).map_err(|e| TwinError::Spec {
+        what: "twin spec does not serialise",
+        source: Box::new(e),
+    })?;
     let data = records_dataset(&records, &family_label(rotor))?.with_provenance(
         crate::features::FEATURE_SET_VERSION,
         classify::sha256_tagged(spec_toml.as_bytes()),
@@ -639,7 +690,7 @@ pub fn records_dataset(records: &[SignalRecord], family: &str) -> Result<Dataset
     let mut x = ndarray::Array2::<f64>::from_elem((n, names.len()), f64::NAN);
     for (i, r) in records.iter().enumerate() {
         if r.features.len() != names.len() {
-            return Err(TwinError::Params(format!(
+            return Err(TwinError::Features(format!(
                 "signal {}: {} features, the extractor names {}",
                 r.plan.id,
                 r.features.len(),
@@ -653,24 +704,18 @@ pub fn records_dataset(records: &[SignalRecord], family: &str) -> Result<Dataset
             }
         }
     }
-    let labels = records.iter().map(|r| r.plan.severity.index()).collect();
+    let labels = records.iter().map(|r| r.plan.severity).collect();
     let groups = records.iter().map(|r| r.plan.group).collect();
-    let mut data = Dataset::new(
-        x,
-        names,
-        labels,
-        classify::SEVERITIES.iter().map(|s| s.to_string()).collect(),
-        groups,
-    )?
-    .with_ids(
-        records
-            .iter()
-            .map(|r| format!("{:06}", r.plan.id))
-            .collect(),
-    )?
-    .with_snr_db(records.iter().map(|r| r.plan.snr_db).collect())?
-    .with_rpm(records.iter().map(|r| r.plan.rpm).collect())?
-    .with_families(vec![family.to_string(); n])?;
+    let mut data = Dataset::new(x, names, labels, groups)?
+        .with_ids(
+            records
+                .iter()
+                .map(|r| format!("{:06}", r.plan.id))
+                .collect(),
+        )?
+        .with_snr_db(records.iter().map(|r| r.plan.snr_db).collect())?
+        .with_rpm(records.iter().map(|r| r.plan.rpm).collect())?
+        .with_families(vec![family.to_string(); n])?;
     data.kb1_ratio = records.iter().map(|r| r.plan.kb1_ratio).collect();
     data.stiffness_loss = records.iter().map(|r| r.physics.stiffness_loss).collect();
     data.confounded = records
@@ -687,56 +732,9 @@ pub fn records_dataset(records: &[SignalRecord], family: &str) -> Result<Dataset
     Ok(data)
 }
 
-/// Linear-interpolated quantile of sorted values (NaN when empty).
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let pos = q * (sorted.len() - 1) as f64;
-    let i = pos.floor() as usize;
-    let f = pos - pos.floor();
-    let a = sorted.get(i).copied().unwrap_or(f64::NAN);
-    let b = sorted.get(i + 1).copied().unwrap_or(a);
-    a * (1.0 - f) + b * f
-}
-
-/// Reference ranges of an in-memory dataset, with the statistics of
-/// [`ReferenceRanges::from_dataset`] (healthy = tight-class 5th/50th/95th percentiles,
-/// overall min/max per feature; non-finite values and unknown speeds left out).
+/// Reference ranges of an in-memory dataset: [`ReferenceRanges::from_data`].
 pub fn ranges_of(data: &Dataset) -> ReferenceRanges {
-    let tight = data.label_names.iter().position(|l| l == "tight");
-    let mut rpm = (f64::INFINITY, f64::NEG_INFINITY);
-    for r in data.rpm.iter().filter(|r| r.is_finite()) {
-        rpm = (rpm.0.min(*r), rpm.1.max(*r));
-    }
-    let mut features = BTreeMap::new();
-    for (k, name) in data.feature_names.iter().enumerate() {
-        let col = data.features.column(k);
-        let mut all: Vec<f64> = col.iter().copied().filter(|v| v.is_finite()).collect();
-        let mut healthy: Vec<f64> = col
-            .iter()
-            .zip(&data.labels)
-            .filter(|(v, l)| v.is_finite() && Some(**l) == tight)
-            .map(|(v, _)| *v)
-            .collect();
-        all.sort_by(f64::total_cmp);
-        healthy.sort_by(f64::total_cmp);
-        features.insert(
-            name.clone(),
-            FeatureRange {
-                healthy_p5: quantile(&healthy, 0.05),
-                healthy_p50: quantile(&healthy, 0.5),
-                healthy_p95: quantile(&healthy, 0.95),
-                min: all.first().copied().unwrap_or(f64::NAN),
-                max: all.last().copied().unwrap_or(f64::NAN),
-            },
-        );
-    }
-    ReferenceRanges {
-        feature_set_version: data.feature_set_version,
-        rpm,
-        features,
-    }
+    ReferenceRanges::from_data(data)
 }
 
 /// The text `rotordx twin` prints: what was fitted, the grouped hold-out, where the time went.
