@@ -5,13 +5,32 @@
 //! ```text
 //! cargo run --release --example diagnose_timing -- rec.npy 10240 4000 [reps]
 //! ```
-//! prints the median and the best of `reps` calls (default 20), in ms. Like the binding,
-//! each call builds the `Signal` from the samples (one copy) and the model is loaded once.
+//! prints the median and the best of `reps` calls (default 20), in ms, then 200 calls in one
+//! thread against the same 200 shared by two threads: the machine's own scaling, which the
+//! binding's two-thread figure is measured against. Like the binding, each call goes
+//! through the embedded [`Diagnoser`] (built once) and builds the `Signal` from the
+//! samples (one copy).
 
-use rotordx::diagnose::{default_model, default_ranges, diagnose, DiagnoseParams};
+use rotordx::diagnose::{Context, DiagnoseParams, Diagnoser};
 use rotordx::signal::{Channel, LengthUnit, Signal};
 
-fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// One diagnosis of the samples, as the binding makes it; returns the severity.
+fn call(
+    d: &Diagnoser,
+    context: &Context,
+    channels: &[Vec<f64>],
+    fs: f64,
+) -> Result<String, Box<dyn std::error::Error + Send + Sync>> {
+    let chans = ["y", "z"]
+        .iter()
+        .zip(channels)
+        .map(|(n, c)| Channel::from_metres(*n, LengthUnit::M, c.clone()))
+        .collect();
+    let signal = Signal::new(fs, 0.0, chans)?;
+    Ok(d.diagnose(&signal, context)?.severity.to_string())
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [path, fs, rpm, rest @ ..] = args.as_slice() else {
         return Err("usage: diagnose_timing REC.npy FS_HZ RPM [REPS]".into());
@@ -19,25 +38,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (fs, rpm): (f64, f64) = (fs.parse()?, rpm.parse()?);
     let reps: usize = rest.first().map_or(Ok(20), |r| r.parse())?.max(1);
     let channels = rotordx::dataset::parse_npy(&std::fs::read(path)?)?;
-    let (model, ranges) = (default_model()?, default_ranges()?);
-    let params = DiagnoseParams {
+    let d = Diagnoser::embedded()?;
+    let context = Context::new(DiagnoseParams {
         rpm: Some(rpm),
         ..DiagnoseParams::default()
-    }
-    .validate()?;
+    })?;
     let mut times = Vec::with_capacity(reps);
     let mut severity = String::new();
     for _ in 0..reps {
         let t = std::time::Instant::now();
-        let chans = ["y", "z"]
-            .iter()
-            .zip(&channels)
-            .map(|(n, c)| Channel::from_metres(*n, LengthUnit::M, c.clone()))
-            .collect();
-        let signal = Signal::new(fs, 0.0, chans)?;
-        let report = diagnose(&signal, &model, &ranges, &params)?;
+        severity = call(&d, &context, &channels, fs)?;
         times.push(t.elapsed().as_secs_f64() * 1e3);
-        severity = report.severity.to_string();
     }
     times.sort_by(f64::total_cmp);
     println!(
@@ -45,6 +56,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         channels.first().map_or(0, Vec::len),
         times[reps / 2],
         times[0]
+    );
+    let work = |n: usize| -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
+        for _ in 0..n {
+            call(&d, &context, &channels, fs)?;
+        }
+        Ok(())
+    };
+    let t = std::time::Instant::now();
+    work(200)?;
+    let one = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    std::thread::scope(|s| {
+        let a = s.spawn(|| work(100));
+        let b = s.spawn(|| work(100));
+        [a.join(), b.join()]
+            .into_iter()
+            .try_for_each(|r| r.map_err(|_| "a timing thread panicked")?)
+    })?;
+    let two = t.elapsed().as_secs_f64();
+    println!(
+        "200 calls: one thread {one:.2} s, two threads {two:.2} s: {:.2}x",
+        one / two
     );
     Ok(())
 }

@@ -35,7 +35,8 @@ def main() -> None:
         times.append((time.perf_counter() - t) * 1e3)
     times.sort()
     print(f"{N} samples: median {statistics.median(times):.2f} ms, best {times[0]:.2f} ms over 20 calls")
-    reps = 8
+    # Long enough (2 x 100 calls, about 1.4 s) that starting the threads does not count.
+    reps = 100
 
     def work():
         for _ in range(reps):
