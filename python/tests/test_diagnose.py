@@ -167,37 +167,51 @@ def test_help_reads_well():
     assert "rotordx diagnose --json" in doc and "ValueError" in doc
 
 
-def _timed(work, threads):
-    ts = [threading.Thread(target=work) for _ in range(threads)]
-    t0 = time.perf_counter()
-    for t in ts:
-        t.start()
-    for t in ts:
-        t.join()
-    return time.perf_counter() - t0
+def test_the_gil_is_released_while_diagnose_computes():
+    """A Python thread keeps running while another thread is inside `diagnose`.
 
-
-def test_the_gil_is_released_so_two_threads_run_in_parallel():
-    """Two threads each diagnosing a 2^16-sample record against one thread doing both
-    records: with the GIL held the pair could not beat 1.0x; the bar is set at 1.3x so a
-    busy 2-core machine does not fail it (the measured figure is in python/README.md)."""
+    A ticker thread stamps the clock every 0.5 ms while the main thread makes ten calls.
+    Were the GIL held through a call, the ticker could run only between calls and its
+    median gap would be about one call's duration; with the GIL released it ticks
+    throughout. This needs one spare moment of CPU for the ticker, not a free core, so a
+    busy CI machine does not fail it; the scaling over two threads is measured in
+    python/README.md (examples/python/timing.py)."""
     rng = np.random.default_rng(1)
     fs = 10240.0
-    t = np.arange(1 << 16) / fs
+    t = np.arange(1 << 17) / fs
     y = 1e-5 * np.sin(2 * np.pi * RPM / 60 * t) + 1e-7 * rng.standard_normal(t.size)
     z = 1e-5 * np.cos(2 * np.pi * RPM / 60 * t) + 1e-7 * rng.standard_normal(t.size)
     rotordx.diagnose(y, z=z, fs_hz=fs, rpm=RPM)  # warm-up (model load)
-    reps = 3
-
-    def work():
-        for _ in range(reps):
-            rotordx.diagnose(y, z=z, fs_hz=fs, rpm=RPM)
-
-    best = 0.0
+    calls = []
     for _ in range(3):
-        one = _timed(lambda: [work() for _ in range(2)], 1)
-        two = _timed(work, 2)
-        best = max(best, one / two)
-        if best >= 1.3:
-            break
-    assert best >= 1.3, f"two threads only {best:.2f}x one"
+        t0 = time.perf_counter()
+        rotordx.diagnose(y, z=z, fs_hz=fs, rpm=RPM)
+        calls.append(time.perf_counter() - t0)
+    call = sorted(calls)[1]
+    stamps, running = [], threading.Event()
+    running.set()
+
+    def ticker():
+        while running.is_set():
+            stamps.append(time.perf_counter())
+            time.sleep(0.0005)
+
+    th = threading.Thread(target=ticker)
+    th.start()
+    try:
+        time.sleep(0.01)
+        start = time.perf_counter()
+        for _ in range(10):
+            rotordx.diagnose(y, z=z, fs_hz=fs, rpm=RPM)
+        end = time.perf_counter()
+    finally:
+        running.clear()
+        th.join()
+    during = [s for s in stamps if start <= s <= end]
+    gaps = sorted(b - a for a, b in zip(during, during[1:]))
+    assert len(gaps) >= 10, f"the ticker ran {len(during)} times during ten {call * 1e3:.1f} ms calls"
+    median = gaps[len(gaps) // 2]
+    assert median < call / 3, (
+        f"the ticker's median gap {median * 1e3:.2f} ms is near one call's {call * 1e3:.1f} ms: "
+        "the GIL is held while diagnose computes"
+    )
