@@ -405,10 +405,11 @@ fn refeature_reproduces_the_generated_features() {
         threads: Some(0),
         ..Default::default()
     };
-    assert!(refeature(&a, &bad)
-        .unwrap_err()
-        .to_string()
-        .contains("--threads"));
+    let e = refeature(&a, &bad).unwrap_err().to_string();
+    assert!(
+        e.contains("the thread count must be in 1..=1024, got 0"),
+        "{e}"
+    );
 }
 
 /// Baseline pairs: the runs of a machine share everything a condition monitor keeps equal

@@ -145,3 +145,36 @@ fn the_diagnoser_refuses_a_horizontal_channel_as_vertical() {
         "{err}"
     );
 }
+
+/// A one-record model given as the baseline model is refused: the library says what to
+/// train in words, the CLI names its command (issue 30 item 6).
+#[test]
+fn a_one_record_model_is_no_baseline_model_and_the_cli_names_train_pairs() {
+    let one = rotordx::diagnose::default_model().unwrap();
+    let e = rotordx::diagnose::check_pair_model(&one)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("not a baseline model")
+            && e.contains(rotordx::diagnose::PAIR_MODEL_HINT)
+            && !e.contains("--"),
+        "{e}"
+    );
+    let model = crate::common::repo("models/classifiers/default.rdxm");
+    let out = bin()
+        .arg("diagnose")
+        .arg(example("tight.csv"))
+        .arg("--baseline")
+        .arg(example("tight.csv"))
+        .arg("--baseline-model")
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("not a baseline model")
+            && err.contains("(train one with `rotordx train --pairs`)"),
+        "{err}"
+    );
+}

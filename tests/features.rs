@@ -818,7 +818,8 @@ fn a_short_record_is_refused_with_the_length_that_is_enough() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("at the estimated 1200 rev/min"), "{e}");
-    assert!(e.contains("give --rpm"), "{e}");
+    assert!(e.contains("give the speed if that is not it"), "{e}");
+    assert!(!e.contains("--"), "the library names no option: {e}");
 }
 
 /// An estimated speed carries no angle reference, so the angle grid starts with the
@@ -859,5 +860,31 @@ fn an_estimated_speed_analyses_every_whole_revolution_of_a_late_starting_record(
         (a.angle.start_s - 2.0137).abs() < 1.0 / fs,
         "{}",
         a.angle.start_s
+    );
+}
+
+/// The CLI names its option where the library says "give the speed": a record too short at
+/// its estimated speed (issue 30 item 6).
+#[test]
+fn the_cli_names_rpm_for_a_short_record_read_at_an_estimated_speed() {
+    use std::fmt::Write;
+    let (fs, f) = (1280.0, 20.0);
+    let y = synth(fs, f, 11 * 64 + 1, &[line(1.0, 1.0, 1e-5, 0.3)]);
+    let mut text = String::from("t_s,y_um\n");
+    for (i, v) in y.iter().enumerate() {
+        let _ = writeln!(text, "{},{}", i as f64 / fs, v * 1e6);
+    }
+    let path = crate::common::tmp_file("features", "short_estimated.csv");
+    std::fs::write(&path, text).unwrap();
+    let out = crate::common::bin()
+        .arg("features")
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("at the estimated 1200 rev/min (give --rpm if that is not the speed)"),
+        "{err}"
     );
 }

@@ -192,6 +192,27 @@ fn generate_is_byte_identical_with_one_and_two_threads() {
     assert_same_tree(&one, &tree(&dir), "--threads 1 vs --threads 2");
 }
 
+/// A thread count out of range is refused with the option named (the library names the
+/// parameter in words, the CLI its option: issue 30 item 6).
+#[test]
+fn generate_refuses_zero_threads_naming_the_option() {
+    let dir = scratch("generate-zero-threads").join("ds");
+    let out = bin()
+        .arg("generate")
+        .arg(tiny_spec())
+        .arg("--out")
+        .arg(&dir)
+        .args(["--threads", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--threads must be in 1..=1024, got 0"),
+        "{err}"
+    );
+}
+
 #[test]
 fn multi_family_generate_is_byte_identical_with_one_and_two_threads() {
     let dir = scratch("generate-families-threads");
@@ -633,7 +654,9 @@ fn csv_reader_refuses_more_rows_than_max_rows_at_that_line() {
             assert!(matches!(problem, CsvProblem::TooManyRows { max: 50 }));
             let msg = SignalError::Csv { at, problem }.to_string();
             assert!(
-                msg.contains("rows.csv") && msg.contains("--max-rows"),
+                msg.contains("rows.csv")
+                    && msg.contains("raise the row limit")
+                    && !msg.contains("--"),
                 "{msg}"
             );
         }
@@ -684,6 +707,8 @@ fn diagnose_max_rows_option_gives_one_error_line() {
         err.contains("s.csv") && err.contains("more than 100 data rows"),
         "{err}"
     );
+    // The library says what to do; the CLI names its option for it.
+    assert!(err.contains("(raise the limit with --max-rows)"), "{err}");
 }
 
 // ---------------------------------------------------------------------------------------

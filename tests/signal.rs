@@ -1386,9 +1386,13 @@ fn a_time_column_in_milliseconds_is_refused_with_its_unit_named() {
             other => panic!("{header}: {other:?}"),
         }
     }
-    // A name that is no time at all keeps the rename / --fs advice.
+    // A name that is no time at all keeps the rename / sampling-rate advice (the CLI
+    // names its option, `--fs`, for it).
     match err_at("angle,y_um\n0,1\n1,2\n", 1, 1) {
-        CsvProblem::Header(m) => assert!(m.contains("--fs"), "{m}"),
+        CsvProblem::Header(m) => {
+            assert!(m.contains("give the sampling rate for a file"), "{m}");
+            assert!(!m.contains("--"), "{m}");
+        }
         other => panic!("{other:?}"),
     }
 }

@@ -154,8 +154,13 @@ fn fs_option_refuses_bad_rates_and_files_with_a_time_column() {
         let e = read_csv(b"y_um\n1\n2\n", "f.csv", &opts).unwrap_err();
         let m = e.to_string();
         assert!(
-            m.contains("f.csv") && m.contains("--fs must be > 0 Hz"),
+            m.contains("f.csv") && m.contains("the sampling rate must be > 0 Hz"),
             "{m}"
+        );
+        assert_eq!(
+            rotordx::Error::from(e).param_error().map(|p| p.param),
+            Some("fs_hz"),
+            "the parameter is named by its field: {m}"
         );
     }
     let opts = ReadOptions {
@@ -176,7 +181,31 @@ fn fs_option_refuses_bad_rates_and_files_with_a_time_column() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("already has a time column"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("--fs given but the file already has a time column"),
+        "{err}"
+    );
+    // The CLI names its option where the library names the parameter in words.
+    let out = bin()
+        .args(["features", f.to_str().unwrap(), "--fs", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--fs must be > 0 Hz, got 0"), "{err}");
+    let f = tmp("fs_angle.csv");
+    std::fs::write(&f, "angle,y_um\n0,1\n1,2\n").unwrap();
+    let out = bin()
+        .args(["features", f.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("give the sampling rate (`--fs <Hz>`) for a file without a time column"),
+        "{err}"
+    );
 }
 
 /// All windows of a stream of `path`.

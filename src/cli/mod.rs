@@ -178,7 +178,7 @@ impl fmt::Display for CliError {
     /// message already shows (a `{source}` in the message) is not repeated.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let (CliError::Input(e) | CliError::Internal(e)) = self;
-        f.write_str(&chain_text(e.chain()))
+        f.write_str(&options_in(chain_text(e.chain()), e.chain()))
     }
 }
 
@@ -197,37 +197,14 @@ fn chain_text<'a>(chain: impl Iterator<Item = &'a (dyn std::error::Error + 'stat
     text
 }
 
-/// The chain of `e`, `e` first.
-fn chain_of(e: &rotordx::Error) -> impl Iterator<Item = &(dyn std::error::Error + 'static)> {
-    std::iter::successors(Some(e as &(dyn std::error::Error + 'static)), |c| {
-        c.source()
-    })
-}
-
 /// One exit-code rule: a library error is input (exit 2) or internal (exit 1) as its
 /// stage decides ([`rotordx::Error::is_input`]).
 impl<E: Into<rotordx::Error>> From<E> for CliError {
     fn from(e: E) -> Self {
         let e: rotordx::Error = e.into();
         let input = e.is_input();
-        // A parameter error names the parameter as the library does; the user gave it as
-        // an option, so the message names the option.
-        let e: anyhow::Error = match e
-            .param_error()
-            .and_then(|p| option_of(p.param).map(|o| (p, o)))
-        {
-            Some((p, option)) => {
-                let text = chain_text(chain_of(&e))
-                    .replace(&p.to_string(), &format!("{option} {}", p.message));
-                anyhow::anyhow!(text)
-            }
-            None => match hint_of(&e) {
-                Some((library, cli)) => {
-                    anyhow::anyhow!(chain_text(chain_of(&e)).replace(&library, &cli))
-                }
-                None => e.into(),
-            },
-        };
+        // The error keeps its chain: the display puts the options in (`options_in`).
+        let e: anyhow::Error = e.into();
         if input {
             CliError::Input(e)
         } else {
@@ -236,20 +213,55 @@ impl<E: Into<rotordx::Error>> From<E> for CliError {
     }
 }
 
-/// A library hint in the text of `e` that the CLI says with its option: (the library's
-/// words, the CLI's). The hints are the library's constants; a wrapped error (a window of a
-/// trend, a feature extraction) keeps them in its text, so the text is what is matched.
-fn hint_of(e: &rotordx::Error) -> Option<(String, String)> {
-    let text = chain_text(chain_of(e));
+/// The text of an error chain with the CLI's options in the library's words' place: a
+/// parameter error ([`rotordx::error::ParamError`]) names its option (`--windows must be >
+/// 0 s`), a library hint ([`rotordx::signal::SPEED_HINT`] and the like) the option that
+/// does it. The hints are the library's constants; a wrapped or flattened error (a window
+/// of a trend, a file name put in front) keeps them in its text, so the text is what is
+/// matched. Every replacement is made once, on the final text.
+fn options_in<'a>(
+    mut text: String,
+    chain: impl Iterator<Item = &'a (dyn std::error::Error + 'static)>,
+) -> String {
+    for p in chain.filter_map(|c| c.downcast_ref::<rotordx::error::ParamError>()) {
+        if let Some(option) = option_of(p.param) {
+            text = text.replace(&p.to_string(), &format!("{option} {}", p.message));
+        }
+    }
     let no_speed = format!("; {}", rotordx::signal::SPEED_HINT);
     if text.contains("cannot estimate the rotor speed: ") && text.contains(&no_speed) {
-        return Some((no_speed.clone(), format!("{no_speed} (--rpm)")));
+        text = text.replace(&no_speed, &format!("{no_speed} (--rpm)"));
     }
-    let unit = format!("({})", rotordx::diagnose::UNIT_HINT);
-    if text.contains(&unit) {
-        return Some((unit, "(check the unit suffix or --unit)".into()));
+    let hints = [
+        (
+            format!("({})", rotordx::diagnose::UNIT_HINT),
+            "(check the unit suffix or --unit)".to_string(),
+        ),
+        (
+            format!("({})", rotordx::signal::MAX_ROWS_HINT),
+            "(raise the limit with --max-rows)".to_string(),
+        ),
+        (
+            format!("{} but", rotordx::signal::FS_GIVEN),
+            "--fs given but".to_string(),
+        ),
+        (
+            rotordx::signal::FS_HINT.to_string(),
+            format!("{} (`--fs <Hz>`)", rotordx::signal::FS_HINT),
+        ),
+        (
+            format!("({})", rotordx::features::ESTIMATED_SPEED_HINT),
+            "(give --rpm if that is not the speed)".to_string(),
+        ),
+        (
+            format!("({})", rotordx::diagnose::PAIR_MODEL_HINT),
+            "(train one with `rotordx train --pairs`)".to_string(),
+        ),
+    ];
+    for (library, cli) in hints {
+        text = text.replace(&library, &cli);
     }
-    None
+    text
 }
 
 /// The command-line option of a library parameter ([`rotordx::error::ParamError::param`]).
@@ -264,6 +276,7 @@ fn option_of(param: &str) -> Option<&'static str> {
         "values" => "--values",
         "shard" => "--shard",
         "last_revs" => "--last-revs",
+        "fs_hz" => "--fs",
         _ => return None,
     })
 }

@@ -227,11 +227,13 @@ fn read_trusted(dir: &Path, id: usize, f: SignalFormat) -> Option<SignalRecord> 
     }
 }
 
-/// Check a `--threads` value: `None` (all cores) or 1..=1024.
+/// Check a thread count: `None` (all cores) or 1..=1024.
 pub(crate) fn check_threads(threads: Option<usize>) -> Result<(), DatasetError> {
     match threads {
-        Some(t) if t == 0 || t > 1024 => Err(DatasetError::Invalid(format!(
-            "--threads must be in 1..=1024, got {t}"
+        Some(t) if t == 0 || t > 1024 => Err(DatasetError::Param(crate::error::ParamError::new(
+            "threads",
+            "the thread count",
+            format!("must be in 1..=1024, got {t}"),
         ))),
         _ => Ok(()),
     }

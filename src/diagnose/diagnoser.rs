@@ -157,16 +157,21 @@ pub fn default_pair_model() -> Result<ModelArtifact, DiagnoseError> {
     Ok(m)
 }
 
+/// How the refusal of a model that is no baseline model ends: what to train instead (a
+/// front end names its own command for it).
+pub const PAIR_MODEL_HINT: &str = "train one on a dataset of baseline pairs";
+
 /// A baseline model must read exactly the pair features of this rotordx, in order.
 pub fn check_pair_model(m: &ModelArtifact) -> Result<(), DiagnoseError> {
     let want = crate::monitor::pair_feature_names();
     if m.feature_set_version != crate::features::FEATURE_SET_VERSION || m.feature_names != want {
         return Err(DiagnoseError::Model(format!(
-            "not a baseline model of this rotordx: it reads {} features of feature set {}, a baseline model reads the {} pair features of feature set {} (train one with `rotordx train --pairs`)",
+            "not a baseline model of this rotordx: it reads {} features of feature set {}, a baseline model reads the {} pair features of feature set {} ({})",
             m.feature_names.len(),
             m.feature_set_version,
             want.len(),
-            crate::features::FEATURE_SET_VERSION
+            crate::features::FEATURE_SET_VERSION,
+            PAIR_MODEL_HINT
         )));
     }
     Ok(())

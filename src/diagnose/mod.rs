@@ -20,7 +20,9 @@ use crate::signal::{MotionForm, ProbeFrame, Signal, SpeedSource};
 pub use baseline::{
     diagnose_against, Baseline, BaselineSummary, PAIR_LOOSE_THRESHOLD, PAIR_SPEED_TOLERANCE,
 };
-pub use diagnoser::{check_pair_model, default_pair_model, Context, Diagnoser, PAIR_MODEL_BYTES};
+pub use diagnoser::{
+    check_pair_model, default_pair_model, Context, Diagnoser, PAIR_MODEL_BYTES, PAIR_MODEL_HINT,
+};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 

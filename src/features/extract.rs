@@ -352,8 +352,9 @@ impl FeatureExtractor {
             // revolutions than it really holds.
             let at = match speed.source {
                 SpeedSource::Estimated { .. } => format!(
-                    " at the estimated {:.0} rev/min (give --rpm if that is not the speed)",
-                    speed.rpm()
+                    " at the estimated {:.0} rev/min ({})",
+                    speed.rpm(),
+                    crate::features::ESTIMATED_SPEED_HINT
                 ),
                 _ => String::new(),
             };

@@ -49,6 +49,10 @@ pub use extract::{
 pub use table::{definitions, Feature, FeatureDef, FEATURES};
 pub use vector::FeatureVector;
 
+/// What a too-short record read at an estimated speed says the caller can do (a front end
+/// names its own option for it).
+pub const ESTIMATED_SPEED_HINT: &str = "give the speed if that is not it";
+
 pub use lines::{line_stats, ln_gamma_q, LineStats};
 pub use orbit::{ellipse, shape, Ellipse, Shape};
 pub use waveform::{sine_trough_dwell, stats, truncation, Truncation, WaveformStats};

@@ -129,6 +129,18 @@ pub const UNLABELLED_MM_MAX_PP: f64 = 0.1;
 /// option for it).
 pub const SPEED_HINT: &str = "give it explicitly";
 
+/// How [`CsvProblem::TooManyRows`] ends: what the caller can do (a front end names its own
+/// option for it).
+pub const MAX_ROWS_HINT: &str = "raise the row limit";
+
+/// What a header error says a record without a time column needs (a front end names its
+/// own option for it).
+pub const FS_HINT: &str = "give the sampling rate";
+
+/// How a header error says the sampling rate was given although the file has a time
+/// column (a front end names its own option for it).
+pub const FS_GIVEN: &str = "a sampling rate is given";
+
 /// The unit of a record whose displacement columns carry no unit suffix, from the largest
 /// channel peak-to-peak `pp` in the file's own numbers (the DC gap drops out):
 ///
@@ -708,7 +720,7 @@ pub enum CsvProblem {
     #[error("bad speed comment: {0}")]
     SpeedComment(String),
     /// More data rows than [`ReadOptions::max_rows`](crate::signal::ReadOptions::max_rows).
-    #[error("more than {max} data rows (raise the limit with --max-rows)")]
+    #[error("more than {max} data rows ({MAX_ROWS_HINT})")]
     TooManyRows {
         /// The limit.
         max: usize,
@@ -769,6 +781,15 @@ pub enum SignalError {
     /// A constraint on programmatic input is violated.
     #[error("invalid signal: {0}")]
     Invalid(String),
+    /// A reading parameter that breaks its constraint (a front end names it its own way).
+    #[error("invalid signal: {origin}: {source}")]
+    Param {
+        /// The record the parameter was given for.
+        origin: String,
+        /// The parameter and its constraint.
+        #[source]
+        source: crate::error::ParamError,
+    },
     /// The record is too short for the requested analysis.
     #[error("record too short: {0}")]
     TooShort(String),

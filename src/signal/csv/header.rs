@@ -21,7 +21,10 @@ pub(super) fn resolve_header(
                 return Err(at(
                     header_line,
                     j + 1,
-                    CsvProblem::Header("--fs given but the file already has a time column".into()),
+                    CsvProblem::Header(format!(
+                        "{} but the file already has a time column",
+                        crate::signal::FS_GIVEN
+                    )),
                 ));
             }
             if j == 0 && cell.parse::<f64>().is_ok() {
@@ -125,7 +128,8 @@ pub(super) fn classify_header(
             Ok(Column::Time)
         } else if let Some(unit) = time_in_other_unit(&lower) {
             Err(CsvProblem::Header(format!(
-                "the time column `{cell}` is in {unit}; give the time in seconds (`t_s`), or drop the column and give the sampling rate (`--fs <Hz>`)"
+                "the time column `{cell}` is in {unit}; give the time in seconds (`t_s`), or drop the column and {}",
+                crate::signal::FS_HINT
             )))
         } else if cell.parse::<f64>().is_ok() {
             Err(CsvProblem::Header(format!(
@@ -133,7 +137,8 @@ pub(super) fn classify_header(
             )))
         } else {
             Err(CsvProblem::Header(format!(
-                "first column must be `t_s` (time in seconds), got `{cell}`; rename it `t_s` if it is a time in seconds, or give the sampling rate (`--fs <Hz>`) for a file without a time column"
+                "first column must be `t_s` (time in seconds), got `{cell}`; rename it `t_s` if it is a time in seconds, or {} for a file without a time column",
+                crate::signal::FS_HINT
             )))
         };
     }

@@ -243,9 +243,14 @@ fn check_options(opts: &ReadOptions, origin: &str) -> Result<(), SignalError> {
     }
     if let Some(fs) = opts.fs_hz {
         if !(fs.is_finite() && fs > 0.0) {
-            return Err(SignalError::Invalid(format!(
-                "{origin}: --fs must be > 0 Hz, got {fs}"
-            )));
+            return Err(SignalError::Param {
+                origin: origin.to_string(),
+                source: crate::error::ParamError::new(
+                    "fs_hz",
+                    "the sampling rate",
+                    format!("must be > 0 Hz, got {fs}"),
+                ),
+            });
         }
     }
     Ok(())
