@@ -176,19 +176,25 @@ impl SpectrumPlanner {
 
     fn forward_plan(&mut self, n: usize) -> Arc<dyn RealToComplex<f64>> {
         cached_plan(&mut self.forward, n, || {
-            RealFftPlanner::<f64>::new().plan_fft_forward(n)
+            shared_plan(&SHARED_FORWARD, n, || {
+                RealFftPlanner::<f64>::new().plan_fft_forward(n)
+            })
         })
     }
 
     fn forward_plan_f32(&mut self, n: usize) -> Arc<dyn RealToComplex<f32>> {
         cached_plan(&mut self.forward_f32, n, || {
-            RealFftPlanner::<f32>::new().plan_fft_forward(n)
+            shared_plan(&SHARED_FORWARD_F32, n, || {
+                RealFftPlanner::<f32>::new().plan_fft_forward(n)
+            })
         })
     }
 
     fn inverse_plan(&mut self, n: usize) -> Arc<dyn ComplexToReal<f64>> {
         cached_plan(&mut self.inverse, n, || {
-            RealFftPlanner::<f64>::new().plan_fft_inverse(n)
+            shared_plan(&SHARED_INVERSE, n, || {
+                RealFftPlanner::<f64>::new().plan_fft_inverse(n)
+            })
         })
     }
 
@@ -518,6 +524,50 @@ impl SpectrumPlanner {
             backward,
         })
     }
+}
+
+/// Plans kept across planners, most recently used first, at most [`SHARED_PLANS`] of a
+/// kind. A planner lives for one diagnosis or one signal, and making its plans (the
+/// twiddles' sines and cosines) was a quarter of a 2^16-sample `diagnose` call.
+type SharedPlans<T> = std::sync::Mutex<Vec<(usize, Arc<T>)>>;
+
+/// How many plans of a kind [`shared_plan`] keeps: the lengths of a few record shapes
+/// (a 2^16 plan holds about 1.5 MiB of twiddles), not one per record of a sweep whose
+/// resampled lengths all differ.
+const SHARED_PLANS: usize = 24;
+
+static SHARED_FORWARD: SharedPlans<dyn RealToComplex<f64>> = std::sync::Mutex::new(Vec::new());
+static SHARED_FORWARD_F32: SharedPlans<dyn RealToComplex<f32>> = std::sync::Mutex::new(Vec::new());
+static SHARED_INVERSE: SharedPlans<dyn ComplexToReal<f64>> = std::sync::Mutex::new(Vec::new());
+
+/// The plan for length `n` from the process-wide `shared` list, made by `make` when absent.
+/// Each plan comes from its own fresh planner (see [`SpectrumPlanner`]), so a plan is a
+/// function of `n` alone and sharing it changes no output bit. The lock is held for the
+/// lookup only; a plan is made outside it (two threads may both make one; either is kept).
+fn shared_plan<T: ?Sized>(
+    shared: &SharedPlans<T>,
+    n: usize,
+    make: impl FnOnce() -> Arc<T>,
+) -> Arc<T> {
+    // A poisoned lock only means another thread panicked while holding it; the list of
+    // finished plans is still valid.
+    let lookup = |list: &mut Vec<(usize, Arc<T>)>| {
+        let i = list.iter().position(|(m, _)| *m == n)?;
+        let hit = list.remove(i);
+        let p = Arc::clone(&hit.1);
+        list.insert(0, hit);
+        Some(p)
+    };
+    if let Some(p) = lookup(&mut shared.lock().unwrap_or_else(|e| e.into_inner())) {
+        return p;
+    }
+    let p = make();
+    let mut list = shared.lock().unwrap_or_else(|e| e.into_inner());
+    if lookup(&mut list).is_none() {
+        list.insert(0, (n, Arc::clone(&p)));
+        list.truncate(SHARED_PLANS);
+    }
+    p
 }
 
 /// The plan for length `n` from `cache`, made by `make` (and kept) on first use.
