@@ -327,14 +327,11 @@ fn bad_input_names_the_file_or_parameter_and_writes_nothing() {
 }
 
 /// Cross-coupled bearing stiffness far above the bearings' damping (k_yz = −k_zy =
-/// 2e9 N/m against c ω of order 1e8) drives a forward whirl unstable: the file's
-/// bearings do not allow the speed, whatever the twin would train on.
-// Known gap (reports/twin/README.md, section 5): this file's tight linear model is stable
-// (the bearings' damping holds the cross-coupling below 460 Hz), yet the twin's generation
-// diverges on some drawn machine (signal 1036: soft regime or a varied bearing) and ends
-// with exit 1 after the generation instead of a refusal up front.
+/// 2e9 N/m): the file's nominal model is stable by a hair, but 15 % of the machines drawn
+/// within the twin's variation are not (`examples/twin_stability_scan.rs`: 307 of 2000,
+/// ζ down to −0.008). The twin refuses the file before generating, naming it and the
+/// option, and leaves the old artifact alone.
 #[test]
-#[ignore = "known gap: the stability check sees only the nominal tight model"]
 fn an_unstable_rotor_file_is_refused_with_its_speed() {
     let out = tmp("keep_unstable.rdxm");
     std::fs::write(&out, b"old").unwrap();

@@ -306,6 +306,75 @@ pub fn check_speed_range(rotor: &TwinRotor, lo: f64, hi: f64) -> Result<(), Twin
     Ok(())
 }
 
+/// Drawn machines whose linear stability is checked before a twin's generation.
+const STABILITY_DRAWS: usize = 32;
+
+/// Check that the machines a twin will simulate are linearly stable, not only the file's
+/// nominal one: [`STABILITY_DRAWS`] of the spec's signal plans (evenly spread over the ids),
+/// each with its drawn bearings, foundations and masses at its own speed, tight (k_b) and
+/// soft (k_b1). A file whose nominal model is stable only by a hair (ζ ≈ 0) has drawn
+/// machines that are not: its bearings' ±40 % damping variation tips the cross-coupled
+/// k_yz − k_zy over, and their responses grow for the whole record. Refusing such a file
+/// up front replaces a run that stops on a diverged signal after most of its generation
+/// (or, worse, trains on growing responses).
+pub fn check_drawn_machines(
+    rotor: &TwinRotor,
+    spec: &crate::dataset::GenerationSpec,
+    families: &[Family],
+    param: &'static str,
+) -> Result<(), TwinError> {
+    use rayon::prelude::*;
+    let n = spec.signals.max(1);
+    let ids: Vec<usize> = (0..STABILITY_DRAWS.min(n))
+        .map(|k| k * n / STABILITY_DRAWS.min(n))
+        .collect();
+    let f_max = 20.0 * spec.operation.rpm.bounds().1 / 60.0;
+    let least = |id: usize| -> Result<(f64, f64, f64), TwinError> {
+        let p = crate::dataset::plan(spec, families, id)?;
+        let model = crate::dataset::plan_rotor(&rotor.spec, &p)?
+            .validate()
+            .map_err(|source| TwinError::Rotor {
+                path: format!("{} (drawn machine of signal {id})", rotor.path),
+                source,
+            })?;
+        let w = crate::modal::rpm_to_rad_s(p.rpm);
+        let mut worst = (f64::INFINITY, 0.0, p.rpm);
+        for link in [
+            crate::fe::LinkStiffness::Tight,
+            crate::fe::LinkStiffness::Soft,
+        ] {
+            let modes = crate::modal::modes(&crate::fe::assemble(&model, link), w)?;
+            for m in modes.iter().filter(|m| m.freq_hz() <= f_max) {
+                if m.damping_ratio < worst.0 {
+                    worst = (m.damping_ratio, m.freq_hz(), p.rpm);
+                }
+            }
+        }
+        Ok(worst)
+    };
+    let results: Vec<(f64, f64, f64)> = ids
+        .par_iter()
+        .map(|&id| least(id))
+        .collect::<Result<_, _>>()?;
+    let unstable: Vec<&(f64, f64, f64)> = results
+        .iter()
+        .filter(|r| r.0 < -STABILITY_TOLERANCE)
+        .collect();
+    if let Some(&&(zeta, f_hz, rpm)) = unstable.iter().min_by(|a, b| a.0.total_cmp(&b.0)) {
+        return Err(TwinError::Params(crate::error::ParamError::new(
+            param,
+            "the speed range",
+            format!(
+                "the rotor file {} is stable as written but linearly unstable for {} of {} machines drawn within the twin's variation (bearings ±40 %, foundations ±50 %, soft and tight pedestal); the worst at {rpm:.0} rev/min, a {f_hz:.1} Hz mode with damping ratio {zeta:.4}: its bearings' cross-coupled k_yz/k_zy leave no margin against their damping, so its bearings do not allow this speed for a twin",
+                rotor.path,
+                unstable.len(),
+                results.len()
+            ),
+        )));
+    }
+    Ok(())
+}
+
 /// What a twin is generated over: speed, support stiffness and the calibrated values.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TwinDraws {
@@ -602,6 +671,12 @@ pub fn build(
     let spec = twin_spec(rotor, &draws, p.signals, p.seed)?;
     let cpu0 = process_cpu_s();
     let families = vec![Family::single(&family_label(rotor), rotor.spec.clone())];
+    let param = if p.baseline.is_some() {
+        "rpm"
+    } else {
+        "rpm_range"
+    };
+    check_drawn_machines(rotor, &spec, &families, param)?;
     let (records, gen) = dataset::generate_records(&spec, &families, p.threads, &|d, t| {
         progress(TwinStage::Generate, d, t)
     })?;
