@@ -5,8 +5,8 @@
 //! ```text
 //! cargo run --release --example diagnose_timing -- rec.npy 10240 4000 [reps]
 //! ```
-//! prints the median and the best of `reps` calls (default 20), in ms, then 200 calls in one
-//! thread against the same 200 shared by two threads: the machine's own scaling, which the
+//! prints the median and the best of `reps` calls (default 20), in ms, then five rounds of 400 calls
+//! in one thread against the same 400 shared by two threads: the machine's own scaling, which the
 //! binding's two-thread figure is measured against. Like the binding, each call goes
 //! through the embedded [`Diagnoser`] (built once) and builds the `Signal` from the
 //! samples (one copy).
@@ -29,6 +29,10 @@ fn call(
     let signal = Signal::new(fs, 0.0, chans)?;
     Ok(d.diagnose(&signal, context)?.severity.to_string())
 }
+
+/// Rounds of the two-thread measurement, and the calls of each thread in a round.
+const ROUNDS: usize = 5;
+const PER_THREAD: usize = 200;
 
 fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -63,21 +67,30 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         }
         Ok(())
     };
-    let t = std::time::Instant::now();
-    work(200)?;
-    let one = t.elapsed().as_secs_f64();
-    let t = std::time::Instant::now();
-    std::thread::scope(|s| {
-        let a = s.spawn(|| work(100));
-        let b = s.spawn(|| work(100));
-        [a.join(), b.join()]
-            .into_iter()
-            .try_for_each(|r| r.map_err(|_| "a timing thread panicked")?)
-    })?;
-    let two = t.elapsed().as_secs_f64();
+    // Five rounds of 400 calls in one thread against the same 400 shared by two threads
+    // (about 1 s each): one short run is at the mercy of the VM's neighbours.
+    let mut ratios = Vec::with_capacity(ROUNDS);
+    for _ in 0..ROUNDS {
+        let t = std::time::Instant::now();
+        work(2 * PER_THREAD)?;
+        let one = t.elapsed().as_secs_f64();
+        let t = std::time::Instant::now();
+        std::thread::scope(|s| {
+            let a = s.spawn(|| work(PER_THREAD));
+            let b = s.spawn(|| work(PER_THREAD));
+            [a.join(), b.join()]
+                .into_iter()
+                .try_for_each(|r| r.map_err(|_| "a timing thread panicked")?)
+        })?;
+        ratios.push(one / t.elapsed().as_secs_f64());
+    }
+    let text: Vec<String> = ratios.iter().map(|r| format!("{r:.2}")).collect();
+    ratios.sort_by(f64::total_cmp);
     println!(
-        "200 calls: one thread {one:.2} s, two threads {two:.2} s: {:.2}x",
-        one / two
+        "{} calls, two threads against one, {ROUNDS} rounds: {}x; median {:.2}x",
+        2 * PER_THREAD,
+        text.join(" "),
+        ratios[ROUNDS / 2]
     );
     Ok(())
 }

@@ -35,26 +35,32 @@ def main() -> None:
         times.append((time.perf_counter() - t) * 1e3)
     times.sort()
     print(f"{N} samples: median {statistics.median(times):.2f} ms, best {times[0]:.2f} ms over 20 calls")
-    # Long enough (2 x 100 calls, about 1.4 s) that starting the threads does not count.
-    reps = 100
+    # Five rounds of 400 calls in one thread against the same 400 shared by two threads
+    # (about 1 s each), as examples/diagnose_timing.rs does in Rust.
+    per_thread, rounds = 200, 5
 
     def work():
-        for _ in range(reps):
+        for _ in range(per_thread):
             call()
 
-    t = time.perf_counter()
-    work()
-    work()
-    one = time.perf_counter() - t
-    ts = [threading.Thread(target=work) for _ in range(2)]
-    t = time.perf_counter()
-    for th in ts:
-        th.start()
-    for th in ts:
-        th.join()
-    two = time.perf_counter() - t
-    print(f"{2 * reps} calls: one thread {one:.2f} s, two threads {two:.2f} s: {one / two:.2f}x")
-
+    ratios = []
+    for _ in range(rounds):
+        t = time.perf_counter()
+        work()
+        work()
+        one = time.perf_counter() - t
+        ts = [threading.Thread(target=work) for _ in range(2)]
+        t = time.perf_counter()
+        for th in ts:
+            th.start()
+        for th in ts:
+            th.join()
+        ratios.append(one / (time.perf_counter() - t))
+    text = " ".join(f"{r:.2f}" for r in ratios)
+    print(
+        f"{2 * per_thread} calls, two threads against one, {rounds} rounds: {text}x; "
+        f"median {statistics.median(ratios):.2f}x"
+    )
 
 if __name__ == "__main__":
     main()

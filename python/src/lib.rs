@@ -16,7 +16,6 @@
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::sync::PyOnceLock;
 use pyo3::types::PyDict;
 use rotordx::classify::ModelArtifact;
 use rotordx::diagnose::{Context, DiagnoseParams, Diagnoser, DiagnosisReport, ReferenceRanges};
@@ -101,22 +100,21 @@ fn choice<T: clap::ValueEnum>(what: &str, s: &str) -> PyResult<T> {
     })
 }
 
-/// The JSON text of a library value, made with the GIL released (it is most of the
-/// conversion's work: the report is a few kilobytes of nested maps).
-/// Its failure (a non-finite number would be one) is an internal error, raised later.
-fn json_text<T: serde::Serialize>(v: &T) -> Result<String, String> {
-    serde_json::to_string(v).map_err(|e| format!("the result as JSON: {e}"))
+/// A library value as its JSON value (the report `--json` prints), made with the GIL
+/// released: maps, lists, numbers and strings, non-finite numbers as `null`, exactly as
+/// the CLI's JSON. Its failure is an internal error, raised by [`to_py`].
+fn json_value<T: serde::Serialize>(v: &T) -> Result<serde_json::Value, String> {
+    serde_json::to_value(v).map_err(|e| format!("the result as JSON: {e}"))
 }
 
-/// Python objects of a JSON text: `json.loads`, the module's function looked up once.
-/// This is the only part of a call's result that needs the GIL.
-fn from_json<'py>(py: Python<'py>, text: Result<String, String>) -> PyResult<Bound<'py, PyAny>> {
-    let text = text.map_err(PyRuntimeError::new_err)?;
-    static LOADS: PyOnceLock<Py<PyAny>> = PyOnceLock::new();
-    let loads = LOADS.get_or_try_init(py, || -> PyResult<_> {
-        Ok(py.import("json")?.getattr("loads")?.unbind())
-    })?;
-    loads.bind(py).call1((text,))
+/// Python objects of a JSON value (dict, list, float, int, str, bool, None), built
+/// directly: the only part of a call's result that needs the GIL, and no text is parsed.
+fn to_py<'py>(
+    py: Python<'py>,
+    v: Result<serde_json::Value, String>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let v = v.map_err(PyRuntimeError::new_err)?;
+    pythonize::pythonize(py, &v).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
 /// Simulate the rotor with the loose pedestal (Newmark-β), as `rotordx simulate`.
@@ -207,7 +205,7 @@ fn simulate<'py>(
         let t = std::time::Instant::now();
         let resp = rotordx::dynamics::simulate(&model, &params)?;
         let summary = rotordx::report::SimulationSummary::new(&resp, t.elapsed().as_secs_f64());
-        let summary = json_text(&summary);
+        let summary = json_value(&summary);
         // The motion form of the journal record (y, then z when recorded), as `features`
         // classifies it; a record too short to classify has none.
         let yz: Vec<Vec<f64>> = ["n6y", "n6z"]
@@ -241,7 +239,7 @@ fn simulate<'py>(
     out.set_item("fs_hz", resp.fs_hz)?;
     out.set_item("rpm", resp.rpm)?;
     out.set_item("motion_form", motion_form)?;
-    out.set_item("summary", from_json(py, summary)?)?;
+    out.set_item("summary", to_py(py, summary)?)?;
     Ok(out)
 }
 
@@ -421,10 +419,10 @@ fn diagnose<'py>(
                 let b = signal(by.into_owned(), bz.map(Cow::into_owned), bfs)?;
                 context = context.with_baseline(b, baseline_rpm)?;
             }
-            Ok(json_text(&run_diagnosis(&d, &s, &context)?))
+            Ok(json_value(&run_diagnosis(&d, &s, &context)?))
         })
         .map_err(py_err)?;
-    from_json(py, report)
+    to_py(py, report)
 }
 
 /// Generate a labelled dataset from a generation spec, as `rotordx generate`.

@@ -62,6 +62,38 @@ def test_signals_file_holds_the_npy_signals(tiny):
     assert len(df) == COUNT
 
 
+def test_polars_reads_both_files_as_pandas_does(tiny):
+    pl = pytest.importorskip("polars")  # installed by .ci/run
+    df = pl.read_parquet(tiny / "dataset.parquet")
+    ref = pd.read_parquet(tiny / "dataset.parquet")
+    assert df.height == COUNT and df.columns == list(ref.columns)
+    for name in rotordx.FEATURE_NAMES + ["kb1_ratio", "rpm"]:
+        a = df[name].cast(pl.Float64).to_numpy()
+        assert np.array_equal(a, ref[name].to_numpy(dtype=float), equal_nan=True), name
+    assert df["severity"].to_list() == ref["severity"].tolist()
+    sig = pl.read_ipc(tiny / "signals.arrow")
+    assert sig.columns == ["id", "fs_hz", "y_m", "z_m", "keyphasor_v"]
+    first = sig.filter(pl.col("id") == 0)
+    npy = np.load(tiny / "signals/000000.npy")
+    assert np.array_equal(np.asarray(first["y_m"][0].to_list()), npy[:, 0])
+
+
+def test_hugging_face_datasets_loads_the_parquet(tiny, tmp_path):
+    hf = pytest.importorskip("datasets")  # installed by .ci/run
+    ds = hf.load_dataset(
+        "parquet",
+        data_files=str(tiny / "dataset.parquet"),
+        split="train",
+        cache_dir=str(tmp_path / "hf"),
+    )
+    ref = pd.read_parquet(tiny / "dataset.parquet")
+    assert ds.num_rows == COUNT and ds.column_names == list(ref.columns)
+    assert ds["severity"] == ref["severity"].tolist()
+    for name in rotordx.FEATURE_NAMES[:5] + ["kb1_ratio"]:
+        got = np.array([np.nan if v is None else v for v in ds[name]], dtype=float)
+        assert np.array_equal(got, ref[name].to_numpy(dtype=float), equal_nan=True), name
+
+
 def test_dask_shards_merge_into_the_single_run(repo, tiny, tmp_path, rotordx_bin):
     spec = importlib.util.spec_from_file_location("dask_shards", repo / "examples/python/dask_shards.py")
     mod = importlib.util.module_from_spec(spec)
