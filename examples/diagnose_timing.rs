@@ -30,6 +30,27 @@ fn call(
     Ok(d.diagnose(&signal, context)?.severity.to_string())
 }
 
+/// The process's CPU time (s), NaN where unknown.
+fn cpu_s() -> f64 {
+    rotordx::twin::process_cpu_s().unwrap_or(f64::NAN)
+}
+
+/// The CPU time the hypervisor gave to other guests (s, all CPUs: `/proc/stat`, at
+/// 100 ticks/s), NaN where unknown.
+fn steal_s() -> f64 {
+    std::fs::read_to_string("/proc/stat")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .next()?
+                .split_whitespace()
+                .nth(8)?
+                .parse::<f64>()
+                .ok()
+        })
+        .map_or(f64::NAN, |ticks| ticks / 100.0)
+}
+
 /// Rounds of the two-thread measurement, and the calls of each thread in a round.
 const ROUNDS: usize = 5;
 const PER_THREAD: usize = 200;
@@ -70,11 +91,12 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     // Five rounds of 400 calls in one thread against the same 400 shared by two threads
     // (about 1 s each): one short run is at the mercy of the VM's neighbours.
     let mut ratios = Vec::with_capacity(ROUNDS);
+    let (mut busy, mut stolen) = (Vec::new(), Vec::new());
     for _ in 0..ROUNDS {
         let t = std::time::Instant::now();
         work(2 * PER_THREAD)?;
         let one = t.elapsed().as_secs_f64();
-        let t = std::time::Instant::now();
+        let (t, cpu, st) = (std::time::Instant::now(), cpu_s(), steal_s());
         std::thread::scope(|s| {
             let a = s.spawn(|| work(PER_THREAD));
             let b = s.spawn(|| work(PER_THREAD));
@@ -82,7 +104,10 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
                 .into_iter()
                 .try_for_each(|r| r.map_err(|_| "a timing thread panicked")?)
         })?;
-        ratios.push(one / t.elapsed().as_secs_f64());
+        let wall = t.elapsed().as_secs_f64();
+        ratios.push(one / wall);
+        busy.push(format!("{:.2}", (cpu_s() - cpu) / wall));
+        stolen.push(format!("{:.2}", (steal_s() - st) / wall));
     }
     let text: Vec<String> = ratios.iter().map(|r| format!("{r:.2}")).collect();
     ratios.sort_by(f64::total_cmp);
@@ -91,6 +116,11 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         2 * PER_THREAD,
         text.join(" "),
         ratios[ROUNDS / 2]
+    );
+    println!(
+        "two-thread phase: CPU busy {} of 2 cores; stolen by the hypervisor {} cores",
+        busy.join(" "),
+        stolen.join(" ")
     );
     Ok(())
 }

@@ -8,6 +8,7 @@ of single calls, and two threads each running the calls against one thread runni
     python examples/python/timing.py /tmp/rec.npy
 """
 
+import os
 import statistics
 import sys
 import threading
@@ -43,23 +44,42 @@ def main() -> None:
         for _ in range(per_thread):
             call()
 
-    ratios = []
+    def steal_s():
+        # The CPU time the hypervisor gave to other guests (/proc/stat, all CPUs; Linux).
+        try:
+            with open("/proc/stat") as f:
+                return int(f.readline().split()[8]) / os.sysconf("SC_CLK_TCK")
+        except (OSError, IndexError, ValueError):
+            return float("nan")
+
+    ratios, busy, stolen = [], [], []
     for _ in range(rounds):
         t = time.perf_counter()
         work()
         work()
         one = time.perf_counter() - t
         ts = [threading.Thread(target=work) for _ in range(2)]
-        t = time.perf_counter()
+        t, cpu, st = time.perf_counter(), time.process_time(), steal_s()
         for th in ts:
             th.start()
         for th in ts:
             th.join()
-        ratios.append(one / (time.perf_counter() - t))
+        wall = time.perf_counter() - t
+        ratios.append(one / wall)
+        # Threads computing at once: 2.0 when neither waits (for the GIL or a CPU).
+        busy.append((time.process_time() - cpu) / wall)
+        stolen.append((steal_s() - st) / wall)
     text = " ".join(f"{r:.2f}" for r in ratios)
     print(
         f"{2 * per_thread} calls, two threads against one, {rounds} rounds: {text}x; "
         f"median {statistics.median(ratios):.2f}x"
+    )
+    print(
+        "two-thread phase: CPU busy "
+        + " ".join(f"{b:.2f}" for b in busy)
+        + " of 2 cores; stolen by the hypervisor "
+        + " ".join(f"{x:.2f}" for x in stolen)
+        + " cores"
     )
 
 if __name__ == "__main__":
