@@ -1,0 +1,142 @@
+//! Study (issue 28): calibrated twins on machines no model was trained on, one twin per
+//! machine, each calibrated on that machine's own tight record.
+//!
+//! `cargo run --release --example calibrated_twin_study -- PAIRS_DATASET ROTOR FAMILY MACHINES SIGNALS`
+//!
+//! The dataset is a stored baseline-pairs dataset (`datasets/specs/pairs_heldout.toml`): per
+//! machine a tight first run and later runs after service drift, tight as often as loose.
+//! For the first MACHINES machines of FAMILY (its nominal rotor file ROTOR): the first run
+//! is written as a CSV and given to `twin::build` as the baseline (SIGNALS signals); each
+//! later run is then read three ways — by the machine's twin alone, by the embedded
+//! one-record model, and by the embedded baseline model against the first run — and the
+//! 4-class and loose-vs-healthy scores of each are printed.
+use rotordx::dataset::{parse_npy, SignalRecord};
+use rotordx::diagnose::{Context, DiagnoseParams, Diagnoser};
+use rotordx::dynamics::signal_out::yz_signal;
+use rotordx::twin::{self, CalibrationParams, TwinParams};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+type Res<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
+
+fn load(dir: &Path, rec: &SignalRecord) -> Res<Vec<Vec<f64>>> {
+    let mut c = parse_npy(&std::fs::read(
+        dir.join(format!("signals/{:06}.npy", rec.plan.id)),
+    )?)?;
+    c.truncate(rec.plan.journal_channels());
+    Ok(c)
+}
+
+/// Balanced accuracy over the classes present.
+fn balanced(pairs: &[(usize, usize)], classes: usize) -> f64 {
+    let mut recalls = Vec::new();
+    for c in 0..classes {
+        let n = pairs.iter().filter(|p| p.0 == c).count();
+        if n > 0 {
+            let hit = pairs.iter().filter(|p| p.0 == c && p.1 == c).count();
+            recalls.push(hit as f64 / n as f64);
+        }
+    }
+    recalls.iter().sum::<f64>() / recalls.len().max(1) as f64
+}
+
+fn main() -> Res<()> {
+    let a: Vec<String> = std::env::args().skip(1).collect();
+    let [dir, rotor, family, machines, signals] = a.as_slice() else {
+        return Err(
+            "usage: calibrated_twin_study PAIRS_DATASET ROTOR FAMILY MACHINES SIGNALS".into(),
+        );
+    };
+    let dir = Path::new(dir);
+    let (machines, signals): (usize, usize) = (machines.parse()?, signals.parse()?);
+    let mut records: Vec<SignalRecord> = std::fs::read_dir(dir.join("records"))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .map(|p| Ok(serde_json::from_str(&std::fs::read_to_string(p)?)?))
+        .collect::<Res<_>>()?;
+    records.sort_by_key(|r| r.plan.id);
+    let mut groups: BTreeMap<u64, Vec<&SignalRecord>> = BTreeMap::new();
+    for r in records
+        .iter()
+        .filter(|r| r.plan.family.as_deref() == Some(family.as_str()))
+    {
+        groups.entry(r.plan.group).or_default().push(r);
+    }
+    let generic = Diagnoser::embedded()?;
+    let tmp = std::env::temp_dir().join("rotordx_calibrated_twin_study");
+    std::fs::create_dir_all(&tmp)?;
+    // (truth, said) per reader: twin, one record, baseline model.
+    let mut said: [Vec<(usize, usize)>; 3] = Default::default();
+    let mut refused = 0;
+    let t0 = std::time::Instant::now();
+    for (k, (group, runs)) in groups.iter().take(machines).enumerate() {
+        let (base, later) = runs.split_first().ok_or("empty group")?;
+        let bch = load(dir, base)?;
+        let bsig = yz_signal(&bch, base.fs_hz, base.plan.rpm)?;
+        let csv: PathBuf = tmp.join(format!("base_{group}.csv"));
+        rotordx::signal::save_csv(&bsig, &csv, None)?;
+        let params = TwinParams {
+            rotor: PathBuf::from(rotor),
+            signals,
+            seed: 42 + group,
+            baseline: Some(CalibrationParams {
+                baseline: csv.clone(),
+                rpm: Some(base.plan.rpm),
+            }),
+            ..TwinParams::default()
+        }
+        .validate()?;
+        let report = match twin::build(&params, &|_, _, _| {}) {
+            Ok(r) => r,
+            Err(e) => {
+                eprintln!("machine {group}: twin refused: {e}");
+                refused += 1;
+                continue;
+            }
+        };
+        let art = report.artifact;
+        let mine = Diagnoser::new(art.model, art.info.ranges)?;
+        for rec in later {
+            let c = load(dir, rec)?;
+            let s = yz_signal(&c, rec.fs_hz, rec.plan.rpm)?;
+            let ctx = Context::new(DiagnoseParams {
+                rpm: Some(rec.plan.rpm),
+                ..Default::default()
+            })?;
+            let truth = rec.plan.severity as usize;
+            said[0].push((truth, mine.diagnose(&s, &ctx)?.severity as usize));
+            said[1].push((truth, generic.diagnose(&s, &ctx)?.severity as usize));
+            let b = yz_signal(&bch, base.fs_hz, base.plan.rpm)?;
+            let bctx = ctx.clone().with_baseline(b, Some(base.plan.rpm))?;
+            said[2].push((truth, generic.diagnose(&s, &bctx)?.severity as usize));
+        }
+        eprintln!(
+            "machine {} of {machines} (group {group}): k_b {:.2e} N/m, {:.0} s so far",
+            k + 1,
+            base.plan.kb_n_m,
+            t0.elapsed().as_secs_f64()
+        );
+    }
+    let n = said[0].len();
+    println!("{family}: {n} later runs of {} machines ({refused} twins refused), {signals} signals per twin", machines.min(groups.len()));
+    for (name, s) in [
+        "calibrated twin, one record",
+        "generic model, one record",
+        "generic baseline model",
+    ]
+    .iter()
+    .zip(&said)
+    {
+        let det: Vec<(usize, usize)> = s
+            .iter()
+            .map(|&(t, p)| (usize::from(t > 0), usize::from(p > 0)))
+            .collect();
+        let healthy = det.iter().filter(|d| d.0 == 0).count();
+        let fa = det.iter().filter(|d| d.0 == 0 && d.1 == 1).count();
+        println!(
+            "{name:30} 4 classes {:.3}  detection {:.3}  false alarms {fa} of {healthy}",
+            balanced(s, 4),
+            balanced(&det, 2)
+        );
+    }
+    Ok(())
+}
