@@ -359,6 +359,63 @@ fn an_unstable_rotor_file_is_refused_with_its_speed() {
     );
 }
 
+/// A tight record with 3X–6X lines but no sub-harmonics (a misalignment, a glitch) is a
+/// valid baseline, as `diagnose --baseline` takes it: the calibration accepts it and says
+/// so. Sub-harmonic lines still refuse it (the loose case in the next test).
+#[test]
+fn a_tight_baseline_with_upper_harmonics_only_is_accepted_with_a_note() {
+    let tight = tmp("tight3000_h.csv");
+    simulate_node6(&tight, "3000", "1");
+    // Add 3X, 4X, 5X at 10 % of the record's peak to y and z (the shaft at 3000 rev/min),
+    // and white noise at 2 % of it (a measured record has a noise floor; a noise-free one
+    // makes any leakage into the fractional orders "significant").
+    let text = std::fs::read_to_string(&tight).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .filter_map(|l| l.split(',').map(|v| v.parse::<f64>().ok()).collect())
+        .collect();
+    let peak = rows.iter().map(|r| r[1].abs()).fold(0.0, f64::max);
+    let header = text.lines().find(|l| l.starts_with("t_s")).unwrap();
+    let mut out = format!("{header}\n");
+    let mut state = 0x2545_f491_4f6c_dd1d_u64;
+    let mut noise = || {
+        // xorshift64: uniform in [-1, 1), then scaled; √3 makes its rms 1.
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        ((state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * 3f64.sqrt() * 0.02 * peak
+    };
+    for r in &rows {
+        let w = 2.0 * std::f64::consts::PI * 50.0 * r[0];
+        let h: f64 = (3..=5)
+            .map(|k| 0.1 * peak * (k as f64 * w + k as f64).cos())
+            .sum();
+        let (ny, nz) = (noise(), noise());
+        out.push_str(&format!(
+            "{},{},{}\n",
+            r[0],
+            r[1] + h + ny,
+            r[2] + 0.5 * h + nz
+        ));
+    }
+    let with_h = tmp("tight3000_upper.csv");
+    std::fs::write(&with_h, out).unwrap();
+    let cal = twin::calibrate(
+        &ma2011(),
+        &CalibrationParams {
+            baseline: with_h,
+            rpm: Some(3000.0),
+        },
+    )
+    .unwrap();
+    assert!(cal.linearity.upper_harmonic_score >= rotordx::classify::ROBUST_EVIDENCE_SCORE);
+    assert!(cal.linearity.upper_lines_only && !cal.linearity.nonlinear);
+    assert!(cal
+        .summary()
+        .iter()
+        .any(|l| l.contains("3X–6X lines") && l.contains("accepted")));
+}
+
 #[test]
 fn a_baseline_of_another_speed_or_a_loose_one_is_refused() {
     let out = tmp("keep_base.rdxm");

@@ -71,8 +71,14 @@ pub struct LinearityCheck {
     pub fractional_score: f64,
     /// Largest −log₁₀ p of the 3X–6X test (y, z).
     pub upper_harmonic_score: f64,
-    /// Whether the record has confounder-proof evidence of nonlinear lines.
+    /// Whether the record has fractional (sub-harmonic) lines, −log₁₀ p ≥
+    /// [`crate::diagnose::LOOSE_BASELINE_FRACTIONAL_SCORE`]: no linear machine makes them,
+    /// so the record is not tight. The same rule as a `diagnose --baseline`.
     pub nonlinear: bool,
+    /// Whether it has 3X–6X lines only: accepted, with a warning (a healthy machine with a
+    /// misalignment or a glitch shows them; 1 of the 30 held-out `overhung_fan` baselines of
+    /// `examples/calibrated_twin_study.rs` did, at score 300).
+    pub upper_lines_only: bool,
 }
 
 /// The calibration result.
@@ -114,12 +120,20 @@ impl Calibration {
                 self.snr_db,
                 if self.has_z { "y and z" } else { "y only" }
             ),
-            format!(
-                "linear: fractional-line score {:.1}, 3X–6X score {:.1} (< {} : no looseness lines)",
-                self.linearity.fractional_score,
-                self.linearity.upper_harmonic_score,
-                crate::classify::ROBUST_EVIDENCE_SCORE
-            ),
+            if self.linearity.upper_lines_only {
+                format!(
+                    "linear: no fractional lines (score {:.1}), but 3X–6X lines (score {:.1}): accepted, as a misalignment or a glitch makes them on a tight machine; if the machine was not tight then, the twin's k_b is that of the loose machine",
+                    self.linearity.fractional_score,
+                    self.linearity.upper_harmonic_score,
+                )
+            } else {
+                format!(
+                    "linear: fractional-line score {:.1}, 3X–6X score {:.1} (< {} : no looseness lines)",
+                    self.linearity.fractional_score,
+                    self.linearity.upper_harmonic_score,
+                    crate::classify::ROBUST_EVIDENCE_SCORE
+                )
+            },
             format!(
                 "k_b = {:.3e} N/m (×/÷ {:.2}, 1σ)",
                 self.kb_n_m.value, self.kb_n_m.sigma
@@ -268,7 +282,10 @@ fn measure(p: &CalibrationParams) -> Result<Measured, TwinError> {
     let linearity = LinearityCheck {
         fractional_score: ev.fractional_score,
         upper_harmonic_score: ev.upper_harmonic_score,
-        nonlinear: ev.present,
+        nonlinear: ev.present
+            && ev.fractional_score >= crate::diagnose::LOOSE_BASELINE_FRACTIONAL_SCORE,
+        upper_lines_only: ev.present
+            && ev.fractional_score < crate::diagnose::LOOSE_BASELINE_FRACTIONAL_SCORE,
     };
     let r = a.order_y.revolutions;
     let y = a
@@ -429,10 +446,10 @@ pub fn calibrate(rotor: &TwinRotor, p: &CalibrationParams) -> Result<Calibration
         return Err(refuse(
             p,
             format!(
-                "not a linear record (fractional-line score {:.1}, 3X–6X score {:.1}, evidence threshold {}): a baseline must be recorded tight; this one already shows looseness lines",
+                "not a linear record (fractional-line score {:.1} ≥ {}, 3X–6X score {:.1}): a baseline must be recorded tight; this one already shows sub-harmonic looseness lines",
                 m.linearity.fractional_score,
-                m.linearity.upper_harmonic_score,
-                crate::classify::ROBUST_EVIDENCE_SCORE
+                crate::diagnose::LOOSE_BASELINE_FRACTIONAL_SCORE,
+                m.linearity.upper_harmonic_score
             ),
         ));
     }
