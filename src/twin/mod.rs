@@ -696,7 +696,7 @@ pub fn build(
         algo: AlgoChoice::One(Algorithm::Gbt),
         folds: p.folds,
         seed: p.seed,
-        features: Some(twin_inputs(calibration.is_some())),
+        features: Some(crate::features::Feature::model_inputs()),
         ..TrainParams::default()
     }
     .validate()?;
@@ -742,30 +742,6 @@ pub fn build(
         times,
         threads: p.threads.unwrap_or_else(rayon::current_num_threads),
     })
-}
-
-/// The features a twin's model reads: the shape features of the generic model and, for a
-/// calibrated twin, the vibration's size as well (1X amplitude, rms, the orbit's axes). A
-/// generic or design-only model must not read size: unbalance and support spread it over
-/// decades between machines. A calibrated twin knows its machine's unbalance and k_b from
-/// the tight record (to ±2σ, generated so), so how much the 1X response has grown or shrunk
-/// is evidence of a changed support, which no shape ratio carries. The 1X phase is left
-/// out (its origin is the record's start without a keyphasor), as are the DC offset and the
-/// line's SNR (the probe's, not the machine's).
-pub fn twin_inputs(calibrated: bool) -> Vec<String> {
-    use crate::features::Feature;
-    let mut names = Feature::model_inputs();
-    if calibrated {
-        for f in [
-            Feature::Amp1x,
-            Feature::Rms,
-            Feature::OrbitSemiMajor,
-            Feature::OrbitSemiMinor,
-        ] {
-            names.push(f.name().to_string());
-        }
-    }
-    names
 }
 
 /// The family label of a twin's records: the rotor file's stem.
