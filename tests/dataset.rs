@@ -176,6 +176,18 @@ fn bad_specs_are_rejected_with_the_key() {
         GenerationSpec::from_toml_str(&text.replace("fs_hz = 5120.0", "fs_hz = 500.0"), "x.toml")
             .unwrap_err();
     assert!(e.to_string().contains("measurement.fs_hz"), "{e}");
+    // 10240 Hz at 1500 rev/min needs 410 steps per revolution; the spec has 256 (6400 Hz).
+    let e =
+        GenerationSpec::from_toml_str(&text.replace("fs_hz = 5120.0", "fs_hz = 10240.0"), "x.toml")
+            .unwrap_err();
+    assert!(
+        e.to_string().contains("integration rate") && e.to_string().contains("at least 410"),
+        "{e}"
+    );
+    let ok = text
+        .replace("fs_hz = 5120.0", "fs_hz = 10240.0")
+        .replace("steps_per_rev = 256", "steps_per_rev = 410");
+    GenerationSpec::from_toml_str(&ok, "x.toml").unwrap();
     let e = GenerationSpec::from_toml_str(&text.replace("signals = 24", "signals = 0"), "x.toml")
         .unwrap_err();
     assert!(e.to_string().contains("signals must be"), "{e}");

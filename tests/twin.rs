@@ -359,6 +359,29 @@ fn an_unstable_rotor_file_is_refused_with_its_speed() {
     );
 }
 
+/// A calibrated twin generates at its record's rate: 10240 Hz at 2000 rev/min is more than
+/// the training spec's 256 steps per revolution give (8533 Hz), so the twin raises them.
+/// (Before, the generation stopped at the first slow signal: "fs must not exceed the
+/// integration rate".)
+#[test]
+fn a_twin_spec_at_a_low_speed_and_a_high_rate_integrates_fast_enough() {
+    let draws = TwinDraws {
+        rpm: rotordx::dataset::Dist::Uniform {
+            uniform: [1980.0, 2020.0],
+        },
+        fs_hz: Some(10240.0),
+        ..TwinDraws::design(&ma2011(), 1980.0, 2020.0)
+    };
+    let spec = twin::twin_spec(&ma2011(), &draws, 40, 7).unwrap();
+    let m = &spec.measurement;
+    assert_eq!(m.fs_hz, 10240.0);
+    assert!(
+        m.steps_per_rev as f64 * 1980.0 / 60.0 >= m.fs_hz,
+        "{}",
+        m.steps_per_rev
+    );
+}
+
 /// A tight record with 3X–6X lines but no sub-harmonics (a misalignment, a glitch) is a
 /// valid baseline, as `diagnose --baseline` takes it: the calibration accepts it and says
 /// so. Sub-harmonic lines still refuse it (the loose case in the next test).

@@ -557,6 +557,18 @@ impl GenerationSpec {
                 m.steps_per_rev
             ));
         }
+        // The samples are taken from the integration steps, so the slowest speed's step
+        // rate bounds the sampling rate (checked here, not at the first slow signal).
+        let rpm_lo = self.operation.rpm.bounds().0;
+        let rate = m.steps_per_rev as f64 * rpm_lo / 60.0;
+        if rpm_lo > 0.0 && m.fs_hz > rate {
+            return Err(format!(
+                "measurement.fs_hz {} Hz exceeds the integration rate at the slowest speed ({rpm_lo} rev/min × {} steps per revolution = {rate:.1} Hz): raise measurement.steps_per_rev to at least {} or lower fs_hz",
+                m.fs_hz,
+                m.steps_per_rev,
+                (m.fs_hz * 60.0 / rpm_lo).ceil()
+            ));
+        }
         m.snr_db.check("measurement.snr_db", -20.0, 200.0)?;
         for (k, x) in [
             ("measurement.gain_error", m.gain_error),

@@ -469,6 +469,12 @@ pub fn twin_spec(
     // 10X must be resolved (2.5 samples per period of the 10th order).
     let need = 2.5 * 10.0 * rpm_hi / 60.0;
     m.fs_hz = draws.fs_hz.unwrap_or(m.fs_hz).max(need.ceil());
+    // Samples come from the integration steps: a record's rate at a low speed (10240 Hz at
+    // 2000 rev/min) needs more steps per revolution than the training spec's 256; 2 % of
+    // margin covers the speed wander of the confounders.
+    let (rpm_lo, _) = draws.rpm.bounds();
+    let steps = (1.02 * m.fs_hz * 60.0 / rpm_lo).ceil() as usize;
+    m.steps_per_rev = m.steps_per_rev.max(steps);
     s.validate().map_err(|e| TwinError::Spec {
         what: "twin spec",
         source: Box::new(e),
