@@ -72,8 +72,9 @@ pub struct LinearityCheck {
     /// Largest −log₁₀ p of the 3X–6X test (y, z).
     pub upper_harmonic_score: f64,
     /// Whether the record has fractional (sub-harmonic) lines, −log₁₀ p ≥
-    /// [`crate::diagnose::LOOSE_BASELINE_FRACTIONAL_SCORE`]: no linear machine makes them,
-    /// so the record is not tight. The same rule as a `diagnose --baseline`.
+    /// [`crate::diagnose::LOOSE_BASELINE_FRACTIONAL_SCORE`] (the threshold at which
+    /// `diagnose --baseline` refuses a baseline): no linear machine makes them, so the
+    /// record is not tight.
     pub nonlinear: bool,
     /// Whether it has 3X–6X lines only: accepted, with a warning (a healthy machine with a
     /// misalignment or a glitch shows them; 1 of the 30 held-out `overhung_fan` baselines of

@@ -309,14 +309,66 @@ pub fn check_speed_range(rotor: &TwinRotor, lo: f64, hi: f64) -> Result<(), Twin
 /// Drawn machines whose linear stability is checked before a twin's generation.
 const STABILITY_DRAWS: usize = 32;
 
+/// The least-damped mode of one drawn machine, tight or soft, as [`drawn_machine_margin`]
+/// finds it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StabilityMargin {
+    /// The signal id whose machine this is.
+    pub id: usize,
+    /// Its speed (rev/min).
+    pub rpm: f64,
+    /// Least damping ratio ζ over the resolved modes of the tight and the soft system.
+    pub zeta: f64,
+    /// That mode's frequency (Hz).
+    pub freq_hz: f64,
+}
+
+/// The stability margin of the machine signal `id` of `spec` simulates: its drawn bearings,
+/// foundations and masses ([`crate::dataset::plan_rotor`]) at its own speed, with the loose
+/// link tight (k_b) and soft (k_b1), over the modes below `f_max_hz`.
+pub fn drawn_machine_margin(
+    rotor: &TwinRotor,
+    spec: &crate::dataset::GenerationSpec,
+    families: &[Family],
+    id: usize,
+    f_max_hz: f64,
+) -> Result<StabilityMargin, TwinError> {
+    let p = crate::dataset::plan(spec, families, id)?;
+    let model = crate::dataset::plan_rotor(&rotor.spec, &p)?
+        .validate()
+        .map_err(|source| TwinError::Rotor {
+            path: format!("{} (drawn machine of signal {id})", rotor.path),
+            source,
+        })?;
+    let w = crate::modal::rpm_to_rad_s(p.rpm);
+    let mut worst = StabilityMargin {
+        id,
+        rpm: p.rpm,
+        zeta: f64::INFINITY,
+        freq_hz: 0.0,
+    };
+    for link in [
+        crate::fe::LinkStiffness::Tight,
+        crate::fe::LinkStiffness::Soft,
+    ] {
+        let modes = crate::modal::modes(&crate::fe::assemble(&model, link), w)?;
+        for m in modes.iter().filter(|m| m.freq_hz() <= f_max_hz) {
+            if m.damping_ratio < worst.zeta {
+                (worst.zeta, worst.freq_hz) = (m.damping_ratio, m.freq_hz());
+            }
+        }
+    }
+    Ok(worst)
+}
+
 /// Check that the machines a twin will simulate are linearly stable, not only the file's
 /// nominal one: [`STABILITY_DRAWS`] of the spec's signal plans (evenly spread over the ids),
-/// each with its drawn bearings, foundations and masses at its own speed, tight (k_b) and
-/// soft (k_b1). A file whose nominal model is stable only by a hair (ζ ≈ 0) has drawn
-/// machines that are not: its bearings' ±40 % damping variation tips the cross-coupled
-/// k_yz − k_zy over, and their responses grow for the whole record. Refusing such a file
-/// up front replaces a run that stops on a diverged signal after most of its generation
-/// (or, worse, trains on growing responses).
+/// each by [`drawn_machine_margin`], the modes below 20 orders of the top speed. A file
+/// whose nominal model is stable only by a hair (ζ ≈ 0) has drawn machines that are not:
+/// the variation of its bearings' damping tips the cross-coupled k_yz − k_zy over, and
+/// their responses grow for the whole record. Refusing such a file up front replaces a run
+/// that stops on a diverged signal after most of its generation (or, worse, trains on
+/// growing responses). `param` is the option the error names (`rpm_range` or `rpm`).
 pub fn check_drawn_machines(
     rotor: &TwinRotor,
     spec: &crate::dataset::GenerationSpec,
@@ -324,51 +376,32 @@ pub fn check_drawn_machines(
     param: &'static str,
 ) -> Result<(), TwinError> {
     use rayon::prelude::*;
-    let n = spec.signals.max(1);
-    let ids: Vec<usize> = (0..STABILITY_DRAWS.min(n))
-        .map(|k| k * n / STABILITY_DRAWS.min(n))
-        .collect();
+    let draws = STABILITY_DRAWS.min(spec.signals.max(1));
     let f_max = 20.0 * spec.operation.rpm.bounds().1 / 60.0;
-    let least = |id: usize| -> Result<(f64, f64, f64), TwinError> {
-        let p = crate::dataset::plan(spec, families, id)?;
-        let model = crate::dataset::plan_rotor(&rotor.spec, &p)?
-            .validate()
-            .map_err(|source| TwinError::Rotor {
-                path: format!("{} (drawn machine of signal {id})", rotor.path),
-                source,
-            })?;
-        let w = crate::modal::rpm_to_rad_s(p.rpm);
-        let mut worst = (f64::INFINITY, 0.0, p.rpm);
-        for link in [
-            crate::fe::LinkStiffness::Tight,
-            crate::fe::LinkStiffness::Soft,
-        ] {
-            let modes = crate::modal::modes(&crate::fe::assemble(&model, link), w)?;
-            for m in modes.iter().filter(|m| m.freq_hz() <= f_max) {
-                if m.damping_ratio < worst.0 {
-                    worst = (m.damping_ratio, m.freq_hz(), p.rpm);
-                }
-            }
-        }
-        Ok(worst)
-    };
-    let results: Vec<(f64, f64, f64)> = ids
-        .par_iter()
-        .map(|&id| least(id))
+    let margins: Vec<StabilityMargin> = (0..draws)
+        .into_par_iter()
+        .map(|k| drawn_machine_margin(rotor, spec, families, k * spec.signals / draws, f_max))
         .collect::<Result<_, _>>()?;
-    let unstable: Vec<&(f64, f64, f64)> = results
+    let unstable = margins
         .iter()
-        .filter(|r| r.0 < -STABILITY_TOLERANCE)
-        .collect();
-    if let Some(&&(zeta, f_hz, rpm)) = unstable.iter().min_by(|a, b| a.0.total_cmp(&b.0)) {
+        .filter(|m| m.zeta < -STABILITY_TOLERANCE)
+        .count();
+    let worst = margins.iter().min_by(|a, b| a.zeta.total_cmp(&b.zeta));
+    if let Some(w) = worst.filter(|_| unstable > 0) {
+        let each = spec.variation.each.unwrap_or_default();
         return Err(TwinError::Params(crate::error::ParamError::new(
             param,
             "the speed range",
             format!(
-                "the rotor file {} is stable as written but linearly unstable for {} of {} machines drawn within the twin's variation (bearings ±40 %, foundations ±50 %, soft and tight pedestal); the worst at {rpm:.0} rev/min, a {f_hz:.1} Hz mode with damping ratio {zeta:.4}: its bearings' cross-coupled k_yz/k_zy leave no margin against their damping, so its bearings do not allow this speed for a twin",
+                "the rotor file {} is stable as written but linearly unstable for {unstable} of {} machines drawn within the twin's variation (bearing stiffness ±{:.0} %, damping ±{:.0} %, foundations ±{:.0} %; pedestal tight and soft); the worst at {:.0} rev/min, a {:.1} Hz mode with damping ratio {:.4}: its bearings' cross-coupled k_yz/k_zy leave no margin against their damping, so its bearings do not allow this speed for a twin",
                 rotor.path,
-                unstable.len(),
-                results.len()
+                margins.len(),
+                100.0 * each.bearing_stiffness,
+                100.0 * each.bearing_damping,
+                100.0 * each.foundation_stiffness,
+                w.rpm,
+                w.freq_hz,
+                w.zeta
             ),
         )));
     }
@@ -470,10 +503,10 @@ pub fn twin_spec(
     let need = 2.5 * 10.0 * rpm_hi / 60.0;
     m.fs_hz = draws.fs_hz.unwrap_or(m.fs_hz).max(need.ceil());
     // Samples come from the integration steps: a record's rate at a low speed (10240 Hz at
-    // 2000 rev/min) needs more steps per revolution than the training spec's 256; 2 % of
-    // margin covers the speed wander of the confounders.
+    // 2000 rev/min) needs more steps per revolution than the training spec's 256 (the
+    // spec's own check; a confounder's speed wander only raises the step rate).
     let (rpm_lo, _) = draws.rpm.bounds();
-    let steps = (1.02 * m.fs_hz * 60.0 / rpm_lo).ceil() as usize;
+    let steps = (m.fs_hz * 60.0 / rpm_lo).ceil() as usize;
     m.steps_per_rev = m.steps_per_rev.max(steps);
     s.validate().map_err(|e| TwinError::Spec {
         what: "twin spec",
