@@ -7,9 +7,11 @@
 //! machine a tight first run and later runs after service drift, tight as often as loose.
 //! For the first MACHINES machines of FAMILY (its nominal rotor file ROTOR): the first run
 //! is written as a CSV and given to `twin::build` as the baseline (SIGNALS signals); each
-//! later run is then read three ways — by the machine's twin alone, by the embedded
-//! one-record model, and by the embedded baseline model against the first run — and the
-//! 4-class and loose-vs-healthy scores of each are printed.
+//! later run is then read four ways — by the machine's twin alone, by the embedded
+//! one-record model, by the embedded baseline model against the first run, and by the twin
+//! saved and loaded as `diagnose --model twin.rdxm` reads it (against the first run it
+//! stores, pooled with the baseline model) — and the 4-class and loose-vs-healthy scores of
+//! each are printed.
 use rotordx::dataset::{parse_npy, SignalRecord};
 use rotordx::diagnose::{Context, DiagnoseParams, Diagnoser};
 use rotordx::dynamics::signal_out::yz_signal;
@@ -64,9 +66,13 @@ fn main() -> Res<()> {
     let generic = Diagnoser::embedded()?;
     let tmp = std::env::temp_dir().join("rotordx_calibrated_twin_study");
     std::fs::create_dir_all(&tmp)?;
-    // (truth, said) per reader: twin, one record, baseline model.
-    let mut said: [Vec<(usize, usize)>; 3] = Default::default();
+    // (truth, said) per reader: twin, one record, baseline model, and the twin with its
+    // stored tight record (`diagnose --model twin.rdxm`: pooled with the baseline model),
+    // and the stored record read by the baseline model alone.
+    let mut said: [Vec<(usize, usize)>; 5] = Default::default();
     let mut refused = 0;
+    // Later runs the stored-baseline twin read as one record (speed or channels apart).
+    let mut read_alone = 0;
     let t0 = std::time::Instant::now();
     for (k, (group, runs)) in groups.iter().take(machines).enumerate() {
         let (base, later) = runs.split_first().ok_or("empty group")?;
@@ -93,6 +99,16 @@ fn main() -> Res<()> {
                 continue;
             }
         };
+        // The shipped path: the artifact saved and read back as `diagnose --model` does.
+        let path = tmp.join(format!("twin_{group}.rdxm"));
+        report.artifact.save(&path)?;
+        let (stored, _) = twin::load_diagnoser(&path, None)?;
+        // The same stored record read by the baseline model alone (no pooling).
+        let (m2, info) = twin::load_model(&path)?;
+        let info = info.ok_or("a twin")?;
+        let kept = info.baseline.ok_or("a calibrated twin keeps its record")?;
+        let unpooled = Diagnoser::new(m2, info.ranges)?
+            .with_stored_baseline(kept.baseline()?, kept.describe());
         let art = report.artifact;
         let mine = Diagnoser::new(art.model, art.info.ranges)?;
         for rec in later {
@@ -108,6 +124,16 @@ fn main() -> Res<()> {
             let b = yz_signal(&bch, base.fs_hz, base.plan.rpm)?;
             let bctx = ctx.clone().with_baseline(b, Some(base.plan.rpm))?;
             said[2].push((truth, generic.diagnose(&s, &bctx)?.severity as usize));
+            let r = stored.diagnose(&s, &ctx)?;
+            if r.baseline_model
+                .as_ref()
+                .and_then(|m| m.stored.as_ref())
+                .is_none()
+            {
+                read_alone += 1;
+            }
+            said[3].push((truth, r.severity as usize));
+            said[4].push((truth, unpooled.diagnose(&s, &ctx)?.severity as usize));
         }
         eprintln!(
             "machine {} of {machines} (group {group}): k_b {:.2e} N/m, {:.0} s so far",
@@ -117,11 +143,13 @@ fn main() -> Res<()> {
         );
     }
     let n = said[0].len();
-    println!("{family}: {n} later runs of {} machines ({refused} twins refused), {signals} signals per twin", machines.min(groups.len()));
+    println!("{family}: {n} later runs of {} machines ({refused} twins refused), {signals} signals per twin; {read_alone} runs read without the stored record", machines.min(groups.len()));
     for (name, s) in [
         "calibrated twin, one record",
         "generic model, one record",
         "generic baseline model",
+        "twin with its stored record",
+        "stored record, baseline model only",
     ]
     .iter()
     .zip(&said)

@@ -481,3 +481,83 @@ fn a_baseline_of_another_speed_or_a_loose_one_is_refused() {
         &["loose4000.csv", "not a linear record"],
     );
 }
+
+/// A calibrated twin keeps its tight record and reads a later record of the machine against
+/// it with the baseline model: the paper's loose case at 4000 rev/min (k_b1/k_b = 0.0055,
+/// sub-harmonic, refused above as a baseline) reads loose against it, the same machine
+/// still tight reads tight, and a record at another speed is read as one record, saying why.
+/// The stored record is the CSV's samples, as the signal reader reads them.
+#[test]
+fn a_calibrated_twin_reads_later_records_against_its_stored_tight_record() {
+    let tight = tmp("stored_tight4000.csv");
+    simulate_node6(&tight, "4000", "1");
+    let art = tmp("stored.rdxm");
+    let run = bin()
+        .args(["twin", "--rotor"])
+        .arg(repo("models/rotors/ma2011.toml"))
+        .arg("--baseline")
+        .arg(&tight)
+        .args(["--rpm", "4000", "--signals", "60", "--seed", "5", "--out"])
+        .arg(&art)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let (_, info) = twin::load_model(&art).unwrap();
+    let stored = info
+        .unwrap()
+        .baseline
+        .expect("a calibrated twin keeps its record");
+    assert_eq!(
+        (stored.file.as_str(), stored.rpm),
+        ("stored_tight4000.csv", 4000.0)
+    );
+    let read = rotordx::signal::read_csv(
+        &std::fs::read(&tight).unwrap(),
+        "tight",
+        &rotordx::signal::ReadOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(stored.signal().unwrap().channels(), read.channels());
+    assert_eq!(stored.fs_hz, read.fs_hz());
+
+    let diagnose = |rec: &PathBuf| -> serde_json::Value {
+        let o = bin()
+            .arg("diagnose")
+            .arg(rec)
+            .arg("--model")
+            .arg(&art)
+            .arg("--json")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let loose = tmp("stored_loose4000.csv");
+    simulate_node6(&loose, "4000", "0.0055");
+    let j = diagnose(&loose);
+    assert_ne!(j["severity"], "tight", "{j}");
+    assert!(
+        j["baseline_model"]["stored"]
+            .as_str()
+            .is_some_and(|s| s.contains("stored_tight4000.csv")),
+        "{j}"
+    );
+    let j = diagnose(&tight);
+    assert_eq!(j["severity"], "tight", "{j}");
+    assert!(j["baseline_model"]["stored"].is_string(), "{j}");
+    let other = tmp("stored_tight3000.csv");
+    simulate_node6(&other, "3000", "1");
+    let j = diagnose(&other);
+    assert!(j["baseline_model"].is_null(), "{j}");
+    assert!(
+        j["warnings"].as_array().unwrap().iter().any(|w| w
+            .as_str()
+            .unwrap()
+            .contains("read as one record, not against the twin's tight record")),
+        "{j}"
+    );
+}

@@ -302,22 +302,25 @@ fn diagnoser(
     let named = |p: &std::path::Path, e: &dyn std::fmt::Display| {
         DiagnoseError::Input(format!("{}: {e}", p.display()))
     };
-    let m = match &model {
-        Some(p) => ModelArtifact::load(p)?,
-        None => default_model()?,
-    };
-    let r: ReferenceRanges = match &ranges {
+    let r: Option<ReferenceRanges> = match &ranges {
         Some(p) => {
             let t = std::fs::read_to_string(p)
                 .map_err(|e| DiagnoseError::Input(format!("cannot read {}: {e}", p.display())))?;
-            serde_json::from_str(&t).map_err(|e| named(p, &e))?
+            Some(serde_json::from_str(&t).map_err(|e| named(p, &e))?)
         }
-        None => default_ranges()?,
+        None => None,
     };
-    let d = Diagnoser::new(m, r).map_err(|e| match &model {
-        Some(p) => named(p, &e),
-        None => e,
-    })?;
+    // A twin carries its ranges and (calibrated) its tight record, as `diagnose --model`.
+    let d = match &model {
+        Some(p) => rotordx::twin::load_diagnoser(p, r)?.0,
+        None => Diagnoser::new(
+            default_model()?,
+            match r {
+                Some(r) => r,
+                None => default_ranges()?,
+            },
+        )?,
+    };
     let d = match &baseline_model {
         Some(p) => d
             .with_pair_model(ModelArtifact::load(p)?)

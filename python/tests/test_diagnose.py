@@ -105,6 +105,27 @@ def test_baseline_is_the_cli_baseline(loose, tight, rotordx_bin, tmp_path):
     assert got == want
 
 
+def test_model_may_be_a_calibrated_twin_read_against_its_stored_record(loose, tight, repo, rotordx_bin, tmp_path):
+    # the twin is calibrated on the tight record and keeps it; the loose record is read
+    # against it, as `diagnose --model twin.rdxm` does (channels matched by role: the
+    # twin's record has n6y/n6z columns, the arrays are y and z)
+    base = tmp_path / "tight.csv"
+    subprocess.run([rotordx_bin, "simulate", "--rpm", "4000", "--kb1-ratio", "1", "--settle", "1",
+                    "--probes", "n6y,n6z", "--out", str(base)], check=True, capture_output=True)
+    twin = tmp_path / "twin.rdxm"
+    subprocess.run([rotordx_bin, "twin", "--rotor", str(repo / "models/rotors/ma2011.toml"),
+                    "--baseline", str(base), "--rpm", "4000", "--signals", "60", "--seed", "5",
+                    "--out", str(twin)], check=True, capture_output=True)
+    got = rotordx.diagnose(loose["y_m"], z=loose["z_m"], fs_hz=loose["fs_hz"], rpm=RPM, model=str(twin))
+    assert "tight.csv" in got["baseline_model"]["stored"]
+    assert got["baseline_model"]["pooled_with_model"] is True
+    assert got["severity"] != "tight"
+    want = _cli_json(rotordx_bin, tmp_path, loose["y_m"], loose["z_m"], loose["fs_hz"], "--rpm", "4000", "--model", str(twin))
+    assert got == want
+    healthy = rotordx.diagnose(tight["y_m"], z=tight["z_m"], fs_hz=tight["fs_hz"], rpm=RPM, model=str(twin))
+    assert healthy["severity"] == "tight"
+
+
 def test_probe_angles_are_the_cli_probe_angles(loose, rotordx_bin, tmp_path):
     # the probes at +45 and -45 degrees: the record they would see
     c, s = np.cos(np.pi / 4), np.sin(np.pi / 4)

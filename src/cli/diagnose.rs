@@ -240,38 +240,36 @@ pub struct DiagnoseArgs {
 
 /// Load the model (`--model` or the embedded default) and its reference ranges, then run.
 pub fn run_with_model(a: DiagnoseArgs) -> Result<(), CliError> {
-    // A twin (`rotordx twin`) carries its own reference ranges, used when --ranges is absent.
-    let mut twin_ranges = None;
-    let model = match &a.model {
-        // Diagnoser::new checks the model against this extractor.
-        Some(p) => {
-            let (m, twin) = rotordx::twin::load_model(p)?;
-            if let Some(t) = twin {
-                eprintln!("model: {}", t.describe());
-                twin_ranges = Some(t.ranges);
-            }
-            m
-        }
-        None => diagnose::default_model()?,
-    };
-    let ranges = match &a.ranges {
+    let ranges: Option<diagnose::ReferenceRanges> = match &a.ranges {
         Some(p) => {
             let t = std::fs::read_to_string(p).map_err(|e| {
                 CliError::input(anyhow::anyhow!("cannot read {}: {e}", p.display()))
             })?;
-            serde_json::from_str(&t)
-                .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", p.display())))?
+            Some(
+                serde_json::from_str(&t)
+                    .map_err(|e| CliError::input(anyhow::anyhow!("{}: {e}", p.display())))?,
+            )
         }
-        None => match twin_ranges {
-            Some(r) => r,
-            None => diagnose::default_ranges()?,
-        },
+        None => None,
     };
-    let name = |p: &Option<PathBuf>| p.as_ref().map(|p| p.display().to_string());
-    let diagnoser = diagnose::Diagnoser::new(model, ranges).map_err(|e| match name(&a.model) {
-        Some(p) => CliError::input(anyhow::anyhow!("{p}: {e}")),
-        None => e.into(),
-    })?;
+    // A twin (`rotordx twin`) carries its own reference ranges, used when --ranges is absent,
+    // and a calibrated one its tight record, used when --baseline is absent.
+    let diagnoser = match &a.model {
+        Some(p) => {
+            let (d, twin) = rotordx::twin::load_diagnoser(p, ranges)?;
+            if let Some(t) = twin {
+                eprintln!("model: {}", t.describe());
+            }
+            d
+        }
+        None => diagnose::Diagnoser::new(
+            diagnose::default_model()?,
+            match ranges {
+                Some(r) => r,
+                None => diagnose::default_ranges()?,
+            },
+        )?,
+    };
     let diagnoser = match &a.baseline_model {
         Some(p) => {
             let m = rotordx::classify::ModelArtifact::load(p)?;

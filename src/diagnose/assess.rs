@@ -77,6 +77,7 @@ pub(super) fn report(
     let model_loose_probability = 1.0 - tight.map_or(0.0, |t| probs[t].1);
     let evidence_present = against.is_some() || robust.present;
     match &against {
+        Some(b) if b.pooled => probs = baseline::pool_probabilities(&probs, &b.probabilities),
         Some(b) => probs = b.probabilities.clone(),
         None => {
             if let Some(tight) = tight {
@@ -99,8 +100,8 @@ pub(super) fn report(
     // training families, see PAIR_LOOSE_THRESHOLD).
     let p: Vec<f64> = probs.iter().map(|(_, q)| *q).collect();
     let best_index = match &against {
-        Some(_) => crate::classify::decide_at(&p, tight, PAIR_LOOSE_THRESHOLD),
-        None => crate::classify::argmax(p.iter()),
+        Some(b) if !b.pooled => crate::classify::decide_at(&p, tight, PAIR_LOOSE_THRESHOLD),
+        _ => crate::classify::argmax(p.iter()),
     };
     let best = probs[best_index.min(probs.len() - 1)].0.as_str();
     let severity = Severity::from_name(best).ok_or_else(|| {

@@ -66,12 +66,21 @@ pub struct BaselineSummary {
     pub history_amp_1x_log_spread: Option<f64>,
     /// The baseline model (description).
     pub model: String,
+    /// `Some(what)`: the baseline is the machine's tight record stored in its model (a
+    /// calibrated twin, `rotordx twin --baseline`), not one given with the record.
+    pub stored: Option<String>,
+    /// Whether the class probabilities are the baseline model's pooled with the one-record
+    /// model's ([`pool_probabilities`], a twin's), the class their arg-max; else the baseline
+    /// model's alone, loose at P(loose) ≥ [`PAIR_LOOSE_THRESHOLD`].
+    pub pooled_with_model: bool,
 }
 
 /// What the baseline path hands to the report.
 #[derive(Debug, Clone)]
 pub(crate) struct BaselineReading {
     pub(crate) probabilities: Vec<(String, f64)>,
+    /// Pool with the one-record model ([`pool_probabilities`]) and decide by the arg-max.
+    pub(crate) pooled: bool,
     pub(crate) comparison: crate::monitor::BaselineComparison,
     pub(crate) summary: BaselineSummary,
     pub(crate) warnings: Vec<String>,
@@ -91,6 +100,21 @@ pub fn diagnose_against(
     ranges: &ReferenceRanges,
     pairs: &dyn SeverityModel,
     params: &ValidDiagnoseParams,
+) -> Result<DiagnosisReport, DiagnoseError> {
+    against(signal, baselines, model, ranges, pairs, params, false)
+}
+
+/// [`diagnose_against`], with `pooled`: the class probabilities are the baseline model's
+/// pooled with the one-record model's ([`pool_probabilities`]), the class their arg-max
+/// (a machine's own model, a twin, beside the baseline model).
+pub(crate) fn against(
+    signal: &Signal,
+    baselines: &[Baseline],
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+    pairs: &dyn SeverityModel,
+    params: &ValidDiagnoseParams,
+    pooled: bool,
 ) -> Result<DiagnosisReport, DiagnoseError> {
     if baselines.is_empty() {
         return Err(DiagnoseError::Input(
@@ -189,14 +213,120 @@ pub fn diagnose_against(
         loose_probability_each: each.iter().map(|(_, p)| loose_of(p)).collect(),
         history_amp_1x_log_spread,
         model: pairs.describe(),
+        stored: None,
+        pooled_with_model: pooled,
     };
     let reading = BaselineReading {
         probabilities,
+        pooled,
         comparison,
         summary,
         warnings,
     };
     report(&signal, &fv, model, ranges, Some(reading))
+}
+
+/// Diagnose `signal` against the machine's own tight record `stored` (kept in its model; `what`
+/// names it): as [`diagnose_against`] when the record can be compared with it, else as one
+/// record ([`super::diagnose`]) with a warning saying why not — the speed more than
+/// [`PAIR_SPEED_TOLERANCE`] from the stored record's, or a horizontal channel the stored
+/// record lacks. The user did not give this baseline, so neither is an input error. The
+/// stored channels are taken by role (vertical first), renamed as the record's.
+/// `pooled` as in [`against`].
+pub(crate) fn diagnose_against_stored(
+    signal: &Signal,
+    stored: &Baseline,
+    what: &str,
+    model: &dyn SeverityModel,
+    ranges: &ReferenceRanges,
+    pairs: &dyn SeverityModel,
+    params: &ValidDiagnoseParams,
+    pooled: bool,
+) -> Result<DiagnosisReport, DiagnoseError> {
+    let mut ex = extractor(params)?;
+    let (_, fv) = prepared_features(&mut ex, signal, params)?;
+    let rpm = fv.speed.rpm();
+    // The stored channels by role (vertical, horizontal), named as the record's.
+    let roles: Vec<&str> = std::iter::once(fv.y_channel.as_str())
+        .chain(fv.z_channel.as_deref())
+        .collect();
+    let stored_channels = stored.signal.channels();
+    let stored_rpm = stored.rpm.unwrap_or(rpm);
+    let why_not = if stored_channels.len() < roles.len() {
+        Some(format!(
+            "it has only a vertical channel, this record is read on {}",
+            roles.join(" and ")
+        ))
+    } else if (rpm / stored_rpm - 1.0).abs() > PAIR_SPEED_TOLERANCE {
+        Some(format!(
+            "it was recorded at {stored_rpm:.0} rev/min, this record runs at {rpm:.0} rev/min ({:+.1} %; the baseline model compares records within ±{:.0} %)",
+            (rpm / stored_rpm - 1.0) * 100.0,
+            PAIR_SPEED_TOLERANCE * 100.0
+        ))
+    } else {
+        None
+    };
+    let renamed = || -> Result<Baseline, DiagnoseError> {
+        let channels = roles
+            .iter()
+            .zip(stored_channels)
+            .map(|(name, c)| {
+                crate::signal::Channel::from_metres(*name, c.unit, c.samples_m.clone())
+            })
+            .collect();
+        let s = Signal::new(stored.signal.fs_hz(), stored.signal.t0_s(), channels)
+            .map_err(|e| DiagnoseError::Model(format!("{what}: {e}")))?;
+        Ok(Baseline {
+            signal: s,
+            rpm: stored.rpm,
+        })
+    };
+    match why_not {
+        Some(why) => {
+            let mut r = super::diagnose(signal, model, ranges, params)?;
+            r.warnings
+                .push(format!("read as one record, not against {what}: {why}"));
+            Ok(r)
+        }
+        None => {
+            let mut r = against(signal, &[renamed()?], model, ranges, pairs, params, pooled)?;
+            if let Some(m) = r.baseline_model.as_mut() {
+                m.stored = Some(what.to_string());
+            }
+            Ok(r)
+        }
+    }
+}
+
+/// Log-linear pooling of two readings of one record, each weighted ½:
+/// `P(c) = √(P_a(c)·P_b(c)) / Σ_k √(P_a(k)·P_b(k))`. The two models read overlapping
+/// features of the record (both see its shape), so their odds are not multiplied as if
+/// independent; the geometric mean keeps a class that either model rules out unlikely.
+/// Classes are matched by name; a class one model lacks gets 0.
+pub fn pool_probabilities(a: &[(String, f64)], b: &[(String, f64)]) -> Vec<(String, f64)> {
+    let mut out: Vec<(String, f64)> = a
+        .iter()
+        .map(|(c, pa)| {
+            let pb = b.iter().find(|(k, _)| k == c).map_or(0.0, |(_, p)| *p);
+            (c.clone(), (pa.max(0.0) * pb.max(0.0)).sqrt())
+        })
+        .collect();
+    let total: f64 = out.iter().map(|(_, p)| p).sum();
+    if total > 0.0 {
+        for (_, p) in &mut out {
+            *p /= total;
+        }
+    } else {
+        // The models rule out each other's classes entirely: fall back to their mean.
+        out = a
+            .iter()
+            .map(|(c, pa)| {
+                let pb = b.iter().find(|(k, _)| k == c).map_or(0.0, |(_, p)| *p);
+                (c.clone(), 0.5 * (pa + pb))
+            })
+            .collect();
+    }
+    out
 }
 
 /// The baseline's features: prepared like the record (frame, spin sense, `last_revs`), on the
@@ -276,4 +406,35 @@ fn pair_probabilities(
         .map(|v| if v.is_finite() { v } else { f64::NAN })
         .collect();
     pairs.probabilities(&row).map_err(DiagnoseError::Classifier)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pool_probabilities;
+
+    fn p(v: &[(&str, f64)]) -> Vec<(String, f64)> {
+        v.iter().map(|(c, q)| (c.to_string(), *q)).collect()
+    }
+
+    /// √(0.5·0.8) : √(0.5·0.2) = 2 : 1; a class one model lacks gets 0; classes are matched
+    /// by name, not position; two models that exclude each other fall back to the mean.
+    #[test]
+    fn pooling_is_the_normalised_geometric_mean() {
+        let got = pool_probabilities(
+            &p(&[("tight", 0.5), ("severe", 0.5)]),
+            &p(&[("severe", 0.2), ("tight", 0.8)]),
+        );
+        assert_eq!(got[0].0, "tight");
+        assert!((got[0].1 - 2.0 / 3.0).abs() < 1e-12 && (got[1].1 - 1.0 / 3.0).abs() < 1e-12);
+        let got = pool_probabilities(
+            &p(&[("tight", 0.4), ("slight", 0.6)]),
+            &p(&[("tight", 1.0)]),
+        );
+        assert_eq!((got[0].1, got[1].1), (1.0, 0.0));
+        let got = pool_probabilities(
+            &p(&[("tight", 1.0), ("slight", 0.0)]),
+            &p(&[("tight", 0.0), ("slight", 1.0)]),
+        );
+        assert_eq!((got[0].1, got[1].1), (0.5, 0.5));
+    }
 }

@@ -4,8 +4,9 @@
 //! it, so none of them can skip a check another makes.
 
 use super::{
-    check_model, default_model, default_ranges, diagnose, diagnose_against, Baseline,
-    DiagnoseError, DiagnoseParams, DiagnosisReport, ReferenceRanges, ValidDiagnoseParams,
+    baseline::{against, diagnose_against_stored},
+    check_model, default_model, default_ranges, diagnose, Baseline, DiagnoseError, DiagnoseParams,
+    DiagnosisReport, ReferenceRanges, ValidDiagnoseParams,
 };
 use crate::classify::ModelArtifact;
 use crate::signal::{check_default_vertical, Signal};
@@ -67,6 +68,10 @@ pub struct Diagnoser {
     model: ModelArtifact,
     ranges: ReferenceRanges,
     pairs: ModelArtifact,
+    /// The machine's own tight record and what it is (a calibrated twin's).
+    stored: Option<(Baseline, String)>,
+    /// Pool the one-record model with the baseline model in a baseline reading.
+    pooled: bool,
 }
 
 impl Diagnoser {
@@ -76,6 +81,8 @@ impl Diagnoser {
             model: default_model()?,
             ranges: default_ranges()?,
             pairs: default_pair_model()?,
+            stored: None,
+            pooled: false,
         })
     }
 
@@ -94,7 +101,29 @@ impl Diagnoser {
             model,
             ranges,
             pairs: default_pair_model()?,
+            stored: None,
+            pooled: false,
         })
+    }
+
+    /// The diagnoser with the machine's own tight record (`what` names it in reports): a
+    /// context without baselines is then read against it ([`diagnose_against_stored`]).
+    pub fn with_stored_baseline(mut self, baseline: Baseline, what: impl Into<String>) -> Self {
+        self.stored = Some((baseline, what.into()));
+        self
+    }
+
+    /// The diagnoser whose baseline readings pool the one-record model with the baseline
+    /// model ([`super::pool_probabilities`]), the class their arg-max: for a machine's own
+    /// model (a twin), which knows the design the generic baseline model does not.
+    pub fn pooling_with_baseline_model(mut self) -> Self {
+        self.pooled = true;
+        self
+    }
+
+    /// The stored tight record, if any.
+    pub fn stored_baseline(&self) -> Option<&Baseline> {
+        self.stored.as_ref().map(|(b, _)| b)
     }
 
     /// The diagnoser with another baseline model (`rotordx train --pairs`); it must read
@@ -116,7 +145,9 @@ impl Diagnoser {
     }
 
     /// Diagnose `signal` in `context`: against its baselines with the baseline model when
-    /// there are any ([`diagnose_against`]), else as one record ([`diagnose`]). Without a
+    /// there are any ([`diagnose_against`]), else against the stored tight record when the
+    /// diagnoser has one ([`diagnose_against_stored`]), else as one record ([`diagnose`]).
+    /// Baselines in the context take the place of a stored one. Without a
     /// named vertical channel (`params.y`), a record (or baseline) whose default vertical
     /// channel is a horizontal one is refused
     /// ([`crate::signal::check_default_vertical`]).
@@ -132,15 +163,28 @@ impl Diagnoser {
             }
         }
         if context.baselines.is_empty() {
-            diagnose(signal, &self.model, &self.ranges, &context.params)
+            match &self.stored {
+                Some((b, what)) => diagnose_against_stored(
+                    signal,
+                    b,
+                    what,
+                    &self.model,
+                    &self.ranges,
+                    &self.pairs,
+                    &context.params,
+                    self.pooled,
+                ),
+                None => diagnose(signal, &self.model, &self.ranges, &context.params),
+            }
         } else {
-            diagnose_against(
+            against(
                 signal,
                 &context.baselines,
                 &self.model,
                 &self.ranges,
                 &self.pairs,
                 &context.params,
+                self.pooled,
             )
         }
     }

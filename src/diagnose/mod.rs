@@ -37,8 +37,8 @@ use crate::signal::{MotionForm, ProbeFrame, Signal, SpeedSource};
 pub use assess::clipped_fraction;
 use assess::report;
 pub use baseline::{
-    diagnose_against, Baseline, BaselineSummary, LOOSE_BASELINE_FRACTIONAL_SCORE,
-    PAIR_LOOSE_THRESHOLD, PAIR_SPEED_TOLERANCE,
+    diagnose_against, pool_probabilities, Baseline, BaselineSummary,
+    LOOSE_BASELINE_FRACTIONAL_SCORE, PAIR_LOOSE_THRESHOLD, PAIR_SPEED_TOLERANCE,
 };
 pub use diagnoser::{
     check_pair_model, default_pair_model, Context, Diagnoser, PAIR_MODEL_BYTES, PAIR_MODEL_HINT,

@@ -62,13 +62,20 @@ impl DiagnosisReport {
                 .zip(&m.loose_probability_each)
                 .map(|(r, p)| format!("{:.0} % against the baseline at {r:.0} rev/min", p * 100.0))
                 .collect();
+            let rule = if m.pooled_with_model {
+                "pooled with the machine's own model, the most probable class".to_string()
+            } else {
+                format!("loose at ≥ {:.0} %", PAIR_LOOSE_THRESHOLD * 100.0)
+            };
             let _ = writeln!(
                 s,
-                "baseline model: P(loose) {:.0} % ({}; loose at ≥ {:.0} %)",
+                "baseline model: P(loose) {:.0} % ({}; {rule})",
                 self.loose_probability * 100.0,
                 each.join(", "),
-                PAIR_LOOSE_THRESHOLD * 100.0
             );
+            if let Some(what) = &m.stored {
+                let _ = writeln!(s, "baseline: {what}");
+            }
         }
         if let Some(b) = &self.baseline {
             let _ = writeln!(

@@ -2,10 +2,12 @@
 //!
 //! ```text
 //! file    = "RDXTWIN\x01" ‖ payload ‖ SHA-256(payload)        (32 raw bytes at the end)
-//! payload = postcard(TwinFile { format_version, fitted_on, holdout, ranges, model })
+//! payload = postcard(TwinFile { format_version, fitted_on, holdout, ranges, model, baseline })
 //! model   = the severity model's own binary form (`ModelArtifact::to_binary`, "RDXMODL\x01"
 //!           ‖ postcard ‖ SHA-256), verified again by `ModelArtifact::from_binary` on load
+//! baseline = the tight record a calibrated twin was calibrated on (`None` design-only)
 //! ```
+//! Format 1 (no `baseline` field) is still read, as a twin without a stored baseline.
 //! [`load_model`] reads a twin or any plain model artifact (`.rdxm`, `.json`, `.json.gz`),
 //! so `diagnose --model` and `evaluate --model` take either.
 
@@ -14,14 +16,16 @@
 use super::TwinError;
 use crate::classify::ModelArtifact;
 use crate::diagnose::ReferenceRanges;
+use crate::signal::{Channel, LengthUnit, Signal};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Magic bytes of a twin artifact.
 pub const TWIN_MAGIC: &[u8; 8] = b"RDXTWIN\x01";
 
-/// Current twin format; `load` refuses any other.
-pub const TWIN_FORMAT_VERSION: u32 = 1;
+/// Current twin format; `load` also reads format 1 (before the stored baseline) and refuses
+/// any other.
+pub const TWIN_FORMAT_VERSION: u32 = 2;
 
 /// What a twin was fitted on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -63,9 +67,103 @@ pub struct HoldoutSummary {
     pub ece: f64,
 }
 
-/// The on-disk payload.
+/// One channel of a [`StoredBaseline`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StoredChannel {
+    /// Name (as read: `y`, `z`, `brg_l_y`).
+    pub name: String,
+    /// Unit it was read in.
+    pub unit: LengthUnit,
+    /// Samples (m).
+    pub samples_m: Vec<f64>,
+}
+
+/// The tight record a calibrated twin was calibrated on, kept so that a later record of the
+/// machine is read against it with the baseline model (`diagnose --model twin.rdxm` with no
+/// `--baseline`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StoredBaseline {
+    /// File it was read from (no directory).
+    pub file: String,
+    /// Its speed (rev/min), as the calibration used it.
+    pub rpm: f64,
+    /// Sampling rate (Hz).
+    pub fs_hz: f64,
+    /// Time of the first sample (s).
+    pub t0_s: f64,
+    /// The channels the calibration analysed: the vertical one, then the horizontal one
+    /// when the record had it. A later record is compared with them by this role, whatever
+    /// its own channels are called.
+    pub channels: Vec<StoredChannel>,
+}
+
+impl StoredBaseline {
+    /// The record `signal` (read from `file`) at `rpm`; its channels in the order of
+    /// [`StoredBaseline::channels`] (vertical, then horizontal).
+    pub fn new(signal: &Signal, file: &Path, rpm: f64) -> Self {
+        Self {
+            file: file.file_name().map_or_else(
+                || file.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            ),
+            rpm,
+            fs_hz: signal.fs_hz(),
+            t0_s: signal.t0_s(),
+            channels: signal
+                .channels()
+                .iter()
+                .map(|c| StoredChannel {
+                    name: c.name.clone(),
+                    unit: c.unit,
+                    samples_m: c.samples_m.clone(),
+                })
+                .collect(),
+        }
+    }
+
+    /// The stored record as a [`Signal`] (checked again: a damaged artifact is refused).
+    pub fn signal(&self) -> Result<Signal, crate::signal::SignalError> {
+        Signal::new(
+            self.fs_hz,
+            self.t0_s,
+            self.channels
+                .iter()
+                .map(|c| Channel::from_metres(c.name.clone(), c.unit, c.samples_m.clone()))
+                .collect(),
+        )
+    }
+
+    /// What it is, in words: `the twin's tight record tight.csv (4000 rev/min)`.
+    pub fn describe(&self) -> String {
+        format!(
+            "the twin's tight record {} ({:.0} rev/min)",
+            self.file, self.rpm
+        )
+    }
+
+    /// The record as a baseline of `diagnose` (its stored speed given).
+    pub fn baseline(&self) -> Result<crate::diagnose::Baseline, crate::signal::SignalError> {
+        Ok(crate::diagnose::Baseline {
+            signal: self.signal()?,
+            rpm: Some(self.rpm),
+        })
+    }
+}
+
+/// The on-disk payload (format 2).
 #[derive(Serialize, Deserialize)]
 struct TwinFile {
+    format_version: u32,
+    fitted_on: FittedOn,
+    holdout: HoldoutSummary,
+    ranges: ReferenceRanges,
+    model: Vec<u8>,
+    baseline: Option<StoredBaseline>,
+}
+
+/// The on-disk payload of format 1 (no stored baseline).
+#[derive(Deserialize)]
+struct TwinFileV1 {
     format_version: u32,
     fitted_on: FittedOn,
     holdout: HoldoutSummary,
@@ -91,6 +189,8 @@ pub struct TwinInfo {
     pub fitted_on: FittedOn,
     /// Its grouped hold-out.
     pub holdout: HoldoutSummary,
+    /// The tight record of a calibrated twin (`None`: design-only, or format 1).
+    pub baseline: Option<StoredBaseline>,
 }
 
 fn art_err(path: &str, message: impl Into<String>) -> TwinError {
@@ -124,8 +224,15 @@ impl TwinArtifact {
                 ranges,
                 fitted_on,
                 holdout,
+                baseline: None,
             },
         })
+    }
+
+    /// The twin with the tight record it was calibrated on.
+    pub fn with_baseline(mut self, baseline: StoredBaseline) -> Self {
+        self.info.baseline = Some(baseline);
+        self
     }
 
     /// The file bytes (module docs).
@@ -137,6 +244,7 @@ impl TwinArtifact {
             holdout: self.info.holdout,
             ranges: self.info.ranges.clone(),
             model: self.model.to_binary()?,
+            baseline: self.info.baseline.clone(),
         };
         let payload =
             postcard::to_stdvec(&file).map_err(|e| art_cause("<memory>", "cannot encode", e))?;
@@ -163,16 +271,39 @@ impl TwinArtifact {
                 "digest mismatch: the file was modified or damaged",
             ));
         }
-        let f: TwinFile = postcard::from_bytes(payload)
+        // The version is the payload's first field: read it, then the payload of that format.
+        let (version, _) = postcard::take_from_bytes::<u32>(payload)
             .map_err(|e| art_cause(origin, "unexpected content", e))?;
-        if f.format_version != TWIN_FORMAT_VERSION {
-            return Err(art_err(
-                origin,
-                format!(
-                    "format_version {} is not supported (this rotordx reads {TWIN_FORMAT_VERSION})",
-                    f.format_version
-                ),
-            ));
+        let decode = |e| art_cause(origin, "unexpected content", e);
+        let f: TwinFile = match version {
+            TWIN_FORMAT_VERSION => postcard::from_bytes(payload).map_err(decode)?,
+            1 => {
+                let v1: TwinFileV1 = postcard::from_bytes(payload).map_err(decode)?;
+                TwinFile {
+                    format_version: v1.format_version,
+                    fitted_on: v1.fitted_on,
+                    holdout: v1.holdout,
+                    ranges: v1.ranges,
+                    model: v1.model,
+                    baseline: None,
+                }
+            }
+            v => {
+                return Err(art_err(
+                    origin,
+                    format!(
+                        "format_version {v} is not supported (this rotordx reads 1 and {TWIN_FORMAT_VERSION})"
+                    ),
+                ))
+            }
+        };
+        if let Some(b) = &f.baseline {
+            b.signal().map_err(|e| {
+                art_err(
+                    origin,
+                    format!("its stored baseline record is damaged: {e}"),
+                )
+            })?;
         }
         let model = ModelArtifact::from_binary(&f.model, origin)?;
         if f.ranges.feature_set_version != model.feature_set_version {
@@ -190,6 +321,7 @@ impl TwinArtifact {
                 ranges: f.ranges,
                 fitted_on: f.fitted_on,
                 holdout: f.holdout,
+                baseline: f.baseline,
             },
         })
     }
@@ -230,10 +362,10 @@ impl TwinInfo {
             f.kb_range_n_m.1,
             f.signals,
             f.seed,
-            if f.calibrated.is_some() {
-                ", calibrated on a tight record"
-            } else {
-                ", design-only"
+            match (&f.calibrated, &self.baseline) {
+                (Some(_), Some(_)) => ", calibrated on a tight record, which it keeps as its baseline",
+                (Some(_), None) => ", calibrated on a tight record",
+                _ => ", design-only",
             }
         )
     }
@@ -252,4 +384,137 @@ pub fn load_model(path: &Path) -> Result<(ModelArtifact, Option<TwinInfo>), Twin
         return Ok((twin.model, Some(twin.info)));
     }
     Ok((ModelArtifact::from_bytes(&bytes, &origin)?, None))
+}
+
+/// The [`crate::diagnose::Diagnoser`] of `diagnose --model path`: a twin's model with its
+/// reference ranges and, for a calibrated twin, its stored tight record (later records are
+/// read against it); or a plain model artifact with the shipped ranges. `ranges` replaces
+/// the model's own. The twin's provenance is returned beside it (`None`: a plain model).
+pub fn load_diagnoser(
+    path: &Path,
+    ranges: Option<ReferenceRanges>,
+) -> Result<(crate::diagnose::Diagnoser, Option<TwinInfo>), crate::Error> {
+    use crate::diagnose::{default_ranges, DiagnoseError, Diagnoser};
+    let (model, twin) = load_model(path)?;
+    let ranges = match (ranges, &twin) {
+        (Some(r), _) => r,
+        (None, Some(t)) => t.ranges.clone(),
+        (None, None) => default_ranges()?,
+    };
+    let d = Diagnoser::new(model, ranges)
+        .map_err(|e| DiagnoseError::Input(format!("{}: {e}", path.display())))?;
+    // Measured for calibrated twins only (reports/twin/README.md): a design-only twin's
+    // baseline readings are the baseline model's alone.
+    let d = if twin.as_ref().is_some_and(|t| t.baseline.is_some()) {
+        d.pooling_with_baseline_model()
+    } else {
+        d
+    };
+    let d = match twin.as_ref().and_then(|t| t.baseline.as_ref()) {
+        Some(b) => {
+            let base = b.baseline().map_err(|e| {
+                art_err(
+                    &path.display().to_string(),
+                    format!("its stored baseline record is damaged: {e}"),
+                )
+            })?;
+            d.with_stored_baseline(base, b.describe())
+        }
+        None => d,
+    };
+    Ok((d, twin))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+mod tests {
+    use super::*;
+
+    fn fitted_on() -> FittedOn {
+        FittedOn {
+            rotor_file: "r.toml".into(),
+            rotor_sha256: "sha256:00".into(),
+            rotor_name: "r".into(),
+            rpm_range: (3960.0, 4040.0),
+            kb_range_n_m: (1e7, 1e8),
+            signals: 10,
+            seed: 1,
+            spec_sha256: "sha256:11".into(),
+            calibrated: Some(vec!["k_b 4e7".into()]),
+            rotordx_version: "0".into(),
+        }
+    }
+
+    fn holdout() -> HoldoutSummary {
+        HoldoutSummary {
+            signals: 2,
+            balanced_accuracy: 0.5,
+            loose_balanced_accuracy: 0.5,
+            false_alarm_rate: 0.0,
+            ece: 0.1,
+        }
+    }
+
+    fn twin() -> TwinArtifact {
+        TwinArtifact::new(
+            crate::diagnose::default_model().unwrap(),
+            crate::diagnose::default_ranges().unwrap(),
+            fitted_on(),
+            holdout(),
+        )
+        .unwrap()
+    }
+
+    fn framed(payload: &[u8]) -> Vec<u8> {
+        use sha2::{Digest, Sha256};
+        let mut out = TWIN_MAGIC.to_vec();
+        out.extend_from_slice(payload);
+        out.extend_from_slice(&Sha256::digest(payload));
+        out
+    }
+
+    #[test]
+    fn the_stored_record_round_trips_and_format_1_reads_without_one() {
+        let y: Vec<f64> = (0..64).map(|k| (k as f64 * 0.3).sin() * 1e-5).collect();
+        let z: Vec<f64> = y.iter().map(|v| -0.5 * v).collect();
+        let signal = Signal::new(
+            5120.0,
+            0.25,
+            vec![
+                Channel::from_metres("y", LengthUnit::Um, y),
+                Channel::from_metres("z", LengthUnit::Um, z),
+            ],
+        )
+        .unwrap();
+        let stored = StoredBaseline::new(&signal, Path::new("/data/tight.csv"), 4000.0);
+        let t = twin().with_baseline(stored.clone());
+        let back = TwinArtifact::from_bytes(&t.to_bytes().unwrap(), "t").unwrap();
+        assert_eq!(back.info.baseline.as_ref(), Some(&stored));
+        assert_eq!(stored.file, "tight.csv");
+        assert_eq!(stored.signal().unwrap(), signal);
+
+        // Format 1, as the twin of the earlier rotordx wrote it (no baseline field).
+        #[derive(Serialize)]
+        struct V1 {
+            format_version: u32,
+            fitted_on: FittedOn,
+            holdout: HoldoutSummary,
+            ranges: ReferenceRanges,
+            model: Vec<u8>,
+        }
+        let v1 = |version| V1 {
+            format_version: version,
+            fitted_on: fitted_on(),
+            holdout: holdout(),
+            ranges: crate::diagnose::default_ranges().unwrap(),
+            model: t.model.to_binary().unwrap(),
+        };
+        let old =
+            TwinArtifact::from_bytes(&framed(&postcard::to_stdvec(&v1(1)).unwrap()), "v1").unwrap();
+        assert_eq!(old.info.baseline, None);
+        assert_eq!(old.info.fitted_on, fitted_on());
+        let err = TwinArtifact::from_bytes(&framed(&postcard::to_stdvec(&v1(3)).unwrap()), "v3")
+            .unwrap_err();
+        assert!(err.to_string().contains("format_version 3"), "{err}");
+    }
 }

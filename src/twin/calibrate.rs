@@ -221,6 +221,8 @@ struct Measured {
     noise_var: f64,
     snr_db: f64,
     linearity: LinearityCheck,
+    /// The record as read (the twin stores it as its baseline).
+    record: crate::signal::Signal,
 }
 
 /// Mean |c_j|² of the order-spectrum bins near 1X (orders 0.5–1.5 without the 1X bin and
@@ -279,6 +281,13 @@ fn measure(p: &CalibrationParams) -> Result<Measured, TwinError> {
         .map_err(|e| refuse_cause(p, "", e))?;
     let a = ex.analyse(&signal)?;
     let fv = ex.features_of(&a);
+    // The channels analysed, vertical first: what the twin keeps of the record.
+    let analysed: Vec<crate::signal::Channel> = std::iter::once(fv.y_channel.as_str())
+        .chain(fv.z_channel.as_deref())
+        .filter_map(|n| signal.channels().iter().find(|c| c.name == n).cloned())
+        .collect();
+    let record = crate::signal::Signal::new(signal.fs_hz(), signal.t0_s(), analysed)
+        .map_err(|e| refuse_cause(p, "", e))?;
     let ev = crate::classify::RobustEvidence::from_features(|f| fv.get(f));
     let linearity = LinearityCheck {
         fractional_score: ev.fractional_score,
@@ -321,6 +330,7 @@ fn measure(p: &CalibrationParams) -> Result<Measured, TwinError> {
         noise_var,
         snr_db: snr_db.clamp(-20.0, 200.0),
         linearity,
+        record,
     })
 }
 
@@ -442,6 +452,14 @@ fn median_sigma(v: &mut [f64]) -> (f64, f64) {
 
 /// Calibrate the rotor file on a tight record (module docs).
 pub fn calibrate(rotor: &TwinRotor, p: &CalibrationParams) -> Result<Calibration, TwinError> {
+    calibrate_keeping_record(rotor, p).map(|(c, _)| c)
+}
+
+/// [`calibrate`], and the record as read (what a calibrated twin stores as its baseline).
+pub(crate) fn calibrate_keeping_record(
+    rotor: &TwinRotor,
+    p: &CalibrationParams,
+) -> Result<(Calibration, crate::signal::Signal), TwinError> {
     let m = measure(p)?;
     if m.linearity.nonlinear {
         return Err(refuse(
@@ -526,7 +544,7 @@ pub fn calibrate(rotor: &TwinRotor, p: &CalibrationParams) -> Result<Calibration
         .min(1.0);
     let ls_sig = (ls_sig.powi(2) + rel_noise.powi(2) + gain_error.powi(2) / 3.0).sqrt();
     let lk_sig = (lk_sig.powi(2) + rel_noise.powi(2)).sqrt();
-    Ok(Calibration {
+    let calibration = Calibration {
         rpm: m.rpm,
         fs_hz: m.fs_hz,
         record_s: m.record_s,
@@ -551,5 +569,6 @@ pub fn calibrate(rotor: &TwinRotor, p: &CalibrationParams) -> Result<Calibration
         relative_residual,
         linearity: m.linearity,
         has_z: m.z.is_some(),
-    })
+    };
+    Ok((calibration, m.record))
 }

@@ -35,7 +35,10 @@
 mod artifact;
 mod calibrate;
 
-pub use artifact::{load_model, FittedOn, HoldoutSummary, TwinArtifact, TwinInfo, TWIN_MAGIC};
+pub use artifact::{
+    load_diagnoser, load_model, FittedOn, HoldoutSummary, StoredBaseline, StoredChannel,
+    TwinArtifact, TwinInfo, TWIN_MAGIC,
+};
 pub use calibrate::{calibrate, Calibration, CalibrationParams, Estimate, LinearityCheck};
 
 use crate::classify::{self, AlgoChoice, Algorithm, Dataset, TrainParams, TrainReport};
@@ -687,11 +690,13 @@ pub fn build(
     let p = params.get();
     let rotor = params.rotor();
     let mut times = TwinTimes::default();
+    let mut stored = None;
     let (draws, calibration) = match &p.baseline {
         Some(cp) => {
             progress(TwinStage::Calibrate, 0, 1);
             let t = std::time::Instant::now();
-            let cal = calibrate(rotor, cp)?;
+            let (cal, record) = calibrate::calibrate_keeping_record(rotor, cp)?;
+            stored = Some(StoredBaseline::new(&record, &cp.baseline, cal.rpm));
             times.calibrate_s = t.elapsed().as_secs_f64();
             progress(TwinStage::Calibrate, 1, 1);
             (cal.draws(rotor), Some(cal))
@@ -773,6 +778,10 @@ pub fn build(
     // exactly what a saved artifact loads); the report keeps the one it prints.
     let model = classify::ModelArtifact::from_binary(&train.artifact.to_binary()?, "<memory>")?;
     let artifact = TwinArtifact::new(model, ranges, fitted_on, holdout)?;
+    let artifact = match stored {
+        Some(b) => artifact.with_baseline(b),
+        None => artifact,
+    };
     times.total_s = start.elapsed().as_secs_f64();
     Ok(TwinReport {
         artifact,
