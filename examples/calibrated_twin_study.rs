@@ -73,6 +73,9 @@ fn main() -> Res<()> {
     let mut refused = 0;
     // Later runs the stored-baseline twin read as one record (speed or channels apart).
     let mut read_alone = 0;
+    // (truth class, |error| of the twin's identify, of the shipped one) in log10 k_b1/k_b.
+    let mut ident: Vec<(usize, f64, f64)> = Vec::new();
+    let generic_identify = rotordx::identify::default_model()?;
     let t0 = std::time::Instant::now();
     for (k, (group, runs)) in groups.iter().take(machines).enumerate() {
         let (base, later) = runs.split_first().ok_or("empty group")?;
@@ -109,6 +112,7 @@ fn main() -> Res<()> {
         let kept = info.baseline.ok_or("a calibrated twin keeps its record")?;
         let unpooled = Diagnoser::new(m2, info.ranges)?
             .with_stored_baseline(kept.baseline()?, kept.describe());
+        let twin_identify = twin::load_identify_model(&path)?;
         let art = report.artifact;
         let mine = Diagnoser::new(art.model, art.info.ranges)?;
         for rec in later {
@@ -134,6 +138,17 @@ fn main() -> Res<()> {
             }
             said[3].push((truth, r.severity as usize));
             said[4].push((truth, unpooled.diagnose(&s, &ctx)?.severity as usize));
+            // identify: |log10 k_b1/k_b| error of the twin's and the shipped stage-1 model.
+            let fv = rotordx::features::extract(
+                &s,
+                &rotordx::features::FeatureConfig::for_channels(None, None, Some(rec.plan.rpm)),
+            )?;
+            let err = |m: &rotordx::identify::IdentifyModel| -> Res<f64> {
+                let e = m.predict(&fv)?;
+                let k = e.first().ok_or("no estimate")?;
+                Ok((k.value.log10() - rec.plan.kb1_ratio.log10()).abs())
+            };
+            ident.push((truth, err(&twin_identify)?, err(&generic_identify)?));
         }
         eprintln!(
             "machine {} of {machines} (group {group}): k_b {:.2e} N/m, {:.0} s so far",
@@ -164,6 +179,19 @@ fn main() -> Res<()> {
             "{name:30} 4 classes {:.3}  detection {:.3}  false alarms {fa} of {healthy}",
             balanced(s, 4),
             balanced(&det, 2)
+        );
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+    };
+    for (what, keep) in [("all runs", 0usize), ("loose runs", 1)] {
+        let sel: Vec<&(usize, f64, f64)> = ident.iter().filter(|r| r.0 >= keep).collect();
+        println!(
+            "identify, {what} ({}): median |error| of log10 k_b1/k_b: twin {:.3}, shipped model {:.3}",
+            sel.len(),
+            median(sel.iter().map(|r| r.1).collect()),
+            median(sel.iter().map(|r| r.2).collect())
         );
     }
     Ok(())

@@ -549,6 +549,24 @@ fn a_calibrated_twin_reads_later_records_against_its_stored_tight_record() {
     let j = diagnose(&tight);
     assert_eq!(j["severity"], "tight", "{j}");
     assert!(j["baseline_model"]["stored"].is_string(), "{j}");
+    // identify takes the twin (its own identification model): an estimate of each target.
+    let o = bin()
+        .arg("identify")
+        .arg(&loose)
+        .arg("--model")
+        .arg(&art)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let names: Vec<&str> = j["stage1"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["kb1_ratio", "delta1_m", "cbl_ns_m"]);
     let other = tmp("stored_tight3000.csv");
     simulate_node6(&other, "3000", "1");
     let j = diagnose(&other);

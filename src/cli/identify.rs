@@ -3,7 +3,7 @@
 use super::{CliError, ModelArgs};
 use crate::cli::diagnose::SignalArgs;
 use clap::Args;
-use rotordx::identify::{self, IdentifyModel};
+use rotordx::identify;
 use std::path::PathBuf;
 
 /// Arguments of `rotordx train-identify`.
@@ -58,8 +58,9 @@ pub fn run_train(a: TrainIdentifyArgs) -> Result<(), CliError> {
 pub struct IdentifyArgs {
     #[command(flatten)]
     input: SignalArgs,
-    /// Stage-1 model (default: the embedded one).
-    #[arg(long = "identify-model")]
+    /// Stage-1 model (default: the embedded one): an `identify train` model or a twin
+    /// (`rotordx twin`), whose own identification model is then used.
+    #[arg(long = "identify-model", visible_alias = "model")]
     identify_model: Option<PathBuf>,
     /// Also refine by simulation (stage 2) on the rotor model.
     #[arg(long)]
@@ -85,12 +86,7 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
     // The library's message names the key; the option is that key with `--`.
     identify::check_budget(a.budget).map_err(|e| CliError::input(anyhow::anyhow!("--{e}")))?;
     let model = match &a.identify_model {
-        Some(p) => {
-            let b = std::fs::read(p).map_err(|e| {
-                CliError::input(anyhow::anyhow!("cannot read {}: {e}", p.display()))
-            })?;
-            IdentifyModel::from_bytes(&b, &p.display().to_string())?
-        }
+        Some(p) => rotordx::twin::load_identify_model(p)?,
         None => identify::default_model()?,
     };
     let cfg = rotordx::features::FeatureConfig::for_channels(

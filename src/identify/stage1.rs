@@ -113,6 +113,23 @@ pub fn train(
 ) -> Result<(IdentifyModel, IdentifyValidation), IdentifyError> {
     let ds = Dataset::load(dir)?;
     let y = read_targets(dir, &ds.ids)?;
+    train_on(&ds, &y, seed)
+}
+
+/// [`train`] on a feature table in memory (a twin's records): `y` holds the log10 targets
+/// ([`TARGETS`]) of each row of `ds`, in its order.
+pub fn train_on(
+    ds: &Dataset,
+    y: &[[f64; 3]],
+    seed: u64,
+) -> Result<(IdentifyModel, IdentifyValidation), IdentifyError> {
+    if y.len() != ds.ids.len() {
+        return Err(IdentifyError::Input(format!(
+            "{} target rows for {} signals",
+            y.len(),
+            ds.ids.len()
+        )));
+    }
     let outer = grouped_holdout(&ds.label_indices(), &ds.groups, ds.n_classes(), 0.2, seed)?;
     let rest = ds.subset(&outer.train);
     let inner = grouped_holdout(
@@ -219,16 +236,20 @@ impl IdentifyModel {
 
     /// Serialise (gzip when the path ends in `.gz`), atomically.
     pub fn save(&self, path: &std::path::Path) -> Result<(), IdentifyError> {
-        let json = serde_json::to_vec(self).map_err(IdentifyError::Json)?;
-        let bytes = if path.extension().is_some_and(|e| e == "gz") {
-            use std::io::Write;
-            let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
-            enc.write_all(&json).map_err(IdentifyError::Compress)?;
-            enc.finish().map_err(IdentifyError::Compress)?
-        } else {
-            json
-        };
+        let bytes = self.to_bytes(path.extension().is_some_and(|e| e == "gz"))?;
         Ok(crate::io::write_atomic(path, &bytes)?)
+    }
+
+    /// The JSON form, gzipped when `gzip` ([`IdentifyModel::from_bytes`] reads both).
+    pub fn to_bytes(&self, gzip: bool) -> Result<Vec<u8>, IdentifyError> {
+        let json = serde_json::to_vec(self).map_err(IdentifyError::Json)?;
+        if !gzip {
+            return Ok(json);
+        }
+        use std::io::Write;
+        let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+        enc.write_all(&json).map_err(IdentifyError::Compress)?;
+        enc.finish().map_err(IdentifyError::Compress)
     }
 
     /// Load from bytes (gzip or JSON).

@@ -6,6 +6,8 @@
 //! model   = the severity model's own binary form (`ModelArtifact::to_binary`, "RDXMODL\x01"
 //!           ‖ postcard ‖ SHA-256), verified again by `ModelArtifact::from_binary` on load
 //! baseline = the tight record a calibrated twin was calibrated on (`None` design-only)
+//! identify = the twin's identification model (stage 1 of `identify`), gzipped JSON as
+//!            `IdentifyModel::to_bytes` writes it, verified by `IdentifyModel::from_bytes`
 //! ```
 //! Format 1 (no `baseline` field) is still read, as a twin without a stored baseline.
 //! [`load_model`] reads a twin or any plain model artifact (`.rdxm`, `.json`, `.json.gz`),
@@ -16,6 +18,7 @@
 use super::TwinError;
 use crate::classify::ModelArtifact;
 use crate::diagnose::ReferenceRanges;
+use crate::identify::IdentifyModel;
 use crate::signal::{Channel, LengthUnit, Signal};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -159,6 +162,7 @@ struct TwinFile {
     ranges: ReferenceRanges,
     model: Vec<u8>,
     baseline: Option<StoredBaseline>,
+    identify: Option<Vec<u8>>,
 }
 
 /// The on-disk payload of format 1 (no stored baseline).
@@ -171,11 +175,13 @@ struct TwinFileV1 {
     model: Vec<u8>,
 }
 
-/// A twin: the severity model and what it carries ([`TwinInfo`]).
+/// A twin: the severity model, its identification model and what it carries ([`TwinInfo`]).
 #[derive(Debug)]
 pub struct TwinArtifact {
     /// The severity model.
     pub model: ModelArtifact,
+    /// The identification model of the machine (`None`: format 1).
+    pub identify: Option<IdentifyModel>,
     /// Ranges, provenance, hold-out.
     pub info: TwinInfo,
 }
@@ -220,6 +226,7 @@ impl TwinArtifact {
     ) -> Result<Self, TwinError> {
         Ok(Self {
             model,
+            identify: None,
             info: TwinInfo {
                 ranges,
                 fitted_on,
@@ -227,6 +234,12 @@ impl TwinArtifact {
                 baseline: None,
             },
         })
+    }
+
+    /// The twin with its identification model.
+    pub fn with_identify_model(mut self, identify: IdentifyModel) -> Self {
+        self.identify = Some(identify);
+        self
     }
 
     /// The twin with the tight record it was calibrated on.
@@ -245,6 +258,11 @@ impl TwinArtifact {
             ranges: self.info.ranges.clone(),
             model: self.model.to_binary()?,
             baseline: self.info.baseline.clone(),
+            identify: self
+                .identify
+                .as_ref()
+                .map(|m| m.to_bytes(true))
+                .transpose()?,
         };
         let payload =
             postcard::to_stdvec(&file).map_err(|e| art_cause("<memory>", "cannot encode", e))?;
@@ -286,6 +304,7 @@ impl TwinArtifact {
                     ranges: v1.ranges,
                     model: v1.model,
                     baseline: None,
+                    identify: None,
                 }
             }
             v => {
@@ -306,6 +325,11 @@ impl TwinArtifact {
             })?;
         }
         let model = ModelArtifact::from_binary(&f.model, origin)?;
+        let identify = f
+            .identify
+            .as_deref()
+            .map(|b| IdentifyModel::from_bytes(b, origin))
+            .transpose()?;
         if f.ranges.feature_set_version != model.feature_set_version {
             return Err(art_err(
                 origin,
@@ -317,6 +341,7 @@ impl TwinArtifact {
         }
         Ok(Self {
             model,
+            identify,
             info: TwinInfo {
                 ranges: f.ranges,
                 fitted_on: f.fitted_on,
@@ -384,6 +409,27 @@ pub fn load_model(path: &Path) -> Result<(ModelArtifact, Option<TwinInfo>), Twin
         return Ok((twin.model, Some(twin.info)));
     }
     Ok((ModelArtifact::from_bytes(&bytes, &origin)?, None))
+}
+
+/// The identification model of `identify --model path`: a twin's own (trained on its
+/// records), or a plain stage-1 model file (`identify train`, JSON or gzipped JSON).
+pub fn load_identify_model(path: &Path) -> Result<IdentifyModel, TwinError> {
+    let origin = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| TwinError::Read {
+        path: origin.clone(),
+        source,
+    })?;
+    if !bytes.starts_with(TWIN_MAGIC) {
+        return Ok(IdentifyModel::from_bytes(&bytes, &origin)?);
+    }
+    TwinArtifact::from_bytes(&bytes, &origin)?
+        .identify
+        .ok_or_else(|| {
+            art_err(
+                &origin,
+                "a twin of format 1 carries no identification model: rebuild it with `rotordx twin`",
+            )
+        })
 }
 
 /// The [`crate::diagnose::Diagnoser`] of `diagnose --model path`: a twin's model with its
@@ -512,6 +558,7 @@ mod tests {
         let old =
             TwinArtifact::from_bytes(&framed(&postcard::to_stdvec(&v1(1)).unwrap()), "v1").unwrap();
         assert_eq!(old.info.baseline, None);
+        assert!(old.identify.is_none());
         assert_eq!(old.info.fitted_on, fitted_on());
         let err = TwinArtifact::from_bytes(&framed(&postcard::to_stdvec(&v1(3)).unwrap()), "v3")
             .unwrap_err();

@@ -36,7 +36,7 @@ mod artifact;
 mod calibrate;
 
 pub use artifact::{
-    load_diagnoser, load_model, FittedOn, HoldoutSummary, StoredBaseline, StoredChannel,
+    load_diagnoser, load_identify_model, load_model, FittedOn, HoldoutSummary, StoredBaseline, StoredChannel,
     TwinArtifact, TwinInfo, TWIN_MAGIC,
 };
 pub use calibrate::{calibrate, Calibration, CalibrationParams, Estimate, LinearityCheck};
@@ -145,6 +145,9 @@ pub enum TwinError {
     /// Writing the artifact.
     #[error(transparent)]
     Write(#[from] crate::io::WriteError),
+    /// Training or reading the twin's identification model.
+    #[error(transparent)]
+    Identify(#[from] crate::identify::IdentifyError),
 }
 
 impl TwinError {
@@ -166,6 +169,7 @@ impl TwinError {
             TwinError::Modal(e) => e.is_input(),
             TwinError::Feature(e) => e.is_input(),
             TwinError::Write(e) => e.is_input(),
+            TwinError::Identify(e) => e.is_input(),
         }
     }
 }
@@ -635,6 +639,8 @@ pub struct TwinTimes {
     pub generation: StageTotals,
     /// Training with CV, calibration and the grouped hold-out (s, wall).
     pub train_s: f64,
+    /// Training the identification model (s, wall).
+    pub identify_s: f64,
     /// Whole run (s, wall).
     pub total_s: f64,
     /// Process CPU time (user + system, s) of the generation and of the training, where
@@ -663,6 +669,8 @@ pub struct TwinReport {
     pub train: TrainReport,
     /// The calibration, for a `--baseline` twin.
     pub calibration: Option<Calibration>,
+    /// The grouped hold-out of the twin's identification model (stage 1 of `identify`).
+    pub identify: crate::identify::IdentifyValidation,
     /// Timings.
     pub times: TwinTimes,
     /// Worker threads used.
@@ -746,6 +754,18 @@ pub fn build(
     .validate()?;
     let train = classify::train(&data, &tp)?;
     times.train_s = t.elapsed().as_secs_f64();
+    // The identification model of the machine (stage 1 of `identify`), on the same records.
+    let t = std::time::Instant::now();
+    let targets: Vec<[f64; 3]> = records
+        .iter()
+        .map(|r| {
+            let p = &r.plan;
+            [p.kb1_ratio.log10(), p.delta1_m.log10(), p.cbl_ns_m.log10()]
+        })
+        .collect();
+    let (identify, identify_validation) =
+        crate::identify::train_on(&data, &targets, p.seed)?;
+    times.identify_s = t.elapsed().as_secs_f64();
     times.cpu_s = match (cpu0, cpu1, process_cpu_s()) {
         (Some(a), Some(b), Some(c)) => Some((b - a, c - b)),
         _ => None,
@@ -781,12 +801,14 @@ pub fn build(
     let artifact = match stored {
         Some(b) => artifact.with_baseline(b),
         None => artifact,
-    };
+    }
+    .with_identify_model(identify);
     times.total_s = start.elapsed().as_secs_f64();
     Ok(TwinReport {
         artifact,
         train,
         calibration,
+        identify: identify_validation,
         times,
         threads: p.threads.unwrap_or_else(rayon::current_num_threads),
     })
@@ -886,8 +908,8 @@ impl std::fmt::Display for TwinReport {
         )?;
         writeln!(
             f,
-            "training: {:.1} s; calibration {:.1} s; total {:.1} s",
-            t.train_s, t.calibrate_s, t.total_s
+            "training: {:.1} s; identification model {:.1} s; calibration {:.1} s; total {:.1} s",
+            t.train_s, t.identify_s, t.calibrate_s, t.total_s
         )?;
         if let Some((gen_cpu, train_cpu)) = t.cpu_s {
             writeln!(
@@ -921,7 +943,20 @@ impl std::fmt::Display for TwinReport {
             "loose vs tight: balanced accuracy {:.4}, false alarms {:.1} %",
             h.loose_balanced_accuracy,
             100.0 * h.false_alarm_rate
-        )
+        )?;
+        writeln!(
+            f,
+            "identification model (`identify --model`), grouped hold-out of {} signals:",
+            self.identify.n_test
+        )?;
+        for (name, med, cov) in &self.identify.targets {
+            writeln!(
+                f,
+                "  log10 {name:<10} median |error| {med:.3}   90 % interval coverage {:.1} %",
+                cov * 100.0
+            )?;
+        }
+        Ok(())
     }
 }
 
