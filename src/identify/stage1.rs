@@ -146,38 +146,47 @@ pub fn train_on(
     let scaler = Scaler::fit(x_fit.view());
     let xs = |idx: &[usize]| scaler.transform(ds.subset(idx).features.view());
     let (xf, xc, xt) = (xs(&fit_idx), xs(&cal_idx), xs(&test_idx));
-    let mut targets = Vec::new();
-    let mut val = Vec::new();
-    for (t, name) in TARGETS.iter().enumerate() {
-        let yt = |idx: &[usize]| idx.iter().map(|&i| y[i][t]).collect::<Vec<f64>>();
-        let booster =
-            TreeEnsemble::fit_lad(xf.view(), &yt(&fit_idx), &STAGE1_PARAMS, seed + t as u64)
-                .map_err(IdentifyError::Regressor)?;
-        let pc = predict_rows(&booster, &xc);
-        let q90 = conformal_q(
-            pc.iter()
-                .zip(yt(&cal_idx))
+    // The three targets are independent: fitted in parallel, each with its own seed, so the
+    // result does not depend on the thread count.
+    use rayon::prelude::*;
+    let fitted: Vec<(TargetModel, (String, f64, f64))> = TARGETS
+        .par_iter()
+        .enumerate()
+        .map(|(t, name)| -> Result<_, IdentifyError> {
+            let yt = |idx: &[usize]| idx.iter().map(|&i| y[i][t]).collect::<Vec<f64>>();
+            let booster =
+                TreeEnsemble::fit_lad(xf.view(), &yt(&fit_idx), &STAGE1_PARAMS, seed + t as u64)
+                    .map_err(IdentifyError::Regressor)?;
+            let pc = predict_rows(&booster, &xc);
+            let q90 = conformal_q(
+                pc.iter()
+                    .zip(yt(&cal_idx))
+                    .map(|(p, y)| (p - y).abs())
+                    .collect(),
+                0.9,
+            );
+            let pt = predict_rows(&booster, &xt);
+            let errs: Vec<f64> = pt
+                .iter()
+                .zip(yt(&test_idx))
                 .map(|(p, y)| (p - y).abs())
-                .collect(),
-            0.9,
-        );
-        let pt = predict_rows(&booster, &xt);
-        let errs: Vec<f64> = pt
-            .iter()
-            .zip(yt(&test_idx))
-            .map(|(p, y)| (p - y).abs())
-            .collect();
-        let coverage = errs.iter().filter(|e| **e <= q90).count() as f64 / errs.len().max(1) as f64;
-        let mut sorted = errs.clone();
-        sorted.sort_by(f64::total_cmp);
-        let median = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
-        val.push((name.to_string(), median, coverage));
-        targets.push(TargetModel {
-            name: name.to_string(),
-            booster,
-            q90,
-        });
-    }
+                .collect();
+            let coverage =
+                errs.iter().filter(|e| **e <= q90).count() as f64 / errs.len().max(1) as f64;
+            let mut sorted = errs;
+            sorted.sort_by(f64::total_cmp);
+            let median = sorted.get(sorted.len() / 2).copied().unwrap_or(f64::NAN);
+            Ok((
+                TargetModel {
+                    name: name.to_string(),
+                    booster,
+                    q90,
+                },
+                (name.to_string(), median, coverage),
+            ))
+        })
+        .collect::<Result<_, _>>()?;
+    let (targets, val): (Vec<TargetModel>, Vec<(String, f64, f64)>) = fitted.into_iter().unzip();
     Ok((
         IdentifyModel {
             feature_names: ds.feature_names.clone(),

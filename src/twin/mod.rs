@@ -36,8 +36,8 @@ mod artifact;
 mod calibrate;
 
 pub use artifact::{
-    load_diagnoser, load_identify_model, load_model, FittedOn, HoldoutSummary, StoredBaseline, StoredChannel,
-    TwinArtifact, TwinInfo, TWIN_MAGIC,
+    load_diagnoser, load_identify_model, load_model, FittedOn, HoldoutSummary, StoredBaseline,
+    StoredChannel, TwinArtifact, TwinInfo, TWIN_MAGIC,
 };
 pub use calibrate::{calibrate, Calibration, CalibrationParams, Estimate, LinearityCheck};
 
@@ -763,8 +763,7 @@ pub fn build(
             [p.kb1_ratio.log10(), p.delta1_m.log10(), p.cbl_ns_m.log10()]
         })
         .collect();
-    let (identify, identify_validation) =
-        crate::identify::train_on(&data, &targets, p.seed)?;
+    let (identify, identify_validation) = crate::identify::train_on(&data, &targets, p.seed)?;
     times.identify_s = t.elapsed().as_secs_f64();
     times.cpu_s = match (cpu0, cpu1, process_cpu_s()) {
         (Some(a), Some(b), Some(c)) => Some((b - a, c - b)),
