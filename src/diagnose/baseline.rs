@@ -235,8 +235,7 @@ pub(crate) fn against(
 /// `pooled` as in [`against`].
 pub(crate) fn diagnose_against_stored(
     signal: &Signal,
-    stored: &Baseline,
-    what: &str,
+    (stored, what): (&Baseline, &str),
     model: &dyn SeverityModel,
     ranges: &ReferenceRanges,
     pairs: &dyn SeverityModel,

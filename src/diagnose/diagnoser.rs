@@ -166,8 +166,7 @@ impl Diagnoser {
             match &self.stored {
                 Some((b, what)) => diagnose_against_stored(
                     signal,
-                    b,
-                    what,
+                    (b, what),
                     &self.model,
                     &self.ranges,
                     &self.pairs,
