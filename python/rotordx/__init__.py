@@ -2,7 +2,8 @@
 
 The Rust library, from Python: ``simulate`` a rotor with a loose pedestal, extract the
 ``features`` of a record, ``diagnose`` it (the dict ``rotordx diagnose --json`` prints) and
-``generate`` labelled datasets (``dataset.parquet`` for pandas, polars, pyarrow). Arrays are
+``generate`` labelled datasets (``dataset.parquet`` for pandas, polars, pyarrow), ``identify``
+the looseness parameters and build a ``twin`` of one rotor file. Arrays are
 1-D numpy float64 in metres; bad input raises ``ValueError``, internal failures
 ``RuntimeError``. Every call that computes releases the GIL, so threads run in parallel.
 
@@ -20,7 +21,9 @@ from ._rotordx import (
     diagnose,
     features,
     generate,
+    identify,
     simulate,
+    twin,
 )
 
 __all__ = [
@@ -30,5 +33,7 @@ __all__ = [
     "diagnose",
     "features",
     "generate",
+    "identify",
     "simulate",
+    "twin",
 ]

@@ -71,3 +71,27 @@ def generate(
     signals: Literal["npy", "csv", "none"] = "npy",
 ) -> str:
     """Generate a labelled dataset; returns its directory."""
+
+def identify(
+    y: FloatArray,
+    *,
+    fs_hz: float,
+    z: FloatArray | None = None,
+    rpm: float | None = None,
+    spin: Literal["auto", "y-to-z", "z-to-y"] = "auto",
+    model: PathLike | None = None,
+) -> dict[str, Any]:
+    """k_b1/k_b, delta1 and c_bl with 90 % intervals: the dict ``rotordx identify --json`` prints."""
+
+def twin(
+    rotor: PathLike,
+    out: PathLike,
+    *,
+    rpm_range: tuple[float, float] | None = None,
+    baseline: PathLike | None = None,
+    rpm: float | None = None,
+    signals: int = 2000,
+    seed: int = 42,
+    threads: int | None = None,
+) -> dict[str, Any]:
+    """Build a machine twin of a rotor file (design-only or calibrated) and write it to ``out``."""

@@ -471,12 +471,129 @@ fn generate(
 }
 
 /// rotordx: pedestal-looseness simulation and diagnosis for rotating machinery.
+/// Estimate the looseness parameters of a record, as `rotordx identify --json` (stage 1).
+///
+/// ``y`` (vertical) and optional ``z`` (horizontal) are the left-bearing (node 6)
+/// displacements in m at ``fs_hz``; ``rpm`` the speed (else estimated); ``spin`` as
+/// ``diagnose``; ``model`` an ``identify train`` model or a twin (``rotordx twin``), whose own
+/// identification model is then used (default: the embedded model).
+///
+/// Returns a dict: ``rpm`` and ``stage1``, a list of ``{name, value, interval90}`` for
+/// ``kb1_ratio`` (k_b1/k_b), ``delta1_m`` and ``cbl_ns_m`` (90 % conformal intervals).
+#[pyfunction]
+#[pyo3(signature = (y, *, fs_hz, z=None, rpm=None, spin="auto", model=None))]
+fn identify<'py>(
+    py: Python<'py>,
+    y: &Bound<'py, PyAny>,
+    fs_hz: f64,
+    z: Option<&Bound<'py, PyAny>>,
+    rpm: Option<f64>,
+    spin: &str,
+    model: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let spin = choice("spin", spin)?;
+    let y = samples("y", y)?;
+    let z = z.map(|z| samples("z", z)).transpose()?;
+    let (y, z) = (view(&y), z.as_ref().map(view));
+    let v = py
+        .detach(|| -> Result<_, rotordx::Error> {
+            let m = match &model {
+                Some(p) => rotordx::twin::load_identify_model(p)?,
+                None => rotordx::identify::default_model()?,
+            };
+            let cfg = rotordx::features::FeatureConfig {
+                speed_hz: rpm.map(|r| r / 60.0),
+                ..Default::default()
+            };
+            let s = signal(y.into_owned(), z.map(Cow::into_owned), fs_hz)?;
+            let s = rotordx::diagnose::with_spin(s, &cfg, spin)?;
+            let fv = rotordx::features::extract(&s, &cfg)?;
+            let est = m.predict(&fv)?;
+            Ok(serde_json::json!({ "rpm": fv.speed.rpm(), "stage1": est }))
+        })
+        .map_err(py_err)?;
+    to_py(py, Ok(v))
+}
+
+/// Build a machine twin from a rotor file and write it to ``out``, as `rotordx twin`.
+///
+/// Either ``rpm_range=(lo, hi)`` (rev/min; design-only) or ``baseline``, a tight record
+/// of the machine (CSV as ``diagnose`` reads it; calibrated: the twin keeps the record and
+/// ``diagnose(..., model=out)`` reads later records against it), with its ``rpm`` when
+/// known. ``signals`` simulated (≥ 40), ``seed``, ``threads`` (default: all cores).
+///
+/// Returns a dict: ``path``, ``description``, ``holdout`` (the grouped hold-out of its
+/// severity model), ``identify`` (its identification model's hold-out), ``calibration``
+/// (``None`` design-only), ``times`` and ``report`` (the text ``rotordx twin`` prints).
+#[pyfunction]
+#[pyo3(signature = (rotor, out, *, rpm_range=None, baseline=None, rpm=None, signals=2000, seed=42, threads=None))]
+#[allow(clippy::too_many_arguments)]
+fn twin<'py>(
+    py: Python<'py>,
+    rotor: PathBuf,
+    out: PathBuf,
+    rpm_range: Option<(f64, f64)>,
+    baseline: Option<PathBuf>,
+    rpm: Option<f64>,
+    signals: usize,
+    seed: u64,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    use rotordx::twin::{CalibrationParams, TwinParams};
+    match (&rpm_range, &baseline, rpm) {
+        (Some(_), Some(_), _) => {
+            return Err(PyValueError::new_err(
+                "give rpm_range (a design-only twin) or baseline (a calibrated twin), not both",
+            ))
+        }
+        (None, None, _) => {
+            return Err(PyValueError::new_err(
+                "rpm_range=(lo, hi) (a design-only twin) or baseline=\"tight.csv\" (a calibrated twin) is needed",
+            ))
+        }
+        (_, None, Some(_)) => {
+            return Err(PyValueError::new_err(
+                "rpm is the baseline's speed: give it with baseline",
+            ))
+        }
+        _ => {}
+    }
+    let v = py
+        .detach(|| -> Result<_, rotordx::Error> {
+            let params = TwinParams {
+                rotor,
+                rpm_range,
+                signals,
+                seed,
+                threads,
+                baseline: baseline.map(|b| CalibrationParams { baseline: b, rpm }),
+                ..TwinParams::default()
+            }
+            .validate()?;
+            let report = rotordx::twin::build(&params, &|_, _, _| {})?;
+            report.artifact.save(&out)?;
+            Ok(serde_json::json!({
+                "path": out.display().to_string(),
+                "description": report.artifact.describe(),
+                "holdout": report.artifact.info.holdout,
+                "identify": report.identify,
+                "calibration": report.calibration,
+                "times": report.times,
+                "report": report.to_string(),
+            }))
+        })
+        .map_err(py_err)?;
+    to_py(py, Ok(v))
+}
+
 #[pymodule]
 fn _rotordx(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(features, m)?)?;
     m.add_function(wrap_pyfunction!(diagnose, m)?)?;
     m.add_function(wrap_pyfunction!(generate, m)?)?;
+    m.add_function(wrap_pyfunction!(identify, m)?)?;
+    m.add_function(wrap_pyfunction!(twin, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add(
         "FEATURE_SET_VERSION",

@@ -113,9 +113,12 @@ def test_model_may_be_a_calibrated_twin_read_against_its_stored_record(loose, ti
     subprocess.run([rotordx_bin, "simulate", "--rpm", "4000", "--kb1-ratio", "1", "--settle", "1",
                     "--probes", "n6y,n6z", "--out", str(base)], check=True, capture_output=True)
     twin = tmp_path / "twin.rdxm"
-    subprocess.run([rotordx_bin, "twin", "--rotor", str(repo / "models/rotors/ma2011.toml"),
-                    "--baseline", str(base), "--rpm", "4000", "--signals", "60", "--seed", "5",
-                    "--out", str(twin)], check=True, capture_output=True)
+    built = rotordx.twin(repo / "models/rotors/ma2011.toml", twin, baseline=base, rpm=4000.0,
+                         signals=60, seed=5)
+    assert built["path"] == str(twin) and twin.is_file()
+    assert built["calibration"]["rpm"] == 4000.0
+    assert [t[0] for t in built["identify"]["targets"]] == ["kb1_ratio", "delta1_m", "cbl_ns_m"]
+    assert "grouped hold-out" in built["report"]
     got = rotordx.diagnose(loose["y_m"], z=loose["z_m"], fs_hz=loose["fs_hz"], rpm=RPM, model=str(twin))
     assert "tight.csv" in got["baseline_model"]["stored"]
     assert got["baseline_model"]["pooled_with_model"] is True
@@ -124,6 +127,26 @@ def test_model_may_be_a_calibrated_twin_read_against_its_stored_record(loose, ti
     assert got == want
     healthy = rotordx.diagnose(tight["y_m"], z=tight["z_m"], fs_hz=tight["fs_hz"], rpm=RPM, model=str(twin))
     assert healthy["severity"] == "tight"
+    # identify with the twin's own identification model, as `identify --model --json`
+    est = rotordx.identify(loose["y_m"], z=loose["z_m"], fs_hz=loose["fs_hz"], rpm=RPM, model=twin)
+    path = tmp_path / "rec.csv"  # written by _cli_json above
+    cli = subprocess.run([rotordx_bin, "identify", str(path), "--fs", repr(loose["fs_hz"]), "--rpm", "4000",
+                          "--model", str(twin), "--json"], check=True, capture_output=True, text=True)
+    assert est == json.loads(cli.stdout)
+    with pytest.raises(ValueError, match="not both"):
+        rotordx.twin(repo / "models/rotors/ma2011.toml", tmp_path / "x.rdxm", rpm_range=(3000.0, 5000.0), baseline=base)
+    assert not (tmp_path / "x.rdxm").exists()
+
+
+def test_identify_is_the_cli_identify(loose, rotordx_bin, tmp_path):
+    got = rotordx.identify(loose["y_m"], z=loose["z_m"], fs_hz=loose["fs_hz"], rpm=RPM)
+    _cli_json(rotordx_bin, tmp_path, loose["y_m"], loose["z_m"], loose["fs_hz"])  # writes rec.csv
+    cli = subprocess.run([rotordx_bin, "identify", str(tmp_path / "rec.csv"), "--fs", repr(loose["fs_hz"]),
+                          "--rpm", "4000", "--json"], check=True, capture_output=True, text=True)
+    assert got == json.loads(cli.stdout)
+    # the paper's loose case: k_b1/k_b = 0.0055 is loose, its estimate well below 1
+    k = next(e for e in got["stage1"] if e["name"] == "kb1_ratio")
+    assert k["value"] < 0.5 and k["interval90"][0] <= k["value"] <= k["interval90"][1]
 
 
 def test_probe_angles_are_the_cli_probe_angles(loose, rotordx_bin, tmp_path):
