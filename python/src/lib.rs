@@ -478,7 +478,8 @@ fn generate(
 /// ``diagnose``; ``model`` an ``identify train`` model or a twin (``rotordx twin``), whose own
 /// identification model is then used (default: the embedded model).
 ///
-/// Returns a dict: ``rpm`` and ``stage1``, a list of ``{name, value, interval90}`` for
+/// Returns a dict: ``rpm``, ``stage2`` (``None``: the refinement by simulation is the
+/// CLI's ``--refine``) and ``stage1``, a list of ``{name, value, interval90}`` for
 /// ``kb1_ratio`` (k_b1/k_b), ``delta1_m`` and ``cbl_ns_m`` (90 % conformal intervals).
 #[pyfunction]
 #[pyo3(signature = (y, *, fs_hz, z=None, rpm=None, spin="auto", model=None))]
@@ -509,7 +510,8 @@ fn identify<'py>(
             let s = rotordx::diagnose::with_spin(s, &cfg, spin)?;
             let fv = rotordx::features::extract(&s, &cfg)?;
             let est = m.predict(&fv)?;
-            Ok(serde_json::json!({ "rpm": fv.speed.rpm(), "stage1": est }))
+            // As `identify --json` without `--refine` (stage 2 is the CLI's, by simulation).
+            Ok(serde_json::json!({ "rpm": fv.speed.rpm(), "stage1": est, "stage2": null }))
         })
         .map_err(py_err)?;
     to_py(py, Ok(v))
