@@ -362,8 +362,10 @@ type Baseline<'py> = (Bound<'py, PyAny>, Option<Bound<'py, PyAny>>, f64);
 /// the last N revolutions), ``spin`` (``"auto"``, ``"y-to-z"``, ``"z-to-y"``),
 /// ``probe_angles=(a, b)`` (degrees: where the y and z probes point, when not vertical and
 /// horizontal), ``baseline=(y, z, fs_hz)`` (a record of the same machine when it was
-/// tight) with ``baseline_rpm`` (its speed when known), ``model`` (a model artifact file;
-/// default the embedded model), ``ranges`` (its reference-ranges JSON) and
+/// tight) with ``baseline_rpm`` (its speed when known), ``model`` (a model artifact file or
+/// a twin, see ``twin``; default the embedded model; a calibrated twin reads the record
+/// against the tight record it keeps unless ``baseline`` is given), ``ranges`` (its
+/// reference-ranges JSON) and
 /// ``baseline_model`` (the pair model used with a baseline).
 ///
 /// Returns the report as a dict, equal to what ``rotordx diagnose --json`` prints:
