@@ -101,33 +101,61 @@ pub fn diagnose_against(
     pairs: &dyn SeverityModel,
     params: &ValidDiagnoseParams,
 ) -> Result<DiagnosisReport, DiagnoseError> {
-    against(signal, baselines, model, ranges, pairs, params, false)
+    let readers = Readers {
+        model,
+        ranges,
+        pairs,
+        pooled: false,
+    };
+    against(signal, baselines, &readers, params)
 }
 
-/// [`diagnose_against`], with `pooled`: the class probabilities are the baseline model's
-/// pooled with the one-record model's ([`pool_probabilities`]), the class their arg-max
-/// (a machine's own model, a twin, beside the baseline model).
+/// The models of a baseline reading. With `pooled` the class probabilities are the baseline
+/// model's pooled with the one-record model's ([`pool_probabilities`]), the class their
+/// arg-max (a machine's own model, a twin, beside the baseline model).
+pub(crate) struct Readers<'a> {
+    pub(crate) model: &'a dyn SeverityModel,
+    pub(crate) ranges: &'a ReferenceRanges,
+    pub(crate) pairs: &'a dyn SeverityModel,
+    pub(crate) pooled: bool,
+}
+
+/// [`diagnose_against`] with the readers `r`.
 pub(crate) fn against(
     signal: &Signal,
     baselines: &[Baseline],
-    model: &dyn SeverityModel,
-    ranges: &ReferenceRanges,
-    pairs: &dyn SeverityModel,
+    r: &Readers<'_>,
     params: &ValidDiagnoseParams,
-    pooled: bool,
 ) -> Result<DiagnosisReport, DiagnoseError> {
+    let mut ex = extractor(params)?;
+    let (signal, fv) = prepared_features(&mut ex, signal, params)?;
+    against_prepared(&signal, &fv, baselines, r, params)
+}
+
+/// [`against`] on the record already prepared (`signal`) with its features `fv`.
+fn against_prepared(
+    signal: &Signal,
+    fv: &FeatureVector,
+    baselines: &[Baseline],
+    r: &Readers<'_>,
+    params: &ValidDiagnoseParams,
+) -> Result<DiagnosisReport, DiagnoseError> {
+    let Readers {
+        model,
+        ranges,
+        pairs,
+        pooled,
+    } = *r;
     if baselines.is_empty() {
         return Err(DiagnoseError::Input(
             "a baseline reading needs at least one baseline record".into(),
         ));
     }
-    let mut ex = extractor(params)?;
-    let (signal, fv) = prepared_features(&mut ex, signal, params)?;
     let rpm = fv.speed.rpm();
     let mut each = Vec::with_capacity(baselines.len());
     let mut warnings = Vec::new();
     for (k, b) in baselines.iter().enumerate() {
-        let fb = baseline_features(&fv, b, params, rpm)
+        let fb = baseline_features(fv, b, params, rpm)
             .map_err(|e| DiagnoseError::Baseline(Box::new(e)))?;
         let b_rpm = fb.speed.rpm();
         if (rpm / b_rpm - 1.0).abs() > PAIR_SPEED_TOLERANCE {
@@ -158,7 +186,7 @@ pub(crate) fn against(
                 robust.upper_harmonic_score
             ));
         }
-        let p = pair_probabilities(pairs, &fv, &fb)?;
+        let p = pair_probabilities(pairs, fv, &fb)?;
         each.push((fb, p));
     }
     let classes: Vec<String> = each[0].1.iter().map(|(c, _)| c.clone()).collect();
@@ -223,7 +251,7 @@ pub(crate) fn against(
         summary,
         warnings,
     };
-    report(&signal, &fv, model, ranges, Some(reading))
+    report(signal, fv, model, ranges, Some(reading))
 }
 
 /// Diagnose `signal` against the machine's own tight record `stored` (kept in its model; `what`
@@ -232,18 +260,15 @@ pub(crate) fn against(
 /// [`PAIR_SPEED_TOLERANCE`] from the stored record's, or a horizontal channel the stored
 /// record lacks. The user did not give this baseline, so neither is an input error. The
 /// stored channels are taken by role (vertical first), renamed as the record's.
-/// `pooled` as in [`against`].
+/// The record is prepared and its features extracted once, for the check and the reading.
 pub(crate) fn diagnose_against_stored(
     signal: &Signal,
     (stored, what): (&Baseline, &str),
-    model: &dyn SeverityModel,
-    ranges: &ReferenceRanges,
-    pairs: &dyn SeverityModel,
+    r: &Readers<'_>,
     params: &ValidDiagnoseParams,
-    pooled: bool,
 ) -> Result<DiagnosisReport, DiagnoseError> {
     let mut ex = extractor(params)?;
-    let (_, fv) = prepared_features(&mut ex, signal, params)?;
+    let (prepared, fv) = prepared_features(&mut ex, signal, params)?;
     let rpm = fv.speed.rpm();
     // The stored channels by role (vertical, horizontal), named as the record's.
     let roles: Vec<&str> = std::iter::once(fv.y_channel.as_str())
@@ -282,17 +307,18 @@ pub(crate) fn diagnose_against_stored(
     };
     match why_not {
         Some(why) => {
-            let mut r = super::diagnose(signal, model, ranges, params)?;
-            r.warnings
+            // The one-record path, with its re-readings (mirror, runner-up speed, frame).
+            let mut rep = super::diagnose(signal, r.model, r.ranges, params)?;
+            rep.warnings
                 .push(format!("read as one record, not against {what}: {why}"));
-            Ok(r)
+            Ok(rep)
         }
         None => {
-            let mut r = against(signal, &[renamed()?], model, ranges, pairs, params, pooled)?;
-            if let Some(m) = r.baseline_model.as_mut() {
+            let mut rep = against_prepared(&prepared, &fv, &[renamed()?], r, params)?;
+            if let Some(m) = rep.baseline_model.as_mut() {
                 m.stored = Some(what.to_string());
             }
-            Ok(r)
+            Ok(rep)
         }
     }
 }

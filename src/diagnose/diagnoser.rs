@@ -4,7 +4,7 @@
 //! it, so none of them can skip a check another makes.
 
 use super::{
-    baseline::{against, diagnose_against_stored},
+    baseline::{against, diagnose_against_stored, Readers},
     check_model, default_model, default_ranges, diagnose, Baseline, DiagnoseError, DiagnoseParams,
     DiagnosisReport, ReferenceRanges, ValidDiagnoseParams,
 };
@@ -162,29 +162,18 @@ impl Diagnoser {
                 check_default_vertical(&b.signal)?;
             }
         }
-        if context.baselines.is_empty() {
-            match &self.stored {
-                Some((b, what)) => diagnose_against_stored(
-                    signal,
-                    (b, what),
-                    &self.model,
-                    &self.ranges,
-                    &self.pairs,
-                    &context.params,
-                    self.pooled,
-                ),
-                None => diagnose(signal, &self.model, &self.ranges, &context.params),
+        let readers = Readers {
+            model: &self.model,
+            ranges: &self.ranges,
+            pairs: &self.pairs,
+            pooled: self.pooled,
+        };
+        match (context.baselines.as_slice(), &self.stored) {
+            ([], Some((b, what))) => {
+                diagnose_against_stored(signal, (b, what), &readers, &context.params)
             }
-        } else {
-            against(
-                signal,
-                &context.baselines,
-                &self.model,
-                &self.ranges,
-                &self.pairs,
-                &context.params,
-                self.pooled,
-            )
+            ([], None) => diagnose(signal, &self.model, &self.ranges, &context.params),
+            (baselines, _) => against(signal, baselines, &readers, &context.params),
         }
     }
 }
