@@ -384,3 +384,71 @@ fn readme_lists_every_family() {
         );
     }
 }
+
+/// Jeffcott estimate of a between-bearing rotor's first critical speed (rev/min): a central
+/// mass `m` (kg) on a simply supported shaft of stiffness 48 EI / L³, in series with its two
+/// supports, each a bearing `kb` in series with a foundation `kf`:
+///
+/// ```text
+/// 1/k = L³/(48 EI) + 1/(2 k_s),   k_s = kb kf / (kb + kf),   ω = √(k/m)
+/// ```
+fn jeffcott_rpm(ei: f64, l: f64, kb: f64, kf: f64, m: f64) -> f64 {
+    let ks = kb * kf / (kb + kf);
+    let k = 1.0 / (l.powi(3) / (48.0 * ei) + 1.0 / (2.0 * ks));
+    (k / m).sqrt() * 60.0 / std::f64::consts::TAU
+}
+
+/// A motor rotor on ball bearings: its two lowest 1X criticals are the core's bending modes
+/// in z and y, within 8 % of the Jeffcott estimate (core mass plus 17/35 of the span's shaft
+/// mass on the 80 mm shaft), just above the running range with the file's bedplate.
+#[test]
+fn motor_rolling_first_criticals_match_the_jeffcott_estimate() {
+    let (spec, model) = family("motor_rolling");
+    let ei = 2.07e11 * std::f64::consts::PI * 0.08f64.powi(4) / 64.0;
+    let span = 0.70;
+    let shaft_mass = 7850.0 * std::f64::consts::PI * 0.04f64.powi(2) * span;
+    let core: f64 = spec
+        .discs
+        .iter()
+        .filter(|d| d.name.as_deref().is_some_and(|n| n.starts_with("core")))
+        .map(|d| d.mass_kg)
+        .sum();
+    assert!(rel(core, 54.0) < 1e-12, "{core}");
+    let m = core + 17.0 / 35.0 * shaft_mass;
+    let (b, p) = (&spec.bearings[0], &spec.pedestals[0]);
+    let want_z = jeffcott_rpm(ei, span, b.kzz_n_m, p.kz_n_m, m);
+    let want_y = jeffcott_rpm(ei, span, b.kyy_n_m, p.ky_n_m, m);
+    let cs = criticals(&model, 0.0, 12_000.0, 50.0);
+    assert!(cs.len() >= 2, "{cs:?}");
+    let (lo, hi) = (cs[0].rpm.min(cs[1].rpm), cs[0].rpm.max(cs[1].rpm));
+    assert!(rel(lo, want_z) < 0.08, "{lo} vs {want_z}");
+    assert!(rel(hi, want_y) < 0.08, "{hi} vs {want_y}");
+    assert!(lo > RPM_RANGE.1, "{lo}");
+}
+
+/// A blower on anisotropic oil-film bearings and frame: the first bending mode lies in the
+/// running range and splits by more than 10 % between its soft (z) and stiff (y) directions;
+/// with the supports made isotropic (z values set to the y ones) the split collapses to the
+/// gyroscopic one, under 5 %.
+#[test]
+fn blower_flexible_first_mode_is_in_the_range_and_split_by_its_supports() {
+    let (spec, model) = family("blower_flexible");
+    let split = |m: &Model| {
+        let cs = criticals(m, 0.0, 12_000.0, 50.0);
+        assert!(cs.len() >= 2, "{cs:?}");
+        (cs[0].rpm, cs[1].rpm)
+    };
+    let (a, b) = split(&model);
+    assert!(a > RPM_RANGE.0 && b < RPM_RANGE.1, "{a} {b}");
+    assert!(b > 1.1 * a, "{a} {b}");
+    let mut iso = spec.clone();
+    for br in &mut iso.bearings {
+        br.kzz_n_m = br.kyy_n_m;
+        br.czz_ns_m = br.cyy_ns_m;
+    }
+    for p in &mut iso.pedestals {
+        p.kz_n_m = p.ky_n_m;
+    }
+    let (a0, b0) = split(&iso.validate().unwrap());
+    assert!(b0 < 1.05 * a0, "{a0} {b0}");
+}

@@ -129,12 +129,11 @@ mod tests {
     const HEADER: &str =
         "id,group,severity,contact,motion_form,kb1_ratio,kb_n_m,delta1_m,cbl_ns_m,rpm,snr_db,y_only,family";
 
-    fn dir_with_labels(name: &str, rows: &[&str]) -> std::path::PathBuf {
-        let dir =
-            std::env::temp_dir().join(format!("rotordx-identify-{name}-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
+    /// A temporary dataset directory holding only `labels.csv` (removed when dropped).
+    fn dir_with_labels(rows: &[&str]) -> tempfile::TempDir {
+        let dir = tempfile::tempdir().unwrap();
         let text = format!("{HEADER}\n{}\n", rows.join("\n"));
-        std::fs::write(dir.join("labels.csv"), text).unwrap();
+        std::fs::write(dir.path().join("labels.csv"), text).unwrap();
         dir
     }
 
@@ -161,12 +160,9 @@ mod tests {
     fn targets_are_joined_by_id() {
         let ids: Vec<String> = ["b", "c", "a"].iter().map(|s| s.to_string()).collect();
         let want = vec![[-3.0, -4.0, 3.0], [-1.0, -6.0, 1.0], [0.0, -5.0, 2.0]];
-        let ordered = read_targets(&dir_with_labels("ordered", &ROWS), &ids).unwrap();
-        let shuffled = read_targets(
-            &dir_with_labels("shuffled", &[ROWS[2], ROWS[0], ROWS[1]]),
-            &ids,
-        )
-        .unwrap();
+        let ordered = read_targets(dir_with_labels(&ROWS).path(), &ids).unwrap();
+        let shuffled =
+            read_targets(dir_with_labels(&[ROWS[2], ROWS[0], ROWS[1]]).path(), &ids).unwrap();
         for got in [&ordered, &shuffled] {
             assert_eq!(got.len(), 3);
             for (g, w) in got.iter().zip(&want) {
@@ -182,14 +178,14 @@ mod tests {
     /// the file (and the line of the offending row).
     #[test]
     fn a_missing_id_or_a_bad_target_is_an_error() {
-        let dir = dir_with_labels("missing", &ROWS[..2]);
+        let dir = dir_with_labels(&ROWS[..2]);
         let ids: Vec<String> = ["a", "c"].iter().map(|s| s.to_string()).collect();
-        let e = read_targets(&dir, &ids).unwrap_err().to_string();
+        let e = read_targets(dir.path(), &ids).unwrap_err().to_string();
         assert!(e.contains("labels.csv") && e.contains("`c`"), "{e}");
 
         let bad = "c,2,slight,true,P-1,0.1,2e7,0,10,1500,30,false,jeffcott";
-        let dir = dir_with_labels("zero", &[ROWS[0], bad]);
-        let e = read_targets(&dir, &ids).unwrap_err().to_string();
+        let dir = dir_with_labels(&[ROWS[0], bad]);
+        let e = read_targets(dir.path(), &ids).unwrap_err().to_string();
         assert!(
             e.contains("labels.csv:3:8:") && e.contains("delta1_m"),
             "{e}"

@@ -14,6 +14,8 @@ pub const NAMES: &[&str] = &[
     "overhung_fan",
     "two_disc",
     "soft_foundation",
+    "motor_rolling",
+    "blower_flexible",
 ];
 
 const MA2011: &str = include_str!("../../models/rotors/ma2011.toml");
@@ -22,6 +24,8 @@ const STIFF_SHORT: &str = include_str!("../../models/rotors/stiff_short.toml");
 const OVERHUNG_FAN: &str = include_str!("../../models/rotors/overhung_fan.toml");
 const TWO_DISC: &str = include_str!("../../models/rotors/two_disc.toml");
 const SOFT_FOUNDATION: &str = include_str!("../../models/rotors/soft_foundation.toml");
+const MOTOR_ROLLING: &str = include_str!("../../models/rotors/motor_rolling.toml");
+const BLOWER_FLEXIBLE: &str = include_str!("../../models/rotors/blower_flexible.toml");
 
 /// The TOML text of a preset.
 pub fn text(name: &str) -> Result<&'static str, ModelError> {
@@ -32,6 +36,8 @@ pub fn text(name: &str) -> Result<&'static str, ModelError> {
         "overhung_fan" => Ok(OVERHUNG_FAN),
         "two_disc" => Ok(TWO_DISC),
         "soft_foundation" => Ok(SOFT_FOUNDATION),
+        "motor_rolling" => Ok(MOTOR_ROLLING),
+        "blower_flexible" => Ok(BLOWER_FLEXIBLE),
         other => Err(ModelError::UnknownPreset(other.to_string())),
     }
 }

@@ -81,10 +81,16 @@ pub fn example(name: &str) -> String {
         .into_owned()
 }
 
+/// Where the tests write: Cargo's scratch directory for integration tests (inside `target/`,
+/// removed by `cargo clean`), so a test run leaves nothing in the system's temp directory.
+pub fn scratch_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+}
+
 /// `<tmp>/rotordx-<tag>-<pid>-<name>`, removed if it exists and not created (for outputs
 /// that must not exist yet).
 pub fn fresh_path(tag: &str, name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("rotordx-{tag}-{}-{name}", std::process::id()));
+    let d = scratch_root().join(format!("rotordx-{tag}-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     d
 }
@@ -98,7 +104,7 @@ pub fn scratch(tag: &str, name: &str) -> PathBuf {
 
 /// A file path `name` in the per-process directory `<tmp>/rotordx-<tag>-<pid>` (created).
 pub fn tmp_file(tag: &str, name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("rotordx-{tag}-{}", std::process::id()));
+    let dir = scratch_root().join(format!("rotordx-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     dir.join(name)
 }
