@@ -9,7 +9,7 @@
 //! - `baseline, est.`: the same with the baseline's speed estimated near the record's;
 //! - `baseline, mirrored`: both records with z negated (a machine of the other spin sense).
 //!
-//! `cargo run --release --example context_study -- DATASET [--every K] [--dump FILE] [--pairs-model FILE]`
+//! `cargo run --release --example context_study -- DATASET [--every K] [--dump FILE] [--pairs-model FILE] [--model FILE]`
 //!
 //! Per mode: 4-class balanced accuracy, loose (k_b1/k_b < 0.5) against healthy (k_b1 = k_b)
 //! balanced accuracy, false alarms on healthy runs, loose and severe recall; and how often
@@ -85,10 +85,15 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         pairs_model = Some(args.remove(i + 1));
         args.remove(i);
     }
-    let dir = Path::new(
-        args.first()
-            .ok_or("usage: context_study DATASET [--every K] [--pairs-model FILE]")?,
-    );
+    // --model FILE: another one-record model than the embedded one (the embedded ranges).
+    let mut one_record_model = None;
+    if let Some(i) = args.iter().position(|a| a == "--model") {
+        one_record_model = Some(args.remove(i + 1));
+        args.remove(i);
+    }
+    let dir = Path::new(args.first().ok_or(
+        "usage: context_study DATASET [--every K] [--pairs-model FILE] [--model FILE]",
+    )?);
     let mut records: Vec<SignalRecord> = std::fs::read_dir(dir.join("records"))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .map(|p| Ok(serde_json::from_str(&std::fs::read_to_string(p)?)?))
@@ -100,10 +105,17 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         .rev()
         .map(|(i, r)| (r.plan.group, i))
         .collect();
-    let diagnoser = match &pairs_model {
-        Some(p) => Diagnoser::embedded()?
-            .with_pair_model(rotordx::classify::ModelArtifact::load(Path::new(p))?)?,
+    let diagnoser = match &one_record_model {
+        Some(p) => Diagnoser::new(
+            rotordx::classify::ModelArtifact::load(Path::new(p))?,
+            rotordx::diagnose::default_ranges()?,
+        )?,
         None => Diagnoser::embedded()?,
+    };
+    let diagnoser = match &pairs_model {
+        Some(p) => diagnoser
+            .with_pair_model(rotordx::classify::ModelArtifact::load(Path::new(p))?)?,
+        None => diagnoser,
     };
     let later: Vec<usize> = (0..records.len())
         .filter(|&i| first[&records[i].plan.group] != i)
