@@ -91,9 +91,10 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         one_record_model = Some(args.remove(i + 1));
         args.remove(i);
     }
-    let dir = Path::new(args.first().ok_or(
-        "usage: context_study DATASET [--every K] [--pairs-model FILE] [--model FILE]",
-    )?);
+    let dir =
+        Path::new(args.first().ok_or(
+            "usage: context_study DATASET [--every K] [--pairs-model FILE] [--model FILE]",
+        )?);
     let mut records: Vec<SignalRecord> = std::fs::read_dir(dir.join("records"))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .map(|p| Ok(serde_json::from_str(&std::fs::read_to_string(p)?)?))
@@ -113,8 +114,9 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         None => Diagnoser::embedded()?,
     };
     let diagnoser = match &pairs_model {
-        Some(p) => diagnoser
-            .with_pair_model(rotordx::classify::ModelArtifact::load(Path::new(p))?)?,
+        Some(p) => {
+            diagnoser.with_pair_model(rotordx::classify::ModelArtifact::load(Path::new(p))?)?
+        }
         None => diagnoser,
     };
     let later: Vec<usize> = (0..records.len())

@@ -177,3 +177,24 @@ fn refinement_simulates_its_start_point_once() {
         "{r:?}"
     );
 }
+
+/// `--model` is the rotor file of `--refine` (as in `simulate`), and `--identify-model` the
+/// stage-1 model: a rotor file missing its materials given as `--model` is refused as a
+/// rotor file (exit 2, the file and the missing key named), not read as a stage-1 model
+/// (which fails on its first byte, naming no key).
+#[test]
+fn identify_model_is_the_rotor_file_of_refine() {
+    let bad = crate::common::tmp_file("identify-rotor", "rotor_x.toml");
+    std::fs::write(&bad, "schema_version = 1\nname = \"x\"\n").unwrap();
+    let out = bin()
+        .args(["identify", &example("moderate.csv"), "--refine", "--model"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("rotor_x.toml") && err.contains("`materials`"),
+        "{err}"
+    );
+}

@@ -553,7 +553,7 @@ fn a_calibrated_twin_reads_later_records_against_its_stored_tight_record() {
     let o = bin()
         .arg("identify")
         .arg(&loose)
-        .arg("--model")
+        .arg("--identify-model")
         .arg(&art)
         .arg("--json")
         .output()

@@ -127,11 +127,11 @@ def test_model_may_be_a_calibrated_twin_read_against_its_stored_record(loose, ti
     assert got == want
     healthy = rotordx.diagnose(tight["y_m"], z=tight["z_m"], fs_hz=tight["fs_hz"], rpm=RPM, model=str(twin))
     assert healthy["severity"] == "tight"
-    # identify with the twin's own identification model, as `identify --model --json`
+    # identify with the twin's own identification model, as `identify --identify-model --json`
     est = rotordx.identify(loose["y_m"], z=loose["z_m"], fs_hz=loose["fs_hz"], rpm=RPM, model=twin)
     path = tmp_path / "rec.csv"  # written by _cli_json above
     cli = subprocess.run([rotordx_bin, "identify", str(path), "--fs", repr(loose["fs_hz"]), "--rpm", "4000",
-                          "--model", str(twin), "--json"], check=True, capture_output=True, text=True)
+                          "--identify-model", str(twin), "--json"], check=True, capture_output=True, text=True)
     assert est == json.loads(cli.stdout)
     with pytest.raises(ValueError, match="not both"):
         rotordx.twin(repo / "models/rotors/ma2011.toml", tmp_path / "x.rdxm", rpm_range=(3000.0, 5000.0), baseline=base)

@@ -59,8 +59,9 @@ pub struct IdentifyArgs {
     #[command(flatten)]
     input: SignalArgs,
     /// Stage-1 model (default: the embedded one): an `identify train` model or a twin
-    /// (`rotordx twin`), whose own identification model is then used.
-    #[arg(long = "identify-model", visible_alias = "model")]
+    /// (`rotordx twin`), whose own identification model is then used. (`--model` is the
+    /// rotor file of `--refine`, as in `simulate`.)
+    #[arg(long = "identify-model")]
     identify_model: Option<PathBuf>,
     /// Also refine by simulation (stage 2) on the rotor model.
     #[arg(long)]

@@ -316,3 +316,55 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Twin(a) => twin::run(a),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+    use std::collections::BTreeMap;
+
+    /// Every long option name and alias, and every short one, names one argument of its
+    /// (sub)command. clap checks this only in debug builds (`debug_assert`); the tests run
+    /// in release too, where two arguments claiming `--model` would silently take one's
+    /// values for the other's (as `identify --identify-model`'s alias once hid the rotor
+    /// file of `--refine`).
+    #[test]
+    fn every_option_name_belongs_to_one_argument() {
+        fn check(cmd: &clap::Command, path: &str, clashes: &mut Vec<String>) {
+            let mut owner: BTreeMap<String, String> = BTreeMap::new();
+            for arg in cmd.get_arguments() {
+                let id = arg.get_id().to_string();
+                let mut names: Vec<String> = Vec::new();
+                names.extend(arg.get_long().map(|l| format!("--{l}")));
+                names.extend(
+                    arg.get_all_aliases()
+                        .unwrap_or_default()
+                        .iter()
+                        .map(|l| format!("--{l}")),
+                );
+                names.extend(arg.get_short().map(|c| format!("-{c}")));
+                names.extend(
+                    arg.get_all_short_aliases()
+                        .unwrap_or_default()
+                        .iter()
+                        .map(|c| format!("-{c}")),
+                );
+                for n in names {
+                    if let Some(other) = owner.insert(n.clone(), id.clone()) {
+                        if other != id {
+                            clashes.push(format!("{path}: {n} is both `{other}` and `{id}`"));
+                        }
+                    }
+                }
+            }
+            for sub in cmd.get_subcommands() {
+                check(sub, &format!("{path} {}", sub.get_name()), clashes);
+            }
+        }
+        let cmd = Cli::command();
+        let mut clashes = Vec::new();
+        check(&cmd, "rotordx", &mut clashes);
+        assert!(clashes.is_empty(), "{clashes:?}");
+        cmd.debug_assert();
+    }
+}

@@ -411,7 +411,7 @@ pub fn load_model(path: &Path) -> Result<(ModelArtifact, Option<TwinInfo>), Twin
     Ok((ModelArtifact::from_bytes(&bytes, &origin)?, None))
 }
 
-/// The identification model of `identify --model path`: a twin's own (trained on its
+/// The identification model of `identify --identify-model path`: a twin's own (trained on its
 /// records), or a plain stage-1 model file (`identify train`, JSON or gzipped JSON).
 pub fn load_identify_model(path: &Path) -> Result<IdentifyModel, TwinError> {
     let origin = path.display().to_string();

@@ -945,7 +945,7 @@ impl std::fmt::Display for TwinReport {
         )?;
         writeln!(
             f,
-            "identification model (`identify --model`), grouped hold-out of {} signals:",
+            "identification model (`identify --identify-model`), grouped hold-out of {} signals:",
             self.identify.n_test
         )?;
         for (name, med, cov) in &self.identify.targets {
