@@ -79,6 +79,7 @@ def identify(
     z: FloatArray | None = None,
     rpm: float | None = None,
     spin: Literal["auto", "y-to-z", "z-to-y"] = "auto",
+    probe_angles: tuple[float, float] | None = None,
     model: PathLike | None = None,
 ) -> dict[str, Any]:
     """k_b1/k_b, delta1 and c_bl with 90 % intervals: the dict ``rotordx identify --json`` prints."""

@@ -476,15 +476,16 @@ fn generate(
 /// Estimate the looseness parameters of a record, as `rotordx identify --json` (stage 1).
 ///
 /// ``y`` (vertical) and optional ``z`` (horizontal) are the left-bearing (node 6)
-/// displacements in m at ``fs_hz``; ``rpm`` the speed (else estimated); ``spin`` as
-/// ``diagnose``; ``model`` an ``identify train`` model or a twin (``rotordx twin``), whose own
+/// displacements in m at ``fs_hz``; ``rpm`` the speed (else estimated); ``spin`` and
+/// ``probe_angles`` as ``diagnose``; ``model`` an ``identify train`` model or a twin (``rotordx twin``), whose own
 /// identification model is then used (default: the embedded model).
 ///
 /// Returns a dict: ``rpm``, ``stage2`` (``None``: the refinement by simulation is the
 /// CLI's ``--refine``) and ``stage1``, a list of ``{name, value, interval90}`` for
 /// ``kb1_ratio`` (k_b1/k_b), ``delta1_m`` and ``cbl_ns_m`` (90 % conformal intervals).
 #[pyfunction]
-#[pyo3(signature = (y, *, fs_hz, z=None, rpm=None, spin="auto", model=None))]
+#[pyo3(signature = (y, *, fs_hz, z=None, rpm=None, spin="auto", probe_angles=None, model=None))]
+#[allow(clippy::too_many_arguments)]
 fn identify<'py>(
     py: Python<'py>,
     y: &Bound<'py, PyAny>,
@@ -492,6 +493,7 @@ fn identify<'py>(
     z: Option<&Bound<'py, PyAny>>,
     rpm: Option<f64>,
     spin: &str,
+    probe_angles: Option<(f64, f64)>,
     model: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let spin = choice("spin", spin)?;
@@ -509,14 +511,17 @@ fn identify<'py>(
                 ..Default::default()
             };
             let s = signal(y.into_owned(), z.map(Cow::into_owned), fs_hz)?;
-            let s = rotordx::diagnose::with_spin(s, &cfg, spin)?;
-            let fv = rotordx::features::extract(&s, &cfg)?;
-            let est = m.predict(&fv)?;
+            let (_, fv, est) =
+                rotordx::identify::identify_record(&m, s, &cfg, frame(probe_angles)?, spin)?;
             // As `identify --json` without `--refine` (stage 2 is the CLI's, by simulation).
-            Ok(serde_json::json!({ "rpm": fv.speed.rpm(), "stage1": est, "stage2": null }))
+            Ok(rotordx::identify::IdentifyReport {
+                rpm: fv.speed.rpm(),
+                stage1: est,
+                stage2: None,
+            })
         })
         .map_err(py_err)?;
-    to_py(py, Ok(v))
+    to_py(py, serde_json::to_value(&v).map_err(|e| e.to_string()))
 }
 
 /// Build a machine twin from a rotor file and write it to ``out``, as `rotordx twin`.

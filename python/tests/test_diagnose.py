@@ -161,6 +161,12 @@ def test_probe_angles_are_the_cli_probe_angles(loose, rotordx_bin, tmp_path):
     assert got["severity"] != "tight"
     with pytest.raises(ValueError, match="20"):
         rotordx.diagnose(u1, z=u2, fs_hz=loose["fs_hz"], probe_angles=(10.0, 15.0))
+    # identify takes the same frame by the same path: its dict is the CLI's on the same file
+    est = rotordx.identify(u1, z=u2, fs_hz=loose["fs_hz"], rpm=RPM, probe_angles=(45.0, -45.0))
+    cli = subprocess.run([rotordx_bin, "identify", str(tmp_path / "rec.csv"), "--fs", repr(loose["fs_hz"]),
+                          "--rpm", "4000", "--probe-angles", "45,-45", "--json"],
+                         check=True, capture_output=True, text=True)
+    assert est == json.loads(cli.stdout)
 
 
 def test_a_strided_array_is_read_as_its_copy(loose):

@@ -95,10 +95,13 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         a.input.z.clone(),
         a.input.rpm,
     );
-    let signal =
-        rotordx::diagnose::with_spin(a.input.load_vertical_horizontal(&cfg)?, &cfg, a.spin)?;
-    let fv = rotordx::features::extract(&signal, &cfg)?;
-    let est = model.predict(&fv)?;
+    let (signal, fv, est) = identify::identify_record(
+        &model,
+        a.input.load()?,
+        &cfg,
+        a.input.probe_frame()?,
+        a.spin,
+    )?;
     let refined = if a.refine {
         let spec = a.rotor.spec()?;
         let params = identify::RefineParams::from_estimates(&est, a.budget);
@@ -131,8 +134,12 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         None
     };
     if a.json {
-        let v = serde_json::json!({ "rpm": fv.speed.rpm(), "stage1": est, "stage2": refined });
-        super::print(&super::to_json(&v)?);
+        let report = identify::IdentifyReport {
+            rpm: fv.speed.rpm(),
+            stage1: est,
+            stage2: refined,
+        };
+        super::print(&super::to_json(&report)?);
     } else {
         let mut s = format!(
             "speed {:.0} rev/min ({})\nstage 1 (gradient-boosted median regressors, 90 % conformal intervals):\n",

@@ -334,22 +334,13 @@ mod tests {
             let mut owner: BTreeMap<String, String> = BTreeMap::new();
             for arg in cmd.get_arguments() {
                 let id = arg.get_id().to_string();
-                let mut names: Vec<String> = Vec::new();
-                names.extend(arg.get_long().map(|l| format!("--{l}")));
-                names.extend(
-                    arg.get_all_aliases()
-                        .unwrap_or_default()
-                        .iter()
-                        .map(|l| format!("--{l}")),
-                );
-                names.extend(arg.get_short().map(|c| format!("-{c}")));
-                names.extend(
-                    arg.get_all_short_aliases()
-                        .unwrap_or_default()
-                        .iter()
-                        .map(|c| format!("-{c}")),
-                );
-                for n in names {
+                let longs = (arg.get_long().into_iter())
+                    .chain(arg.get_all_aliases().unwrap_or_default())
+                    .map(|l| format!("--{l}"));
+                let shorts = (arg.get_short().into_iter())
+                    .chain(arg.get_all_short_aliases().unwrap_or_default())
+                    .map(|c| format!("-{c}"));
+                for n in longs.chain(shorts) {
                     if let Some(other) = owner.insert(n.clone(), id.clone()) {
                         if other != id {
                             clashes.push(format!("{path}: {n} is both `{other}` and `{id}`"));

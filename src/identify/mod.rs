@@ -22,6 +22,41 @@ pub use refine::*;
 pub use stage1::*;
 
 use crate::classify::ClassifyError;
+use crate::diagnose::SpinSense;
+use crate::features::{FeatureConfig, FeatureVector};
+use crate::signal::{ProbeFrame, Signal};
+use serde::Serialize;
+
+/// Stage 1 on one record, the one path of `rotordx identify` and the Python `identify`:
+/// the record rotated into vertical/horizontal (`frame`, as `diagnose` does), put into the
+/// training machines' spin sense (`spin`: `z-to-y` negates z), its features with `cfg`, and
+/// `model`'s estimates. Returns the prepared record (a stage-2 figure draws it), its
+/// features (stage 2 fits them) and the estimates.
+pub fn identify_record(
+    model: &IdentifyModel,
+    signal: Signal,
+    cfg: &FeatureConfig,
+    frame: Option<ProbeFrame>,
+    spin: SpinSense,
+) -> Result<(Signal, FeatureVector, Vec<Estimate>), crate::Error> {
+    let signal = crate::diagnose::with_frame(signal, cfg, frame)?;
+    let signal = crate::diagnose::with_spin(signal, cfg, spin)?;
+    let fv = crate::features::extract(&signal, cfg)?;
+    let est = model.predict(&fv)?;
+    Ok((signal, fv, est))
+}
+
+/// What `identify --json` prints: the speed the record was read at (rev/min), the stage-1
+/// estimates, and the stage-2 refinement when it ran.
+#[derive(Debug, Clone, Serialize)]
+pub struct IdentifyReport {
+    /// Speed of the record (rev/min).
+    pub rpm: f64,
+    /// Stage-1 estimates with their 90 % intervals.
+    pub stage1: Vec<Estimate>,
+    /// Stage 2 (`None` unless refined by simulation).
+    pub stage2: Option<Refinement>,
+}
 
 /// Errors of identification.
 #[derive(Debug, thiserror::Error)]
