@@ -37,8 +37,17 @@ fn in_memory_records_are_the_generators_for_any_thread_count() {
         spec.measurement.solver,
         rotordx::dataset::SpecSolver::Reduced
     );
-    let (one, totals) = dataset::generate_records(&spec, &fams, Some(1), &|_, _| {}).unwrap();
-    let (two, _) = dataset::generate_records(&spec, &fams, Some(2), &|_, _| {}).unwrap();
+    let only = dataset::RecordLabels::MeasuredOnly;
+    let (one, totals) = dataset::generate_records(&spec, &fams, only, Some(1), &|_, _| {}).unwrap();
+    let (two, _) = dataset::generate_records(&spec, &fams, only, Some(2), &|_, _| {}).unwrap();
+    let (full, _) = dataset::generate_records(
+        &spec,
+        &fams,
+        dataset::RecordLabels::Full,
+        Some(2),
+        &|_, _| {},
+    )
+    .unwrap();
     assert_eq!(totals.signals, 6);
     assert!(totals.cpu.integrate_s > 0.0 && totals.cpu.setup_s >= 0.0);
     for (id, (a, b)) in one.iter().zip(&two).enumerate() {
@@ -60,6 +69,22 @@ fn in_memory_records_are_the_generators_for_any_thread_count() {
             "signal {id}: differs from generate_one"
         );
         assert_eq!(a.plan, disk.plan);
+        // Without the clean analysis only the motion form is missing.
+        assert!(a.motion_form.is_empty() && !disk.motion_form.is_empty());
+        let mut labelled = a.clone();
+        labelled.motion_form.clone_from(&disk.motion_form);
+        // As JSON, where an absent (NaN) feature is null and compares equal.
+        let json = |r: &rotordx::dataset::SignalRecord| serde_json::to_string(r).unwrap();
+        assert_eq!(
+            json(&labelled),
+            json(&disk),
+            "signal {id}: more than the motion form differs"
+        );
+        assert_eq!(
+            json(&full[id]),
+            json(&disk),
+            "signal {id}: the full in-memory record"
+        );
     }
     // The twin draws k_b over two decades around the file's 4e7 N/m.
     let kb: Vec<f64> = one.iter().map(|r| r.plan.kb_n_m).collect();
@@ -70,7 +95,8 @@ fn in_memory_records_are_the_generators_for_any_thread_count() {
 #[test]
 fn records_dataset_carries_labels_groups_and_detection_columns() {
     let (spec, fams) = small_spec(8);
-    let (recs, _) = dataset::generate_records(&spec, &fams, None, &|_, _| {}).unwrap();
+    let only = dataset::RecordLabels::MeasuredOnly;
+    let (recs, _) = dataset::generate_records(&spec, &fams, only, None, &|_, _| {}).unwrap();
     let data = twin::records_dataset(&recs, "ma2011").unwrap();
     assert_eq!(data.len(), 8);
     assert_eq!(

@@ -431,9 +431,14 @@ pub fn simulate_plan(
     simulate_system(&sys, &probes, &params).map_err(sim_err)
 }
 
-/// Lanczos kernel, a = 8.
+/// Half-width of the Lanczos window (taps).
+const LANCZOS_A: f64 = 8.0;
+
+/// The Lanczos-8 kernel L(x) = 8 sin(πx) sin(πx/8) / (πx)² for |x| < 8, else 0 (L(0) = 1):
+/// the reference form of the weights [`interpolate`] computes tap by tap.
+#[cfg(test)]
 fn lanczos(x: f64) -> f64 {
-    const A: f64 = 8.0;
+    const A: f64 = LANCZOS_A;
     if x.abs() < 1e-12 {
         1.0
     } else if x.abs() >= A {
@@ -444,16 +449,41 @@ fn lanczos(x: f64) -> f64 {
     }
 }
 
-/// Band-limited value of `x` at fractional sample index u.
-fn interpolate(x: &[f64], u: f64) -> f64 {
-    let k0 = u.floor() as i64;
+/// (sin, cos) of mπ/8, m = 0..16: the turn of the window factor from one tap to the next.
+fn tap_turns() -> [(f64, f64); 16] {
+    std::array::from_fn(|m| (m as f64 * PI / LANCZOS_A).sin_cos())
+}
+
+/// Band-limited value of `x` at fractional sample index u: Σ L(u − k) x_k / Σ L(u − k) over
+/// the 16 taps k = ⌊u⌋ − 7 … ⌊u⌋ + 8 inside `x`. With f = u − ⌊u⌋ the tap x = f + 7 − n
+/// (n = 0..16) has sin(πx) = (−1)^(7−n) sin(πf) and sin(πx/8) = sin θ₀ cos(nπ/8) −
+/// cos θ₀ sin(nπ/8), θ₀ = π(f + 7)/8, so a sample takes two sines and one cosine, not 32
+/// sines (the warp of a speed-wander record was 10 % of a twin's CPU).
+fn interpolate(x: &[f64], u: f64, turns: &[(f64, f64); 16]) -> f64 {
+    let floor = u.floor();
+    let f = u - floor;
+    let k0 = floor as i64;
+    let sin_pf = (PI * f).sin();
+    let (s0, c0) = (PI * (f + 7.0) / LANCZOS_A).sin_cos();
     let mut s = 0.0;
     let mut w = 0.0;
-    for k in (k0 - 7)..=(k0 + 8) {
-        let Some(v) = usize::try_from(k).ok().and_then(|k| x.get(k)) else {
+    for (n, &(sm, cm)) in turns.iter().enumerate() {
+        let Some(v) = usize::try_from(k0 - 7 + n as i64)
+            .ok()
+            .and_then(|k| x.get(k))
+        else {
             continue;
         };
-        let l = lanczos(u - k as f64);
+        let xk = f + 7.0 - n as f64;
+        let l = if xk.abs() < 1e-12 {
+            1.0
+        } else if xk.abs() >= LANCZOS_A {
+            0.0
+        } else {
+            let sign = if n % 2 == 1 { 1.0 } else { -1.0 };
+            let px = PI * xk;
+            LANCZOS_A * sign * sin_pf * (s0 * cm - c0 * sm) / (px * px)
+        };
         s += l * v;
         w += l;
     }
@@ -476,16 +506,17 @@ pub fn clean_channels(
         return channels;
     };
     let m = c.margin_s(fs);
+    let turns = tap_turns();
+    // The warped read times, shared by the channels.
+    let at: Vec<f64> = (0..n_out)
+        .map(|j| {
+            let t = j as f64 / fs;
+            (m + t + c.warp(t)) * fs
+        })
+        .collect();
     channels
         .iter()
-        .map(|x| {
-            (0..n_out)
-                .map(|j| {
-                    let t = j as f64 / fs;
-                    interpolate(x, (m + t + c.warp(t)) * fs)
-                })
-                .collect()
-        })
+        .map(|x| at.iter().map(|&u| interpolate(x, u, &turns)).collect())
         .collect()
 }
 
@@ -499,10 +530,16 @@ fn shaped_noise(
     shape: impl Fn(f64) -> f64,
 ) -> Vec<f64> {
     use realfft::RealFftPlanner;
+    thread_local! {
+        // Planning an inverse FFT of a record's length (often Bluestein's) cost 7 % of a
+        // twin's CPU when done per signal; a plan of a given length is the same plan.
+        static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
+            std::cell::RefCell::new(RealFftPlanner::new());
+    }
     if n < 4 || sigma <= 0.0 {
         return vec![0.0; n];
     }
-    let inv = RealFftPlanner::<f64>::new().plan_fft_inverse(n);
+    let inv = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(n));
     let mut spec = inv.make_input_vec();
     let bins = spec.len();
     for (k, b) in spec.iter_mut().enumerate() {
@@ -568,13 +605,23 @@ pub fn add_measurement(
                 }
             })
         });
+        let [a1, p1] = c.slow_roll_1x;
+        let [a2, p2] = c.slow_roll_2x;
+        let [g, ag, sg] = c.glitch;
+        // The shaft angle is needed only by a slow-roll or glitch term drawn on this machine.
+        let by_angle = a1 != 0.0 || a2 != 0.0 || g > 0.0;
         for (j, v) in x.iter_mut().enumerate() {
             let t = j as f64 / fs;
-            let a = c.angle(omega, t0, fs, t) - psi;
-            let [a1, p1] = c.slow_roll_1x;
-            let [a2, p2] = c.slow_roll_2x;
-            let [g, ag, sg] = c.glitch;
-            let mut add = a1 * (a + p1).cos() + a2 * (2.0 * a + p2).cos();
+            let a = if by_angle {
+                c.angle(omega, t0, fs, t) - psi
+            } else {
+                0.0
+            };
+            let mut add = if by_angle {
+                a1 * (a + p1).cos() + a2 * (2.0 * a + p2).cos()
+            } else {
+                0.0
+            };
             if g > 0.0 {
                 let d = (a - ag + PI).rem_euclid(TAU) - PI;
                 add += g * (-d * d / (2.0 * sg * sg)).exp();
@@ -748,6 +795,49 @@ pub fn labels_row(
 #[allow(clippy::indexing_slicing)]
 mod tests {
     use super::*;
+
+    /// The tap-by-tap weights of `interpolate` are the Lanczos-8 kernel evaluated directly:
+    /// on a record of unit samples the interpolated value is Σ L / Σ L = 1, and on a record
+    /// that is zero but for sample k it is L(u − k) / Σ L, both checked against `lanczos`
+    /// at fractional positions across the record, its edges included.
+    #[test]
+    fn interpolation_weights_are_the_lanczos_kernel() {
+        let turns = tap_turns();
+        let n = 40;
+        for &u in &[0.0f64, 0.37, 3.5, 12.999, 19.25, 20.0, 33.6, 39.0] {
+            let k0 = u.floor() as i64;
+            let taps: Vec<usize> = ((k0 - 7)..=(k0 + 8))
+                .filter_map(|k| usize::try_from(k).ok().filter(|&k| k < n))
+                .collect();
+            let total: f64 = taps.iter().map(|&k| lanczos(u - k as f64)).sum();
+            let ones = vec![1.0; n];
+            assert!((interpolate(&ones, u, &turns) - 1.0).abs() < 1e-14, "u {u}");
+            for &k in &taps {
+                let mut x = vec![0.0; n];
+                x[k] = 1.0;
+                let want = lanczos(u - k as f64) / total;
+                let got = interpolate(&x, u, &turns);
+                assert!(
+                    (got - want).abs() < 1e-13,
+                    "u {u}, tap {k}: {got} vs {want}"
+                );
+            }
+        }
+    }
+
+    /// A band-limited tone read between its samples: the value of the tone itself (to the
+    /// 16-tap window's accuracy) away from the record's edges.
+    #[test]
+    fn interpolation_reads_a_tone_between_samples() {
+        let turns = tap_turns();
+        let f = 0.07; // cycles per sample, well inside the band
+        let x: Vec<f64> = (0..400).map(|k| (TAU * f * k as f64).sin()).collect();
+        for j in 0..100 {
+            let u = 100.0 + 2.013 * j as f64;
+            let got = interpolate(&x, u, &turns);
+            assert!((got - (TAU * f * u).sin()).abs() < 2e-3, "u {u}: {got}");
+        }
+    }
 
     /// One value per physics and confounder column, the physics in their column order.
     #[test]

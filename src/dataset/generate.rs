@@ -681,13 +681,35 @@ pub fn generate_one_timed(
     id: usize,
     extractor: &mut FeatureExtractor,
 ) -> Result<(SignalRecord, Vec<Vec<f64>>, StageTimes), DatasetError> {
+    generate_one_labelled(spec, families, id, extractor, RecordLabels::Full)
+}
+
+/// What a generated record holds beside the measured signal's features and the plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecordLabels {
+    /// Everything `rotordx generate` writes, the motion form of the noise-free response
+    /// included (a second feature extraction, of the clean channels).
+    Full,
+    /// No motion form (`motion_form` is empty): the clean channels are not analysed, which
+    /// saves about half of the measurement-and-features time. For learners that read the
+    /// features and the plan's labels only (a twin).
+    MeasuredOnly,
+}
+
+fn generate_one_labelled(
+    spec: &GenerationSpec,
+    families: &[Family],
+    id: usize,
+    extractor: &mut FeatureExtractor,
+    labels: RecordLabels,
+) -> Result<(SignalRecord, Vec<Vec<f64>>, StageTimes), DatasetError> {
     let p = plan(spec, families, id)?;
     let k = p.machine.as_ref().map_or(0, |m| m.family_index);
     let base = families
         .get(k)
         .map(|f| &f.rotor)
         .ok_or_else(|| DatasetError::Spec(format!("signal {id}: family {k} not resolved")))?;
-    generate_from_plan_timed(spec, base, p, extractor)
+    generate_signal(spec, base, p, extractor, &[], labels).map(|g| (g.record, g.measured, g.times))
 }
 
 /// CPU time of one signal's stages (s): the simulation (model build, modal map, settle
@@ -701,7 +723,8 @@ pub struct StageTimes {
     pub setup_s: f64,
     /// Of `simulate_s`: the time loop (settle and record).
     pub integrate_s: f64,
-    /// Noise, confounders and the two feature extractions (clean and measured).
+    /// Noise, confounders and the feature extractions (measured, and clean unless
+    /// [`RecordLabels::MeasuredOnly`]).
     pub measure_features_s: f64,
 }
 
@@ -745,9 +768,20 @@ pub struct GeneratedSignal {
 pub fn generate_with_probes(
     spec: &GenerationSpec,
     base: &RotorSpec,
+    p: SignalPlan,
+    extractor: &mut FeatureExtractor,
+    extra_probes: &[&str],
+) -> Result<GeneratedSignal, DatasetError> {
+    generate_signal(spec, base, p, extractor, extra_probes, RecordLabels::Full)
+}
+
+fn generate_signal(
+    spec: &GenerationSpec,
+    base: &RotorSpec,
     mut p: SignalPlan,
     extractor: &mut FeatureExtractor,
     extra_probes: &[&str],
+    labels: RecordLabels,
 ) -> Result<GeneratedSignal, DatasetError> {
     let t_sim = std::time::Instant::now();
     let id = p.id;
@@ -782,8 +816,14 @@ pub fn generate_with_probes(
     let mut channels = super::confound::clean_channels(r.channels, fs, n_out, &p);
     let extra = channels.split_off(2.min(channels.len()));
     let feat_err = |e| DatasetError::Features { id, source: e };
-    let clean = yz_signal(&channels, fs, p.rpm).map_err(|e| feat_err(e.into()))?;
-    let clean_fv = extractor.extract(&clean).map_err(feat_err)?;
+    let motion_form = match labels {
+        RecordLabels::Full => {
+            let clean = yz_signal(&channels, fs, p.rpm).map_err(|e| feat_err(e.into()))?;
+            let clean_fv = extractor.extract(&clean).map_err(feat_err)?;
+            clean_fv.motion_form().to_string()
+        }
+        RecordLabels::MeasuredOnly => String::new(),
+    };
     let mut measured = measure(spec, &p, &channels, fs);
     super::confound::add_measurement(spec, &p, &mut measured, &channels, fs, t0);
     let sig = yz_signal(&measured, fs, p.rpm).map_err(|e| feat_err(e.into()))?;
@@ -805,7 +845,7 @@ pub fn generate_with_probes(
     Ok(GeneratedSignal {
         record: SignalRecord {
             contact: contact.unwrap_or(false),
-            motion_form: clean_fv.motion_form().to_string(),
+            motion_form,
             max_yb_um: max_loose_y.unwrap_or(f64::NAN) * 1e6,
             pp_um: channels.first().map(|c| pp(c)).unwrap_or(f64::NAN) * 1e6,
             features: fv.values().to_vec(),
@@ -839,7 +879,8 @@ pub struct StageTotals {
 }
 
 /// Generate signals `0..spec.signals` **in memory**: simulated, measured and extracted
-/// exactly as [`generate_one`] does for `rotordx generate`, on `threads` workers
+/// exactly as [`generate_one`] does for `rotordx generate` (with `labels` =
+/// [`RecordLabels::MeasuredOnly`], without the clean signal's motion form), on `threads` workers
 /// (`None`: rayon's global pool), with no file written and the measured samples dropped
 /// once their features are taken. The records come back in id order and, like a dataset
 /// on disk, do not depend on the thread count (one fresh extractor per signal; every
@@ -847,6 +888,7 @@ pub struct StageTotals {
 pub fn generate_records(
     spec: &super::ValidGenerationSpec,
     families: &[Family],
+    labels: RecordLabels,
     threads: Option<usize>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(Vec<SignalRecord>, StageTotals), DatasetError> {
@@ -862,7 +904,7 @@ pub fn generate_records(
             .into_par_iter()
             .map(|id| {
                 let mut ex = dataset_extractor()?;
-                let (rec, _, times) = generate_one_timed(spec, families, id, &mut ex)?;
+                let (rec, _, times) = generate_one_labelled(spec, families, id, &mut ex, labels)?;
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
                 Ok((rec, times))
             })

@@ -39,11 +39,11 @@ pub struct Refinement {
 }
 
 const FIT_FEATURES: [Feature; 10] = [
-    Feature::Sub2,
-    Feature::Sub3,
-    Feature::Sub4,
-    Feature::Sub5,
-    Feature::Sub6,
+    Feature::Family2,
+    Feature::Family3,
+    Feature::Family4,
+    Feature::Family5,
+    Feature::Family6,
     Feature::Ratio2x,
     Feature::Ratio3x,
     Feature::Ratio4x,
@@ -51,18 +51,34 @@ const FIT_FEATURES: [Feature; 10] = [
     Feature::PeakToPeak,
 ];
 
-fn fit_vector(fv: &FeatureVector) -> Vec<f64> {
-    FIT_FEATURES
+/// The fitted vector of a record: the looseness ratios as they stand and the size of the
+/// vibration, ln(pp / 1 µm) alone, or against a tight reference (`reference`) the change
+/// ln(pp / pp_ref) and ln(A(1) / A_ref(1)).
+fn fit_vector(fv: &FeatureVector, reference: Option<&FeatureVector>) -> Vec<f64> {
+    let get = |v: &FeatureVector, f: Feature| v.get(f).unwrap_or(0.0).max(1e-12);
+    let mut out: Vec<f64> = FIT_FEATURES
         .iter()
-        .map(|&f| {
-            let v = fv.get(f).unwrap_or(0.0);
-            if f == Feature::PeakToPeak {
-                (v.max(1e-9) * 1e6).ln()
-            } else {
-                v
-            }
+        .map(|&f| match (f, reference) {
+            (Feature::PeakToPeak, None) => (get(fv, f) * 1e6).ln(),
+            (Feature::PeakToPeak, Some(r)) => (get(fv, f) / get(r, f)).ln(),
+            _ => fv.get(f).unwrap_or(0.0),
         })
-        .collect()
+        .collect();
+    if let Some(r) = reference {
+        out.push((get(fv, Feature::Amp1x) / get(r, Feature::Amp1x)).ln());
+    }
+    out
+}
+
+/// The machine's tight state, for a stage 2 that fits the change from it: the features of
+/// a record of the same machine with its bolts tight (a twin's stored record). The forward
+/// model's own tight simulation at the measured speed is its counterpart, so what the rotor
+/// file gets wrong about the vibration's size (unbalance, gains, bearings) cancels to first
+/// order.
+#[derive(Debug, Clone)]
+pub struct TightReference {
+    /// Features of the tight record.
+    pub measured: FeatureVector,
 }
 
 /// The looseness of one stage-2 forward simulation.
@@ -79,7 +95,7 @@ pub struct FitParams {
 }
 
 /// Simulate `base` with the looseness of `fit` (300 settling and 60 recorded revolutions
-/// at 64 samples per revolution): the stage-2 forward model.
+/// at 64 samples per revolution, the reduced solver): the stage-2 forward model.
 pub fn simulate_fit(
     base: &crate::model::RotorSpec,
     fit: &FitParams,
@@ -100,15 +116,20 @@ pub fn simulate_fit(
     .apply(&mut spec)
     .map_err(IdentifyError::Overrides)?;
     let model = spec.validate()?;
-    let p = crate::reproduce::case_sim_params(
-        rpm,
-        &crate::reproduce::ReproduceParams {
-            settle_revs: 300,
-            record_revs: 60,
-            steps_per_rev: 256,
-            ..Default::default()
-        },
-    );
+    let p = crate::dynamics::SimParams {
+        // The reduced basis: 3.6× the full modal map on a 2 s loose case, the node-6 p-p
+        // within 5.5e-4 of it on the paper's periodic cases (benches/README.md).
+        solver: crate::dynamics::Solver::Reduced,
+        ..crate::reproduce::case_sim_params(
+            rpm,
+            &crate::reproduce::ReproduceParams {
+                settle_revs: 300,
+                record_revs: 60,
+                steps_per_rev: 256,
+                ..Default::default()
+            },
+        )
+    };
     let p = p.validate().map_err(IdentifyError::Simulation)?;
     crate::dynamics::simulate(&model, &p).map_err(IdentifyError::Simulation)
 }
@@ -153,6 +174,20 @@ pub fn refine(
     params: &RefineParams,
     progress: &dyn Fn(usize, f64),
 ) -> Result<Refinement, IdentifyError> {
+    refine_against(base, measured, None, params, progress)
+}
+
+/// [`refine`], with the machine's tight record when it is known: the objective is then the
+/// distance of the looseness ratios and of the change in size, ln(pp/pp_tight) and
+/// ln(A(1)/A_tight(1)), measured against simulated (`base` simulated tight, k_b1/k_b = 1, at
+/// the measured speed: one more simulation).
+pub fn refine_against(
+    base: &crate::model::RotorSpec,
+    measured: &FeatureVector,
+    tight: Option<&TightReference>,
+    params: &RefineParams,
+    progress: &dyn Fn(usize, f64),
+) -> Result<Refinement, IdentifyError> {
     let RefineParams {
         kb1_ratio: start_ratio,
         delta1_m: start_delta1,
@@ -163,32 +198,39 @@ pub fn refine(
     check_budget(budget_s)?;
     let t0 = std::time::Instant::now();
     let rpm = measured.speed.speed_hz * 60.0;
-    let target = fit_vector(measured);
-    let evaluations = std::cell::Cell::new(0usize);
-    let eval = |x: [f64; 2]| -> f64 {
-        evaluations.set(evaluations.get() + 1);
-        progress(evaluations.get(), t0.elapsed().as_secs_f64());
-        let ratio = 10f64.powf(x[0].clamp(-4.0, 0.0));
-        let delta1 = 10f64.powf(x[1].clamp(-6.0, -2.0));
+    let simulated_features = |ratio: f64, delta1: f64| -> Option<FeatureVector> {
         let fit = FitParams {
             rpm,
             kb1_ratio: ratio,
             delta1_m: delta1,
             cbl_ns_m: cbl,
         };
-        let Ok(r) = simulate_fit(base, &fit) else {
+        let sig = simulate_fit(base, &fit).ok()?.to_signal().ok()?;
+        FeatureExtractor::new(FeatureConfig::default())
+            .ok()?
+            .extract(&sig)
+            .ok()
+    };
+    // The model's tight state at this speed (δ1 does not act at k_b1/k_b = 1).
+    let simulated_tight = match tight {
+        Some(_) => Some(simulated_features(1.0, 1e-4).ok_or_else(|| {
+            IdentifyError::Input(format!(
+                "the rotor model's tight response at {rpm:.0} rev/min could not be simulated"
+            ))
+        })?),
+        None => None,
+    };
+    let target = fit_vector(measured, tight.map(|t| &t.measured));
+    let evaluations = std::cell::Cell::new(0usize);
+    let eval = |x: [f64; 2]| -> f64 {
+        evaluations.set(evaluations.get() + 1);
+        progress(evaluations.get(), t0.elapsed().as_secs_f64());
+        let ratio = 10f64.powf(x[0].clamp(-4.0, 0.0));
+        let delta1 = 10f64.powf(x[1].clamp(-6.0, -2.0));
+        let Some(fv) = simulated_features(ratio, delta1) else {
             return f64::INFINITY;
         };
-        let Ok(sig) = r.to_signal() else {
-            return f64::INFINITY;
-        };
-        let Ok(mut ex) = FeatureExtractor::new(FeatureConfig::default()) else {
-            return f64::INFINITY;
-        };
-        let Ok(fv) = ex.extract(&sig) else {
-            return f64::INFINITY;
-        };
-        fit_vector(&fv)
+        fit_vector(&fv, simulated_tight.as_ref())
             .iter()
             .zip(&target)
             .map(|(a, b)| (a - b).powi(2))
@@ -217,13 +259,31 @@ pub fn refine(
     }
     let mut objective = |x: [f64; 2]| eval(x);
     let keep_going = || t0.elapsed().as_secs_f64() < budget_s && evaluations.get() < 400;
-    let best = crate::optimize::nelder_mead_2d(
-        &mut objective,
-        x0,
-        Some(f0),
-        &crate::optimize::NelderMeadOptions::default(),
-        &keep_going,
-    );
+    let options = crate::optimize::NelderMeadOptions::default();
+    let mut best =
+        crate::optimize::nelder_mead_2d(&mut objective, x0, Some(f0), &options, &keep_going);
+    // Restart from the optimum with a fresh simplex while that still gains: where δ1 exceeds
+    // the pedestal's travel the objective is flat along δ1 and the first simplex collapses
+    // across the valley before it reaches its floor.
+    for _ in 0..3 {
+        if !keep_going() {
+            break;
+        }
+        let again = crate::optimize::nelder_mead_2d(
+            &mut objective,
+            best.x,
+            Some(best.f),
+            &options,
+            &keep_going,
+        );
+        let gained = best.f - again.f > options.rel_tol * best.f.abs().max(1e-9);
+        if again.f < best.f {
+            best = again;
+        }
+        if !gained {
+            break;
+        }
+    }
     Ok(Refinement {
         kb1_ratio: 10f64.powf(best.x[0].clamp(-4.0, 0.0)),
         delta1_m: 10f64.powf(best.x[1].clamp(-6.0, -2.0)),

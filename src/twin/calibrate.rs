@@ -157,6 +157,22 @@ impl Calibration {
         ]
     }
 
+    /// The rotor file with the calibrated values put in: k_b of the loose pedestal (its
+    /// vertical foundation link, as generation sets it) and every unbalance scaled by the
+    /// fitted scale. The phase stays the file's (it is fitted at the record's angle origin,
+    /// which a simulation does not share). `identify --refine` with a calibrated twin
+    /// simulates this machine.
+    pub fn calibrated_spec(&self, file: &RotorSpec) -> RotorSpec {
+        let mut s = file.clone();
+        if let Some(p) = s.pedestals.first_mut() {
+            p.ky_n_m = self.kb_n_m.value;
+        }
+        for u in &mut s.unbalances {
+            u.mr_kg_m *= self.unbalance_scale.value;
+        }
+        s
+    }
+
     /// The twin's draws around the calibrated values: the record's speed ± [`RPM_SPREAD`],
     /// rate, length and SNR (± 3 dB); k_b and the unbalance scale log-uniform over ± 2σ
     /// (at least ± 0.1 decade); the unbalance on the file's discs; any phase (the

@@ -729,9 +729,12 @@ pub fn build(
         "rpm_range"
     };
     check_drawn_machines(rotor, &spec, &families, param)?;
-    let (records, gen) = dataset::generate_records(&spec, &families, p.threads, &|d, t| {
-        progress(TwinStage::Generate, d, t)
-    })?;
+    // The twin learns from the measured features and the plan's labels: no motion form.
+    let labels = dataset::RecordLabels::MeasuredOnly;
+    let (records, gen) =
+        dataset::generate_records(&spec, &families, labels, p.threads, &|d, t| {
+            progress(TwinStage::Generate, d, t)
+        })?;
     times.generation = gen;
     let spec_toml = toml::to_string(&*spec).map_err(|e| TwinError::Spec {
         what: "twin spec does not serialise",
