@@ -54,6 +54,9 @@ fn balanced(pairs: &[(usize, usize)]) -> f64 {
 }
 
 struct Run {
+    /// k_b of the later record calibrated as if tight, over the tight record's: the loose
+    /// link's equivalent stiffness ratio where the record is linear (NaN: refused).
+    recalibrated: f64,
     truth: f64,
     fv: FeatureVector,
     tight: TightReference,
@@ -111,11 +114,22 @@ fn main() -> Res<()> {
         };
         for rec in later {
             let s = yz_signal(&load(dir, rec)?, rec.fs_hz, rec.plan.rpm)?;
+            let later_csv = tmp.join(format!("later_{}.csv", rec.plan.id));
+            rotordx::signal::save_csv(&s, &later_csv, None)?;
+            let recalibrated = twin::calibrate(
+                &rotor,
+                &CalibrationParams {
+                    baseline: later_csv,
+                    rpm: Some(rec.plan.rpm),
+                },
+            )
+            .map_or(f64::NAN, |c2| c2.kb_n_m.value / cal.kb_n_m.value);
             let fv = extract(
                 &s,
                 &FeatureConfig::for_channels(None, None, Some(rec.plan.rpm)),
             )?;
             runs.push(Run {
+                recalibrated,
                 truth: rec.plan.kb1_ratio,
                 fv,
                 tight: tight.clone(),
@@ -126,11 +140,26 @@ fn main() -> Res<()> {
     let stage1 = identify::default_model()?;
     let t0 = std::time::Instant::now();
     // (truth, stage 1, file, calibrated, calibrated against the tight record)
+    let refused = runs.iter().filter(|r| r.recalibrated.is_nan()).count();
+    eprintln!(
+        "{refused} of {} later records refused by the calibration (not linear)",
+        runs.len()
+    );
     let out: Vec<[f64; 5]> = runs
         .par_iter()
         .map(|r| -> Res<[f64; 5]> {
             let est = stage1.predict(&r.fv)?;
             let p = RefineParams::from_estimates(&est, budget);
+            if budget <= 0.001 {
+                // A BUDGET_S of 0: the two-calibration ratio (capped at 1) where the later
+                // record is linear, else stage 1; in the three stage-2 rows.
+                let two = if r.recalibrated.is_nan() {
+                    p.kb1_ratio
+                } else {
+                    r.recalibrated.min(1.0)
+                };
+                return Ok([r.truth, p.kb1_ratio, two, two, two]);
+            }
             let none = |_: usize, _: f64| {};
             let file = identify::refine(&rotor.spec, &r.fv, &p, &none)?;
             let cal = identify::refine(&r.calibrated, &r.fv, &p, &none)?;
