@@ -5,6 +5,13 @@
 
 mod cli;
 
+/// mimalloc instead of glibc's allocator: a twin keeps its records in memory while each
+/// signal allocates and frees its buffers, and under glibc the freed space around the kept
+/// records was never reused, so the process grew by about 250 KB a signal (517 MiB for a
+/// 2,000-signal twin) with about 3 MB live (valgrind massif).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use clap::Parser;
 use std::process::ExitCode;
 

@@ -529,17 +529,12 @@ fn shaped_noise(
     sigma: f64,
     shape: impl Fn(f64) -> f64,
 ) -> Vec<f64> {
-    use realfft::RealFftPlanner;
-    thread_local! {
-        // Planning an inverse FFT of a record's length (often Bluestein's) cost 7 % of a
-        // twin's CPU when done per signal; a plan of a given length is the same plan.
-        static PLANNER: std::cell::RefCell<RealFftPlanner<f64>> =
-            std::cell::RefCell::new(RealFftPlanner::new());
-    }
     if n < 4 || sigma <= 0.0 {
         return vec![0.0; n];
     }
-    let inv = PLANNER.with(|p| p.borrow_mut().plan_fft_inverse(n));
+    // From the process-wide plans (a few lengths kept): planning an inverse FFT of a
+    // record's length (often Bluestein's) cost 7 % of a twin's CPU when done per signal.
+    let inv = crate::signal::SpectrumPlanner::new().inverse_plan(n);
     let mut spec = inv.make_input_vec();
     let bins = spec.len();
     for (k, b) in spec.iter_mut().enumerate() {

@@ -190,7 +190,9 @@ impl SpectrumPlanner {
         })
     }
 
-    fn inverse_plan(&mut self, n: usize) -> Arc<dyn ComplexToReal<f64>> {
+    /// The inverse real FFT of length `n`, from this planner's cache or the process-wide
+    /// one (a few lengths kept): the same plan a fresh `RealFftPlanner` makes.
+    pub(crate) fn inverse_plan(&mut self, n: usize) -> Arc<dyn ComplexToReal<f64>> {
         cached_plan(&mut self.inverse, n, || {
             shared_plan(&SHARED_INVERSE, n, || {
                 RealFftPlanner::<f64>::new().plan_fft_inverse(n)
