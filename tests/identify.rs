@@ -198,3 +198,39 @@ fn identify_model_is_the_rotor_file_of_refine() {
         "{err}"
     );
 }
+
+/// `identify --refine --baseline tight.csv`: stage 2 fits the change from the machine's
+/// tight record (the moderate example's machine simulated with k_b1/k_b = 1 at its speed).
+/// The identifiable truth is the P-2 window of Ma et al. (2011) Table 2, as above; the
+/// tight record and the model are the same machine, so the fit must land inside it.
+/// Without `--refine` the option is refused (exit 2), naming what it needs.
+#[test]
+fn refinement_against_a_tight_record_finds_the_identifiable_truth() {
+    let tight = crate::common::tmp_file("identify-tight", "tight.csv");
+    crate::common::simulate_node6(&tight, "4000", "1");
+    let out = bin()
+        .args(["identify", &example("moderate.csv"), "--json", "--refine"])
+        .args(["--budget", "6", "--rpm", "4000", "--baseline"])
+        .arg(&tight)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ratio = v["stage2"]["kb1_ratio"].as_f64().unwrap();
+    assert!(
+        0.0055 < ratio && ratio < 0.05,
+        "fitted k_b1/k_b {ratio} outside the P-2 window (0.0055, 0.05) around the true {TRUE_RATIO}"
+    );
+    let out = bin()
+        .args(["identify", &example("moderate.csv"), "--baseline"])
+        .arg(&tight)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("--baseline needs --refine"), "{err}");
+}

@@ -66,6 +66,11 @@ pub struct IdentifyArgs {
     /// Also refine by simulation (stage 2) on the rotor model.
     #[arg(long)]
     refine: bool,
+    /// A record of the same machine with its bolts tight (same columns and options): stage 2
+    /// then fits the change from it (the size of the vibration against the model's own
+    /// tight response) instead of the size itself. Needs --refine.
+    #[arg(long)]
+    baseline: Option<PathBuf>,
     /// Time budget of stage 2 (s).
     #[arg(long, default_value_t = 30.0)]
     budget: f64,
@@ -104,9 +109,22 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
     )?;
     let refined = if a.refine {
         let spec = a.rotor.spec()?;
+        let tight = match &a.baseline {
+            Some(path) => {
+                let (_, measured, _) = identify::identify_record(
+                    &model,
+                    a.input.load_from(path)?,
+                    &cfg,
+                    a.input.probe_frame()?,
+                    a.spin,
+                )?;
+                Some(identify::TightReference { measured })
+            }
+            None => None,
+        };
         let params = identify::RefineParams::from_estimates(&est, a.budget);
         let pb = super::progress_bar(0, "simulations");
-        let r = identify::refine(&spec, &fv, &params, &|n, _| {
+        let r = identify::refine_against(&spec, &fv, tight.as_ref(), &params, &|n, _| {
             pb.set_length(n as u64);
             pb.set_position(n as u64);
         })?;
@@ -129,6 +147,11 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
         if a.plot.is_some() {
             return Err(CliError::input(anyhow::anyhow!(
                 "--plot needs --refine (it compares with the fitted simulation)"
+            )));
+        }
+        if a.baseline.is_some() {
+            return Err(CliError::input(anyhow::anyhow!(
+                "--baseline needs --refine (stage 2 fits the change from the tight record)"
             )));
         }
         None
