@@ -81,8 +81,15 @@ def identify(
     spin: Literal["auto", "y-to-z", "z-to-y"] = "auto",
     probe_angles: tuple[float, float] | None = None,
     model: PathLike | None = None,
+    refine: bool = False,
+    rotor: PathLike | None = None,
+    preset: str | None = None,
+    baseline: tuple[FloatArray, FloatArray | None, float] | None = None,
+    budget_s: float = 30.0,
 ) -> dict[str, Any]:
-    """k_b1/k_b, delta1 and c_bl with 90 % intervals: the dict ``rotordx identify --json`` prints."""
+    """k_b1/k_b, delta1 and c_bl with 90 % intervals: the dict ``rotordx identify --json`` prints
+    (``refine=True``: with stage 2, a fit by simulation of ``rotor``/``preset``, against the
+    tight record ``baseline`` when given, as ``identify --refine [--baseline]``)."""
 
 def twin(
     rotor: PathLike,

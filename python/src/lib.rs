@@ -480,11 +480,22 @@ fn generate(
 /// ``probe_angles`` as ``diagnose``; ``model`` an ``identify train`` model or a twin (``rotordx twin``), whose own
 /// identification model is then used (default: the embedded model).
 ///
-/// Returns a dict: ``rpm``, ``stage2`` (``None``: the refinement by simulation is the
-/// CLI's ``--refine``) and ``stage1``, a list of ``{name, value, interval90}`` for
-/// ``kb1_ratio`` (k_b1/k_b), ``delta1_m`` and ``cbl_ns_m`` (90 % conformal intervals).
+/// ``refine=True`` also runs stage 2, as ``identify --refine``: a fit by simulation of the
+/// rotor file ``rotor`` (or the built-in ``preset``, default ``"ma2011"``) within
+/// ``budget_s`` seconds; with ``baseline=(y, z, fs_hz)``, a record of the same machine with
+/// its bolts tight at the same speed, it fits the change from that record
+/// (``identify --refine --baseline``). Trust stage 2 only where the file matches the
+/// machine (docs/USAGE.md).
+///
+/// Returns a dict: ``rpm``, ``stage2`` (``None`` unless ``refine``; else ``kb1_ratio``,
+/// ``delta1_m``, the residuals, ``evaluations``, ``wall_s``) and ``stage1``, a list of
+/// ``{name, value, interval90}`` for ``kb1_ratio`` (k_b1/k_b), ``delta1_m`` and
+/// ``cbl_ns_m`` (90 % conformal intervals).
 #[pyfunction]
-#[pyo3(signature = (y, *, fs_hz, z=None, rpm=None, spin="auto", probe_angles=None, model=None))]
+#[pyo3(signature = (
+    y, *, fs_hz, z=None, rpm=None, spin="auto", probe_angles=None, model=None,
+    refine=false, rotor=None, preset=None, baseline=None, budget_s=30.0
+))]
 #[allow(clippy::too_many_arguments)]
 fn identify<'py>(
     py: Python<'py>,
@@ -495,11 +506,35 @@ fn identify<'py>(
     spin: &str,
     probe_angles: Option<(f64, f64)>,
     model: Option<PathBuf>,
+    refine: bool,
+    rotor: Option<PathBuf>,
+    preset: Option<String>,
+    baseline: Option<Baseline<'py>>,
+    budget_s: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     let spin = choice("spin", spin)?;
+    if preset.is_some() && rotor.is_some() {
+        return Err(PyValueError::new_err("give preset or rotor, not both"));
+    }
+    if !refine && (baseline.is_some() || rotor.is_some() || preset.is_some()) {
+        return Err(PyValueError::new_err(
+            "baseline, rotor and preset are stage 2's: give refine=True",
+        ));
+    }
     let y = samples("y", y)?;
     let z = z.map(|z| samples("z", z)).transpose()?;
+    let base = match &baseline {
+        Some((by, bz, bfs)) => Some((
+            samples("baseline y", by)?,
+            bz.as_ref().map(|z| samples("baseline z", z)).transpose()?,
+            *bfs,
+        )),
+        None => None,
+    };
     let (y, z) = (view(&y), z.as_ref().map(view));
+    let base = base
+        .as_ref()
+        .map(|(by, bz, bfs)| (view(by), bz.as_ref().map(view), *bfs));
     let v = py
         .detach(|| -> Result<_, rotordx::Error> {
             let m = match &model {
@@ -511,13 +546,36 @@ fn identify<'py>(
                 ..Default::default()
             };
             let s = signal(y.into_owned(), z.map(Cow::into_owned), fs_hz)?;
-            let (_, fv, est) =
-                rotordx::identify::identify_record(&m, s, &cfg, frame(probe_angles)?, spin)?;
-            // As `identify --json` without `--refine` (stage 2 is the CLI's, by simulation).
+            let probe_frame = frame(probe_angles)?;
+            let (_, fv, est) = rotordx::identify::identify_record(&m, s, &cfg, probe_frame, spin)?;
+            let stage2 = if refine {
+                let spec = match (&preset, &rotor) {
+                    (_, Some(path)) => rotordx::model::RotorSpec::load(path)?,
+                    (Some(name), None) => rotordx::model::presets::spec(name)?,
+                    (None, None) => rotordx::model::presets::spec("ma2011")?,
+                };
+                let tight = base
+                    .map(|(by, bz, bfs)| signal(by.into_owned(), bz.map(Cow::into_owned), bfs))
+                    .transpose()?;
+                Some(rotordx::identify::refine_record(
+                    &m,
+                    &spec,
+                    &fv,
+                    &est,
+                    tight,
+                    &cfg,
+                    probe_frame,
+                    spin,
+                    budget_s,
+                    &|_, _| {},
+                )?)
+            } else {
+                None
+            };
             Ok(rotordx::identify::IdentifyReport {
                 rpm: fv.speed.rpm(),
                 stage1: est,
-                stage2: None,
+                stage2,
             })
         })
         .map_err(py_err)?;

@@ -149,6 +149,31 @@ def test_identify_is_the_cli_identify(loose, rotordx_bin, tmp_path):
     assert k["value"] < 0.5 and k["interval90"][0] <= k["value"] <= k["interval90"][1]
 
 
+def test_identify_refine_is_the_cli_refine(loose, tight, rotordx_bin, tmp_path):
+    # stage 2 against the machine's tight record, in Python and as `identify --refine --baseline`
+    fs = loose["fs_hz"]
+    got = rotordx.identify(loose["y_m"], z=loose["z_m"], fs_hz=fs, rpm=RPM, refine=True,
+                           baseline=(tight["y_m"], tight["z_m"], fs), budget_s=4.0)
+    _cli_json(rotordx_bin, tmp_path, tight["y_m"], tight["z_m"], fs)
+    (tmp_path / "rec.csv").rename(tmp_path / "tight.csv")
+    _cli_json(rotordx_bin, tmp_path, loose["y_m"], loose["z_m"], fs)
+    cli = json.loads(subprocess.run(
+        [rotordx_bin, "identify", str(tmp_path / "rec.csv"), "--fs", repr(fs), "--rpm", "4000", "--refine",
+         "--budget", "4", "--baseline", str(tmp_path / "tight.csv"), "--json"],
+        check=True, capture_output=True, text=True).stdout)
+    assert got["stage1"] == cli["stage1"]
+    # a time budget can stop the two runs at different evaluations; where both ran to the
+    # end the fits are the same (the same simulations from the same start)
+    for run in (got["stage2"], cli["stage2"]):
+        assert 0.0 < run["kb1_ratio"] <= 1.0 and run["residual"] <= run["residual_start"]
+    if got["stage2"]["evaluations"] == cli["stage2"]["evaluations"]:
+        assert got["stage2"]["kb1_ratio"] == cli["stage2"]["kb1_ratio"]
+    # the paper's loose case (k_b1/k_b = 0.0055) is fitted loose
+    assert got["stage2"]["kb1_ratio"] < 0.05
+    with pytest.raises(ValueError, match="refine=True"):
+        rotordx.identify(loose["y_m"], fs_hz=fs, baseline=(tight["y_m"], None, fs))
+
+
 def test_probe_angles_are_the_cli_probe_angles(loose, rotordx_bin, tmp_path):
     # the probes at +45 and -45 degrees: the record they would see
     c, s = np.cos(np.pi / 4), np.sin(np.pi / 4)

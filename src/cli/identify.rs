@@ -109,25 +109,28 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
     )?;
     let refined = if a.refine {
         let spec = a.rotor.spec()?;
-        let tight = match &a.baseline {
-            Some(path) => {
-                let (_, measured, _) = identify::identify_record(
-                    &model,
-                    a.input.load_from(path)?,
-                    &cfg,
-                    a.input.probe_frame()?,
-                    a.spin,
-                )?;
-                Some(identify::TightReference { measured })
-            }
-            None => None,
-        };
-        let params = identify::RefineParams::from_estimates(&est, a.budget);
+        let tight = a
+            .baseline
+            .as_ref()
+            .map(|path| a.input.load_from(path))
+            .transpose()?;
         let pb = super::progress_bar(0, "simulations");
-        let r = identify::refine_against(&spec, &fv, tight.as_ref(), &params, &|n, _| {
-            pb.set_length(n as u64);
-            pb.set_position(n as u64);
-        })?;
+        let r = identify::refine_record(
+            &model,
+            &spec,
+            &fv,
+            &est,
+            tight,
+            &cfg,
+            a.input.probe_frame()?,
+            a.spin,
+            a.budget,
+            &|n, _| {
+                pb.set_length(n as u64);
+                pb.set_position(n as u64);
+            },
+        )?;
+        let params = identify::RefineParams::from_estimates(&est, a.budget);
         pb.finish_and_clear();
         if let Some(path) = &a.plot {
             let fit = identify::simulate_fit(

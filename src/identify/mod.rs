@@ -10,8 +10,9 @@
 //!
 //! Stage 2 (physical): starting from stage 1, Nelder–Mead over (log10 k_b1/k_b, log10 δ1)
 //! on the rotor model, minimising the distance between the measured and simulated
-//! looseness features (subharmonic and harmonic ratios, truncation index, log p-p), each
-//! evaluation a short simulation at the measured speed.
+//! looseness features (noise-corrected fractional-family and harmonic ratios, truncation
+//! index, log p-p, or with a tight record of the machine the change of p-p and 1X from it),
+//! each evaluation a short simulation at the measured speed.
 
 mod figure;
 mod refine;
@@ -44,6 +45,40 @@ pub fn identify_record(
     let fv = crate::features::extract(&signal, cfg)?;
     let est = model.predict(&fv)?;
     Ok((signal, fv, est))
+}
+
+/// Stage 2 on a record [`identify_record`] read (its features `fv` and stage-1 estimates
+/// `est`): [`refine_against`] on `rotor` with `budget_s`, against the machine's tight
+/// record `tight` when given, prepared by the same steps (`cfg`, `frame`, `spin`). The one
+/// path of `identify --refine [--baseline]` and the Python `identify(refine=True)`.
+#[allow(clippy::too_many_arguments)]
+pub fn refine_record(
+    model: &IdentifyModel,
+    rotor: &crate::model::RotorSpec,
+    fv: &FeatureVector,
+    est: &[Estimate],
+    tight: Option<Signal>,
+    cfg: &FeatureConfig,
+    frame: Option<ProbeFrame>,
+    spin: SpinSense,
+    budget_s: f64,
+    progress: &dyn Fn(usize, f64),
+) -> Result<Refinement, crate::Error> {
+    check_budget(budget_s)?;
+    let tight = match tight {
+        Some(t) => Some(TightReference {
+            measured: identify_record(model, t, cfg, frame, spin)?.1,
+        }),
+        None => None,
+    };
+    let params = RefineParams::from_estimates(est, budget_s);
+    Ok(refine_against(
+        rotor,
+        fv,
+        tight.as_ref(),
+        &params,
+        progress,
+    )?)
 }
 
 /// What `identify --json` prints: the speed the record was read at (rev/min), the stage-1
