@@ -1,6 +1,7 @@
 //! The single bench binary: `cargo bench`. Hot paths of each stage.
 
 mod features;
+mod generate;
 mod speed;
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -174,6 +175,7 @@ criterion_group!(
     integration,
     classify,
     features::benches,
+    generate::benches,
     speed::benches
 );
 criterion_main!(benches);
