@@ -12,7 +12,7 @@
 //! saved and loaded as `diagnose --model twin.rdxm` reads it (against the first run it
 //! stores, pooled with the baseline model) — and the 4-class and loose-vs-healthy scores of
 //! each are printed.
-use rotordx::dataset::{parse_npy, SignalRecord};
+use rotordx::dataset::{read_journal_channels, read_records, SignalRecord};
 use rotordx::diagnose::{Context, DiagnoseParams, Diagnoser};
 use rotordx::dynamics::signal_out::yz_signal;
 use rotordx::twin::{self, CalibrationParams, TwinParams};
@@ -20,14 +20,6 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 type Res<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
-
-fn load(dir: &Path, rec: &SignalRecord) -> Res<Vec<Vec<f64>>> {
-    let mut c = parse_npy(&std::fs::read(
-        dir.join(format!("signals/{:06}.npy", rec.plan.id)),
-    )?)?;
-    c.truncate(rec.plan.journal_channels());
-    Ok(c)
-}
 
 /// Balanced accuracy over the classes present.
 fn balanced(pairs: &[(usize, usize)], classes: usize) -> f64 {
@@ -51,11 +43,7 @@ fn main() -> Res<()> {
     };
     let dir = Path::new(dir);
     let (machines, signals): (usize, usize) = (machines.parse()?, signals.parse()?);
-    let mut records: Vec<SignalRecord> = std::fs::read_dir(dir.join("records"))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .map(|p| Ok(serde_json::from_str(&std::fs::read_to_string(p)?)?))
-        .collect::<Res<_>>()?;
-    records.sort_by_key(|r| r.plan.id);
+    let records = read_records(dir)?;
     let mut groups: BTreeMap<u64, Vec<&SignalRecord>> = BTreeMap::new();
     for r in records
         .iter()
@@ -79,7 +67,7 @@ fn main() -> Res<()> {
     let t0 = std::time::Instant::now();
     for (k, (group, runs)) in groups.iter().take(machines).enumerate() {
         let (base, later) = runs.split_first().ok_or("empty group")?;
-        let bch = load(dir, base)?;
+        let bch = read_journal_channels(dir, base)?;
         let bsig = yz_signal(&bch, base.fs_hz, base.plan.rpm)?;
         let csv: PathBuf = tmp.join(format!("base_{group}.csv"));
         rotordx::signal::save_csv(&bsig, &csv, None)?;
@@ -116,7 +104,7 @@ fn main() -> Res<()> {
         let art = report.artifact;
         let mine = Diagnoser::new(art.model, art.info.ranges)?;
         for rec in later {
-            let c = load(dir, rec)?;
+            let c = read_journal_channels(dir, rec)?;
             let s = yz_signal(&c, rec.fs_hz, rec.plan.rpm)?;
             let ctx = Context::new(DiagnoseParams {
                 rpm: Some(rec.plan.rpm),

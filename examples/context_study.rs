@@ -15,7 +15,7 @@
 //! balanced accuracy, false alarms on healthy runs, loose and severe recall; and how often
 //! the `±45°` readings keep the one-record class and loose-or-not.
 use rayon::prelude::*;
-use rotordx::dataset::{parse_npy, SignalRecord};
+use rotordx::dataset::{read_journal_channels, read_records};
 use rotordx::diagnose::{Context, DiagnoseParams, Diagnoser};
 use rotordx::dynamics::signal_out::yz_signal;
 use rotordx::signal::{ProbeFrame, Signal};
@@ -38,16 +38,6 @@ struct Row {
     kb1: f64,
     family: String,
     said: [Option<(usize, f64)>; 6],
-}
-
-fn load(
-    dir: &Path,
-    rec: &SignalRecord,
-) -> Result<Vec<Vec<f64>>, Box<dyn std::error::Error + Send + Sync>> {
-    let sp = dir.join(format!("signals/{:06}.npy", rec.plan.id));
-    let mut chans = parse_npy(&std::fs::read(&sp)?)?;
-    chans.truncate(rec.plan.journal_channels());
-    Ok(chans)
 }
 
 fn as_probes(chans: &[Vec<f64>], frame: ProbeFrame) -> Vec<Vec<f64>> {
@@ -95,11 +85,7 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         Path::new(args.first().ok_or(
             "usage: context_study DATASET [--every K] [--pairs-model FILE] [--model FILE]",
         )?);
-    let mut records: Vec<SignalRecord> = std::fs::read_dir(dir.join("records"))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .map(|p| Ok(serde_json::from_str(&std::fs::read_to_string(p)?)?))
-        .collect::<Result<_, Box<dyn std::error::Error + Send + Sync>>>()?;
-    records.sort_by_key(|r| r.plan.id);
+    let records = read_records(dir)?;
     let first: BTreeMap<u64, usize> = records
         .iter()
         .enumerate()
@@ -128,7 +114,10 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         .map(|&i| {
             let rec = &records[i];
             let base = &records[first[&rec.plan.group]];
-            let (c, b) = (load(dir, rec).ok(), load(dir, base).ok());
+            let (c, b) = (
+                read_journal_channels(dir, rec).ok(),
+                read_journal_channels(dir, base).ok(),
+            );
             let mut said: [Option<(usize, f64)>; 6] = [None; 6];
             let (Some(c), Some(b)) = (c, b) else {
                 return Row {

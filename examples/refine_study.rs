@@ -11,7 +11,7 @@
 //! three ways. Prints the median |error| of log10 k_b1/k_b and the 4-class balanced accuracy
 //! of each reading (classes from k_b1/k_b as the datasets cut them).
 use rayon::prelude::*;
-use rotordx::dataset::{parse_npy, SignalRecord};
+use rotordx::dataset::{read_journal_channels, read_records, SignalRecord};
 use rotordx::dynamics::signal_out::yz_signal;
 use rotordx::features::{extract, FeatureConfig, FeatureVector};
 use rotordx::identify::{self, RefineParams, TightReference};
@@ -20,14 +20,6 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 type Res<T> = Result<T, Box<dyn std::error::Error + Send + Sync>>;
-
-fn load(dir: &Path, rec: &SignalRecord) -> Res<Vec<Vec<f64>>> {
-    let mut c = parse_npy(&std::fs::read(
-        dir.join(format!("signals/{:06}.npy", rec.plan.id)),
-    )?)?;
-    c.truncate(rec.plan.journal_channels());
-    Ok(c)
-}
 
 fn class_of(ratio: f64) -> usize {
     if ratio >= 0.5 {
@@ -73,11 +65,7 @@ fn main() -> Res<()> {
     };
     let budget: f64 = a.get(4).map_or(Ok(30.0), |b| b.parse())?;
     let rotor = twin::load_rotor(Path::new(rotor_path))?;
-    let mut records: Vec<SignalRecord> = std::fs::read_dir(dir.join("records"))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .map(|p| Ok(serde_json::from_str(&std::fs::read_to_string(p)?)?))
-        .collect::<Res<_>>()?;
-    records.sort_by_key(|r| r.plan.id);
+    let records = read_records(dir)?;
     let mut groups: BTreeMap<u64, Vec<&SignalRecord>> = BTreeMap::new();
     for r in records
         .iter()
@@ -90,7 +78,11 @@ fn main() -> Res<()> {
     let mut runs = Vec::new();
     for (group, rs) in groups.iter().take(machines) {
         let (base, later) = rs.split_first().ok_or("empty group")?;
-        let bsig = yz_signal(&load(dir, base)?, base.fs_hz, base.plan.rpm)?;
+        let bsig = yz_signal(
+            &read_journal_channels(dir, base)?,
+            base.fs_hz,
+            base.plan.rpm,
+        )?;
         let csv = tmp.join(format!("base_{group}.csv"));
         rotordx::signal::save_csv(&bsig, &csv, None)?;
         let cal = match twin::calibrate(
@@ -113,7 +105,7 @@ fn main() -> Res<()> {
             )?,
         };
         for rec in later {
-            let s = yz_signal(&load(dir, rec)?, rec.fs_hz, rec.plan.rpm)?;
+            let s = yz_signal(&read_journal_channels(dir, rec)?, rec.fs_hz, rec.plan.rpm)?;
             let later_csv = tmp.join(format!("later_{}.csv", rec.plan.id));
             rotordx::signal::save_csv(&s, &later_csv, None)?;
             let recalibrated = twin::calibrate(

@@ -208,18 +208,13 @@ fn identify_model_is_the_rotor_file_of_refine() {
 fn refinement_against_a_tight_record_finds_the_identifiable_truth() {
     let tight = crate::common::tmp_file("identify-tight", "tight.csv");
     crate::common::simulate_node6(&tight, "4000", "1");
-    let out = bin()
-        .args(["identify", &example("moderate.csv"), "--json", "--refine"])
-        .args(["--budget", "6", "--rpm", "4000", "--baseline"])
-        .arg(&tight)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = stdout_of(
+        bin()
+            .args(["identify", &example("moderate.csv"), "--json", "--refine"])
+            .args(["--budget", "6", "--rpm", "4000", "--baseline"])
+            .arg(&tight),
     );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
     let ratio = v["stage2"]["kb1_ratio"].as_f64().unwrap();
     assert!(
         0.0055 < ratio && ratio < 0.05,

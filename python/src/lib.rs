@@ -77,6 +77,19 @@ fn view<'a>(a: &'a PyReadonlyArray1<'_, f64>) -> Cow<'a, [f64]> {
     }
 }
 
+/// The rotor of `simulate` and of `identify`'s stage 2: the file `rotor`, else the built-in
+/// `preset`, else `ma2011` (the callers refuse both given).
+fn rotor_spec(
+    preset: Option<&str>,
+    rotor: Option<&std::path::Path>,
+) -> Result<rotordx::model::RotorSpec, rotordx::Error> {
+    Ok(match (preset, rotor) {
+        (_, Some(path)) => rotordx::model::RotorSpec::load(path)?,
+        (Some(name), None) => rotordx::model::presets::spec(name)?,
+        (None, None) => rotordx::model::presets::spec("ma2011")?,
+    })
+}
+
 /// The signal of the y (vertical) and optional z (horizontal) samples, in metres.
 fn signal(y: Vec<f64>, z: Option<Vec<f64>>, fs_hz: f64) -> Result<Signal, rotordx::Error> {
     let mut channels = vec![Channel::new("y", LengthUnit::M, y)];
@@ -168,11 +181,7 @@ fn simulate<'py>(
     let solver = choice("solver", solver)?;
     let probes = probes.unwrap_or_else(|| vec!["n6y".into(), "n6z".into()]);
     let run = || -> Result<_, rotordx::Error> {
-        let mut spec = match (&preset, &rotor) {
-            (_, Some(path)) => rotordx::model::RotorSpec::load(path)?,
-            (Some(name), None) => rotordx::model::presets::spec(name)?,
-            (None, None) => rotordx::model::presets::spec("ma2011")?,
-        };
+        let mut spec = rotor_spec(preset.as_deref(), rotor.as_deref())?;
         LooseOverrides {
             kb: kb_n_m,
             kb1_ratio,
@@ -354,6 +363,26 @@ fn run_diagnosis(
 /// A baseline record `(y, z, fs_hz)` (z may be ``None``).
 type Baseline<'py> = (Bound<'py, PyAny>, Option<Bound<'py, PyAny>>, f64);
 
+/// A baseline record's arrays, borrowed and checked as [`samples`] checks them.
+type BaselineArrays<'py> = (
+    PyReadonlyArray1<'py, f64>,
+    Option<PyReadonlyArray1<'py, f64>>,
+    f64,
+);
+
+/// The arrays of `baseline` (`diagnose` and `identify` take it alike).
+fn baseline_arrays<'py>(baseline: Option<&Baseline<'py>>) -> PyResult<Option<BaselineArrays<'py>>> {
+    baseline
+        .map(|(by, bz, bfs)| {
+            Ok((
+                samples("baseline y", by)?,
+                bz.as_ref().map(|z| samples("baseline z", z)).transpose()?,
+                *bfs,
+            ))
+        })
+        .transpose()
+}
+
 /// Diagnose a left-bearing record for pedestal looseness, as `rotordx diagnose --json`.
 ///
 /// ``y`` (vertical) and ``z`` (horizontal, optional) are 1-D numpy float64 arrays of the
@@ -397,14 +426,7 @@ fn diagnose<'py>(
     let spin = choice("spin", spin)?;
     let y = samples("y", y)?;
     let z = z.map(|z| samples("z", z)).transpose()?;
-    let base = match &baseline {
-        Some((by, bz, bfs)) => Some((
-            samples("baseline y", by)?,
-            bz.as_ref().map(|z| samples("baseline z", z)).transpose()?,
-            *bfs,
-        )),
-        None => None,
-    };
+    let base = baseline_arrays(baseline.as_ref())?;
     let (y, z) = (view(&y), z.as_ref().map(view));
     let base = base
         .as_ref()
@@ -523,14 +545,7 @@ fn identify<'py>(
     }
     let y = samples("y", y)?;
     let z = z.map(|z| samples("z", z)).transpose()?;
-    let base = match &baseline {
-        Some((by, bz, bfs)) => Some((
-            samples("baseline y", by)?,
-            bz.as_ref().map(|z| samples("baseline z", z)).transpose()?,
-            *bfs,
-        )),
-        None => None,
-    };
+    let base = baseline_arrays(baseline.as_ref())?;
     let (y, z) = (view(&y), z.as_ref().map(view));
     let base = base
         .as_ref()
@@ -549,16 +564,11 @@ fn identify<'py>(
             let probe_frame = frame(probe_angles)?;
             let (_, fv, est) = rotordx::identify::identify_record(&m, s, &cfg, probe_frame, spin)?;
             let stage2 = if refine {
-                let spec = match (&preset, &rotor) {
-                    (_, Some(path)) => rotordx::model::RotorSpec::load(path)?,
-                    (Some(name), None) => rotordx::model::presets::spec(name)?,
-                    (None, None) => rotordx::model::presets::spec("ma2011")?,
-                };
+                let spec = rotor_spec(preset.as_deref(), rotor.as_deref())?;
                 let tight = base
                     .map(|(by, bz, bfs)| signal(by.into_owned(), bz.map(Cow::into_owned), bfs))
                     .transpose()?;
                 Some(rotordx::identify::refine_record(
-                    &m,
                     &spec,
                     &fv,
                     &est,

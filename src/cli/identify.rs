@@ -116,7 +116,6 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
             .transpose()?;
         let pb = super::progress_bar(0, "simulations");
         let r = identify::refine_record(
-            &model,
             &spec,
             &fv,
             &est,
@@ -130,7 +129,6 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
                 pb.set_position(n as u64);
             },
         )?;
-        let params = identify::RefineParams::from_estimates(&est, a.budget);
         pb.finish_and_clear();
         if let Some(path) = &a.plot {
             let fit = identify::simulate_fit(
@@ -139,7 +137,7 @@ pub fn run(a: IdentifyArgs) -> Result<(), CliError> {
                     rpm: fv.speed.rpm(),
                     kb1_ratio: r.kb1_ratio,
                     delta1_m: r.delta1_m,
-                    cbl_ns_m: params.cbl_ns_m,
+                    cbl_ns_m: r.cbl_ns_m,
                 },
             )?;
             let fig = identify::ComparisonFigure::new(&signal, &fv, &fit)?;

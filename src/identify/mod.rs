@@ -40,20 +40,33 @@ pub fn identify_record(
     frame: Option<ProbeFrame>,
     spin: SpinSense,
 ) -> Result<(Signal, FeatureVector, Vec<Estimate>), crate::Error> {
-    let signal = crate::diagnose::with_frame(signal, cfg, frame)?;
-    let signal = crate::diagnose::with_spin(signal, cfg, spin)?;
-    let fv = crate::features::extract(&signal, cfg)?;
+    let (signal, fv) = prepared_features(signal, cfg, frame, spin)?;
     let est = model.predict(&fv)?;
     Ok((signal, fv, est))
 }
 
+/// A record rotated into vertical/horizontal (`frame`), put into the training machines'
+/// spin sense (`spin`) and its features with `cfg`: the steps of [`identify_record`] before
+/// the estimates, which a tight record of stage 2 takes too.
+fn prepared_features(
+    signal: Signal,
+    cfg: &FeatureConfig,
+    frame: Option<ProbeFrame>,
+    spin: SpinSense,
+) -> Result<(Signal, FeatureVector), crate::Error> {
+    let signal = crate::diagnose::with_frame(signal, cfg, frame)?;
+    let signal = crate::diagnose::with_spin(signal, cfg, spin)?;
+    let fv = crate::features::extract(&signal, cfg)?;
+    Ok((signal, fv))
+}
+
 /// Stage 2 on a record [`identify_record`] read (its features `fv` and stage-1 estimates
 /// `est`): [`refine_against`] on `rotor` with `budget_s`, against the machine's tight
-/// record `tight` when given, prepared by the same steps (`cfg`, `frame`, `spin`). The one
+/// record `tight` when given, prepared by the same steps (`cfg`, `frame`, `spin`; no
+/// estimates of its own). The one
 /// path of `identify --refine [--baseline]` and the Python `identify(refine=True)`.
 #[allow(clippy::too_many_arguments)]
 pub fn refine_record(
-    model: &IdentifyModel,
     rotor: &crate::model::RotorSpec,
     fv: &FeatureVector,
     est: &[Estimate],
@@ -67,7 +80,7 @@ pub fn refine_record(
     check_budget(budget_s)?;
     let tight = match tight {
         Some(t) => Some(TightReference {
-            measured: identify_record(model, t, cfg, frame, spin)?.1,
+            measured: prepared_features(t, cfg, frame, spin)?.1,
         }),
         None => None,
     };

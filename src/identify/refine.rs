@@ -28,6 +28,8 @@ pub struct Refinement {
     pub kb1_ratio: f64,
     /// Fitted δ1 (m).
     pub delta1_m: f64,
+    /// c_bl of every simulation (N·s/m: stage 1's estimate, not fitted).
+    pub cbl_ns_m: f64,
     /// Feature distance at the start and at the optimum.
     pub residual_start: f64,
     /// Residual at the optimum.
@@ -287,6 +289,7 @@ pub fn refine_against(
     Ok(Refinement {
         kb1_ratio: 10f64.powf(best.x[0].clamp(-4.0, 0.0)),
         delta1_m: 10f64.powf(best.x[1].clamp(-6.0, -2.0)),
+        cbl_ns_m: cbl,
         residual_start,
         residual: best.f,
         evaluations: evaluations.get(),

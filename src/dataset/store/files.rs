@@ -157,6 +157,39 @@ pub(super) fn record_path(dir: &Path, id: usize) -> PathBuf {
     dir.join(format!("records/{id:06}.json"))
 }
 
+/// Every record of the dataset directory `dir` (`records/*.json`), in id order: what a
+/// study of a generated dataset reads beside its stored signals. Errors name the file.
+pub fn read_records(dir: &Path) -> Result<Vec<SignalRecord>, DatasetError> {
+    let rdir = dir.join("records");
+    let mut records = Vec::new();
+    for entry in std::fs::read_dir(&rdir).map_err(|e| io_err(&rdir, e))? {
+        let path = entry.map_err(|e| io_err(&rdir, e))?.path();
+        if path.extension().is_some_and(|x| x == "json") {
+            let text = std::fs::read_to_string(&path).map_err(|e| io_err(&path, e))?;
+            records.push(
+                serde_json::from_str::<SignalRecord>(&text)
+                    .map_err(|e| DatasetError::json(&path, e))?,
+            );
+        }
+    }
+    records.sort_by_key(|r| r.plan.id);
+    Ok(records)
+}
+
+/// The stored journal channels (m) of `rec` in `dir`, from its `signals/<id>.npy`: vertical,
+/// then horizontal unless the record is y-only (a keyphasor trace stored after them is left
+/// out).
+pub fn read_journal_channels(
+    dir: &Path,
+    rec: &SignalRecord,
+) -> Result<Vec<Vec<f64>>, DatasetError> {
+    let path = dir.join(format!("signals/{:06}.npy", rec.plan.id));
+    let bytes = std::fs::read(&path).map_err(|e| io_err(&path, e))?;
+    let mut channels = parse_npy(&bytes).map_err(|e| DatasetError::format(&path, e))?;
+    channels.truncate(rec.plan.journal_channels());
+    Ok(channels)
+}
+
 /// A trusted record: it parses and its signal file (if any) matches its checksum.
 pub(super) fn read_trusted(dir: &Path, id: usize, f: SignalFormat) -> Option<SignalRecord> {
     let text = std::fs::read_to_string(record_path(dir, id)).ok()?;

@@ -26,6 +26,8 @@ mod inspect;
 pub(crate) use driver::{check_threads, on_threads};
 pub use driver::{generate, merge, GenerateOptions, GenerateSummary};
 use files::{csv_bytes, io_err, read_trusted, record_path, signal_name};
-pub use files::{npy_bytes, parse_npy, sha256_hex, SignalFormat};
+pub use files::{
+    npy_bytes, parse_npy, read_journal_channels, read_records, sha256_hex, SignalFormat,
+};
 pub use finalize::finalize;
 pub use inspect::{info, verify, DatasetInfo};
